@@ -1,0 +1,1 @@
+//! celhull: bake inverted-hull outlines into glTF assets.
