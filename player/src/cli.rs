@@ -1,0 +1,249 @@
+//! Command line: argument parsing and dispatch (the binary only calls [`main`]).
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::Vec3;
+
+use crate::{Bands, DEFAULT_VIEW, Error, Result, Settings, bench, gpu, model, synth};
+
+const EXAMPLES: &str = "Examples:
+  celhull-player model.outlined.glb                      open a window
+  celhull-player model.glb --shot out.png --size 800x600  render offscreen to a PNG
+  celhull-player model.glb --shot out.png --bands off     without the three bands
+  celhull-player bench model.outlined.glb --size 300x300  plain vs cel frame rate
+  celhull-player bench --preset method                   the method's own setting (1,024 triangles, 300x300)
+  celhull-player bench                                   every preset";
+
+/// celhull-player: renders glTF with celhull outlines and the three-band pass.
+#[derive(Parser, Debug)]
+#[command(
+    name = "celhull-player",
+    version,
+    args_conflicts_with_subcommands = true,
+    after_help = EXAMPLES
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    cmd: Option<Cmd>,
+    #[command(flatten)]
+    view: ViewArgs,
+}
+
+#[derive(Subcommand, Debug)]
+enum Cmd {
+    /// Measure plain (no hull, no bands) against cel (hull + bands) frames, offscreen.
+    Bench(BenchArgs),
+}
+
+/// Band mode on the command line.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum BandsArg {
+    /// No bands.
+    Off,
+    /// The method: band the final colour's brightness, keeping hue (default).
+    Color,
+    /// Band the lighting term before the albedo multiplies it (keeps texture detail).
+    Shading,
+}
+
+impl From<BandsArg> for Bands {
+    fn from(b: BandsArg) -> Bands {
+        match b {
+            BandsArg::Off => Bands::Off,
+            BandsArg::Color => Bands::Color,
+            BandsArg::Shading => Bands::Shading,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+struct ViewArgs {
+    /// A .gltf or .glb file.
+    file: Option<PathBuf>,
+    /// Render offscreen to this PNG instead of opening a window.
+    #[arg(long)]
+    shot: Option<PathBuf>,
+    /// Output (or window) size, WxH.
+    #[arg(long, value_parser = parse_size, default_value = "1280x720")]
+    size: (u32, u32),
+    /// View direction from the model's centre towards the eye, x,y,z.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    view: Option<Vec3>,
+    /// Three-band mode.
+    #[arg(long, value_enum, default_value = "color")]
+    bands: BandsArg,
+    /// Lower band threshold, as a fraction of the measured [min, max] brightness.
+    #[arg(long, default_value_t = 1.0 / 3.0)]
+    t1: f32,
+    /// Upper band threshold, as a fraction of the measured [min, max] brightness.
+    #[arg(long, default_value_t = 2.0 / 3.0)]
+    t2: f32,
+    /// Do not draw celhull outline (hull) primitives.
+    #[arg(long)]
+    no_outline: bool,
+}
+
+#[derive(Args, Debug)]
+struct BenchArgs {
+    /// A .gltf or .glb file (baked by celhull for the cel numbers to include a hull).
+    file: Option<PathBuf>,
+    /// A built-in model: method (1,024 triangles at 300x300) or 1m (1M triangles at 1920x1080).
+    #[arg(long)]
+    preset: Vec<String>,
+    /// Render size for FILE, WxH.
+    #[arg(long, value_parser = parse_size, default_value = "300x300")]
+    size: (u32, u32),
+    /// Frames measured for each of plain and cel.
+    #[arg(long, default_value_t = 300)]
+    frames: u32,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WxH, got {s:?}"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| (1..=16384).contains(&n))
+            .ok_or_else(|| format!("bad size {s:?} (each side 1..16384)"))
+    };
+    Ok((p(w)?, p(h)?))
+}
+
+fn parse_vec3(s: &str) -> std::result::Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|c| c.trim().parse::<f32>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| format!("expected x,y,z, got {s:?}"))?;
+    match v[..] {
+        [x, y, z] if (x, y, z) != (0.0, 0.0, 0.0) && v.iter().all(|c| c.is_finite()) => {
+            Ok(Vec3::new(x, y, z))
+        }
+        _ => Err(format!("expected a non-zero x,y,z, got {s:?}")),
+    }
+}
+
+/// Runs the command line; returns the process exit code (0 ok, 1 bad input or failure, 2 usage).
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    match run(cli) {
+        Ok(()) => 0,
+        Err(Usage(m)) => {
+            eprintln!("error: {m}\n\nFor more information, try '--help'.");
+            2
+        }
+        Err(Failed(e)) => {
+            eprintln!("error: {e}");
+            1
+        }
+    }
+}
+
+enum Outcome {
+    Usage(String),
+    Failed(Error),
+}
+use Outcome::{Failed, Usage};
+
+impl From<Error> for Outcome {
+    fn from(e: Error) -> Self {
+        Failed(e)
+    }
+}
+
+fn run(cli: Cli) -> std::result::Result<(), Outcome> {
+    if let Some(Cmd::Bench(b)) = cli.cmd {
+        return run_bench(b).map_err(Failed);
+    }
+    let v = cli.view;
+    let file = v
+        .file
+        .ok_or_else(|| Usage("a FILE to show is required".into()))?;
+    if !(0.0..=1.0).contains(&v.t1) || !(0.0..=1.0).contains(&v.t2) || v.t1 > v.t2 {
+        return Err(Usage("need 0 <= t1 <= t2 <= 1".into()));
+    }
+    let settings = Settings {
+        bands: v.bands.into(),
+        t1: v.t1,
+        t2: v.t2,
+        hulls: !v.no_outline,
+    };
+    let view = v.view.unwrap_or(DEFAULT_VIEW);
+    let model = model::load(&file)?;
+    match v.shot {
+        Some(out) => {
+            let gpu = gpu::Gpu::headless()?;
+            let px = crate::render_model(&gpu, &model, v.size, view, &settings)?;
+            crate::write_png(&out, &px, v.size)?;
+            Ok(())
+        }
+        None => Ok(crate::window::run(model, file, settings, v.size, view)?),
+    }
+}
+
+fn run_bench(b: BenchArgs) -> Result<()> {
+    let mut jobs: Vec<(String, model::Model, (u32, u32))> = Vec::new();
+    if let Some(f) = &b.file {
+        jobs.push((f.display().to_string(), model::load(f)?, b.size));
+    }
+    let presets: Vec<String> = if b.file.is_none() && b.preset.is_empty() {
+        synth::PRESETS.iter().map(|s| s.to_string()).collect()
+    } else {
+        b.preset.clone()
+    };
+    for name in &presets {
+        let p = synth::preset(name).ok_or_else(|| {
+            Error::msg(format!(
+                "unknown preset {name:?} (known: {})",
+                synth::PRESETS.join(", ")
+            ))
+        })?;
+        let m = model::from_slice(&p.glb, std::path::Path::new(p.name))?;
+        jobs.push((format!("preset {}: {}", p.name, p.about), m, p.size));
+    }
+    if b.frames == 0 {
+        return Err(Error::msg("--frames must be at least 1"));
+    }
+    let gpu = gpu::Gpu::headless()?;
+    let mut results = Vec::new();
+    for (name, m, size) in &jobs {
+        if !b.json {
+            eprintln!("benchmarking {name} at {}x{} ...", size.0, size.1);
+        }
+        results.push(bench::run(&gpu, m, name, *size, b.frames)?);
+    }
+    if b.json {
+        println!("{}", bench::to_json(&gpu, &results));
+    } else {
+        print!("{}", bench::table(&gpu, &results));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_and_views() {
+        assert_eq!(parse_size("300x200"), Ok((300, 200)));
+        assert!(parse_size("0x10").is_err());
+        assert!(parse_size("abc").is_err());
+        assert_eq!(parse_vec3("1,-2,3"), Ok(Vec3::new(1.0, -2.0, 3.0)));
+        assert!(parse_vec3("0,0,0").is_err());
+        assert!(parse_vec3("1,2").is_err());
+    }
+}

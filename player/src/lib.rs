@@ -1,0 +1,54 @@
+//! celhull-player: renders glTF (baked by celhull or not) with the three-band pass, headless or in
+//! a window, and measures what the method costs.
+
+pub mod bench;
+pub mod camera;
+pub mod cli;
+pub mod error;
+pub mod gpu;
+pub mod model;
+pub mod render;
+pub mod synth;
+pub mod window;
+
+use std::path::Path;
+
+use glam::Vec3;
+
+pub use error::{Error, Result};
+pub use render::{Bands, Settings};
+
+/// Default view direction (target to eye): a little from the right and above.
+pub const DEFAULT_VIEW: Vec3 = Vec3::new(0.4, 0.3, 1.0);
+
+/// Renders `model` offscreen and returns tightly packed sRGB RGBA8 pixels.
+pub fn render_model(
+    gpu: &gpu::Gpu,
+    model: &model::Model,
+    size: (u32, u32),
+    view: Vec3,
+    settings: &Settings,
+) -> Result<Vec<u8>> {
+    let out = render::Offscreen::new(&gpu.device, size);
+    let mut r = render::Renderer::new(&gpu.device, &gpu.queue, model, size);
+    let cam = camera::Camera::framing(model.bounds, view);
+    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    r.render(
+        &gpu.device,
+        &gpu.queue,
+        &mut enc,
+        &out.view,
+        render::OUTPUT_FORMAT,
+        &cam,
+        settings,
+        None,
+    );
+    gpu.queue.submit([enc.finish()]);
+    out.read(&gpu.device, &gpu.queue)
+}
+
+/// Writes RGBA8 pixels as a PNG.
+pub fn write_png(path: &Path, rgba: &[u8], (w, h): (u32, u32)) -> Result<()> {
+    image::save_buffer(path, rgba, w, h, image::ExtendedColorType::Rgba8)
+        .map_err(|e| Error::file(path, format!("cannot write PNG: {e}")))
+}

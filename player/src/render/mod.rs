@@ -1,0 +1,373 @@
+//! The frame: three visible steps, [`scene`], [`reduce`] and [`quantize`].
+//!
+//! With bands off the scene pass draws straight into the output. With bands on it draws into an
+//! sRGB scene target whose alpha marks lit pixels (or holds the lighting term), the reduction
+//! reads that target once to find the exact min/max brightness of the lit pixels of this frame,
+//! and the quantize pass reads it once more and writes the output. Nothing is read back to the
+//! CPU during a frame.
+
+pub mod quantize;
+pub mod reduce;
+pub mod scene;
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::model::Model;
+use scene::TargetMode;
+
+/// Format of the intermediate scene target (sRGB rgb; alpha = lit flag or lighting term).
+pub const SCENE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Format of offscreen outputs (shots, bench).
+pub const OUTPUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Background colour (linear); sRGB about (90, 95, 105).
+pub const BACKGROUND: wgpu::Color = wgpu::Color {
+    r: 0.1022,
+    g: 0.1144,
+    b: 0.1413,
+    a: 1.0,
+};
+
+/// Which three-band mode is on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Bands {
+    /// No bands: plain rendering.
+    Off,
+    /// The method: band the brightness of the final colour, keeping hue.
+    Color,
+    /// Band the lighting term before it multiplies the albedo (textures keep their detail).
+    Shading,
+}
+
+/// Per-frame render settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Band mode.
+    pub bands: Bands,
+    /// Lower threshold as a fraction of [min, max].
+    pub t1: f32,
+    /// Upper threshold as a fraction of [min, max].
+    pub t2: f32,
+    /// Draw celhull hull primitives.
+    pub hulls: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            bands: Bands::Color,
+            t1: 1.0 / 3.0,
+            t2: 2.0 / 3.0,
+            hulls: true,
+        }
+    }
+}
+
+/// Timestamp slots per frame: begin/end for each of the three passes.
+pub const TIMESTAMPS_PER_FRAME: u32 = 6;
+
+/// Renders a loaded model with the three-step frame.
+pub struct Renderer {
+    /// Step 1.
+    pub scene: scene::ScenePass,
+    reduce: reduce::ReducePass,
+    quantize: quantize::QuantizePass,
+    size: (u32, u32),
+    scene_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    minmax: wgpu::Buffer,
+    params: wgpu::Buffer,
+    reduce_bg: wgpu::BindGroup,
+    quantize_bg: wgpu::BindGroup,
+}
+
+impl Renderer {
+    /// Uploads `model` and allocates targets of `size`.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        model: &Model,
+        size: (u32, u32),
+    ) -> Renderer {
+        let scene = scene::ScenePass::new(device, queue, model);
+        let reduce = reduce::ReducePass::new(device);
+        let quantize = quantize::QuantizePass::new(device);
+        let minmax = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("minmax"),
+            size: 8,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_DST
+                | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let params = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("band params"),
+            size: 16,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let (scene_view, depth_view) = targets(device, size);
+        let reduce_bg = reduce.bind(device, &scene_view, &minmax, &params);
+        let quantize_bg = quantize.bind(device, &scene_view, &minmax, &params);
+        Renderer {
+            scene,
+            reduce,
+            quantize,
+            size,
+            scene_view,
+            depth_view,
+            minmax,
+            params,
+            reduce_bg,
+            quantize_bg,
+        }
+    }
+
+    /// Current target size.
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    /// The buffer holding this frame's `[!bits(min), bits(max)]` (for tests and diagnostics).
+    pub fn minmax_buffer(&self) -> &wgpu::Buffer {
+        &self.minmax
+    }
+
+    /// Reallocates the targets for a new size.
+    pub fn resize(&mut self, device: &wgpu::Device, size: (u32, u32)) {
+        let size = (size.0.max(1), size.1.max(1));
+        if size == self.size {
+            return;
+        }
+        self.size = size;
+        let (s, d) = targets(device, size);
+        self.scene_view = s;
+        self.depth_view = d;
+        self.reduce_bg = self
+            .reduce
+            .bind(device, &self.scene_view, &self.minmax, &self.params);
+        self.quantize_bg = self
+            .quantize
+            .bind(device, &self.scene_view, &self.minmax, &self.params);
+    }
+
+    /// Records one frame into `output`. `timestamps` gives a query set and the first of
+    /// [`TIMESTAMPS_PER_FRAME`] slots to write (scene, reduce, quantize; begin and end each).
+    #[allow(clippy::too_many_arguments)]
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        camera: &Camera,
+        settings: &Settings,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        let aspect = self.size.0 as f32 / self.size.1 as f32;
+        let mode = match settings.bands {
+            Bands::Off => TargetMode::Final,
+            Bands::Color => TargetMode::LitFlag,
+            Bands::Shading => TargetMode::Shading,
+        };
+        self.scene
+            .update(queue, camera.view(), camera.proj(aspect), mode);
+        self.scene.sort_blended(camera.eye());
+        let render_ts = |k: u32| {
+            timestamps.map(|(q, base)| wgpu::RenderPassTimestampWrites {
+                query_set: q,
+                beginning_of_pass_write_index: Some(base + 2 * k),
+                end_of_pass_write_index: Some(base + 2 * k + 1),
+            })
+        };
+
+        // Step 1: the scene.
+        if settings.bands == Bands::Off {
+            self.scene.record(
+                device,
+                encoder,
+                output,
+                format,
+                &self.depth_view,
+                BACKGROUND,
+                settings.hulls,
+                render_ts(0),
+            );
+            return;
+        }
+        let t1 = settings.t1.clamp(0.0, 1.0);
+        let t2 = settings.t2.clamp(t1, 1.0);
+        let shading = (settings.bands == Bands::Shading) as u32 as f32;
+        queue.write_buffer(
+            &self.params,
+            0,
+            bytemuck::cast_slice(&[t1, t2, shading, 0.0f32]),
+        );
+        let clear = wgpu::Color {
+            a: 0.0,
+            ..BACKGROUND
+        };
+        self.scene.record(
+            device,
+            encoder,
+            &self.scene_view,
+            SCENE_FORMAT,
+            &self.depth_view,
+            clear,
+            settings.hulls,
+            render_ts(0),
+        );
+
+        // Step 2: exact min/max over the lit pixels of this frame.
+        let compute_ts = timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
+            query_set: q,
+            beginning_of_pass_write_index: Some(base + 2),
+            end_of_pass_write_index: Some(base + 3),
+        });
+        self.reduce.record(
+            encoder,
+            &self.reduce_bg,
+            &self.minmax,
+            self.size,
+            compute_ts,
+        );
+
+        // Step 3: quantize into the output.
+        self.quantize.record(
+            device,
+            encoder,
+            &self.quantize_bg,
+            output,
+            format,
+            render_ts(2),
+        );
+    }
+}
+
+fn targets(device: &wgpu::Device, (w, h): (u32, u32)) -> (wgpu::TextureView, wgpu::TextureView) {
+    let size = wgpu::Extent3d {
+        width: w,
+        height: h,
+        depth_or_array_layers: 1,
+    };
+    let scene = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("scene target"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: SCENE_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let depth = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("depth"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: scene::DEPTH_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    (
+        scene.create_view(&Default::default()),
+        depth.create_view(&Default::default()),
+    )
+}
+
+/// An offscreen output texture that can be read back.
+pub struct Offscreen {
+    /// The texture.
+    pub texture: wgpu::Texture,
+    /// Its view.
+    pub view: wgpu::TextureView,
+    /// Size.
+    pub size: (u32, u32),
+}
+
+impl Offscreen {
+    /// A new [`OUTPUT_FORMAT`] texture.
+    pub fn new(device: &wgpu::Device, size: (u32, u32)) -> Offscreen {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("output"),
+            size: wgpu::Extent3d {
+                width: size.0,
+                height: size.1,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OUTPUT_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Offscreen {
+            texture,
+            view,
+            size,
+        }
+    }
+
+    /// Reads the pixels back as tightly packed sRGB RGBA8 with alpha forced opaque.
+    pub fn read(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> Result<Vec<u8>> {
+        let (w, h) = self.size;
+        let row = (w * 4).div_ceil(256) * 256;
+        let buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: (row * h) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut enc = device.create_command_encoder(&Default::default());
+        enc.copy_texture_to_buffer(
+            self.texture.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buf,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row),
+                    rows_per_image: Some(h),
+                },
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+        );
+        queue.submit([enc.finish()]);
+        let bytes = read_buffer(device, &buf)?;
+        let mut out = Vec::with_capacity((w * h * 4) as usize);
+        for y in 0..h as usize {
+            let start = y * row as usize;
+            out.extend_from_slice(&bytes[start..start + w as usize * 4]);
+        }
+        for px in out.chunks_exact_mut(4) {
+            px[3] = 255;
+        }
+        Ok(out)
+    }
+}
+
+/// Maps a MAP_READ buffer and copies it out (waits for the GPU).
+pub fn read_buffer(device: &wgpu::Device, buf: &wgpu::Buffer) -> Result<Vec<u8>> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buf.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
+    rx.recv()
+        .map_err(|_| Error::msg("GPU readback was dropped"))?
+        .map_err(|e| Error::msg(format!("GPU readback failed: {e}")))?;
+    let data = buf
+        .get_mapped_range(..)
+        .map_err(|e| Error::msg(format!("GPU readback failed: {e}")))?
+        .to_vec();
+    buf.unmap();
+    Ok(data)
+}

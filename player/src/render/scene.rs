@@ -1,0 +1,575 @@
+//! Step 1 of the frame, the scene pass: the model's primitives with glTF culling and materials.
+
+use std::collections::HashMap;
+
+use glam::Mat4;
+use wgpu::util::DeviceExt;
+
+use crate::model::{AlphaMode, Model, SamplerDesc, Wrap};
+
+/// Depth format of the scene pass.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// What the scene pass writes into its colour target (see scene.wgsl).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TargetMode {
+    /// Final colour, straight into the output.
+    Final = 0,
+    /// Final colour with a lit flag in alpha (colour bands).
+    LitFlag = 1,
+    /// Albedo with the lighting term in alpha (shading bands).
+    Shading = 2,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct FrameUniform {
+    view_proj: [[f32; 4]; 4],
+    light_dir: [f32; 4],
+    params: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct InstanceData {
+    model: [[f32; 4]; 4],
+    normal: [[f32; 4]; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct MaterialUniform {
+    base_color: [f32; 4],
+    uv_row0: [f32; 4],
+    uv_row1: [f32; 4],
+    params: [f32; 4],
+}
+
+/// How a draw is rasterized; one pipeline per distinct key and target format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipeKey {
+    flat: bool,
+    cull: bool,
+    cw: bool,
+    alpha: AlphaMode,
+}
+
+struct GpuPrim {
+    positions: wgpu::Buffer,
+    attrs: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    count: u32,
+}
+
+struct GpuDraw {
+    prim: usize,
+    material: usize,
+    instance: u32,
+    key: PipeKey,
+    hull: bool,
+    /// Depth of the draw's centre in view space, for sorting blended draws back to front.
+    center: glam::Vec3,
+}
+
+/// The scene pass: GPU copies of the model and the pipelines that draw it.
+pub struct ScenePass {
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    frame_buf: wgpu::Buffer,
+    frame_bg: wgpu::BindGroup,
+    materials: Vec<wgpu::BindGroup>,
+    prims: Vec<GpuPrim>,
+    draws: Vec<GpuDraw>,
+    pipelines: HashMap<(PipeKey, wgpu::TextureFormat), wgpu::RenderPipeline>,
+}
+
+impl ScenePass {
+    /// Uploads `model` and prepares the pass.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, model: &Model) -> ScenePass {
+        let module = device.create_shader_module(wgpu::include_wgsl!("scene.wgsl"));
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene frame"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::VERTEX,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Storage { read_only: true },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+            ],
+        });
+        let mat_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene material"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&mat_layout)],
+            immediate_size: 0,
+        });
+
+        // Textures (sRGB, as glTF base colour is) and one sampler per distinct setting.
+        let textures: Vec<wgpu::TextureView> = model
+            .images
+            .iter()
+            .map(|img| texture_srgb(device, queue, img.width, img.height, &img.rgba))
+            .collect();
+        let white = texture_srgb(device, queue, 1, 1, &[255; 4]);
+        let mut samplers: HashMap<SamplerDesc, wgpu::Sampler> = HashMap::new();
+        let default_sampler = SamplerDesc {
+            mag_linear: true,
+            min_linear: true,
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+        };
+        let mut sampler_for = |d: SamplerDesc| -> wgpu::Sampler {
+            samplers
+                .entry(d)
+                .or_insert_with(|| {
+                    let mode = |w| match w {
+                        Wrap::Repeat => wgpu::AddressMode::Repeat,
+                        Wrap::Mirror => wgpu::AddressMode::MirrorRepeat,
+                        Wrap::Clamp => wgpu::AddressMode::ClampToEdge,
+                    };
+                    let filt = |l| {
+                        if l {
+                            wgpu::FilterMode::Linear
+                        } else {
+                            wgpu::FilterMode::Nearest
+                        }
+                    };
+                    device.create_sampler(&wgpu::SamplerDescriptor {
+                        label: Some("base colour"),
+                        address_mode_u: mode(d.wrap_u),
+                        address_mode_v: mode(d.wrap_v),
+                        mag_filter: filt(d.mag_linear),
+                        min_filter: filt(d.min_linear),
+                        ..Default::default()
+                    })
+                })
+                .clone()
+        };
+        let materials = model
+            .materials
+            .iter()
+            .map(|m| {
+                let (view, smp, uv) = match &m.base_texture {
+                    Some(t) => {
+                        let tex = &model.textures[t.texture];
+                        (&textures[tex.image], sampler_for(tex.sampler), t.transform)
+                    }
+                    None => (
+                        &white,
+                        sampler_for(default_sampler),
+                        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+                    ),
+                };
+                let u = MaterialUniform {
+                    base_color: m.base_color,
+                    uv_row0: [uv[0][0], uv[0][1], uv[0][2], 0.0],
+                    uv_row1: [uv[1][0], uv[1][1], uv[1][2], 0.0],
+                    params: [
+                        m.alpha_cutoff,
+                        m.base_texture.is_some() as u32 as f32,
+                        m.unlit as u32 as f32,
+                        (m.alpha_mode == AlphaMode::Blend) as u32 as f32,
+                    ],
+                };
+                let buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("material"),
+                    contents: bytemuck::bytes_of(&u),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                });
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("material"),
+                    layout: &mat_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: buf.as_entire_binding(),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::TextureView(view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: wgpu::BindingResource::Sampler(&smp),
+                        },
+                    ],
+                })
+            })
+            .collect();
+
+        let prims = model
+            .primitives
+            .iter()
+            .map(|p| {
+                let mk = |label, contents: &[u8], usage| {
+                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        // wgpu refuses empty buffers; a 4-byte dummy keeps empty primitives legal.
+                        contents: if contents.is_empty() {
+                            &[0; 4]
+                        } else {
+                            contents
+                        },
+                        usage,
+                    })
+                };
+                GpuPrim {
+                    positions: mk(
+                        "positions",
+                        bytemuck::cast_slice(&p.positions),
+                        wgpu::BufferUsages::VERTEX,
+                    ),
+                    attrs: mk(
+                        "attrs",
+                        bytemuck::cast_slice(&p.attrs),
+                        wgpu::BufferUsages::VERTEX,
+                    ),
+                    indices: mk(
+                        "indices",
+                        bytemuck::cast_slice(&p.indices),
+                        wgpu::BufferUsages::INDEX,
+                    ),
+                    count: p.indices.len() as u32,
+                }
+            })
+            .collect();
+
+        let mut instances = Vec::with_capacity(model.draws.len());
+        let mut draws = Vec::with_capacity(model.draws.len());
+        for (i, d) in model.draws.iter().enumerate() {
+            let p = &model.primitives[d.primitive];
+            let m = &model.materials[p.material];
+            let flat = m.unlit
+                && m.base_texture.is_none()
+                && m.alpha_mode == AlphaMode::Opaque
+                && p.attrs.iter().all(|a| a.color == [255; 4]);
+            instances.push(InstanceData {
+                model: d.world.to_cols_array_2d(),
+                normal: d.world.inverse().transpose().to_cols_array_2d(),
+            });
+            draws.push(GpuDraw {
+                prim: d.primitive,
+                material: p.material,
+                instance: i as u32,
+                key: PipeKey {
+                    flat,
+                    cull: !m.double_sided,
+                    cw: d.mirrored,
+                    alpha: m.alpha_mode,
+                },
+                hull: p.hull,
+                center: d.world.transform_point3((p.bounds.0 + p.bounds.1) * 0.5),
+            });
+        }
+        // Opaque first, hulls after bodies (their fragments then fail the depth test early),
+        // blended last.
+        draws.sort_by_key(|d| (d.key.alpha == AlphaMode::Blend, d.hull, d.key.flat));
+        if instances.is_empty() {
+            instances.push(InstanceData {
+                model: Mat4::IDENTITY.to_cols_array_2d(),
+                normal: Mat4::IDENTITY.to_cols_array_2d(),
+            });
+        }
+        let inst_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("instances"),
+            contents: bytemuck::cast_slice(&instances),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("frame"),
+            size: std::mem::size_of::<FrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: inst_buf.as_entire_binding(),
+                },
+            ],
+        });
+        ScenePass {
+            module,
+            layout,
+            frame_buf,
+            frame_bg,
+            materials,
+            prims,
+            draws,
+            pipelines: HashMap::new(),
+        }
+    }
+
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        key: PipeKey,
+        format: wgpu::TextureFormat,
+    ) -> &wgpu::RenderPipeline {
+        let (module, layout) = (&self.module, &self.layout);
+        self.pipelines.entry((key, format)).or_insert_with(|| {
+            let pos = wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+            };
+            let attrs = wgpu::VertexBufferLayout {
+                array_stride: std::mem::size_of::<crate::model::VertexAttrs>() as u64,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![1 => Float32x3, 2 => Float32x2, 3 => Unorm8x4],
+            };
+            let both = [Some(pos.clone()), Some(attrs)];
+            let only_pos = [Some(pos)];
+            let (vs, fs, buffers): (&str, &str, &[Option<wgpu::VertexBufferLayout>]) = if key.flat
+            {
+                ("vs_flat", "fs_flat", &only_pos)
+            } else if key.alpha == AlphaMode::Mask {
+                ("vs_main", "fs_mask", &both)
+            } else {
+                ("vs_main", "fs_main", &both)
+            };
+            let blend = (key.alpha == AlphaMode::Blend).then_some(wgpu::BlendState {
+                color: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::SrcAlpha,
+                    dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                    operation: wgpu::BlendOperation::Add,
+                },
+                // Alpha holds the lit flag or lighting term of what lies behind: keep it.
+                alpha: wgpu::BlendComponent {
+                    src_factor: wgpu::BlendFactor::Zero,
+                    dst_factor: wgpu::BlendFactor::One,
+                    operation: wgpu::BlendOperation::Add,
+                },
+            });
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("scene"),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    // glTF: counter-clockwise is front, clockwise under a mirroring transform.
+                    front_face: if key.cw {
+                        wgpu::FrontFace::Cw
+                    } else {
+                        wgpu::FrontFace::Ccw
+                    },
+                    cull_mode: key.cull.then_some(wgpu::Face::Back),
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    // Blended surfaces test depth but do not hide what is behind them.
+                    depth_write_enabled: Some(key.alpha != AlphaMode::Blend),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        })
+    }
+
+    /// Writes the per-frame uniforms.
+    pub fn update(&self, queue: &wgpu::Queue, view: Mat4, proj: Mat4, mode: TargetMode) {
+        // Key light from the upper left of the viewer, fixed to the camera so models always read.
+        let light_view = glam::Vec3::new(-0.45, 0.6, 0.66).normalize();
+        let light_world = view.inverse().transform_vector3(light_view).normalize();
+        let u = FrameUniform {
+            view_proj: (proj * view).to_cols_array_2d(),
+            light_dir: [light_world.x, light_world.y, light_world.z, 0.0],
+            params: [0.2, 0.8, mode as u32 as f32, 0.0],
+        };
+        queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&u));
+    }
+
+    /// Sorts blended draws back to front for the eye at `eye`.
+    pub fn sort_blended(&mut self, eye: glam::Vec3) {
+        let start = self
+            .draws
+            .iter()
+            .position(|d| d.key.alpha == AlphaMode::Blend)
+            .unwrap_or(self.draws.len());
+        self.draws[start..].sort_by(|a, b| {
+            let da = (a.center - eye).length_squared();
+            let db = (b.center - eye).length_squared();
+            db.total_cmp(&da)
+        });
+    }
+
+    /// Records the scene pass into `color` (cleared to `clear`) and `depth`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        color: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        depth: &wgpu::TextureView,
+        clear: wgpu::Color,
+        hulls: bool,
+        timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        // Create missing pipelines before the pass borrows them.
+        let keys: Vec<PipeKey> = self.draws.iter().map(|d| d.key).collect();
+        for k in keys {
+            self.pipeline(device, k, format);
+        }
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(clear),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: timestamps,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.frame_bg, &[]);
+        let mut current: Option<(PipeKey, usize)> = None;
+        for d in &self.draws {
+            if d.hull && !hulls {
+                continue;
+            }
+            let prim = &self.prims[d.prim];
+            if prim.count == 0 {
+                continue;
+            }
+            if current.map(|c| c.0) != Some(d.key) {
+                pass.set_pipeline(&self.pipelines[&(d.key, format)]);
+            }
+            if current.map(|c| c.1) != Some(d.material) {
+                pass.set_bind_group(1, &self.materials[d.material], &[]);
+            }
+            current = Some((d.key, d.material));
+            pass.set_vertex_buffer(0, prim.positions.slice(..));
+            if !d.key.flat {
+                pass.set_vertex_buffer(1, prim.attrs.slice(..));
+            }
+            pass.set_index_buffer(prim.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..prim.count, 0, d.instance..d.instance + 1);
+        }
+    }
+}
+
+/// An sRGB texture holding `rgba`.
+fn texture_srgb(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    width: u32,
+    height: u32,
+    rgba: &[u8],
+) -> wgpu::TextureView {
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let tex = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("base colour"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    queue.write_texture(
+        wgpu::TexelCopyTextureInfo {
+            texture: &tex,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        rgba,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(4 * width),
+            rows_per_image: Some(height),
+        },
+        size,
+    );
+    tex.create_view(&Default::default())
+}

@@ -1,0 +1,109 @@
+// Scene pass: draws the model. Lit materials get a directional key light plus ambient (Lambert);
+// unlit materials (celhull outlines among them) get flat colour.
+//
+// frame.params.z selects what the colour target receives:
+//   0: the final colour (bands off, drawn straight into the output)
+//   1: the final colour, alpha = 1 for lit pixels and 0 for unlit ones (input of the colour bands)
+//   2: the albedo, alpha = the lighting term for lit pixels and 0 for unlit ones (shading bands)
+
+struct Frame {
+    view_proj: mat4x4<f32>,
+    light_dir: vec4<f32>,   // world-space direction towards the light
+    params: vec4<f32>,      // x: ambient, y: key intensity, z: target mode
+};
+
+struct Instance {
+    model: mat4x4<f32>,
+    normal: mat4x4<f32>,
+};
+
+struct Material {
+    base_color: vec4<f32>,
+    uv_row0: vec4<f32>,
+    uv_row1: vec4<f32>,
+    params: vec4<f32>,      // x: alpha cutoff, y: textured, z: unlit, w: blend
+};
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+@group(0) @binding(1) var<storage, read> instances: array<Instance>;
+@group(1) @binding(0) var<uniform> material: Material;
+@group(1) @binding(1) var base_tex: texture_2d<f32>;
+@group(1) @binding(2) var base_smp: sampler;
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+    @location(1) uv: vec2<f32>,
+    @location(2) color: vec4<f32>,
+};
+
+@vertex
+fn vs_main(
+    @builtin(instance_index) inst: u32,
+    @location(0) pos: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+) -> VsOut {
+    let i = instances[inst];
+    var o: VsOut;
+    o.clip = frame.view_proj * (i.model * vec4<f32>(pos, 1.0));
+    o.normal = (i.normal * vec4<f32>(normal, 0.0)).xyz;
+    let uvh = vec3<f32>(uv, 1.0);
+    o.uv = vec2<f32>(dot(material.uv_row0.xyz, uvh), dot(material.uv_row1.xyz, uvh));
+    o.color = color;
+    return o;
+}
+
+fn albedo(v: VsOut) -> vec4<f32> {
+    var c = material.base_color * v.color;
+    if material.params.y > 0.5 {
+        c = c * textureSample(base_tex, base_smp, v.uv);
+    }
+    return c;
+}
+
+fn shade(v: VsOut, front: bool, c: vec4<f32>) -> vec4<f32> {
+    let mode = frame.params.z;
+    let blend = material.params.w > 0.5;
+    if material.params.z > 0.5 {
+        // Unlit: flat colour; marked unlit (alpha 0) for the bands unless blended.
+        return vec4<f32>(c.rgb, select(select(0.0, 1.0, mode < 0.5), c.a, blend));
+    }
+    var n = normalize(v.normal);
+    if !front {
+        n = -n; // double-sided back faces are lit from their own side
+    }
+    let light = frame.params.x + frame.params.y * max(dot(n, frame.light_dir.xyz), 0.0);
+    if mode > 1.5 {
+        return vec4<f32>(c.rgb, select(clamp(light, 1.0 / 255.0, 1.0), c.a, blend));
+    }
+    return vec4<f32>(c.rgb * light, select(1.0, c.a, blend));
+}
+
+@fragment
+fn fs_main(v: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return shade(v, front, albedo(v));
+}
+
+// A separate entry point, because the mere presence of `discard` turns off early depth testing.
+@fragment
+fn fs_mask(v: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let c = albedo(v);
+    if c.a < material.params.x {
+        discard;
+    }
+    return shade(v, front, vec4<f32>(c.rgb, 1.0));
+}
+
+// Position-only path for flat unlit untextured materials (celhull hulls): no attribute stream.
+@vertex
+fn vs_flat(@builtin(instance_index) inst: u32, @location(0) pos: vec3<f32>) -> @builtin(position) vec4<f32> {
+    return frame.view_proj * (instances[inst].model * vec4<f32>(pos, 1.0));
+}
+
+@fragment
+fn fs_flat() -> @location(0) vec4<f32> {
+    let mode = frame.params.z;
+    return vec4<f32>(material.base_color.rgb, select(0.0, 1.0, mode < 0.5));
+}

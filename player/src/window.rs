@@ -1,0 +1,329 @@
+//! The interactive window (winit 0.30): orbit, zoom, pan, band and outline keys, screenshots,
+//! fps in the title bar and on stdout once a second.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use glam::Vec3;
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{Key, ModifiersState, NamedKey};
+use winit::window::{Window, WindowId};
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::gpu::Gpu;
+use crate::model::Model;
+use crate::render::{Bands, Renderer, Settings};
+
+/// Key help, printed at start.
+pub const KEYS: &str = "keys: B bands off/color/shading, O outlines on/off, 1/2 t1 -/+, 3/4 t2 -/+, \
+R reset view, P screenshot, Esc quit; drag: orbit, right/middle-drag or shift-drag: pan, wheel: zoom";
+
+struct State {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    gpu: Gpu,
+    renderer: Renderer,
+    camera: Camera,
+}
+
+struct App {
+    model: Model,
+    file: PathBuf,
+    settings: Settings,
+    size: (u32, u32),
+    view: Vec3,
+    state: Option<State>,
+    error: Option<Error>,
+    drag: Option<(MouseButton, f64, f64)>,
+    cursor: (f64, f64),
+    mods: ModifiersState,
+    frames: u32,
+    frame_ms: f64,
+    since: Instant,
+    shots: u32,
+}
+
+/// Opens a window showing `model` until it is closed.
+pub fn run(
+    model: Model,
+    file: PathBuf,
+    settings: Settings,
+    size: (u32, u32),
+    view: Vec3,
+) -> Result<()> {
+    let el = EventLoop::new().map_err(|e| Error::msg(format!("cannot open a window: {e}")))?;
+    el.set_control_flow(ControlFlow::Poll);
+    println!("{KEYS}");
+    let mut app = App {
+        model,
+        file,
+        settings,
+        size,
+        view,
+        state: None,
+        error: None,
+        drag: None,
+        cursor: (0.0, 0.0),
+        mods: ModifiersState::empty(),
+        frames: 0,
+        frame_ms: 0.0,
+        since: Instant::now(),
+        shots: 0,
+    };
+    el.run_app(&mut app)
+        .map_err(|e| Error::msg(format!("window event loop failed: {e}")))?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+impl App {
+    fn init(&mut self, el: &ActiveEventLoop) -> Result<State> {
+        let attrs = Window::default_attributes()
+            .with_title("celhull-player")
+            .with_inner_size(PhysicalSize::new(self.size.0, self.size.1));
+        let window = Arc::new(
+            el.create_window(attrs)
+                .map_err(|e| Error::msg(format!("cannot create a window: {e}")))?,
+        );
+        let instance = crate::gpu::instance();
+        let surface = instance
+            .create_surface(window.clone())
+            .map_err(|e| Error::msg(format!("cannot create a surface: {e}")))?;
+        let gpu = Gpu::new(instance, Some(&surface))?;
+        let inner = window.inner_size();
+        let (w, h) = (inner.width.max(1), inner.height.max(1));
+        let caps = surface.get_capabilities(&gpu.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| f.is_srgb())
+            .or_else(|| caps.formats.first().copied())
+            .ok_or_else(|| Error::msg("the surface offers no format"))?;
+        // Immediate when offered: the fps shown is then what the renderer does, not the display.
+        let present_mode = if caps.present_modes.contains(&wgpu::PresentMode::Immediate) {
+            wgpu::PresentMode::Immediate
+        } else {
+            wgpu::PresentMode::Fifo
+        };
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            format,
+            width: w,
+            height: h,
+            present_mode,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+            color_space: Default::default(),
+        };
+        surface.configure(&gpu.device, &config);
+        let renderer = Renderer::new(&gpu.device, &gpu.queue, &self.model, (w, h));
+        println!("adapter: {}", gpu.describe());
+        Ok(State {
+            window,
+            surface,
+            config,
+            gpu,
+            renderer,
+            camera: Camera::framing(self.model.bounds, self.view),
+        })
+    }
+
+    fn redraw(&mut self) {
+        let Some(st) = &mut self.state else { return };
+        let start = Instant::now();
+        let frame = match st.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(f)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(f) => f,
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                st.surface.configure(&st.gpu.device, &st.config);
+                return;
+            }
+            _ => return,
+        };
+        let view = frame.texture.create_view(&Default::default());
+        let mut enc = st.gpu.device.create_command_encoder(&Default::default());
+        st.renderer.render(
+            &st.gpu.device,
+            &st.gpu.queue,
+            &mut enc,
+            &view,
+            st.config.format,
+            &st.camera,
+            &self.settings,
+            None,
+        );
+        st.gpu.queue.submit([enc.finish()]);
+        st.gpu.queue.present(frame);
+        let _ = st.gpu.device.poll(wgpu::PollType::wait_indefinitely());
+        self.frames += 1;
+        self.frame_ms += start.elapsed().as_secs_f64() * 1000.0;
+        let el = self.since.elapsed();
+        if el >= Duration::from_secs(1) {
+            let fps = self.frames as f64 / el.as_secs_f64();
+            let ms = self.frame_ms / self.frames as f64;
+            let line = format!(
+                "{:.1} fps, {ms:.2} ms/frame, {}x{}, bands {:?}, t1 {:.2}, t2 {:.2}, outlines {}",
+                fps,
+                st.config.width,
+                st.config.height,
+                self.settings.bands,
+                self.settings.t1,
+                self.settings.t2,
+                if self.settings.hulls { "on" } else { "off" }
+            );
+            println!("{line}");
+            st.window
+                .set_title(&format!("celhull-player: {} - {line}", self.file.display()));
+            self.frames = 0;
+            self.frame_ms = 0.0;
+            self.since = Instant::now();
+        }
+    }
+
+    fn key(&mut self, key: &Key) -> bool {
+        let s = &mut self.settings;
+        match key {
+            Key::Named(NamedKey::Escape) => return false,
+            Key::Character(c) => match c.as_str() {
+                "b" | "B" => {
+                    s.bands = match s.bands {
+                        Bands::Off => Bands::Color,
+                        Bands::Color => Bands::Shading,
+                        Bands::Shading => Bands::Off,
+                    }
+                }
+                "o" | "O" => s.hulls = !s.hulls,
+                "1" => s.t1 = (s.t1 - 0.05).max(0.0),
+                "2" => s.t1 = (s.t1 + 0.05).min(s.t2),
+                "3" => s.t2 = (s.t2 - 0.05).max(s.t1),
+                "4" => s.t2 = (s.t2 + 0.05).min(1.0),
+                "r" | "R" => {
+                    if let Some(st) = &mut self.state {
+                        st.camera = Camera::framing(self.model.bounds, self.view);
+                    }
+                }
+                "p" | "P" => self.screenshot(),
+                _ => {}
+            },
+            _ => {}
+        }
+        true
+    }
+
+    fn screenshot(&mut self) {
+        let Some(st) = &self.state else { return };
+        let size = (st.config.width, st.config.height);
+        let out = crate::render::Offscreen::new(&st.gpu.device, size);
+        let mut r = Renderer::new(&st.gpu.device, &st.gpu.queue, &self.model, size);
+        let mut enc = st.gpu.device.create_command_encoder(&Default::default());
+        r.render(
+            &st.gpu.device,
+            &st.gpu.queue,
+            &mut enc,
+            &out.view,
+            crate::render::OUTPUT_FORMAT,
+            &st.camera,
+            &self.settings,
+            None,
+        );
+        st.gpu.queue.submit([enc.finish()]);
+        let path = PathBuf::from(format!("celhull-shot-{}.png", self.shots));
+        self.shots += 1;
+        match out
+            .read(&st.gpu.device, &st.gpu.queue)
+            .and_then(|px| crate::write_png(&path, &px, size))
+        {
+            Ok(()) => println!("wrote {}", path.display()),
+            Err(e) => eprintln!("error: {e}"),
+        }
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.state.is_some() {
+            return;
+        }
+        match self.init(el) {
+            Ok(s) => {
+                s.window.request_redraw();
+                self.state = Some(s);
+            }
+            Err(e) => {
+                self.error = Some(e);
+                el.exit();
+            }
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::CloseRequested => el.exit(),
+            WindowEvent::Resized(sz) => {
+                if let Some(st) = &mut self.state {
+                    st.config.width = sz.width.max(1);
+                    st.config.height = sz.height.max(1);
+                    st.surface.configure(&st.gpu.device, &st.config);
+                    st.renderer
+                        .resize(&st.gpu.device, (st.config.width, st.config.height));
+                }
+            }
+            WindowEvent::RedrawRequested => {
+                self.redraw();
+                if let Some(st) = &self.state {
+                    st.window.request_redraw();
+                }
+            }
+            WindowEvent::ModifiersChanged(m) => self.mods = m.state(),
+            WindowEvent::KeyboardInput { event, .. } => {
+                if event.state == ElementState::Pressed && !self.key(&event.logical_key) {
+                    el.exit();
+                }
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                self.drag = (state == ElementState::Pressed).then_some((
+                    button,
+                    self.cursor.0,
+                    self.cursor.1,
+                ));
+            }
+            WindowEvent::CursorMoved { position, .. } => {
+                self.cursor = (position.x, position.y);
+                if let (Some((b, x0, y0)), Some(st)) = (self.drag, &mut self.state) {
+                    let (dx, dy) = ((position.x - x0) as f32, (position.y - y0) as f32);
+                    let pan = b != MouseButton::Left || self.mods.shift_key();
+                    if pan {
+                        st.camera.pan(dx, dy, st.config.height as f32);
+                    } else {
+                        st.camera.orbit(dx, dy);
+                    }
+                    self.drag = Some((b, position.x, position.y));
+                }
+            }
+            WindowEvent::MouseWheel { delta, .. } => {
+                if let Some(st) = &mut self.state {
+                    let steps = match delta {
+                        MouseScrollDelta::LineDelta(_, y) => y,
+                        MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                    };
+                    st.camera.zoom(steps);
+                }
+            }
+            _ => {}
+        }
+    }
+}
