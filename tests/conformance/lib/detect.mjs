@@ -1,0 +1,252 @@
+// The outline detector. Pure functions over RGBA8 images (Uint8Array, top row first).
+//
+// Inputs, all from the same camera in the same viewer:
+//   origA  - the original file on background A
+//   origB  - the original file on background B (only used to find the silhouette)
+//   baked  - the baked file on background A
+// The silhouette mask is the set of pixels that do not change when the background changes, so it is
+// exact whatever the model's own colours are (a model pixel that happens to equal the background
+// colour is still found). The ring is the one-pixel band just outside the mask: pixels not in the
+// mask with a mask pixel among their 8 neighbours.
+//   coverage         - fraction of ring pixels that are dark in the baked render
+//   gaps             - number of runs of 3 or more consecutive non-dark ring pixels. The ring is a
+//                      one-pixel-wide closed curve (or several: outer contour, holes, separate parts),
+//                      and a run along it is a connected stretch of ring pixels, so runs are found
+//                      as 8-connected components of non-dark ring pixels, walking the ring from pixel
+//                      to neighbouring pixel.
+//   interiorChangedRaw - fraction of mask pixels whose colour changed notably (any channel by more
+//                      than CHANGE_DELTA) between the original and the baked render
+//   interiorChanged  - the same, leaving out the band along inner contours (see contourBand) where
+//                      an inverted hull correctly draws inner silhouette lines; needs the depth map
+//                      of the original (from three.js, same camera). Without one it equals the raw.
+//   rimPx            - mean rim width in pixels: dark pixels outside the mask within RIM_SEARCH px
+//                      of it, divided by the ring length (information, not a pass criterion)
+// Pass: coverage >= 0.95, gaps == 0, interiorChanged <= 0.02.
+
+export const THRESHOLDS = { coverage: 0.95, gaps: 0, interiorChanged: 0.02, gapRun: 3 };
+export const DARK_LUMA = 64; // 0..255; the outline is unlit black (0), backgrounds are far above
+export const MASK_DELTA = 8; // a pixel that moves by more than this with the background is background
+export const CHANGE_DELTA = 40; // "changed notably"
+const RIM_SEARCH = 12;
+
+const luma = (d, i) => 0.2126 * d[i] + 0.7152 * d[i + 1] + 0.0722 * d[i + 2];
+
+export function silhouette(origA, origB, w, h) {
+  const mask = new Uint8Array(w * h);
+  for (let p = 0, i = 0; p < w * h; p++, i += 4) {
+    const dd = Math.max(Math.abs(origA[i] - origB[i]), Math.abs(origA[i + 1] - origB[i + 1]), Math.abs(origA[i + 2] - origB[i + 2]));
+    mask[p] = dd <= MASK_DELTA ? 1 : 0;
+  }
+  return mask;
+}
+
+export function ringOf(mask, w, h) {
+  const ring = new Uint8Array(w * h);
+  for (let y = 0; y < h; y++) {
+    for (let x = 0; x < w; x++) {
+      const p = y * w + x;
+      if (mask[p]) continue;
+      let near = 0;
+      for (let dy = -1; dy <= 1 && !near; dy++) {
+        for (let dx = -1; dx <= 1; dx++) {
+          const xx = x + dx;
+          const yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          if (mask[yy * w + xx]) { near = 1; break; }
+        }
+      }
+      ring[p] = near;
+    }
+  }
+  return ring;
+}
+
+/** Sizes of the 8-connected components of the pixels where sel is set. */
+function componentSizes(sel, w, h) {
+  const seen = new Uint8Array(w * h);
+  const sizes = [];
+  const stack = [];
+  for (let s = 0; s < w * h; s++) {
+    if (!sel[s] || seen[s]) continue;
+    let n = 0;
+    seen[s] = 1;
+    stack.push(s);
+    while (stack.length) {
+      const p = stack.pop();
+      n++;
+      const x = p % w;
+      const y = (p - x) / w;
+      for (let dy = -1; dy <= 1; dy++) {
+        for (let dx = -1; dx <= 1; dx++) {
+          const xx = x + dx;
+          const yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          const q = yy * w + xx;
+          if (sel[q] && !seen[q]) { seen[q] = 1; stack.push(q); }
+        }
+      }
+    }
+    sizes.push(n);
+  }
+  return sizes;
+}
+
+/** Distance (chessboard, in px) from the mask, up to limit; limit+1 beyond. */
+function distanceFromMask(mask, w, h, limit) {
+  const dist = new Uint8Array(w * h).fill(limit + 1);
+  let frontier = [];
+  for (let p = 0; p < w * h; p++) if (mask[p]) { dist[p] = 0; frontier.push(p); }
+  for (let d = 1; d <= limit && frontier.length; d++) {
+    const next = [];
+    for (const p of frontier) {
+      const x = p % w;
+      const y = (p - x) / w;
+      for (let dy = -1; dy <= 1; dy++) {
+        for (let dx = -1; dx <= 1; dx++) {
+          const xx = x + dx;
+          const yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          const q = yy * w + xx;
+          if (dist[q] > d) { dist[q] = d; next.push(q); }
+        }
+      }
+    }
+    frontier = next;
+  }
+  return dist;
+}
+
+/**
+ * Inner contours: mask pixels next to a depth jump larger than the hull width (a near part in front
+ * of a farther surface). There the hull of the near part rightly draws a line over the far surface
+ * (the inner silhouette lines of a cel outline), so a band around them, as wide as the hull can be
+ * on screen there, is set apart from the interior measure. Returns a Uint8Array band mask.
+ */
+export function contourBand(mask, depth, w, h, { widthWorld, fovDeg }) {
+  const band = new Uint8Array(w * h);
+  const k = (w / (2 * Math.tan((fovDeg * Math.PI) / 360))) * widthWorld; // hull width in px at depth 1
+  const D = (x, y) => {
+    if (x < 0 || y < 0 || x >= w || y >= h) return NaN;
+    const p = y * w + x;
+    return mask[p] && Number.isFinite(depth[p]) ? depth[p] : NaN;
+  };
+  // A jump between neighbours p and q counts when it exceeds the hull width and is far steeper than
+  // the surface on either side of it (so that a surface seen at a grazing angle, whose depth ramps
+  // up quickly but smoothly, is not taken for an occluding contour).
+  const isJump = (x, y, dx, dy) => {
+    const dp = D(x, y);
+    const dq = D(x + dx, y + dy);
+    if (!(dq - dp > widthWorld)) return false;
+    const before = Math.abs(dp - D(x - dx, y - dy));
+    const after = Math.abs(D(x + 2 * dx, y + 2 * dy) - dq);
+    // next to the silhouette (a side missing) the slope is unknown: not counted
+    if (Number.isNaN(before) || Number.isNaN(after)) return false;
+    return dq - dp > 4 * Math.max(before, after);
+  };
+  for (let y = 0; y < h; y++) {
+    for (let x = 0; x < w; x++) {
+      const p = y * w + x;
+      if (Number.isNaN(D(x, y))) continue;
+      let jump = false;
+      for (const [dx, dy] of [[1, 0], [-1, 0], [0, 1], [0, -1]]) {
+        if (isJump(x, y, dx, dy)) { jump = true; break; }
+      }
+      if (!jump) continue;
+      const r = Math.ceil(1.5 * (k / depth[p])) + 1;
+      for (let yy = Math.max(0, y - r); yy <= Math.min(h - 1, y + r); yy++) {
+        for (let xx = Math.max(0, x - r); xx <= Math.min(w - 1, x + r); xx++) band[yy * w + xx] = 1;
+      }
+    }
+  }
+  return band;
+}
+
+/**
+ * Runs the detector. Returns the measures, the verdict and a diagnostic RGBA image:
+ * the baked render, dimmed, with ring pixels green where dark (outline present) and red where not,
+ * and changed interior pixels yellow (blue where they lie in the inner-contour band).
+ */
+export function detect({ origA, origB, baked, width: w, height: h, depth = null, widthWorld = 0, fovDeg = 30 }) {
+  const mask = silhouette(origA, origB, w, h);
+  const ring = ringOf(mask, w, h);
+  const band = depth && widthWorld > 0 ? contourBand(mask, depth, w, h, { widthWorld, fovDeg }) : new Uint8Array(w * h);
+  let offCount = 0;
+  let offChanged = 0;
+  let maskCount = 0;
+  let ringCount = 0;
+  let ringDark = 0;
+  let changed = 0;
+  let touchesBorder = false;
+  const open = new Uint8Array(w * h);
+  for (let p = 0, i = 0; p < w * h; p++, i += 4) {
+    if (mask[p]) {
+      maskCount++;
+      const x = p % w;
+      const y = (p - x) / w;
+      if (x === 0 || y === 0 || x === w - 1 || y === h - 1) touchesBorder = true;
+      const dd = Math.max(Math.abs(origA[i] - baked[i]), Math.abs(origA[i + 1] - baked[i + 1]), Math.abs(origA[i + 2] - baked[i + 2]));
+      if (dd > CHANGE_DELTA) changed++;
+      if (!band[p]) {
+        offCount++;
+        if (dd > CHANGE_DELTA) offChanged++;
+      }
+    }
+    if (ring[p]) {
+      ringCount++;
+      if (luma(baked, i) < DARK_LUMA) ringDark++;
+      else open[p] = 1;
+    }
+  }
+  const runs = componentSizes(open, w, h);
+  const gaps = runs.filter((n) => n >= THRESHOLDS.gapRun).length;
+  const longestGap = runs.length ? Math.max(...runs) : 0;
+  const dist = distanceFromMask(mask, w, h, RIM_SEARCH);
+  let rimDark = 0;
+  let strayDark = 0;
+  for (let p = 0, i = 0; p < w * h; p++, i += 4) {
+    if (mask[p] || luma(baked, i) >= DARK_LUMA) continue;
+    if (dist[p] <= RIM_SEARCH) rimDark++;
+    else strayDark++;
+  }
+  const coverage = ringCount ? ringDark / ringCount : 0;
+  const interiorChangedRaw = maskCount ? changed / maskCount : 0;
+  const interiorChanged = offCount ? offChanged / offCount : interiorChangedRaw;
+  const diag = new Uint8Array(w * h * 4);
+  for (let p = 0, i = 0; p < w * h; p++, i += 4) {
+    let c = [baked[i] * 0.45 + 140 * 0.55, baked[i + 1] * 0.45 + 140 * 0.55, baked[i + 2] * 0.45 + 140 * 0.55];
+    if (mask[p]) {
+      const dd = Math.max(Math.abs(origA[i] - baked[i]), Math.abs(origA[i + 1] - baked[i + 1]), Math.abs(origA[i + 2] - baked[i + 2]));
+      if (dd > CHANGE_DELTA) c = band[p] ? [60, 120, 255] : [255, 220, 0];
+      else c = [baked[i] * 0.6 + 40, baked[i + 1] * 0.6 + 40, baked[i + 2] * 0.6 + 40];
+    } else if (ring[p]) {
+      c = open[p] ? [255, 0, 0] : [0, 200, 0];
+    } else if (luma(baked, i) < DARK_LUMA) {
+      c = [0, 0, 0];
+    }
+    diag[i] = c[0];
+    diag[i + 1] = c[1];
+    diag[i + 2] = c[2];
+    diag[i + 3] = 255;
+  }
+  const reasons = [];
+  if (!maskCount) reasons.push('the original renders nothing');
+  if (touchesBorder) reasons.push('silhouette touches the frame');
+  if (coverage < THRESHOLDS.coverage) reasons.push(`coverage ${coverage.toFixed(3)} < ${THRESHOLDS.coverage}`);
+  if (gaps > THRESHOLDS.gaps) reasons.push(`${gaps} gap(s), longest ${longestGap} px`);
+  if (interiorChanged > THRESHOLDS.interiorChanged) reasons.push(`interior changed ${(interiorChanged * 100).toFixed(1)}% > ${THRESHOLDS.interiorChanged * 100}%`);
+  return {
+    maskPx: maskCount,
+    ringPx: ringCount,
+    coverage,
+    gaps,
+    longestGap,
+    interiorChanged,
+    interiorChangedRaw,
+    contourBandPx: band.reduce((a, b) => a + b, 0),
+    rimPx: ringCount ? rimDark / ringCount : 0,
+    strayDarkPx: strayDark,
+    pass: reasons.length === 0,
+    reasons,
+    diag,
+  };
+}

@@ -1,0 +1,261 @@
+// In-browser side of the conformance suite: two real, unmodified third-party glTF renderers, each
+// on its own canvas of one page, driven from Node through window.conformance.
+//  - three.js GLTFLoader + WebGLRenderer (what three.js apps and model-viewer use)
+//  - the Khronos glTF Sample Renderer (@khronosgroup/gltf-viewer)
+// Neither is told about outlines: they render the files as any user's viewer would.
+import * as THREE from 'three';
+import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
+import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
+import { GltfView } from 'gltf-viewer';
+
+const log = [];
+const note = (m) => log.push(String(m));
+
+let SIZE = 256;
+const three = {};
+const khr = {};
+
+function toBase64(u8) {
+  let s = '';
+  const CH = 0x8000;
+  for (let i = 0; i < u8.length; i += CH) s += String.fromCharCode.apply(null, u8.subarray(i, i + CH));
+  return btoa(s);
+}
+
+/** Reads the default framebuffer of a WebGL2 context, top row first. */
+function readCanvas(gl) {
+  const w = gl.drawingBufferWidth;
+  const h = gl.drawingBufferHeight;
+  const buf = new Uint8Array(w * h * 4);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, buf);
+  const out = new Uint8Array(w * h * 4);
+  for (let y = 0; y < h; y++) out.set(buf.subarray((h - 1 - y) * w * 4, (h - y) * w * 4), y * w * 4);
+  return { width: w, height: h, rgba: toBase64(out) };
+}
+
+function makeCanvas() {
+  const c = document.createElement('canvas');
+  c.width = SIZE;
+  c.height = SIZE;
+  c.style.width = `${SIZE}px`;
+  c.style.height = `${SIZE}px`;
+  document.body.appendChild(c);
+  return c;
+}
+
+/** A camera placed as the suite asks: { position, target, fov (deg), near, far }. */
+function threeCamera(cam) {
+  const c = new THREE.PerspectiveCamera(cam.fov, 1, cam.near, cam.far);
+  c.position.fromArray(cam.position);
+  c.up.set(0, 1, 0);
+  c.lookAt(new THREE.Vector3().fromArray(cam.target));
+  c.updateMatrixWorld(true);
+  c.updateProjectionMatrix();
+  return c;
+}
+
+// ---------------------------------------------------------------- three.js
+async function initThree() {
+  const canvas = makeCanvas();
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: false, preserveDrawingBuffer: true, alpha: false });
+  renderer.setPixelRatio(1);
+  renderer.setSize(SIZE, SIZE, false);
+  const pmrem = new THREE.PMREMGenerator(renderer);
+  const env = pmrem.fromScene(new RoomEnvironment(), 0.04).texture;
+  Object.assign(three, { canvas, renderer, env, loader: new GLTFLoader() });
+}
+
+function threeScene(root, bg) {
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color().setRGB(bg[0] / 255, bg[1] / 255, bg[2] / 255, THREE.SRGBColorSpace);
+  scene.environment = three.env;
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x8a8a8a, 1.2));
+  const sun = new THREE.DirectionalLight(0xffffff, 1.0);
+  sun.position.set(0.5, 1, 0.8);
+  scene.add(sun);
+  scene.add(root);
+  return scene;
+}
+
+async function loadThree(url) {
+  const gltf = await three.loader.loadAsync(url);
+  const root = gltf.scene || gltf.scenes[0];
+  root.updateMatrixWorld(true);
+  return root;
+}
+
+/** Bounding box of the file's default scene in three.js, with skinning and morphs applied. */
+async function frame(url) {
+  const root = await loadThree(url);
+  const box = new THREE.Box3().setFromObject(root, true);
+  if (box.isEmpty()) throw new Error('empty bounding box (nothing renderable in the default scene)');
+  return { min: box.min.toArray(), max: box.max.toArray() };
+}
+
+/**
+ * Distance from the camera plane (view-space depth, scene units) of every pixel, Infinity where
+ * nothing is drawn, top row first; rendered by three.js with each mesh's own culling side, alpha
+ * test, skinning and morphs (MeshDepthMaterial), into a float target.
+ */
+function renderDepth(root, c, cam) {
+  if (!three.depthTarget) {
+    three.depthTarget = new THREE.WebGLRenderTarget(SIZE, SIZE, { type: THREE.FloatType, format: THREE.RGBAFormat });
+  }
+  const saved = new Map();
+  root.traverse((o) => {
+    if (!o.isMesh) return;
+    saved.set(o, o.material);
+    const mats = [].concat(o.material).map((m) => new THREE.MeshDepthMaterial({
+      depthPacking: THREE.BasicDepthPacking,
+      side: m.side,
+      map: m.alphaTest > 0 ? m.map : null,
+      alphaMap: m.alphaTest > 0 ? m.alphaMap : null,
+      alphaTest: m.alphaTest,
+    }));
+    o.material = Array.isArray(o.material) ? mats : mats[0];
+  });
+  const scene = new THREE.Scene();
+  scene.background = null;
+  scene.add(root);
+  const r = three.renderer;
+  r.setRenderTarget(three.depthTarget);
+  r.setClearColor(0x000000, 0);
+  r.clear();
+  r.render(scene, c);
+  const buf = new Float32Array(SIZE * SIZE * 4);
+  r.readRenderTargetPixels(three.depthTarget, 0, 0, SIZE, SIZE, buf);
+  r.setRenderTarget(null);
+  for (const [o, m] of saved) {
+    for (const d of [].concat(o.material)) d.dispose();
+    o.material = m;
+  }
+  const n = cam.near;
+  const f = cam.far;
+  const out = new Float32Array(SIZE * SIZE);
+  for (let y = 0; y < SIZE; y++) {
+    for (let x = 0; x < SIZE; x++) {
+      const i = ((SIZE - 1 - y) * SIZE + x) * 4;
+      if (buf[i + 3] === 0) { out[y * SIZE + x] = Infinity; continue; }
+      const z = 2 * (1 - buf[i]) - 1; // NDC depth
+      out[y * SIZE + x] = (2 * n * f) / (f + n - z * (f - n));
+    }
+  }
+  return toBase64(new Uint8Array(out.buffer));
+}
+
+/** Renders url from each camera, once on each of the given backgrounds (and a depth map if asked). */
+async function renderThree(url, cameras, backgrounds, withDepth) {
+  const root = await loadThree(url);
+  const out = [];
+  for (const cam of cameras) {
+    const c = threeCamera(cam);
+    const per = [];
+    for (const bg of backgrounds) {
+      const scene = threeScene(root, bg);
+      three.renderer.render(scene, c);
+      per.push(readCanvas(three.renderer.getContext()));
+    }
+    if (withDepth) per.depth = renderDepth(root, c, cam);
+    out.push(withDepth ? { images: per, depth: per.depth } : per);
+  }
+  // free GPU memory of this model
+  root.traverse((o) => {
+    if (o.geometry) o.geometry.dispose();
+    if (o.material) for (const m of [].concat(o.material)) {
+      for (const v of Object.values(m)) if (v && v.isTexture) v.dispose();
+      m.dispose();
+    }
+  });
+  return out;
+}
+
+// ---------------------------------------------------------------- Khronos glTF Sample Renderer
+/** A small equirectangular Radiance HDR sky: bright above, dimmer below (flat RGBE scanlines). */
+function skyHdr(w = 64, h = 32) {
+  const header = `#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y ${h} +X ${w}\n`;
+  const head = new TextEncoder().encode(header);
+  const data = new Uint8Array(head.length + w * h * 4);
+  data.set(head, 0);
+  let p = head.length;
+  for (let y = 0; y < h; y++) {
+    const t = 1 - y / (h - 1); // 1 at the zenith, 0 at the nadir
+    const v = 0.55 + 0.9 * t;
+    const rgb = [v, v, v * 1.02];
+    const m = Math.max(...rgb);
+    const e = Math.ceil(Math.log2(m)) + (m === 2 ** Math.ceil(Math.log2(m)) ? 1 : 0);
+    const scale = 256 / 2 ** e;
+    for (let x = 0; x < w; x++) {
+      data[p++] = Math.min(255, Math.floor(rgb[0] * scale));
+      data[p++] = Math.min(255, Math.floor(rgb[1] * scale));
+      data[p++] = Math.min(255, Math.floor(rgb[2] * scale));
+      data[p++] = e + 128;
+    }
+  }
+  return data.buffer;
+}
+
+async function initKhronos(opts) {
+  const canvas = makeCanvas();
+  const gl = canvas.getContext('webgl2', { antialias: false, preserveDrawingBuffer: true, alpha: false });
+  if (!gl) throw new Error('no WebGL2 context for the Khronos renderer');
+  const view = new GltfView(gl);
+  // No Draco in any model here; a stub keeps the renderer from looking for a global decoder.
+  const dracoStub = (t) => setTimeout(() => t.onModuleLoaded({}), 0);
+  const loader = view.createResourceLoader(dracoStub, undefined, opts.khronosLibPath);
+  const state = view.createState();
+  const t0 = performance.now();
+  state.environment = await loader.loadEnvironment(skyHdr(), { lut_sheen_E_file: opts.sheenLut });
+  note(`khronos: environment ready in ${Math.round(performance.now() - t0)} ms`);
+  const rp = state.renderingParameters;
+  rp.renderEnvironmentMap = false;
+  rp.useIBL = true;
+  rp.usePunctual = true;
+  rp.toneMap = 'Khronos PBR Neutral';
+  rp.morphing = true;
+  rp.skinning = true;
+  Object.assign(khr, { canvas, gl, view, loader, state });
+}
+
+async function renderKhronos(url, cameras, backgrounds) {
+  const { state, view, loader, gl } = khr;
+  state.gltf = await loader.loadGltf(url);
+  state.sceneIndex = state.gltf.scene ?? 0;
+  state.cameraIndex = undefined;
+  state.animationIndices = [];
+  const out = [];
+  for (const cam of cameras) {
+    const c = threeCamera(cam);
+    state.userCamera.transform = new Float32Array(c.matrixWorld.elements);
+    state.userCamera.perspective.yfov = (cam.fov * Math.PI) / 180;
+    state.userCamera.perspective.znear = cam.near;
+    state.userCamera.perspective.zfar = cam.far;
+    const per = [];
+    for (const bg of backgrounds) {
+      // The renderer hands clearColor straight to gl.clearColor, so it takes 0..1 floats.
+      state.renderingParameters.clearColor = [bg[0] / 255, bg[1] / 255, bg[2] / 255, 1];
+      view.renderFrame(state, SIZE, SIZE);
+      per.push(readCanvas(gl));
+    }
+    out.push(per);
+  }
+  return out;
+}
+
+window.conformance = {
+  async init(opts) {
+    SIZE = opts.size;
+    await initThree();
+    await initKhronos(opts);
+    return { log, three: THREE.REVISION };
+  },
+  frame,
+  depthAndRender: (url, cameras, backgrounds) => renderThree(url, cameras, backgrounds, true),
+  render(viewer, url, cameras, backgrounds) {
+    if (viewer === 'three') return renderThree(url, cameras, backgrounds);
+    if (viewer === 'khronos') return renderKhronos(url, cameras, backgrounds);
+    throw new Error(`unknown viewer ${viewer}`);
+  },
+  log: () => log.splice(0),
+};
+window.conformanceReady = true;

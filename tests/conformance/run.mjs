@@ -1,0 +1,528 @@
+#!/usr/bin/env node
+// celhull real-viewer conformance suite.
+//
+//   node tests/conformance/run.mjs [--celhull PATH] [--out DIR] [--models DIR ...] [--only SUBSTR]
+//                                  [--viewers three,khronos,blender] [--size PX] [--width-frac F]
+//
+// For every model in assets/ and $CELHULL_MODELS it bakes an outline with celhull, renders the
+// original and the baked file from the same cameras in real third-party viewers (three.js,
+// the Khronos glTF Sample Renderer, and Blender Eevee when Blender is installed) and checks the
+// outline with the detector in lib/detect.mjs. Control models built by the suite itself (a correct
+// hull, and three classic hull bugs) check that the detector can tell them apart.
+// Exits 0 only when every model passes (or is an explained exclusion), every positive control passes
+// and every negative control is rejected in every viewer.
+//
+// Only Node built-ins are imported up front: the runner first installs what it needs.
+import { spawnSync } from 'node:child_process';
+import { existsSync, mkdirSync, readdirSync, statSync, writeFileSync, readFileSync, rmSync, symlinkSync } from 'node:fs';
+import path from 'node:path';
+import os from 'node:os';
+import { fileURLToPath, pathToFileURL } from 'node:url';
+
+const HERE = path.dirname(fileURLToPath(import.meta.url));
+const REPO = path.resolve(HERE, '..', '..');
+const T0 = Date.now();
+const elapsed = () => `${((Date.now() - T0) / 1000).toFixed(1)}s`;
+const say = (...a) => console.log(`[conformance ${elapsed()}]`, ...a);
+const loud = (msg) => {
+  const bar = '!'.repeat(78);
+  console.error(`\n${bar}\n!! ${msg}\n${bar}\n`);
+};
+const IN_CI = !!process.env.CI && process.env.CI !== '0' && process.env.CI !== 'false';
+
+// ------------------------------------------------------------------ options
+function parseArgs(argv) {
+  const o = {
+    celhull: path.join(REPO, 'target', 'release', 'celhull'),
+    out: path.join(REPO, 'target', 'conformance'),
+    models: null,
+    only: null,
+    viewers: null,
+    size: 256,
+    widthFrac: 0.015,
+    install: true,
+  };
+  for (let i = 0; i < argv.length; i++) {
+    const a = argv[i];
+    const val = () => {
+      if (i + 1 >= argv.length) usage(`${a} needs a value`);
+      return argv[++i];
+    };
+    if (a === '--celhull') o.celhull = path.resolve(val());
+    else if (a === '--out') o.out = path.resolve(val());
+    else if (a === '--models') {
+      o.models = o.models || [];
+      while (i + 1 < argv.length && !argv[i + 1].startsWith('--')) o.models.push(path.resolve(argv[++i]));
+      if (!o.models.length) usage('--models needs at least one folder');
+    } else if (a === '--only') o.only = val();
+    else if (a === '--viewers') o.viewers = val().split(',').filter(Boolean);
+    else if (a === '--size') o.size = parseInt(val(), 10);
+    else if (a === '--width-frac') o.widthFrac = parseFloat(val());
+    else if (a === '--no-install') o.install = false;
+    else if (a === '-h' || a === '--help') usage(null);
+    else usage(`unknown argument ${a}`);
+  }
+  if (!(o.size >= 64 && o.size <= 2048)) usage('--size must be 64..2048');
+  if (!(o.widthFrac > 0 && o.widthFrac < 0.2)) usage('--width-frac must be in (0, 0.2)');
+  return o;
+}
+
+function usage(err) {
+  const text = `usage: node tests/conformance/run.mjs [--celhull PATH] [--out DIR] [--models DIR ...]
+       [--only SUBSTR] [--viewers three,khronos,blender] [--size PX] [--width-frac F] [--no-install]
+  defaults: --celhull ${path.join(REPO, 'target/release/celhull')}
+            --out ${path.join(REPO, 'target/conformance')}
+            --models ${path.join(REPO, 'assets')} and $CELHULL_MODELS (else ../shared/models)
+            --size 256 --width-frac 0.015 (a rim of about 2-3 px)`;
+  if (err) {
+    console.error(`error: ${err}\n${text}`);
+    process.exit(2);
+  }
+  console.log(text);
+  process.exit(0);
+}
+
+// ------------------------------------------------------------------ installs
+function sh(cmd, args, opts = {}) {
+  const r = spawnSync(cmd, args, { stdio: 'inherit', ...opts });
+  if (r.error) throw r.error;
+  return r.status;
+}
+
+function ensureInstalled(opts) {
+  const chromium = process.env.CELHULL_CHROMIUM || '/usr/bin/chromium';
+  if (!existsSync(chromium)) {
+    if (!opts.install) throw new Error(`${chromium} is missing (and --no-install was given)`);
+    say(`${chromium} missing: installing the Debian package chromium`);
+    const sudo = process.getuid && process.getuid() !== 0 ? ['sudo'] : [];
+    const env = { ...process.env, DEBIAN_FRONTEND: 'noninteractive' };
+    const run = (args) => sh(sudo[0] || args[0], sudo.length ? args : args.slice(1), { env });
+    if (run(['apt-get', 'update']) !== 0 || run(['apt-get', 'install', '-y', 'chromium']) !== 0) {
+      throw new Error('apt-get install -y chromium failed');
+    }
+  }
+  const marker = path.join(HERE, 'node_modules', '.package-lock.json');
+  const lockMtime = statSync(path.join(HERE, 'package-lock.json')).mtimeMs;
+  if (!existsSync(marker) || statSync(marker).mtimeMs < lockMtime - 1000) {
+    if (!opts.install) throw new Error('tests/conformance/node_modules is missing (and --no-install was given)');
+    say('installing the pinned npm packages (npm ci) in tests/conformance');
+    // playwright-core never downloads a browser; the variable makes sure nothing else tries to.
+    const env = { ...process.env, PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD: '1', npm_config_fund: 'false', npm_config_audit: 'false' };
+    if (sh('npm', ['ci', '--no-audit', '--no-fund'], { cwd: HERE, env }) !== 0) throw new Error('npm ci failed in tests/conformance');
+  }
+}
+
+// ------------------------------------------------------------------ models
+function modelFolders(opts) {
+  if (opts.models) return { folders: opts.models.map((d) => ({ dir: d, label: path.basename(d) })), corpusMissing: false };
+  const folders = [{ dir: path.join(REPO, 'assets'), label: 'assets' }];
+  let corpus = process.env.CELHULL_MODELS;
+  let corpusMissing = false;
+  if (!corpus) {
+    const fallback = path.resolve(REPO, '..', 'shared', 'models');
+    if (existsSync(fallback)) {
+      say(`CELHULL_MODELS is not set; using ${fallback}`);
+      corpus = fallback;
+    }
+  }
+  if (!corpus || !existsSync(corpus) || !statSync(corpus).isDirectory()) {
+    corpusMissing = true;
+    loud(`THE SHARED MODEL CORPUS IS MISSING (CELHULL_MODELS=${process.env.CELHULL_MODELS ?? '<unset>'}).\n!! Only assets/ and the suite's own controls are tested.${IN_CI ? '\n!! CI is set: this run fails.' : ''}`);
+  } else folders.push({ dir: path.resolve(corpus), label: 'corpus' });
+  return { folders, corpusMissing };
+}
+
+function findModels(folder) {
+  const out = [];
+  if (!existsSync(folder.dir)) return out;
+  const walk = (d, depth) => {
+    for (const e of readdirSync(d, { withFileTypes: true }).sort((a, b) => a.name.localeCompare(b.name))) {
+      const p = path.join(d, e.name);
+      if (e.isDirectory() && depth < 3 && e.name !== 'node_modules' && !e.name.startsWith('.')) walk(p, depth + 1);
+      else if (e.isFile() && /\.(gltf|glb|obj)$/i.test(e.name) && !/\.(outlined|baked)\.(gltf|glb)$/i.test(e.name)) out.push(p);
+    }
+  };
+  walk(folder.dir, 0);
+  // name: the model's folder inside the corpus (its file name when a folder holds several)
+  return out.map((file) => {
+    const rel = path.relative(folder.dir, file);
+    const dir = path.dirname(rel);
+    const siblings = out.filter((f) => path.dirname(path.relative(folder.dir, f)) === dir).length;
+    const base = dir === '.' || siblings > 1 ? path.join(dir === '.' ? '' : dir, path.basename(file).replace(/\.[^.]+$/, '')) : dir;
+    return { name: `${folder.label === 'corpus' ? '' : `${folder.label}/`}${base}`.replace(/\\/g, '/'), file, kind: 'model' };
+  });
+}
+
+// ------------------------------------------------------------------ celhull
+function celhullRun(bin, args) {
+  const r = spawnSync(bin, args, { encoding: 'utf8', timeout: 120000 });
+  if (r.error) return { ok: false, msg: r.error.message };
+  const msg = `${r.stdout || ''}${r.stderr || ''}`.trim();
+  return { ok: r.status === 0, status: r.status, msg };
+}
+
+/** Makes the relative URIs of a written glTF/GLB resolvable from its folder (links to the input's). */
+function linkResources(gltfFile, sourceDir, readGltf) {
+  const { json } = readGltf(gltfFile);
+  const dir = path.dirname(gltfFile);
+  for (const item of [...(json.buffers || []), ...(json.images || [])]) {
+    const uri = item.uri;
+    if (!uri || uri.startsWith('data:') || /^[a-z]+:\/\//i.test(uri)) continue;
+    const rel = decodeURIComponent(uri);
+    const target = path.join(dir, rel);
+    const src = path.join(sourceDir, rel);
+    if (existsSync(target) || !existsSync(src)) continue;
+    mkdirSync(path.dirname(target), { recursive: true });
+    symlinkSync(src, target);
+  }
+}
+
+// ------------------------------------------------------------------ cameras
+const VIEWS = [
+  { name: 'front-right', az: 35, el: 20 },
+  { name: 'back-left-high', az: -140, el: 35 },
+];
+const FOV = 30;
+
+function cameras(box) {
+  const c = [0, 1, 2].map((k) => (box.min[k] + box.max[k]) / 2);
+  const r = Math.max(1e-6, Math.hypot(...[0, 1, 2].map((k) => box.max[k] - box.min[k])) / 2);
+  const dist = (r * 1.06) / Math.sin(((FOV / 2) * Math.PI) / 180);
+  return VIEWS.map((v) => {
+    const az = (v.az * Math.PI) / 180;
+    const el = (v.el * Math.PI) / 180;
+    const dir = [Math.sin(az) * Math.cos(el), Math.sin(el), Math.cos(az) * Math.cos(el)];
+    return {
+      name: v.name,
+      position: c.map((x, k) => x + dir[k] * dist),
+      target: c,
+      fov: FOV,
+      near: Math.max(dist - r * 1.6, dist * 0.02),
+      far: dist + r * 1.6,
+    };
+  });
+}
+
+// ------------------------------------------------------------------ main
+const BG_A = [232, 200, 232]; // light pink: the render the detector reads
+const BG_B = [176, 226, 188]; // light green: only to find the silhouette exactly
+
+async function main() {
+  const opts = parseArgs(process.argv.slice(2));
+  ensureInstalled(opts);
+  const { readGltf } = await import('./lib/glb.mjs');
+  const { writeControls } = await import('./lib/controls.mjs');
+  const { detect, THRESHOLDS } = await import('./lib/detect.mjs');
+  const { pngBuffer, readPng, sheetHtml } = await import('./lib/sheet.mjs');
+  const { startServer } = await import('./lib/server.mjs');
+  const { launchBrowser } = await import('./lib/browser.mjs');
+  const blender = await import('./lib/blender.mjs');
+  const exclusions = JSON.parse(readFileSync(path.join(HERE, 'exclusions.json'), 'utf8')).entries;
+
+  const failures = [];
+  const notes = [];
+  rmSync(opts.out, { recursive: true, force: true });
+  const work = path.join(opts.out, 'work');
+  const sheets = path.join(opts.out, 'sheets');
+  mkdirSync(work, { recursive: true });
+  mkdirSync(sheets, { recursive: true });
+
+  // viewers
+  let viewers = opts.viewers || ['three', 'khronos', 'blender'];
+  const blenderBin = blender.findBlender();
+  if (viewers.includes('blender') && !blenderBin) {
+    notes.push('Blender is not installed: the Eevee check was skipped (it runs when `blender` is on PATH).');
+    say('blender not found: skipping the Eevee viewer');
+    viewers = viewers.filter((v) => v !== 'blender');
+  }
+
+  // models
+  const { folders, corpusMissing } = modelFolders(opts);
+  if (corpusMissing) {
+    notes.push('**The shared model corpus was missing**: only assets/ and the controls were tested.');
+    if (IN_CI) failures.push('shared model corpus missing (CELHULL_MODELS) while CI is set');
+  }
+  let models = folders.flatMap(findModels);
+  const assetCount = models.filter((m) => m.name.startsWith('assets/')).length;
+  if (!opts.models && assetCount === 0) notes.push('assets/ holds no model yet.');
+  const controls = writeControls(path.join(work, 'controls'), opts.widthFrac);
+  let cases = [
+    ...controls.map((c) => ({ name: c.name, kind: c.kind, bug: c.bug, original: c.original, baked: c.baked, file: c.original, dir: path.join(work, 'controls', c.name) })),
+    ...models,
+  ];
+  if (opts.only) cases = cases.filter((c) => c.name.includes(opts.only));
+  for (const c of cases) if (c.dir) mkdirSync(c.dir, { recursive: true });
+
+  // bake
+  const celhullOk = existsSync(opts.celhull);
+  if (!celhullOk && models.length) {
+    loud(`celhull binary not found at ${opts.celhull} (build it: cargo build --release -p celhull).\n!! Real models cannot be baked; only the controls are checked.`);
+    failures.push(`celhull binary missing at ${opts.celhull}`);
+  }
+  for (const m of cases) {
+    if (m.kind !== 'model') continue;
+    const dir = path.join(work, m.name.replace(/[^A-Za-z0-9_.+-]+/g, '_'));
+    mkdirSync(dir, { recursive: true });
+    m.dir = dir;
+    if (!celhullOk) { m.error = 'celhull binary missing'; continue; }
+    const baked = path.join(dir, 'baked.glb');
+    const r = celhullRun(opts.celhull, ['bake', m.file, '-o', baked, '--width-frac', String(opts.widthFrac), '-q']);
+    if (!r.ok) { m.error = `celhull bake exited ${r.status}: ${r.msg.split('\n')[0]}`; continue; }
+    linkResources(baked, path.dirname(m.file), readGltf);
+    m.baked = baked;
+    if (/\.obj$/i.test(m.file)) {
+      // The "original" of an OBJ is celhull's own plain conversion: bake, then strip the hulls.
+      const plain = path.join(dir, 'original.glb');
+      const s = celhullRun(opts.celhull, ['strip', baked, '-o', plain, '-q']);
+      if (!s.ok) { m.error = `celhull strip exited ${s.status}: ${s.msg.split('\n')[0]}`; continue; }
+      linkResources(plain, path.dirname(m.file), readGltf);
+      m.original = plain;
+    } else m.original = m.file;
+    m.hulls = countHulls(readGltf(baked).json);
+    m.transparentOnly = allTransparent(readGltf(m.original).json);
+  }
+  say(`baked ${cases.filter((m) => m.kind === 'model' && m.baked).length}/${cases.filter((m) => m.kind === 'model').length} models`);
+
+  // render
+  const server = await startServer();
+  server.mount(path.join(HERE, 'node_modules'), 'nm');
+  server.mount(path.join(HERE, 'page'), 'page');
+  // The Khronos renderer prefilters its environment light (IBL) at 256 px with 1024-2048 samples per
+  // texel, which takes SwiftShader over a minute. The served copy asks for 64 px and 64 samples: the
+  // same code, a blurrier sky light. Nothing else of the renderer is touched.
+  server.rewrite(path.join(HERE, 'node_modules/@khronosgroup/gltf-viewer/dist/gltf-viewer.module.js'), khronosIblTuning);
+  const lutPath = path.join(work, 'lut_sheen_E.png');
+  writeFileSync(lutPath, pngBuffer(new Uint8Array(16 * 16 * 4).fill(128), 16, 16));
+  const browser = await launchBrowser();
+  const page = await browser.newPage();
+  const pageErrors = [];
+  page.on('pageerror', (e) => pageErrors.push(e.message));
+  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
+  await page.goto(`${server.origin}/page/index.html`);
+  await page.waitForFunction(() => window.conformanceReady === true, null, { timeout: 60000 });
+  const info = await page.evaluate((o) => window.conformance.init(o), {
+    size: opts.size,
+    khronosLibPath: '/nm/@khronosgroup/gltf-viewer/dist/libs/',
+    sheenLut: server.urlOf(lutPath),
+  });
+  say(`browser ready (three r${info.three}; ${info.log.join('; ')})`);
+  const webViewers = viewers.filter((v) => v === 'three' || v === 'khronos');
+  const decode = (img) => ({ rgba: new Uint8Array(Buffer.from(img.rgba, 'base64')), width: img.width, height: img.height });
+
+  const results = []; // one per case x viewer x view
+  const blenderJobs = [];
+  for (const m of cases) {
+    m.rows = [];
+    if (m.error) {
+      for (const viewer of viewers) results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note: m.error });
+      m.rows.push({ viewer: '-', view: '-', status: 'fail', note: m.error });
+      continue;
+    }
+    try {
+      m.box = await page.evaluate((u) => window.conformance.frame(u), server.urlOf(m.original));
+    } catch (e) {
+      m.error = `three.js could not load the original: ${e.message.split('\n')[0]}`;
+      for (const viewer of viewers) results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note: m.error });
+      m.rows.push({ viewer: '-', view: '-', status: 'fail', note: m.error });
+      continue;
+    }
+    m.cams = cameras(m.box);
+    m.widthWorld = opts.widthFrac * Math.hypot(...[0, 1, 2].map((k) => m.box.max[k] - m.box.min[k]));
+    const renders = {};
+    // three.js renders the original once more as a depth map, for the inner-contour band.
+    let threeOrig = null;
+    try {
+      const r = await page.evaluate(([u, c, b]) => window.conformance.depthAndRender(u, c, b), [server.urlOf(m.original), m.cams, [BG_A, BG_B]]);
+      m.depth = r.map((x) => new Float32Array(Buffer.from(x.depth, 'base64').buffer.slice(0)));
+      threeOrig = r.map((x) => x.images);
+    } catch (e) {
+      m.depthError = e.message.split('\n')[0];
+    }
+    for (const viewer of webViewers) {
+      const t = Date.now();
+      try {
+        pageErrors.length = 0;
+        const orig = viewer === 'three' && threeOrig ? threeOrig
+          : await page.evaluate(([v, u, c, b]) => window.conformance.render(v, u, c, b), [viewer, server.urlOf(m.original), m.cams, [BG_A, BG_B]]);
+        const baked = await page.evaluate(([v, u, c, b]) => window.conformance.render(v, u, c, b), [viewer, server.urlOf(m.baked), m.cams, [BG_A]]);
+        renders[viewer] = m.cams.map((_, i) => ({ origA: decode(orig[i][0]), origB: decode(orig[i][1]), baked: decode(baked[i][0]) }));
+        if (pageErrors.length) renders[viewer].warn = pageErrors.slice(0, 3).join(' | ');
+      } catch (e) {
+        renders[viewer] = { error: e.message.split('\n')[0] };
+      }
+      m.ms = (m.ms || 0) + (Date.now() - t);
+    }
+    if (viewers.includes('blender')) blenderJobs.push(m);
+    m.renders = renders;
+  }
+  if (blenderJobs.length) {
+    say(`rendering ${blenderJobs.length} models in Blender Eevee (${blenderBin})`);
+    const r = blender.renderAll(blenderBin, blenderJobs, path.join(work, 'blender'), opts.size, [BG_A, BG_B]);
+    if (r.error) notes.push(`Blender: ${r.error}`);
+    for (const m of blenderJobs) m.renders.blender = r.byModel.get(m) || { error: r.error || 'not rendered' };
+  }
+
+  // detect
+  for (const m of cases) {
+    if (m.error) continue;
+    for (const viewer of viewers) {
+      const rs = m.renders[viewer];
+      if (!rs || rs.error) {
+        const note = `render failed: ${rs ? rs.error : 'no render'}`;
+        results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note });
+        m.rows.push({ viewer, view: '-', status: 'fail', note });
+        continue;
+      }
+      m.cams.forEach((cam, i) => {
+        const r = rs[i];
+        const res = detect({
+          origA: r.origA.rgba, origB: r.origB.rgba, baked: r.baked.rgba, width: r.origA.width, height: r.origA.height,
+          depth: m.depth ? m.depth[i] : null, widthWorld: m.widthWorld, fovDeg: cam.fov,
+        });
+        const ex = exclusions.find((e) => matchEx(e, m.name, viewer, cam.name));
+        let status;
+        let note = res.reasons.join('; ');
+        if (m.kind === 'negative') status = res.pass ? 'fail' : 'rejected';
+        else if (ex) { status = res.pass ? 'xpass' : 'excluded'; note = `expected exclusion: ${ex.reason}${note ? ` (${note})` : ''}`; }
+        else status = res.pass ? 'pass' : 'fail';
+        if (m.kind === 'negative' && res.pass) note = `detector PASSED a broken hull (${m.bug})`;
+        if (rs.warn && status === 'fail') note += ` [page: ${rs.warn}]`;
+        const row = {
+          model: m.name, kind: m.kind, viewer, view: cam.name, status, note,
+          coverage: res.coverage, gaps: res.gaps, longestGap: res.longestGap, interiorChanged: res.interiorChanged, interiorChangedRaw: res.interiorChangedRaw, bandFrac: res.maskPx ? res.contourBandPx / res.maskPx : 0, rimPx: res.rimPx, ringPx: res.ringPx,
+        };
+        results.push(row);
+        const base = path.join(m.dir, `${viewer}-${cam.name}`);
+        const bufs = {
+          original: pngBuffer(r.origA.rgba, r.origA.width, r.origA.height),
+          baked: pngBuffer(r.baked.rgba, r.baked.width, r.baked.height),
+          diag: pngBuffer(res.diag, r.origA.width, r.origA.height),
+        };
+        writeFileSync(`${base}.original.png`, bufs.original);
+        writeFileSync(`${base}.baked.png`, bufs.baked);
+        writeFileSync(`${base}.detector.png`, bufs.diag);
+        if (process.env.CONFORMANCE_DEBUG && m.depth) writeFileSync(`${base}.depth.f32`, Buffer.from(m.depth[i].buffer));
+        m.rows.push({ viewer, view: cam.name, status, note, result: res, ...bufs });
+      });
+    }
+  }
+
+  // negative controls: rejected in every viewer (in at least one view, reported per view)
+  for (const m of cases.filter((c) => c.kind === 'negative')) {
+    for (const viewer of viewers) {
+      const rows = results.filter((r) => r.model === m.name && r.viewer === viewer);
+      if (!rows.some((r) => r.status === 'rejected')) failures.push(`negative control ${m.name} (${m.bug}) was not rejected in ${viewer}`);
+    }
+  }
+  for (const r of results) {
+    if (r.status === 'fail' && r.kind !== 'negative') failures.push(`${r.model} / ${r.viewer} / ${r.view}: ${r.note}`);
+  }
+
+  // contact sheets
+  const sheetPage = await browser.newPage();
+  for (const m of cases) {
+    const sub = m.kind === 'model'
+      ? `${path.relative(REPO, m.file).startsWith('..') ? m.file : path.relative(REPO, m.file)}; baked with --width-frac ${opts.widthFrac}${m.hulls !== undefined ? `; ${m.hulls} hull primitive(s)` : ''}`
+      : `${m.kind} control${m.bug ? `: ${m.bug}` : ''}`;
+    await sheetPage.setContent(sheetHtml(m.name, sub, m.rows));
+    const file = path.join(sheets, `${m.name.replace(/[^A-Za-z0-9_.+-]+/g, '_')}.png`);
+    await sheetPage.screenshot({ path: file, fullPage: true });
+    m.sheet = file;
+  }
+  await browser.close();
+  await server.close();
+
+  // summary
+  const seconds = (Date.now() - T0) / 1000;
+  const counted = results.filter((r) => r.view !== '-' || r.status === 'fail');
+  const passed = counted.filter((r) => r.status === 'pass' || r.status === 'rejected').length;
+  const failed = counted.filter((r) => r.status === 'fail').length;
+  const skipped = counted.filter((r) => r.status === 'excluded' || r.status === 'xpass').length;
+  const md = summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info });
+  writeFileSync(path.join(opts.out, 'summary.md'), md);
+  writeFileSync(path.join(opts.out, 'results.json'), JSON.stringify({ options: { size: opts.size, widthFrac: opts.widthFrac, views: VIEWS, fov: FOV }, seconds, results, failures, notes }, null, 1));
+  say(`summary: ${path.join(opts.out, 'summary.md')}; contact sheets: ${sheets}`);
+  for (const n of notes) say(`note: ${n}`);
+  if (failures.length) {
+    console.error(`\nconformance FAILED (${failures.length}):`);
+    for (const f of failures) console.error(`  - ${f}`);
+  }
+  console.log(`\nconformance: ${passed} passed, ${failed} failed, ${skipped} skipped`);
+  process.exit(failures.length ? 1 : 0);
+}
+
+function khronosIblTuning(src) {
+  const subs = [
+    ['this.textureSize = 256;', 'this.textureSize = 64;'],
+    ['this.ggxSampleCount = 1024;', 'this.ggxSampleCount = 64;'],
+    ['this.lambertianSampleCount = 2048;', 'this.lambertianSampleCount = 64;'],
+    ['this.sheenSamplCount = 64;', 'this.sheenSamplCount = 16;'],
+    ['this.lutResolution = 1024;', 'this.lutResolution = 64;'],
+  ];
+  for (const [a, b] of subs) {
+    if (!src.includes(a)) throw new Error(`Khronos renderer: expected \`${a}\` in gltf-viewer.module.js (package version changed?)`);
+    src = src.replace(a, b);
+  }
+  return src;
+}
+
+function matchEx(e, model, viewer, view) {
+  const g = (pat, s) => pat === undefined || pat === '*' || pat === s || (pat.endsWith('*') && s.startsWith(pat.slice(0, -1)));
+  return g(e.model, model) && g(e.viewer, viewer) && g(e.view, view);
+}
+
+function countHulls(json) {
+  const outlineMats = new Set();
+  (json.materials || []).forEach((m, i) => {
+    if (m.extensions && m.extensions.KHR_materials_unlit && JSON.stringify(m.extras || {}).includes('celhull')) outlineMats.add(i);
+  });
+  let n = 0;
+  for (const mesh of json.meshes || []) for (const p of mesh.primitives || []) if (outlineMats.has(p.material)) n++;
+  return n;
+}
+
+function allTransparent(json) {
+  const mats = json.materials || [];
+  const prims = (json.meshes || []).flatMap((m) => m.primitives || []);
+  return prims.length > 0 && prims.every((p) => p.material !== undefined && mats[p.material] && mats[p.material].alphaMode === 'BLEND');
+}
+
+function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info }) {
+  const f3 = (x) => (x === undefined ? '' : x.toFixed(3));
+  const pc = (x) => (x === undefined ? '' : `${(x * 100).toFixed(2)}%`);
+  const lines = [];
+  lines.push('# celhull real-viewer conformance');
+  lines.push('');
+  lines.push(`Run on ${new Date().toISOString()} in ${seconds.toFixed(0)} s (${os.cpus().length} cores). Viewers: ${viewers.join(', ')} (three.js r${info.three}; Khronos glTF Sample Renderer 1.1.0; headless Chromium with SwiftShader WebGL2).`);
+  lines.push(`Renders ${opts.size}x${opts.size} px, perspective ${FOV}° framed on the original's bounding box, views ${VIEWS.map((v) => `${v.name} (azimuth ${v.az}°, elevation ${v.el}°)`).join(' and ')}; bake \`--width-frac ${opts.widthFrac}\`.`);
+  lines.push(`Pass: coverage >= ${THRESHOLDS.coverage}, no gap (run of ${THRESHOLDS.gapRun}+ non-dark ring pixels), interior changed <= ${THRESHOLDS.interiorChanged * 100}%. Negative controls must be *rejected*.`);
+  lines.push('');
+  lines.push(`**${failures.length ? 'FAILED' : 'PASSED'}**: ${passed} passed, ${failed} failed, ${skipped} excluded.`);
+  lines.push('');
+  if (notes.length) { for (const n of notes) lines.push(`- ${n}`); lines.push(''); }
+  if (failures.length) { lines.push('## Failures', ''); for (const f of failures) lines.push(`- ${f}`); lines.push(''); }
+  lines.push('## Results', '');
+  lines.push('| model | viewer | view | coverage | gaps | interior changed | raw interior changed (contour band) | rim px | result | note |');
+  lines.push('|---|---|---|---:|---:|---:|---:|---:|---|---|');
+  for (const r of results) {
+    const raw = r.interiorChangedRaw === undefined ? '' : `${pc(r.interiorChangedRaw)} (${pc(r.bandFrac)})`;
+    lines.push(`| ${r.model} | ${r.viewer} | ${r.view} | ${f3(r.coverage)} | ${r.gaps ?? ''} | ${pc(r.interiorChanged)} | ${raw} | ${r.rimPx === undefined ? '' : r.rimPx.toFixed(1)} | ${r.status.toUpperCase()} | ${(r.note || '').replace(/\|/g, '\\|')} |`);
+  }
+  lines.push('');
+  const ex = results.filter((r) => r.status === 'excluded' || r.status === 'xpass');
+  if (ex.length) {
+    lines.push('## Expected exclusions', '');
+    for (const r of ex) lines.push(`- ${r.model} / ${r.viewer} / ${r.view}: ${r.status === 'xpass' ? 'passes although excluded; ' : ''}${r.note}`);
+    lines.push('');
+  }
+  lines.push('Contact sheets (original, baked, detector overlay: ring green where the outline is, red where it is missing; yellow = interior pixels the bake changed):', '');
+  for (const c of cases) if (c.sheet) lines.push(`- [${c.name}](sheets/${path.basename(c.sheet)})`);
+  lines.push('');
+  return lines.join('\n');
+}
+
+main().catch((e) => {
+  console.error(`conformance: internal error: ${e.stack || e}`);
+  console.log('\nconformance: 0 passed, 1 failed');
+  process.exit(1);
+});

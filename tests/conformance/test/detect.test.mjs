@@ -1,0 +1,88 @@
+// Unit tests of the outline detector on synthetic images: node --test tests/conformance/test/
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { detect } from '../lib/detect.mjs';
+
+const W = 64;
+const H = 64;
+const BG_A = [232, 200, 232];
+const BG_B = [176, 226, 188];
+const BODY = [200, 150, 90];
+
+function image(fn) {
+  const d = new Uint8Array(W * H * 4);
+  for (let y = 0; y < H; y++) for (let x = 0; x < W; x++) {
+    const c = fn(x, y);
+    d.set([...c, 255], (y * W + x) * 4);
+  }
+  return d;
+}
+const r = (x, y) => Math.hypot(x - 32, y - 32);
+const inDisk = (x, y) => r(x, y) <= 20;
+const orig = (bg) => image((x, y) => (inDisk(x, y) ? BODY : bg));
+const run = (bakedFn) => detect({ origA: orig(BG_A), origB: orig(BG_B), baked: image(bakedFn), width: W, height: H });
+
+test('a full rim passes', () => {
+  const res = run((x, y) => (inDisk(x, y) ? BODY : r(x, y) <= 23 ? [0, 0, 0] : BG_A));
+  assert.equal(res.coverage, 1);
+  assert.equal(res.gaps, 0);
+  assert.equal(res.interiorChanged, 0);
+  assert.ok(res.pass, res.reasons.join());
+  assert.ok(res.rimPx > 2 && res.rimPx < 4, `rim ${res.rimPx}`);
+});
+
+test('no outline at all fails on coverage and is one long gap', () => {
+  const res = run((x, y) => (inDisk(x, y) ? BODY : BG_A));
+  assert.equal(res.coverage, 0);
+  assert.equal(res.gaps, 1);
+  assert.ok(!res.pass);
+});
+
+test('a notch of 4 ring pixels is a gap even with coverage above 0.95', () => {
+  const res = run((x, y) => (inDisk(x, y) ? BODY : r(x, y) <= 23 && !(x >= 51 && y >= 30 && y <= 33) ? [0, 0, 0] : BG_A));
+  assert.ok(res.coverage >= 0.95, `coverage ${res.coverage}`);
+  assert.equal(res.gaps, 1);
+  assert.ok(!res.pass);
+});
+
+test('two isolated missing ring pixels are not a gap', () => {
+  const res = run((x, y) => (inDisk(x, y) ? BODY : r(x, y) <= 23 && !(x === 52 && (y === 32 || y === 33)) ? [0, 0, 0] : BG_A));
+  assert.equal(res.gaps, 0);
+  assert.ok(res.pass, res.reasons.join());
+});
+
+test('a hull drawn over the body fails on interior change', () => {
+  const res = run((x, y) => (r(x, y) <= 23 ? [0, 0, 0] : BG_A));
+  assert.equal(res.coverage, 1);
+  assert.ok(res.interiorChanged > 0.9);
+  assert.ok(!res.pass);
+});
+
+test('a body colour equal to the background is still inside the silhouette', () => {
+  const o = (bg) => image((x, y) => (inDisk(x, y) ? (x < 32 ? BG_A : BODY) : bg));
+  const res = detect({ origA: o(BG_A), origB: o(BG_B), baked: image((x, y) => (inDisk(x, y) ? (x < 32 ? BG_A : BODY) : r(x, y) <= 23 ? [0, 0, 0] : BG_A)), width: W, height: H });
+  assert.ok(res.pass, res.reasons.join());
+  assert.equal(res.maskPx, [...Array(W * H).keys()].filter((p) => inDisk(p % W, Math.floor(p / W))).length);
+});
+
+test('a changed patch inside the body, away from contours, counts', () => {
+  const res = run((x, y) => (inDisk(x, y) ? (r(x, y) < 6 ? [0, 0, 0] : BODY) : r(x, y) <= 23 ? [0, 0, 0] : BG_A));
+  assert.ok(res.interiorChanged > 0.02);
+  assert.ok(!res.pass);
+});
+
+test('inner-contour band: changes along a depth jump are set apart, elsewhere they count', () => {
+  // left half of the disk is a near part (depth 5), right half a far one (depth 9)
+  const depth = new Float32Array(W * H).fill(Infinity);
+  for (let y = 0; y < H; y++) for (let x = 0; x < W; x++) if (inDisk(x, y)) depth[y * W + x] = x < 32 ? 5 : 9;
+  const line = (x, y) => inDisk(x, y) && x >= 32 && x < 35; // inner line drawn over the far part
+  const baked = image((x, y) => (inDisk(x, y) ? (line(x, y) ? [0, 0, 0] : BODY) : r(x, y) <= 23 ? [0, 0, 0] : BG_A));
+  const args = { origA: orig(BG_A), origB: orig(BG_B), baked, width: W, height: H, depth, widthWorld: 0.1, fovDeg: 30 };
+  const res = detect(args);
+  assert.ok(res.interiorChangedRaw > 0.02, `raw ${res.interiorChangedRaw}`);
+  assert.equal(res.interiorChanged, 0);
+  assert.ok(res.pass, res.reasons.join());
+  // the same line where there is no depth jump is an interior change
+  const flat = detect({ ...args, depth: new Float32Array(W * H).map((_, p) => (inDisk(p % W, Math.floor(p / W)) ? 5 : Infinity)) });
+  assert.ok(!flat.pass);
+});
