@@ -277,7 +277,7 @@ impl Loader<'_> {
             return base64_decode(data).ok_or_else(|| self.err("bad base64 in data: URI"));
         }
         let file = self.base.join(percent_decode(uri));
-        std::fs::read(&file).map_err(|e| Error::file(&file, format!("cannot read: {e}")))
+        std::fs::read(&file).map_err(|e| self.err(format!("cannot read {}: {e}", file.display())))
     }
 
     /// Bytes of a buffer view, bounds-checked.

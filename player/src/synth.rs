@@ -240,9 +240,19 @@ impl GlbBuilder {
         self.accessors.len() - 1
     }
 
-    /// Adds an accessor with explicit raw bytes and JSON fields (quantized attributes, etc.).
-    pub fn accessor_raw(&mut self, bytes: &[u8], fields: Value, target: Option<u32>) -> usize {
+    /// Adds an accessor with explicit raw bytes and JSON fields (quantized attributes, etc.);
+    /// `stride` sets the view's byteStride.
+    pub fn accessor_raw(
+        &mut self,
+        bytes: &[u8],
+        fields: Value,
+        target: Option<u32>,
+        stride: Option<usize>,
+    ) -> usize {
         let view = self.push_view(bytes, target);
+        if let Some(s) = stride {
+            self.views[view]["byteStride"] = json!(s);
+        }
         let mut a = fields;
         a["bufferView"] = json!(view);
         self.accessors.push(a);

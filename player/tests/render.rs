@@ -59,3 +59,348 @@ fn hand_built_hull_gives_a_rim_and_wrong_winding_covers() {
     );
     assert!(img.count(Class::Lit) < 20);
 }
+
+/// Checks the three-band frame against a CPU computation from the unbanded frame.
+fn check_bands(a: &Img, b: &Img, t1f: f32, t2f: f32) {
+    let mut lo = f32::MAX;
+    let mut hi = f32::MIN;
+    for y in 0..a.h {
+        for x in 0..a.w {
+            if a.class(x, y) == Class::Lit {
+                let l = luma(a.at(x, y));
+                lo = lo.min(l);
+                hi = hi.max(l);
+            }
+        }
+    }
+    assert!(
+        hi > lo + 0.1,
+        "the sphere should be smoothly lit: {lo}..{hi}"
+    );
+    let t1 = lo + (hi - lo) * t1f;
+    let t2 = lo + (hi - lo) * t2f;
+    let levels = [(lo + t1) / 2.0, (t1 + t2) / 2.0, (t2 + hi) / 2.0];
+    let mut seen = [0usize; 3];
+    let mut out_lumas: Vec<f32> = Vec::new();
+    for y in 0..a.h {
+        for x in 0..a.w {
+            let (pa, pb) = (a.at(x, y), b.at(x, y));
+            if a.class(x, y) != Class::Lit {
+                assert_eq!(pa, pb, "outline/background pixel ({x},{y}) changed");
+                continue;
+            }
+            let l = luma(pa);
+            // The GPU decodes sRGB with its own approximation (about 1e-3 off here), which
+            // moves the measured min/max and so the thresholds a little: pixels that close to a
+            // threshold may fall on either side.
+            if (l - t1).abs() < 4e-3 || (l - t2).abs() < 4e-3 {
+                continue;
+            }
+            let k = if l < t1 {
+                0
+            } else if l < t2 {
+                1
+            } else {
+                2
+            };
+            seen[k] += 1;
+            let want = pa.map(|c| srgb(lin(c) * levels[k] / l));
+            for ch in 0..3 {
+                assert!(
+                    (want[ch] as i32 - pb[ch] as i32).abs() <= 1,
+                    "pixel ({x},{y}) {pa:?} -> {pb:?}, expected {want:?} (band {k})"
+                );
+            }
+            out_lumas.push(luma(pb));
+        }
+    }
+    assert!(
+        seen.iter().all(|&n| n > 20),
+        "all three bands present: {seen:?}"
+    );
+    // Exactly three brightness levels among the lit pixels.
+    out_lumas.sort_by(f32::total_cmp);
+    let mut groups = vec![vec![out_lumas[0]]];
+    for w in out_lumas.windows(2) {
+        if w[1] - w[0] > 0.01 {
+            groups.push(Vec::new());
+        }
+        groups.last_mut().unwrap().push(w[1]);
+    }
+    assert_eq!(groups.len(), 3, "lit pixels must take exactly three levels");
+    for (g, want) in groups.iter().zip(levels) {
+        let spread = g[g.len() - 1] - g[0];
+        assert!(spread < 0.006, "a band is not flat: spread {spread}");
+        let mean = g.iter().sum::<f32>() / g.len() as f32;
+        assert!(
+            (mean - want).abs() < 0.006,
+            "band level {mean}, method says {want}"
+        );
+    }
+}
+
+#[test]
+fn three_bands_match_the_cpu_computation() {
+    let Some(gpu) = gpu() else { return };
+    let m = load(&sphere_with_hull(true), "sphere.glb");
+    let view = Vec3::new(0.3, 0.2, 1.0);
+    let a = shot(&gpu, &m, S, view, &plain());
+    let b = shot(&gpu, &m, S, view, &Settings::default());
+    check_bands(&a, &b, 1.0 / 3.0, 2.0 / 3.0);
+    let c = shot(
+        &gpu,
+        &m,
+        S,
+        view,
+        &Settings {
+            t1: 0.2,
+            t2: 0.5,
+            ..Settings::default()
+        },
+    );
+    check_bands(&a, &c, 0.2, 0.5);
+}
+
+#[test]
+fn shading_bands_give_three_levels_on_a_grey_sphere() {
+    let Some(gpu) = gpu() else { return };
+    let m = load(&sphere_with_hull(true), "sphere.glb");
+    let a = shot(&gpu, &m, S, Vec3::Z, &plain());
+    let b = shot(
+        &gpu,
+        &m,
+        S,
+        Vec3::Z,
+        &Settings {
+            bands: Bands::Shading,
+            ..Settings::default()
+        },
+    );
+    let mut levels: Vec<[u8; 3]> = Vec::new();
+    for y in 0..S {
+        for x in 0..S {
+            if a.class(x, y) == Class::Lit {
+                let p = b.at(x, y);
+                if !levels.iter().any(|l| {
+                    l.iter()
+                        .zip(p)
+                        .all(|(a, b)| (*a as i32 - b as i32).abs() <= 1)
+                }) {
+                    levels.push(p);
+                }
+            } else {
+                assert_eq!(a.at(x, y), b.at(x, y));
+            }
+        }
+    }
+    assert_eq!(levels.len(), 3, "levels: {levels:?}");
+}
+
+#[test]
+fn mirrored_node_culls_correctly() {
+    let Some(gpu) = gpu() else { return };
+    let body = sphere();
+    let mut b = GlbBuilder::default();
+    let m = b.add_material(synth::lit_material([0.8, 0.8, 0.8, 1.0]));
+    let om = b.outline_material();
+    let p0 = b.primitive(&body, m);
+    let p1 = b.primitive(&synth::hull_of(&body, 0.06, true), om);
+    let mesh = b.add_mesh(vec![p0, p1]);
+    // A mirrored parent over a plain child: the determinant of the world transform is negative.
+    let child = b.add_node(json!({ "mesh": mesh }));
+    let parent = b.add_node(json!({ "children": [child], "scale": [-1.0, 1.0, 1.0] }));
+    let mirrored = load(&b.finish(&[parent], json!({})), "mirrored.glb");
+    assert!(mirrored.draws.iter().all(|d| d.mirrored));
+    let img = shot(&gpu, &mirrored, S, Vec3::Z, &plain());
+    let (rim, interior) = img.rim_and_interior_dark(3);
+    assert!(rim > 100, "mirrored: no rim ({rim})");
+    assert_eq!(interior, 0, "mirrored: the hull covers the model");
+    assert_eq!(img.class(S / 2, S / 2), Class::Lit);
+    // The mirror image of a mirror-symmetric sphere: the same picture as the plain node.
+    let reference = shot(
+        &gpu,
+        &load(&sphere_with_hull(true), "s.glb"),
+        S,
+        Vec3::Z,
+        &plain(),
+    );
+    let differing = (0..S * S)
+        .filter(|i| {
+            let (x, y) = (i % S, i / S);
+            let (p, q) = (img.at(x, y), reference.at(x, y));
+            p.iter()
+                .zip(q)
+                .any(|(a, b)| (*a as i32 - b as i32).abs() > 8)
+        })
+        .count();
+    assert!(
+        differing < (S * S / 50) as usize,
+        "{differing} pixels differ from the plain node"
+    );
+}
+
+fn png(w: u32, h: u32, px: &[[u8; 4]]) -> Vec<u8> {
+    let mut out = Vec::new();
+    let flat: Vec<u8> = px.iter().flatten().copied().collect();
+    image::write_buffer_with_format(
+        &mut std::io::Cursor::new(&mut out),
+        &flat,
+        w,
+        h,
+        image::ExtendedColorType::Rgba8,
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+    out
+}
+
+fn textured_quad(transform: Option<serde_json::Value>) -> Vec<u8> {
+    let quad = synth::Mesh {
+        positions: vec![
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+        ],
+        normals: vec![[0.0, 0.0, 1.0]; 4],
+        uvs: vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        indices: vec![0, 1, 2, 0, 2, 3],
+    };
+    let mut b = GlbBuilder::default();
+    let tex = b.add_png_texture(&png(
+        2,
+        2,
+        &[
+            [255, 0, 0, 255],
+            [0, 255, 0, 255],
+            [0, 0, 255, 255],
+            [255, 255, 255, 255],
+        ],
+    ));
+    let mut info = json!({ "index": tex });
+    if let Some(t) = transform {
+        info["extensions"] = json!({ "KHR_texture_transform": t });
+        b.extensions_used.push("KHR_texture_transform".into());
+    }
+    b.extensions_used.push("KHR_materials_unlit".into());
+    let m = b.add_material(json!({
+        "pbrMetallicRoughness": { "baseColorTexture": info },
+        "extensions": { "KHR_materials_unlit": {} }
+    }));
+    let p = b.primitive(&quad, m);
+    let mesh = b.add_mesh(vec![p]);
+    let n = b.add_node(json!({ "mesh": mesh }));
+    b.finish(&[n], json!({}))
+}
+
+#[test]
+fn textured_model_shows_its_texture() {
+    let Some(gpu) = gpu() else { return };
+    let q = S / 2;
+    let probes = [
+        (q - 10, q - 10),
+        (q + 10, q - 10),
+        (q - 10, q + 10),
+        (q + 10, q + 10),
+    ];
+    let img = shot(
+        &gpu,
+        &load(&textured_quad(None), "quad.glb"),
+        S,
+        Vec3::Z,
+        &plain(),
+    );
+    let got: Vec<[u8; 3]> = probes.iter().map(|&(x, y)| img.at(x, y)).collect();
+    assert_eq!(
+        got,
+        vec![[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]]
+    );
+    // KHR_texture_transform: shifting U by half a texture swaps the columns.
+    let shifted = load(
+        &textured_quad(Some(json!({ "offset": [0.5, 0.0] }))),
+        "quad-tt.glb",
+    );
+    let img = shot(&gpu, &shifted, S, Vec3::Z, &plain());
+    let got: Vec<[u8; 3]> = probes.iter().map(|&(x, y)| img.at(x, y)).collect();
+    assert_eq!(
+        got,
+        vec![[0, 255, 0], [255, 0, 0], [255, 255, 255], [0, 0, 255]]
+    );
+}
+
+#[test]
+fn quantized_attributes_render_like_floats() {
+    let Some(gpu) = gpu() else { return };
+    let body = sphere();
+    let mut b = GlbBuilder::default();
+    let m = b.add_material(synth::lit_material([0.8, 0.8, 0.8, 1.0]));
+    // KHR_mesh_quantization: normalized SHORT positions (scaled back by the node) and
+    // normalized BYTE normals padded to 4 bytes.
+    let pos: Vec<i16> = body
+        .positions
+        .iter()
+        .flat_map(|p| p.map(|c| (c * 0.5 * 32767.0).round() as i16))
+        .collect();
+    let mut pos_bytes = Vec::new();
+    for c in pos.chunks_exact(3) {
+        for v in c {
+            pos_bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        pos_bytes.extend_from_slice(&[0, 0]);
+    }
+    let nrm: Vec<u8> = body
+        .normals
+        .iter()
+        .flat_map(|n| {
+            let q = n.map(|c| (c * 127.0).round() as i8 as u8);
+            [q[0], q[1], q[2], 0]
+        })
+        .collect();
+    let count = body.positions.len();
+    let pa = b.accessor_raw(
+        &pos_bytes,
+        json!({"componentType": 5122, "normalized": true, "count": count, "type": "VEC3",
+               "min": [-16384, -16384, -16384], "max": [16384, 16384, 16384]}),
+        Some(34962),
+        Some(8),
+    );
+    let na = b.accessor_raw(
+        &nrm,
+        json!({"componentType": 5120, "normalized": true, "count": count, "type": "VEC3"}),
+        Some(34962),
+        Some(4),
+    );
+    let ia = b.accessor_indices(&body.indices);
+    let mesh = b.add_mesh(vec![
+        json!({"attributes": {"POSITION": pa, "NORMAL": na}, "indices": ia, "material": m}),
+    ]);
+    let n = b.add_node(json!({ "mesh": mesh, "scale": [2.0, 2.0, 2.0] }));
+    b.extensions_used.push("KHR_mesh_quantization".into());
+    let glb = b.finish(
+        &[n],
+        json!({ "extensionsRequired": ["KHR_mesh_quantization"] }),
+    );
+    let q = load(&glb, "quantized.glb");
+    let f = load(
+        &synth::body_with_hull(&body, None, [0.8, 0.8, 0.8, 1.0]),
+        "float.glb",
+    );
+    let (iq, ifl) = (
+        shot(&gpu, &q, S, Vec3::Z, &plain()),
+        shot(&gpu, &f, S, Vec3::Z, &plain()),
+    );
+    let differing = (0..S * S)
+        .filter(|i| {
+            let (x, y) = (i % S, i / S);
+            iq.at(x, y)
+                .iter()
+                .zip(ifl.at(x, y))
+                .any(|(a, b)| (*a as i32 - b as i32).abs() > 6)
+        })
+        .count();
+    assert!(iq.count(Class::Lit) > 1000);
+    assert!(
+        differing < (S * S / 100) as usize,
+        "{differing} pixels differ"
+    );
+}
