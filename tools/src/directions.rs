@@ -1,0 +1,236 @@
+//! Pass 3, directions: the outline direction of every welded vertex, the normalized sum of the
+//! face normals around it, weighted by the angle (default) or area of each face at the vertex.
+//! Split NORMALs are never used: they tear the hull apart at hard edges.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+/// How each face around a vertex counts in the vertex's direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Weighting {
+    /// By the face's angle at the vertex: independent of how the surface is triangulated, so a
+    /// cube corner points along its diagonal however its faces are split.
+    #[default]
+    Angle,
+    /// By the face's area: cheaper, but biased towards finely split faces.
+    Area,
+}
+
+/// Options of the directions pass.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DirectionOptions {
+    /// Face weighting.
+    pub weighting: Weighting,
+    /// Tilt directions outward at open boundaries (holes, cards) by this much, 0 for none
+    /// (1 gives 45 degrees), so that the hull pokes out past the edge and draws a line there.
+    pub stretch_edges: f32,
+}
+
+/// Directions plus what the pass noticed.
+#[derive(Debug, Clone, Default)]
+pub struct Directions {
+    /// Unit direction per welded vertex; zero where no face defines one.
+    pub directions: Vec<Vec3>,
+    /// Vertices whose faces cancel or are all degenerate (they get no offset).
+    pub zero: usize,
+    /// Vertices on an open boundary.
+    pub boundary: usize,
+}
+
+/// Vertex -> incident (triangle, corner) lists in compressed-row form, in triangle order.
+struct Incidence {
+    offsets: Vec<u32>,
+    corners: Vec<u32>,
+}
+
+fn incidence(vertex_count: usize, triangles: &[[u32; 3]]) -> Incidence {
+    let mut offsets = vec![0u32; vertex_count + 1];
+    for t in triangles {
+        for &v in t {
+            offsets[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..vertex_count {
+        offsets[i + 1] += offsets[i];
+    }
+    let mut fill = offsets.clone();
+    let mut corners = vec![0u32; triangles.len() * 3];
+    for (ti, t) in triangles.iter().enumerate() {
+        for (corner, &v) in t.iter().enumerate() {
+            let slot = &mut fill[v as usize];
+            corners[*slot as usize] = ti as u32 * 3 + corner as u32;
+            *slot += 1;
+        }
+    }
+    Incidence { offsets, corners }
+}
+
+/// acos, to 7e-5 radians (Abramowitz and Stegun 4.4.45): the weights need no more, and the
+/// libm call is a third of the pass's time on big meshes.
+fn fast_acos(x: f32) -> f32 {
+    let a = x.abs().min(1.0);
+    let r =
+        (1.0 - a).sqrt() * (1.570_728_8 + a * (-0.212_114_4 + a * (0.074_261 - 0.018_729_3 * a)));
+    if x < 0.0 { std::f32::consts::PI - r } else { r }
+}
+
+/// Compute the outline direction of every vertex of the welded surface (`positions`,
+/// `triangles`), in the space the positions are in.
+///
+/// Cost: O(triangles) time, 16 bytes per triangle of scratch; parallel over vertices and
+/// deterministic (each vertex sums its faces in triangle order, whatever the thread count).
+pub fn directions(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    options: &DirectionOptions,
+) -> Directions {
+    let inc = incidence(positions.len(), triangles);
+    let stretch = options.stretch_edges;
+    let per_vertex = |v: usize, scratch: &mut Vec<(u32, u32)>| -> (Vec3, bool) {
+        let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
+        let mut sum = Vec3::ZERO;
+        scratch.clear();
+        for &code in &inc.corners[range] {
+            let t = triangles[code as usize / 3];
+            let corner = code as usize % 3;
+            let (a, b, c) = (t[corner], t[(corner + 1) % 3], t[(corner + 2) % 3]);
+            let p = positions[a as usize];
+            let e1 = positions[b as usize] - p;
+            let e2 = positions[c as usize] - p;
+            let n = e1.cross(e2);
+            let len = n.length();
+            if stretch > 0.0 {
+                scratch.push((b, code));
+                scratch.push((c, code));
+            }
+            if !len.is_finite() || len <= f32::MIN_POSITIVE {
+                continue; // degenerate face: no direction, no NaN
+            }
+            sum += match options.weighting {
+                Weighting::Area => n,
+                Weighting::Angle => {
+                    let denom = (e1.length_squared() * e2.length_squared()).sqrt();
+                    n * (fast_acos((e1.dot(e2) / denom).clamp(-1.0, 1.0)) / len)
+                }
+            };
+        }
+        let dir = sum.normalize_or_zero();
+        if stretch <= 0.0 {
+            return (dir, false);
+        }
+        // An edge to neighbour w is on the boundary when only one face around v uses it.
+        scratch.sort_unstable_by_key(|&(w, _)| w);
+        let mut outward = Vec3::ZERO;
+        let mut on_boundary = false;
+        let mut i = 0;
+        while i < scratch.len() {
+            let mut j = i + 1;
+            while j < scratch.len() && scratch[j].0 == scratch[i].0 {
+                j += 1;
+            }
+            if j - i == 1 {
+                on_boundary = true;
+                let (w, code) = scratch[i];
+                let t = triangles[code as usize / 3];
+                let third = t
+                    .into_iter()
+                    .find(|&x| x != v as u32 && x != w)
+                    .unwrap_or(w);
+                let p = positions[v];
+                let edge = (positions[w as usize] - p).normalize_or_zero();
+                let away = p - positions[third as usize];
+                outward += (away - edge * away.dot(edge)).normalize_or_zero();
+            }
+            i = j;
+        }
+        if !on_boundary {
+            return (dir, false);
+        }
+        let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
+        ((dir + tilt * stretch).normalize_or_zero(), true)
+    };
+    let results: Vec<(Vec3, bool)> = (0..positions.len())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map_init(Vec::new, |scratch, v| per_vertex(v, scratch))
+        .collect();
+    let zero = results.iter().filter(|(d, _)| *d == Vec3::ZERO).count();
+    let boundary = results.iter().filter(|(_, b)| *b).count();
+    Directions {
+        directions: results.into_iter().map(|(d, _)| d).collect(),
+        zero,
+        boundary,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A unit cube, welded (8 vertices), each face split along a different diagonal.
+    fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let p = (0..8)
+            .map(|i| {
+                Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32) * 2.0 - 1.0
+            })
+            .collect();
+        let t = vec![
+            [0, 2, 1],
+            [1, 2, 3], // z-
+            [4, 5, 6],
+            [5, 7, 6], // z+
+            [0, 1, 4],
+            [1, 5, 4], // y-
+            [2, 6, 3],
+            [3, 6, 7], // y+
+            [0, 4, 2],
+            [2, 4, 6], // x-
+            [1, 3, 5],
+            [3, 7, 5], // x+
+        ];
+        (p, t)
+    }
+
+    #[test]
+    fn angle_weighting_points_cube_corners_along_diagonals() {
+        let (p, t) = cube();
+        let d = directions(&p, &t, &DirectionOptions::default());
+        for (v, dir) in p.iter().zip(&d.directions) {
+            assert!((*dir - v.normalize()).length() < 1e-3, "{v} -> {dir}");
+        }
+        assert_eq!((d.zero, d.boundary), (0, 0));
+    }
+
+    #[test]
+    fn degenerate_faces_give_zero_not_nan() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0];
+        let d = directions(&p, &[[0, 1, 2]], &DirectionOptions::default());
+        assert!(d.directions.iter().all(|x| *x == Vec3::ZERO));
+        assert_eq!(d.zero, 3);
+    }
+
+    #[test]
+    fn boundary_vertices_tilt_outward() {
+        // A single triangle in the z=0 plane facing +z.
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let t = [[0, 1, 2]];
+        let flat = directions(&p, &t, &DirectionOptions::default());
+        assert!(
+            flat.directions
+                .iter()
+                .all(|d| (*d - Vec3::Z).length() < 1e-6)
+        );
+        let tilted = directions(
+            &p,
+            &t,
+            &DirectionOptions {
+                stretch_edges: 1.0,
+                ..Default::default()
+            },
+        );
+        assert_eq!(tilted.boundary, 3);
+        let d0 = tilted.directions[0];
+        assert!(d0.z > 0.5 && d0.x < 0.0 && d0.y < 0.0, "{d0}");
+        assert!((d0.length() - 1.0).abs() < 1e-5);
+    }
+}

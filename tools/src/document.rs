@@ -1,0 +1,243 @@
+//! The lossless document: the glTF JSON exactly as read (unknown properties, extensions and key
+//! order kept) plus the bytes of every buffer. Passes read it through `gltf`'s typed view and
+//! change it only by appending objects, so every existing index stays valid.
+
+use crate::error::{Error, Result};
+use serde_json::{Map, Value, json};
+use std::path::{Path, PathBuf};
+
+/// A glTF asset held losslessly in memory.
+#[derive(Debug, Clone)]
+pub struct Document {
+    /// The root JSON object, as read.
+    pub json: Map<String, Value>,
+    /// One entry per `buffers[i]`, in order.
+    pub buffers: Vec<Buffer>,
+    /// One entry per `images[i]`, in order.
+    pub images: Vec<ImageSource>,
+    /// The file this document was read from (used in messages).
+    pub path: PathBuf,
+    /// The folder relative URIs resolve against.
+    pub base_dir: PathBuf,
+}
+
+/// The bytes of one buffer and where they live.
+#[derive(Debug, Clone)]
+pub struct Buffer {
+    /// The buffer's bytes (exactly `byteLength` of them once appended to).
+    pub data: Vec<u8>,
+    /// Where the bytes came from, which decides how they are written back.
+    pub storage: Storage,
+    /// Whether bytes were appended or removed since loading.
+    pub changed: bool,
+}
+
+/// Where a buffer's bytes are stored in the input.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Storage {
+    /// The BIN chunk of a GLB file.
+    GlbChunk,
+    /// An inline base64 data: URI.
+    DataUri,
+    /// A file beside the glTF; the path is resolved.
+    File(PathBuf),
+    /// A buffer with no bytes of its own in the file (an `EXT_meshopt_compression` fallback);
+    /// `data` holds the decoded contents for reading and is never written.
+    Fallback,
+    /// A buffer created by celhull.
+    New,
+}
+
+/// Where an image's bytes are stored in the input.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ImageSource {
+    /// In a buffer view (GLB style).
+    BufferView,
+    /// An inline data: URI.
+    DataUri,
+    /// A file beside the glTF; the path is resolved.
+    File(PathBuf),
+    /// No source we can read (no `uri` and no `bufferView`).
+    Missing,
+}
+
+/// The glTF component types, as numbers.
+pub mod component {
+    /// 5120
+    pub const I8: u64 = 5120;
+    /// 5121
+    pub const U8: u64 = 5121;
+    /// 5122
+    pub const I16: u64 = 5122;
+    /// 5123
+    pub const U16: u64 = 5123;
+    /// 5125
+    pub const U32: u64 = 5125;
+    /// 5126
+    pub const F32: u64 = 5126;
+}
+
+/// The key under which celhull marks what it added (in `extras`).
+pub const MARK: &str = "celhull";
+
+impl Document {
+    /// An empty glTF 2.0 document, for importers.
+    pub fn new(path: &Path, generator: &str) -> Document {
+        let mut json = Map::new();
+        json.insert(
+            "asset".into(),
+            json!({"version": "2.0", "generator": generator}),
+        );
+        Document {
+            json,
+            buffers: Vec::new(),
+            images: Vec::new(),
+            path: path.to_path_buf(),
+            base_dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        }
+    }
+
+    /// The typed read view of the current JSON (through the `gltf` crate).
+    pub fn typed(&self) -> Result<gltf::Document> {
+        let root = crate::load::typed_root(&self.json, &self.path)?;
+        Ok(gltf::Document::from_json_without_validation(root))
+    }
+
+    /// The array `name` of the root (e.g. `"accessors"`), empty if absent.
+    pub fn array(&self, name: &str) -> &[Value] {
+        match self.json.get(name) {
+            Some(Value::Array(items)) => items,
+            _ => &[],
+        }
+    }
+
+    /// The array `name` of the root, created if absent.
+    pub fn array_mut(&mut self, name: &str) -> &mut Vec<Value> {
+        let slot = self
+            .json
+            .entry(name.to_string())
+            .or_insert_with(|| Value::Array(Vec::new()));
+        if !slot.is_array() {
+            *slot = Value::Array(Vec::new());
+        }
+        match slot {
+            Value::Array(items) => items,
+            _ => unreachable!("just made an array"),
+        }
+    }
+
+    /// Append `value` to the root array `name` and return its index.
+    pub fn push(&mut self, name: &str, value: Value) -> usize {
+        let items = self.array_mut(name);
+        items.push(value);
+        items.len() - 1
+    }
+
+    /// The buffer that receives appended data: buffer 0 when it holds real bytes, otherwise a
+    /// new buffer (created on first use).
+    pub fn append_buffer(&mut self) -> usize {
+        if let Some(first) = self.buffers.first()
+            && first.storage != Storage::Fallback
+        {
+            return 0;
+        }
+        if let Some(i) = self.buffers.iter().position(|b| b.storage == Storage::New) {
+            return i;
+        }
+        let index = self.push("buffers", json!({"byteLength": 0}));
+        self.buffers.push(Buffer {
+            data: Vec::new(),
+            storage: Storage::New,
+            changed: true,
+        });
+        index
+    }
+
+    /// Append `bytes` as a new buffer view (4-byte aligned) and return the view's index.
+    ///
+    /// `target` is the GPU binding hint (34962 vertices, 34963 indices); `extras` marks it.
+    pub fn push_view(&mut self, bytes: &[u8], target: Option<u32>, extras: Option<Value>) -> usize {
+        let buffer = self.append_buffer();
+        let data = &mut self.buffers[buffer].data;
+        let offset = data.len().next_multiple_of(4);
+        data.resize(offset, 0);
+        data.extend_from_slice(bytes);
+        let length = data.len();
+        self.buffers[buffer].changed = true;
+        if let Some(Value::Object(b)) = self.array_mut("buffers").get_mut(buffer) {
+            b.insert("byteLength".into(), json!(length));
+        }
+        let mut view = Map::new();
+        view.insert("buffer".into(), json!(buffer));
+        if offset != 0 {
+            view.insert("byteOffset".into(), json!(offset));
+        }
+        view.insert("byteLength".into(), json!(bytes.len()));
+        if let Some(target) = target {
+            view.insert("target".into(), json!(target));
+        }
+        if let Some(extras) = extras {
+            view.insert("extras".into(), extras);
+        }
+        self.push("bufferViews", Value::Object(view))
+    }
+
+    /// The bytes of buffer view `index` (no stride applied), if in range.
+    pub fn view_bytes(&self, index: usize) -> Option<&[u8]> {
+        let view = self.array("bufferViews").get(index)?;
+        let buffer = view.get("buffer")?.as_u64()? as usize;
+        let offset = view.get("byteOffset").and_then(Value::as_u64).unwrap_or(0) as usize;
+        let length = view.get("byteLength")?.as_u64()? as usize;
+        self.buffers
+            .get(buffer)?
+            .data
+            .get(offset..offset.checked_add(length)?)
+    }
+
+    /// Add `name` to `extensionsUsed` (and `extensionsRequired` if `required`); returns whether
+    /// it was added to `extensionsUsed` (false if already listed).
+    pub fn use_extension(&mut self, name: &str, required: bool) -> bool {
+        let added = add_unique(self.array_mut("extensionsUsed"), name);
+        if required {
+            add_unique(self.array_mut("extensionsRequired"), name);
+        }
+        added
+    }
+
+    /// An error about this document's file.
+    pub fn error(&self, message: impl Into<String>) -> Error {
+        Error::input(&self.path, message)
+    }
+}
+
+fn add_unique(list: &mut Vec<Value>, name: &str) -> bool {
+    if list.iter().any(|v| v.as_str() == Some(name)) {
+        return false;
+    }
+    list.push(Value::String(name.to_string()));
+    true
+}
+
+/// The celhull marker inside an object's `extras`, if any.
+pub fn mark_of(object: &Value) -> Option<&Map<String, Value>> {
+    object.get("extras")?.get(MARK)?.as_object()
+}
+
+/// The `role` celhull gave an object it added (e.g. "hull", "outline"), if any.
+pub fn role_of(object: &Value) -> Option<&str> {
+    mark_of(object)?.get("role")?.as_str()
+}
+
+/// `extras` that mark an object as added by celhull, with `role` and more fields.
+pub fn mark(role: &str, mut fields: Map<String, Value>) -> Value {
+    fields.insert("role".into(), json!(role));
+    // The role first, so that a reader of the JSON sees what the object is at once.
+    let mut ordered = Map::new();
+    ordered.insert("role".into(), json!(role));
+    for (k, v) in fields {
+        if k != "role" {
+            ordered.insert(k, v);
+        }
+    }
+    json!({ MARK: Value::Object(ordered) })
+}

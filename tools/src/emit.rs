@@ -1,0 +1,318 @@
+//! Pass 5, emit: append the hull primitives, their accessors and the outline materials to the
+//! document. Only appends: every existing index and byte stays where it was.
+
+use crate::document::{Document, component, mark};
+use glam::Vec3;
+use serde_json::{Map, Value, json};
+
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+
+/// `extras` for accessors and buffer views that hold hull data.
+pub fn data_mark() -> Value {
+    mark("hull-data", Map::new())
+}
+
+fn accessor(
+    view: Option<usize>,
+    component_type: u64,
+    count: usize,
+    kind: &str,
+    extras: Option<Value>,
+) -> Map<String, Value> {
+    let mut a = Map::new();
+    if let Some(view) = view {
+        a.insert("bufferView".into(), json!(view));
+    }
+    a.insert("componentType".into(), json!(component_type));
+    a.insert("count".into(), json!(count));
+    a.insert("type".into(), json!(kind));
+    if let Some(extras) = extras {
+        a.insert("extras".into(), extras);
+    }
+    a
+}
+
+/// Exact per-component min and max, as JSON numbers.
+fn min_max(values: &[[f32; 3]]) -> (Value, Value) {
+    let mut lo = [f32::INFINITY; 3];
+    let mut hi = [f32::NEG_INFINITY; 3];
+    for v in values {
+        for k in 0..3 {
+            lo[k] = lo[k].min(v[k]);
+            hi[k] = hi[k].max(v[k]);
+        }
+    }
+    // f32 -> f64 is exact, so the JSON holds exactly the stored values.
+    (json!(lo.map(f64::from)), json!(hi.map(f64::from)))
+}
+
+/// Append a float VEC3 accessor (with exact min/max) and return its index.
+pub fn push_vec3(doc: &mut Document, values: &[[f32; 3]], extras: Option<Value>) -> usize {
+    let bytes: Vec<u8> = values
+        .iter()
+        .flatten()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let view = doc.push_view(&bytes, Some(ARRAY_BUFFER), extras.clone());
+    let mut a = accessor(Some(view), component::F32, values.len(), "VEC3", extras);
+    let (lo, hi) = min_max(values);
+    a.insert("min".into(), lo);
+    a.insert("max".into(), hi);
+    doc.push("accessors", Value::Object(a))
+}
+
+/// Append a VEC3 float accessor of `count` zeros that needs no bytes (no buffer view).
+pub fn push_zero_vec3(doc: &mut Document, count: usize, extras: Option<Value>) -> usize {
+    let mut a = accessor(None, component::F32, count, "VEC3", extras);
+    a.insert("min".into(), json!([0.0, 0.0, 0.0]));
+    a.insert("max".into(), json!([0.0, 0.0, 0.0]));
+    doc.push("accessors", Value::Object(a))
+}
+
+/// Append a float accessor of type `kind` ("SCALAR", "VEC2", ...) and return its index.
+pub fn push_floats(doc: &mut Document, values: &[f32], kind: &str, extras: Option<Value>) -> usize {
+    let n = match kind {
+        "VEC2" => 2,
+        "VEC3" => 3,
+        "VEC4" => 4,
+        _ => 1,
+    };
+    let bytes: Vec<u8> = values.iter().flat_map(|c| c.to_le_bytes()).collect();
+    let view = doc.push_view(&bytes, Some(ARRAY_BUFFER), extras.clone());
+    let a = accessor(Some(view), component::F32, values.len() / n, kind, extras);
+    doc.push("accessors", Value::Object(a))
+}
+
+/// Append an index accessor: unsigned short when every index fits below the restart value,
+/// else unsigned int.
+pub fn push_indices(
+    doc: &mut Document,
+    indices: &[u32],
+    vertex_count: usize,
+    extras: Option<Value>,
+) -> usize {
+    let (bytes, component_type): (Vec<u8>, u64) = if vertex_count <= 65535 {
+        (
+            indices
+                .iter()
+                .flat_map(|&i| (i as u16).to_le_bytes())
+                .collect(),
+            component::U16,
+        )
+    } else {
+        (
+            indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
+            component::U32,
+        )
+    };
+    let view = doc.push_view(&bytes, Some(ELEMENT_ARRAY_BUFFER), extras.clone());
+    let a = accessor(Some(view), component_type, indices.len(), "SCALAR", extras);
+    doc.push("accessors", Value::Object(a))
+}
+
+/// Append a VEC4 accessor of joints or weights in `component_type` (normalized for integer
+/// weights) and return its index.
+pub fn push_vec4(
+    doc: &mut Document,
+    values: &[[f32; 4]],
+    component_type: u64,
+    normalized: bool,
+    extras: Option<Value>,
+) -> usize {
+    let bytes: Vec<u8> = match component_type {
+        component::U8 => values
+            .iter()
+            .flatten()
+            .map(|&c| {
+                if normalized {
+                    (c * 255.0).round() as u8
+                } else {
+                    c as u8
+                }
+            })
+            .collect(),
+        component::U16 => values
+            .iter()
+            .flatten()
+            .flat_map(|&c| {
+                (if normalized {
+                    (c * 65535.0).round() as u16
+                } else {
+                    c as u16
+                })
+                .to_le_bytes()
+            })
+            .collect(),
+        _ => values
+            .iter()
+            .flatten()
+            .flat_map(|c| c.to_le_bytes())
+            .collect(),
+    };
+    let view = doc.push_view(&bytes, Some(ARRAY_BUFFER), extras.clone());
+    let mut a = accessor(Some(view), component_type, values.len(), "VEC4", extras);
+    if normalized && component_type != component::F32 {
+        a.insert("normalized".into(), json!(true));
+    }
+    doc.push("accessors", Value::Object(a))
+}
+
+/// One JOINTS_n / WEIGHTS_n pair of a hull, in the body's accessor types.
+pub struct SkinSet {
+    /// Joint indices per vertex.
+    pub joints: Vec<[f32; 4]>,
+    /// Weights per vertex.
+    pub weights: Vec<[f32; 4]>,
+    /// Component type of the body's JOINTS_n.
+    pub joints_type: u64,
+    /// Component type of the body's WEIGHTS_n.
+    pub weights_type: u64,
+    /// Whether the body's WEIGHTS_n is normalized.
+    pub normalized: bool,
+}
+
+/// The hull of one body primitive, ready to append.
+pub struct HullPrimitive {
+    /// Mesh that receives it (the body's mesh, or a hull mesh).
+    pub body_primitive: usize,
+    /// Hull vertex positions (mesh space).
+    pub positions: Vec<[f32; 3]>,
+    /// Triangles, winding already reversed.
+    pub indices: Vec<u32>,
+    /// JOINTS_n / WEIGHTS_n sets.
+    pub skin: Vec<SkinSet>,
+    /// POSITION delta per morph target (`None`: this target moves nothing here).
+    pub targets: Vec<Option<Vec<[f32; 3]>>>,
+    /// Outline material index.
+    pub material: usize,
+    /// World-space width it was baked with.
+    pub width: f32,
+}
+
+/// Append `hull` and return the primitive's JSON.
+pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
+    let extras = Some(data_mark());
+    let count = hull.positions.len();
+    let mut attributes = Map::new();
+    attributes.insert(
+        "POSITION".into(),
+        json!(push_vec3(doc, &hull.positions, extras.clone())),
+    );
+    for (set, s) in hull.skin.iter().enumerate() {
+        let joints = push_vec4(doc, &s.joints, s.joints_type, false, extras.clone());
+        let weights = push_vec4(
+            doc,
+            &s.weights,
+            s.weights_type,
+            s.normalized,
+            extras.clone(),
+        );
+        attributes.insert(format!("JOINTS_{set}"), json!(joints));
+        attributes.insert(format!("WEIGHTS_{set}"), json!(weights));
+    }
+    let indices = push_indices(doc, &hull.indices, count, extras.clone());
+    let mut p = Map::new();
+    p.insert("attributes".into(), Value::Object(attributes));
+    p.insert("indices".into(), json!(indices));
+    p.insert("material".into(), json!(hull.material));
+    if !hull.targets.is_empty() {
+        let targets: Vec<Value> = hull
+            .targets
+            .iter()
+            .map(|t| {
+                let acc = match t {
+                    Some(d) => push_vec3(doc, d, extras.clone()),
+                    None => push_zero_vec3(doc, count, extras.clone()),
+                };
+                json!({"POSITION": acc})
+            })
+            .collect();
+        p.insert("targets".into(), Value::Array(targets));
+    }
+    let mut fields = Map::new();
+    fields.insert("width".into(), json!(f64::from(hull.width)));
+    fields.insert("body".into(), json!(hull.body_primitive));
+    p.insert("extras".into(), mark("hull", fields));
+    Value::Object(p)
+}
+
+/// An outline colour: linear RGB.
+pub type Color = [f32; 3];
+
+/// Append an outline material of `color` (linear RGB) and return its index. The material is
+/// unlit, opaque and single-sided (that is what hides the hull's near side), with the
+/// fallback values KHR_materials_unlit recommends for viewers without the extension.
+pub fn outline_material(doc: &mut Document, color: Color) -> usize {
+    let srgb = color.map(|c| (linear_to_srgb(c) * 255.0).round() as u8);
+    let hex = format!("#{:02X}{:02X}{:02X}", srgb[0], srgb[1], srgb[2]);
+    let material = json!({
+        "name": format!("celhull outline {hex}"),
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [f64::from(color[0]), f64::from(color[1]), f64::from(color[2]), 1.0],
+            "metallicFactor": 0.0,
+            "roughnessFactor": 1.0
+        },
+        "doubleSided": false,
+        "extensions": {"KHR_materials_unlit": {}},
+        "extras": mark("outline", {
+            let mut m = Map::new();
+            m.insert("color".into(), json!(hex));
+            m
+        })
+    });
+    doc.push("materials", material)
+}
+
+/// sRGB transfer function, linear to encoded.
+pub fn linear_to_srgb(c: f32) -> f32 {
+    let c = c.clamp(0.0, 1.0);
+    if c <= 0.003_130_8 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// sRGB transfer function, encoded to linear.
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.040_45 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// Reverse the winding of welded triangles and renumber their vertices compactly in order of
+/// first use. Returns (local -> welded vertex, indices); triangles with two equal vertices are
+/// dropped, as are those `keep` rejects.
+pub fn compact(
+    triangles: &[[u32; 3]],
+    welded_count: usize,
+    keep: impl Fn(&[u32; 3]) -> bool,
+) -> (Vec<u32>, Vec<u32>) {
+    let mut local = vec![u32::MAX; welded_count];
+    let mut used = Vec::new();
+    let mut indices = Vec::with_capacity(triangles.len() * 3);
+    for t in triangles {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !keep(t) {
+            continue;
+        }
+        for &w in &[t[0], t[2], t[1]] {
+            let slot = &mut local[w as usize];
+            if *slot == u32::MAX {
+                *slot = used.len() as u32;
+                used.push(w);
+            }
+            indices.push(*slot);
+        }
+    }
+    (used, indices)
+}
+
+/// Positions plus offsets, as arrays.
+pub fn displaced(used: &[u32], positions: &[Vec3], offsets: &[Vec3]) -> Vec<[f32; 3]> {
+    used.iter()
+        .map(|&w| (positions[w as usize] + offsets[w as usize]).to_array())
+        .collect()
+}

@@ -1,0 +1,205 @@
+//! Reading .gltf, .glb and .obj files into a [`Document`], checking everything a later pass
+//! relies on, so that bad input fails here with one clear line instead of panicking later.
+
+use crate::document::{Buffer, Document, ImageSource, Storage};
+use crate::error::{Context, Error, Result};
+use crate::{accessor, glb, meshopt_decode, obj, uri};
+use serde::Deserialize as _;
+use serde_json::{Map, Value};
+use std::path::Path;
+
+/// Options for reading an input.
+#[derive(Debug, Clone, Default)]
+pub struct LoadOptions {
+    /// Allow buffer and image URIs that leave the input's folder (absolute paths, `..`).
+    pub allow_external: bool,
+}
+
+/// Inputs larger than this are refused before reading (GLB's own limit is 4 GiB).
+pub const MAX_FILE_SIZE: u64 = 4 << 30;
+
+/// Read a .gltf, .glb or .obj file.
+pub fn load(path: &Path, options: &LoadOptions) -> Result<Document> {
+    let ext = extension(path);
+    if ext == "obj" {
+        return obj::import(path, options);
+    }
+    if ext != "gltf" && ext != "glb" {
+        return Err(Error::input(
+            path,
+            "unsupported file type (expected .gltf, .glb or .obj)",
+        ));
+    }
+    let bytes = read_file(path)?;
+    from_slice(&bytes, path, options)
+}
+
+/// The lower-case extension of `path` ("" if none).
+pub fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
+}
+
+/// Read a whole file, refusing sizes no glTF can have.
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).input_err(path, "cannot read")?;
+    if meta.is_dir() {
+        return Err(Error::input(path, "is a directory, not a file"));
+    }
+    if meta.len() > MAX_FILE_SIZE {
+        return Err(Error::input(
+            path,
+            format!("file is {} bytes, over the 4 GiB limit", meta.len()),
+        ));
+    }
+    std::fs::read(path).input_err(path, "cannot read")
+}
+
+/// Parse glTF JSON or GLB bytes; `path` names the file and anchors relative URIs.
+pub fn from_slice(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Document> {
+    let (json_bytes, bin) = if glb::is_glb(bytes) {
+        let chunks = glb::parse(bytes).map_err(|e| Error::input(path, e))?;
+        (chunks.json, chunks.bin)
+    } else {
+        (bytes, None)
+    };
+    let value: Value = serde_json::from_slice(json_bytes).input_err(path, "bad JSON")?;
+    let Value::Object(json) = value else {
+        return Err(Error::input(path, "the glTF JSON is not an object"));
+    };
+    // Parse once from the text as well: serde_json's errors from text carry line and column.
+    let root = gltf_json::Root::from_slice(json_bytes).input_err(path, "not valid glTF")?;
+    validate(&root, path)?;
+    let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut doc = Document {
+        json,
+        buffers: Vec::new(),
+        images: Vec::new(),
+        path: path.to_path_buf(),
+        base_dir,
+    };
+    load_buffers(&mut doc, bin, options)?;
+    load_images(&mut doc, options)?;
+    meshopt_decode::decode_fallbacks(&mut doc)?;
+    let typed = gltf::Document::from_json_without_validation(root);
+    accessor::check_all(&doc, &typed)?;
+    Ok(doc)
+}
+
+/// Deserialize the typed `gltf` root from the lossless JSON.
+pub(crate) fn typed_root(json: &Map<String, Value>, path: &Path) -> Result<gltf_json::Root> {
+    let root = gltf_json::Root::deserialize(json).input_err(path, "not valid glTF")?;
+    validate(&root, path)?;
+    Ok(root)
+}
+
+/// Run `gltf`'s validation, minus its refusal of required extensions it does not implement:
+/// those only matter to renderers, and celhull handles the geometry ones itself.
+fn validate(root: &gltf_json::Root, path: &Path) -> Result<()> {
+    use gltf_json::validation::Validate;
+    let mut problems = Vec::new();
+    root.validate(root, gltf_json::Path::new, &mut |where_, what| {
+        let at = where_().to_string();
+        if !at.starts_with("extensionsRequired") {
+            problems.push(format!("{at}: {}", describe(what)));
+        }
+    });
+    match problems.len() {
+        0 => Ok(()),
+        1 => Err(Error::input(path, format!("invalid glTF: {}", problems[0]))),
+        n => Err(Error::input(
+            path,
+            format!("invalid glTF: {} (and {} more)", problems[0], n - 1),
+        )),
+    }
+}
+
+fn describe(error: gltf_json::validation::Error) -> &'static str {
+    use gltf_json::validation::Error as E;
+    match error {
+        E::IndexOutOfBounds => "index out of range",
+        E::Invalid => "invalid value",
+        E::Missing => "missing required property",
+        E::Oversize => "too large",
+        E::Unsupported => "unsupported value",
+    }
+}
+
+fn load_buffers(doc: &mut Document, bin: Option<&[u8]>, options: &LoadOptions) -> Result<()> {
+    let entries: Vec<Value> = doc.array("buffers").to_vec();
+    for (i, entry) in entries.iter().enumerate() {
+        let declared = entry.get("byteLength").and_then(Value::as_u64).unwrap_or(0);
+        let is_fallback = entry
+            .pointer("/extensions/EXT_meshopt_compression/fallback")
+            .and_then(Value::as_bool)
+            == Some(true);
+        let uri = entry.get("uri").and_then(Value::as_str);
+        let (mut data, storage) = match uri {
+            None if i == 0 && bin.is_some() => {
+                (bin.unwrap_or_default().to_vec(), Storage::GlbChunk)
+            }
+            None if is_fallback => (Vec::new(), Storage::Fallback),
+            None => {
+                return Err(doc.error(format!(
+                    "buffers[{i}] has no uri and is not the GLB binary chunk"
+                )));
+            }
+            Some(uri) => match uri::resolve(uri, &doc.base_dir, options.allow_external)
+                .map_err(|e| doc.error(format!("buffers[{i}]: {e}")))?
+            {
+                uri::Target::Data { bytes, .. } => (bytes, Storage::DataUri),
+                uri::Target::File(file) => {
+                    let bytes = read_file(&file).map_err(|e| {
+                        doc.error(format!("buffers[{i}]: {}: {}", file.display(), e.message))
+                    })?;
+                    (bytes, Storage::File(file))
+                }
+            },
+        };
+        if storage != Storage::Fallback {
+            if (data.len() as u64) < declared {
+                return Err(doc.error(format!(
+                    "buffers[{i}] declares byteLength {declared} but has only {} bytes (truncated?)",
+                    data.len()
+                )));
+            }
+            // Bytes past byteLength (GLB chunk padding) are not part of the buffer.
+            data.truncate(declared as usize);
+        }
+        doc.buffers.push(Buffer {
+            data,
+            storage,
+            changed: false,
+        });
+    }
+    Ok(())
+}
+
+fn load_images(doc: &mut Document, options: &LoadOptions) -> Result<()> {
+    let entries: Vec<Value> = doc.array("images").to_vec();
+    for (i, entry) in entries.iter().enumerate() {
+        let source = if entry.get("bufferView").is_some() {
+            ImageSource::BufferView
+        } else if let Some(uri) = entry.get("uri").and_then(Value::as_str) {
+            match uri::resolve(uri, &doc.base_dir, options.allow_external)
+                .map_err(|e| doc.error(format!("images[{i}]: {e}")))?
+            {
+                uri::Target::Data { .. } => ImageSource::DataUri,
+                uri::Target::File(file) => {
+                    if !file.is_file() {
+                        return Err(
+                            doc.error(format!("images[{i}]: cannot find {}", file.display()))
+                        );
+                    }
+                    ImageSource::File(file)
+                }
+            }
+        } else {
+            ImageSource::Missing
+        };
+        doc.images.push(source);
+    }
+    Ok(())
+}

@@ -1,0 +1,232 @@
+//! Pass 4, offset: push every welded vertex out along its outline direction by the outline
+//! width, measured in world space, and map the result back into the mesh's own space, so that
+//! node scale (uniform or not) and skin bind poses do not change the line's thickness.
+
+use crate::directions::{self, DirectionOptions, Directions};
+use glam::{Mat3, Mat4, Vec3};
+use rayon::prelude::*;
+
+/// How a mesh's vertices reach world space.
+#[derive(Debug, Clone)]
+pub enum Placement {
+    /// One matrix for all vertices: the world transform of the node that shows the mesh.
+    Rigid(Mat4),
+    /// Skinned in its bind pose: per joint, the joint's world matrix times its inverse bind
+    /// matrix; vertices blend them by their weights.
+    Skinned(Vec<Mat4>),
+}
+
+/// Skin data per welded vertex: joint indices and weights of each JOINTS_n/WEIGHTS_n set.
+pub struct SkinWeights<'a> {
+    /// JOINTS_n per set.
+    pub joints: &'a [Vec<[u16; 4]>],
+    /// WEIGHTS_n per set.
+    pub weights: &'a [Vec<[f32; 4]>],
+}
+
+/// The mesh-space offset of every welded vertex.
+pub struct Offsets {
+    /// Offset to add to each welded position.
+    pub offsets: Vec<Vec3>,
+    /// Statistics of the directions pass.
+    pub directions: Directions,
+}
+
+/// Whether `a` is a rotation (or mirror) times a uniform scale; returns the scale.
+fn similarity_scale(a: &Mat3) -> Option<f32> {
+    let g = a.transpose() * *a;
+    let s2 = (g.x_axis.x + g.y_axis.y + g.z_axis.z) / 3.0;
+    let tolerance = 1e-5 * s2;
+    let off = [g.x_axis.y, g.x_axis.z, g.y_axis.z];
+    let diag = [g.x_axis.x, g.y_axis.y, g.z_axis.z];
+    let ok = s2 > 0.0
+        && off.iter().all(|v| v.abs() <= tolerance)
+        && diag.iter().all(|v| (v - s2).abs() <= tolerance);
+    ok.then(|| s2.sqrt())
+}
+
+/// The linear map from mesh space to world space at each vertex (bind pose for skins).
+fn linear_maps(placement: &Placement, count: usize, skin: Option<&SkinWeights>) -> Vec<Mat4> {
+    match (placement, skin) {
+        (Placement::Skinned(joints), Some(skin)) => (0..count)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|v| {
+                let mut m = Mat4::ZERO;
+                for (j, w) in skin.joints.iter().zip(skin.weights) {
+                    for k in 0..4 {
+                        let weight = w[v][k];
+                        if weight != 0.0
+                            && let Some(joint) = joints.get(j[v][k] as usize)
+                        {
+                            m += *joint * weight;
+                        }
+                    }
+                }
+                if m.determinant().abs() > f32::MIN_POSITIVE {
+                    m
+                } else {
+                    Mat4::IDENTITY
+                }
+            })
+            .collect(),
+        (Placement::Rigid(m), _) => vec![*m; 1],
+        (Placement::Skinned(_), None) => vec![Mat4::IDENTITY; 1],
+    }
+}
+
+/// Offsets for the welded surface `positions`/`triangles`: `width` in world units times the
+/// per-vertex `factors` (if any), along the world-space outline direction, mapped back.
+///
+/// Cost: one directions pass (O(triangles)); for non-similarity transforms and skins, one more
+/// copy of the positions in world space.
+pub fn offsets(
+    placement: &Placement,
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    skin: Option<&SkinWeights>,
+    factors: Option<&[f32]>,
+    width: f32,
+    options: &DirectionOptions,
+) -> Offsets {
+    let factor = |v: usize| factors.map_or(1.0, |f| f[v]);
+    if let Placement::Rigid(m) = placement {
+        let a = Mat3::from_mat4(*m);
+        if let Some(scale) = similarity_scale(&a) {
+            // Rotation and uniform scale keep angles: work in mesh space, divide by the scale.
+            let dirs = directions::directions(positions, triangles, options);
+            let offsets = dirs
+                .directions
+                .iter()
+                .enumerate()
+                .map(|(v, d)| *d * (width * factor(v) / scale))
+                .collect();
+            return Offsets {
+                offsets,
+                directions: dirs,
+            };
+        }
+    }
+    let maps = linear_maps(placement, positions.len(), skin);
+    let map = |v: usize| &maps[if maps.len() == 1 { 0 } else { v }];
+    let world: Vec<Vec3> = positions
+        .par_iter()
+        .enumerate()
+        .with_min_len(4096)
+        .map(|(v, p)| map(v).transform_point3(*p))
+        .collect();
+    let dirs = directions::directions(&world, triangles, options);
+    let offsets = dirs
+        .directions
+        .par_iter()
+        .enumerate()
+        .with_min_len(4096)
+        .map(|(v, d)| {
+            let a = Mat3::from_mat4(*map(v));
+            // Cross products of mirrored triangles point inward: flip them back out.
+            let outward = if a.determinant() < 0.0 { -*d } else { *d };
+            a.inverse() * (outward * (width * factor(v)))
+        })
+        .collect();
+    Offsets {
+        offsets,
+        directions: dirs,
+    }
+}
+
+/// How much an instance at `other` would scale a width baked for `first` (1 = same), taken as
+/// the largest ratio of the two transforms' stretch along any axis of the first.
+pub fn scale_ratio(first: &Mat4, other: &Mat4) -> f32 {
+    let a = Mat3::from_mat4(*first);
+    let b = Mat3::from_mat4(*other);
+    let inv = a.inverse();
+    let m = b * inv;
+    let g = m.transpose() * m;
+    // Eigenvalues of g bound the stretch; the trace/3 and the axis norms are enough to spot a
+    // difference (we only warn).
+    [g.x_axis.x, g.y_axis.y, g.z_axis.z]
+        .iter()
+        .map(|s| s.sqrt())
+        .fold(1.0f32, |worst, s| {
+            if (s - 1.0).abs() > (worst - 1.0).abs() {
+                s
+            } else {
+                worst
+            }
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn octahedron() -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let p = vec![Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z];
+        let t = vec![
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        (p, t)
+    }
+
+    #[test]
+    fn width_is_in_world_units_under_scale_and_mirror() {
+        let (p, t) = octahedron();
+        for m in [
+            Mat4::from_scale(Vec3::splat(2.0)),
+            Mat4::from_scale(Vec3::new(-2.0, 2.0, 2.0)),
+            Mat4::from_scale(Vec3::new(1.0, 4.0, 0.5)),
+        ] {
+            let o = offsets(
+                &Placement::Rigid(m),
+                &p,
+                &t,
+                None,
+                None,
+                0.1,
+                &DirectionOptions::default(),
+            );
+            for (v, off) in o.offsets.iter().enumerate() {
+                let base = m.transform_point3(p[v]);
+                let pushed = m.transform_point3(p[v] + *off);
+                let moved = pushed - base;
+                assert!(
+                    (moved.length() - 0.1).abs() < 1e-4,
+                    "{m:?} vertex {v}: {moved}"
+                );
+                // Outward: away from the centre in world space.
+                assert!(moved.dot(base) > 0.0, "{m:?} vertex {v} goes inward");
+            }
+        }
+    }
+
+    #[test]
+    fn factors_scale_the_width() {
+        let (p, t) = octahedron();
+        let f = [0.0, 0.5, 1.0, 1.0, 1.0, 1.0];
+        let o = offsets(
+            &Placement::Rigid(Mat4::IDENTITY),
+            &p,
+            &t,
+            None,
+            Some(&f),
+            0.2,
+            &DirectionOptions::default(),
+        );
+        assert_eq!(o.offsets[0], Vec3::ZERO);
+        assert!((o.offsets[1].length() - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn scale_ratio_spots_other_scales() {
+        let a = Mat4::from_scale(Vec3::splat(2.0));
+        assert!((scale_ratio(&a, &(Mat4::from_rotation_y(1.0) * a)) - 1.0).abs() < 1e-5);
+        assert!((scale_ratio(&a, &Mat4::from_scale(Vec3::splat(4.0))) - 2.0).abs() < 1e-5);
+    }
+}

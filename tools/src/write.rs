@@ -1,0 +1,475 @@
+//! Pass 6, write: a document to .glb (self-contained: buffer 0 becomes the BIN chunk, images
+//! are embedded) or .gltf (with its .bin and images beside it), atomically: every file is
+//! written to a temporary file in its folder, synced, then renamed over the target.
+
+use crate::document::{Document, ImageSource, Storage};
+use crate::error::{Context, Error, Result};
+use crate::{glb, load, uri};
+use serde_json::{Map, Value, json};
+use std::collections::BTreeSet;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Options for writing.
+#[derive(Debug, Clone, Default)]
+pub struct SaveOptions {
+    /// Allow replacing the input's own files (`--in-place`).
+    pub in_place: bool,
+}
+
+/// Output container.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Binary glTF.
+    Glb,
+    /// JSON glTF with files beside it.
+    Gltf,
+}
+
+impl Format {
+    /// The format a path's extension asks for.
+    pub fn of(path: &Path) -> Option<Format> {
+        match load::extension(path).as_str() {
+            "glb" => Some(Format::Glb),
+            "gltf" => Some(Format::Gltf),
+            _ => None,
+        }
+    }
+}
+
+/// A file to write: its path and its contents.
+enum Output<'a> {
+    Bytes(PathBuf, Vec<u8>),
+    /// A GLB streamed from the document's buffers (never assembled in memory).
+    Glb {
+        path: PathBuf,
+        json: Vec<u8>,
+        bin: Option<Bin<'a>>,
+    },
+    Copy {
+        from: PathBuf,
+        to: PathBuf,
+    },
+}
+
+/// Serialize `doc` as a self-contained GLB in memory.
+pub fn to_glb(doc: &Document) -> Result<Vec<u8>> {
+    let mut json = doc.json.clone();
+    let bin = glb_layout(doc, &mut json)?;
+    let text = serde_json::to_vec(&json).output_err(&doc.path, "cannot serialize JSON")?;
+    let parts = bin.as_ref().map(Bin::slices).unwrap_or_default();
+    let size: usize = parts.iter().map(|p| p.len()).sum::<usize>() + text.len() + 32;
+    let mut out = Vec::with_capacity(size);
+    glb::write(&mut out, &text, &parts).output_err(&doc.path, "cannot write GLB")?;
+    Ok(out)
+}
+
+/// Write `doc` to `path` (.glb or .gltf) and return every file written.
+pub fn save(doc: &Document, path: &Path, options: &SaveOptions) -> Result<Vec<PathBuf>> {
+    let format =
+        Format::of(path).ok_or_else(|| Error::output(path, "output must end in .glb or .gltf"))?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).output_err(&dir, "cannot create folder")?;
+    let mut outputs = Vec::new();
+    match format {
+        Format::Glb => {
+            // Everything is inside the GLB: no file beside it to copy.
+            let mut json = doc.json.clone();
+            let bin = glb_layout(doc, &mut json)?;
+            let text = serde_json::to_vec(&json).output_err(path, "cannot serialize JSON")?;
+            outputs.push(Output::Glb {
+                path: path.to_path_buf(),
+                json: text,
+                bin,
+            });
+        }
+        Format::Gltf => {
+            let mut json = doc.json.clone();
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "model".into());
+            let mut first = true;
+            for (i, buffer) in doc.buffers.iter().enumerate() {
+                let needs_file = matches!(buffer.storage, Storage::GlbChunk | Storage::New)
+                    || (buffer.changed
+                        && matches!(buffer.storage, Storage::File(_) | Storage::DataUri));
+                if !needs_file {
+                    continue;
+                }
+                let name = if first {
+                    format!("{stem}.bin")
+                } else {
+                    format!("{stem}_{i}.bin")
+                };
+                first = false;
+                if let Some(Value::Object(b)) = json.get_mut("buffers").and_then(|b| b.get_mut(i)) {
+                    b.insert("uri".into(), json!(uri::encode_path(&name)));
+                }
+                outputs.push(Output::Bytes(dir.join(&name), buffer.data.clone()));
+            }
+            external_files(doc, &json, &dir, &mut outputs)?;
+            let mut text =
+                serde_json::to_vec_pretty(&json).output_err(path, "cannot serialize JSON")?;
+            text.push(b'\n');
+            outputs.push(Output::Bytes(path.to_path_buf(), text));
+        }
+    }
+    commit(doc, outputs, options)
+}
+
+/// The BIN chunk of a GLB, as parts at byte offsets.
+struct Bin<'a> {
+    parts: Vec<(usize, &'a [u8])>,
+    images: Vec<(usize, Vec<u8>)>,
+}
+
+impl Bin<'_> {
+    /// The chunk's bytes in order, with zero padding between parts.
+    fn slices(&self) -> Vec<&[u8]> {
+        const ZEROS: [u8; 16] = [0; 16];
+        let mut out: Vec<&[u8]> = Vec::new();
+        let mut end = 0;
+        let all = self
+            .parts
+            .iter()
+            .map(|(s, b)| (*s, *b))
+            .chain(self.images.iter().map(|(s, b)| (*s, b.as_slice())));
+        for (start, bytes) in all {
+            out.push(&ZEROS[..start - end]);
+            out.push(bytes);
+            end = start + bytes.len();
+        }
+        out
+    }
+}
+
+/// Decide the GLB layout: every buffer with bytes is merged into buffer 0, the BIN chunk (a
+/// GLB can carry one; others would need data: URIs, which validators flag), each at a 16-byte
+/// aligned base so that every view keeps its alignment; file and data: images are appended as
+/// buffer views. Buffers with no bytes of their own (meshopt fallbacks) stay, after it.
+fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Option<Bin<'a>>> {
+    let data: Vec<usize> = (0..doc.buffers.len())
+        .filter(|&i| doc.buffers[i].storage != Storage::Fallback)
+        .collect();
+    let has_images = doc
+        .images
+        .iter()
+        .any(|i| matches!(i, ImageSource::File(_) | ImageSource::DataUri));
+    if data.is_empty() && !has_images {
+        return Ok(None);
+    }
+    let mut base = vec![None; doc.buffers.len()];
+    let mut parts = Vec::new();
+    let mut end = 0usize;
+    for &i in &data {
+        let start = end.next_multiple_of(16);
+        base[i] = Some(start);
+        parts.push((start, doc.buffers[i].data.as_slice()));
+        end = start + doc.buffers[i].data.len();
+    }
+    let fallbacks: Vec<usize> = (0..doc.buffers.len())
+        .filter(|i| base[*i].is_none())
+        .collect();
+    let new_index = |old: usize| match base[old] {
+        Some(_) => 0,
+        None => 1 + fallbacks.iter().position(|&f| f == old).unwrap_or(0),
+    };
+    // Views: point into the merged buffer at shifted offsets.
+    for view in json
+        .get_mut("bufferViews")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        let Some(view) = view.as_object_mut() else {
+            continue;
+        };
+        shift(view, &base, &new_index);
+        if let Some(Value::Object(ext)) = view
+            .get_mut("extensions")
+            .and_then(|e| e.get_mut("EXT_meshopt_compression"))
+        {
+            shift(ext, &base, &new_index);
+        }
+    }
+    let old_buffers: Vec<Value> = json
+        .get("buffers")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    let mut merged = data
+        .first()
+        .and_then(|&i| old_buffers.get(i))
+        .and_then(Value::as_object)
+        .cloned()
+        .unwrap_or_default();
+    merged.remove("uri");
+    let mut buffers = vec![Value::Object(merged)];
+    buffers.extend(
+        fallbacks
+            .iter()
+            .filter_map(|&f| old_buffers.get(f).cloned()),
+    );
+
+    let mut images = Vec::new();
+    for (i, source) in doc.images.iter().enumerate() {
+        let bytes = match source {
+            ImageSource::File(file) => std::fs::read(file).input_err(file, "cannot read image")?,
+            ImageSource::DataUri => {
+                let text = json["images"][i]["uri"]
+                    .as_str()
+                    .unwrap_or_default()
+                    .to_string();
+                uri::decode_data(&text)
+                    .map_err(|e| doc.error(format!("images[{i}]: {e}")))?
+                    .1
+            }
+            _ => continue,
+        };
+        let start = end.next_multiple_of(4);
+        let views = json.entry("bufferViews").or_insert_with(|| json!([]));
+        let Value::Array(views) = views else { continue };
+        views.push(json!({"buffer": 0, "byteOffset": start, "byteLength": bytes.len()}));
+        let view_index = views.len() - 1;
+        if let Some(Value::Object(image)) = json.get_mut("images").and_then(|a| a.get_mut(i)) {
+            let uri_text = image.remove("uri");
+            image.insert("bufferView".into(), json!(view_index));
+            if !image.contains_key("mimeType") {
+                let mime = uri::sniff_image_mime(&bytes)
+                    .map(str::to_string)
+                    .or_else(|| {
+                        uri_text
+                            .as_ref()
+                            .and_then(Value::as_str)
+                            .map(mime_from_name)
+                    })
+                    .unwrap_or_else(|| "image/png".into());
+                image.insert("mimeType".into(), json!(mime));
+            }
+        }
+        end = start + bytes.len();
+        images.push((start, bytes));
+    }
+    if let Some(Value::Object(b)) = buffers.first_mut() {
+        b.insert("byteLength".into(), json!(end));
+    }
+    json.insert("buffers".into(), Value::Array(buffers));
+    Ok(Some(Bin { parts, images }))
+}
+
+/// Move a view (or a meshopt extension) that refers to `buffer`/`byteOffset` into the merged buffer.
+fn shift(
+    object: &mut Map<String, Value>,
+    base: &[Option<usize>],
+    new_index: &dyn Fn(usize) -> usize,
+) {
+    let Some(old) = object
+        .get("buffer")
+        .and_then(Value::as_u64)
+        .map(|b| b as usize)
+    else {
+        return;
+    };
+    if old >= base.len() {
+        return;
+    }
+    object.insert("buffer".into(), json!(new_index(old)));
+    if let Some(b) = base[old] {
+        let offset = object
+            .get("byteOffset")
+            .and_then(Value::as_u64)
+            .unwrap_or(0) as usize
+            + b;
+        if offset == 0 {
+            object.remove("byteOffset");
+        } else {
+            object.insert("byteOffset".into(), json!(offset));
+        }
+    }
+}
+
+fn mime_from_name(name: &str) -> String {
+    let lower = name.to_ascii_lowercase();
+    if lower.ends_with(".jpg") || lower.ends_with(".jpeg") {
+        "image/jpeg".into()
+    } else if lower.ends_with(".webp") {
+        "image/webp".into()
+    } else if lower.ends_with(".ktx2") {
+        "image/ktx2".into()
+    } else {
+        "image/png".into()
+    }
+}
+
+/// Files the output JSON still refers to by URI: copied beside the output when it is written
+/// to another folder (relative URIs), left alone otherwise.
+fn external_files(
+    doc: &Document,
+    json: &Map<String, Value>,
+    dir: &Path,
+    outputs: &mut Vec<Output>,
+) -> Result<()> {
+    let mut wanted: Vec<(String, PathBuf)> = Vec::new();
+    for (i, b) in doc.buffers.iter().enumerate() {
+        if let Storage::File(from) = &b.storage
+            && let Some(u) = json["buffers"][i]["uri"].as_str()
+            && !uri::is_data(u)
+        {
+            wanted.push((u.to_string(), from.clone()));
+        }
+    }
+    for (i, source) in doc.images.iter().enumerate() {
+        if let ImageSource::File(from) = source
+            && let Some(u) = json["images"][i]["uri"].as_str()
+            && !uri::is_data(u)
+        {
+            wanted.push((u.to_string(), from.clone()));
+        }
+    }
+    for (u, from) in wanted {
+        let Ok(uri::Target::File(to)) = uri::resolve(&u, dir, false) else {
+            continue; // an external reference the user allowed: it keeps pointing where it did
+        };
+        if same_file(&from, &to) {
+            continue;
+        }
+        outputs.push(Output::Copy { from, to });
+    }
+    Ok(())
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
+/// Every file the document was read from.
+fn input_files(doc: &Document) -> Vec<PathBuf> {
+    let mut files = vec![doc.path.clone()];
+    for b in &doc.buffers {
+        if let Storage::File(f) = &b.storage {
+            files.push(f.clone());
+        }
+    }
+    for i in &doc.images {
+        if let ImageSource::File(f) = i {
+            files.push(f.clone());
+        }
+    }
+    files
+        .into_iter()
+        .filter_map(|f| f.canonicalize().ok())
+        .collect()
+}
+
+fn commit(doc: &Document, outputs: Vec<Output>, options: &SaveOptions) -> Result<Vec<PathBuf>> {
+    let inputs: BTreeSet<PathBuf> = input_files(doc).into_iter().collect();
+    let mut targets = BTreeSet::new();
+    for out in &outputs {
+        let to = match out {
+            Output::Bytes(p, _) | Output::Glb { path: p, .. } => p,
+            Output::Copy { to, .. } => to,
+        };
+        if !targets.insert(to.clone()) {
+            return Err(Error::output(
+                to,
+                "two output files would have the same name",
+            ));
+        }
+        if let Some(parent) = to.parent() {
+            std::fs::create_dir_all(parent).output_err(parent, "cannot create folder")?;
+        }
+        let resolved = to.canonicalize().ok();
+        if !options.in_place
+            && resolved.as_ref().is_some_and(|r| inputs.contains(r))
+            && !matches!(out, Output::Copy { .. })
+        {
+            return Err(Error::output(
+                to,
+                "would overwrite an input file; choose another output or pass --in-place",
+            ));
+        }
+    }
+    let mut written = Vec::new();
+    for out in outputs {
+        match out {
+            Output::Bytes(path, bytes) => {
+                atomic_write(&path, &bytes)?;
+                written.push(path);
+            }
+            Output::Glb { path, json, bin } => {
+                let parts = bin.as_ref().map(Bin::slices).unwrap_or_default();
+                atomic_write_with(&path, |w| glb::write(w, &json, &parts))?;
+                written.push(path);
+            }
+            Output::Copy { from, to } => {
+                let bytes = std::fs::read(&from).input_err(&from, "cannot read")?;
+                if !std::fs::read(&to).is_ok_and(|old| old == bytes) {
+                    atomic_write(&to, &bytes)?;
+                }
+                written.push(to);
+            }
+        }
+    }
+    Ok(written)
+}
+
+/// Write `bytes` to `path` through a synced temporary file in the same folder and a rename, so
+/// that `path` holds either its old contents or all of the new ones.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<()> {
+    atomic_write_with(path, |w| w.write_all(bytes))
+}
+
+/// [`atomic_write`] with the contents produced by `fill`, through a buffered writer.
+pub fn atomic_write_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".celhull-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .output_err(path, "cannot create temporary file")?;
+    {
+        let mut writer = std::io::BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
+        fill(&mut writer).output_err(path, "cannot write")?;
+        writer.flush().output_err(path, "cannot write")?;
+    }
+    if let Some(mode) = std::fs::metadata(path)
+        .map(|m| m.permissions())
+        .ok()
+        .or_else(default_permissions)
+    {
+        tmp.as_file()
+            .set_permissions(mode)
+            .output_err(path, "cannot set permissions")?;
+    }
+    tmp.as_file().sync_all().output_err(path, "cannot sync")?;
+    tmp.persist(path)
+        .map_err(|e| Error::output(path, format!("cannot rename into place: {}", e.error)))?;
+    Ok(())
+}
+
+/// Permissions for a new file: read-write for the owner, readable by others (temporary files
+/// start private).
+fn default_permissions() -> Option<std::fs::Permissions> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        Some(std::fs::Permissions::from_mode(0o644))
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
+}
