@@ -340,15 +340,23 @@ async function main() {
     }
     for (const viewer of webViewers) {
       const t = Date.now();
+      let orig = null;
       try {
         pageErrors.length = 0;
-        const orig = viewer === 'three' && threeOrig ? threeOrig
+        orig = viewer === 'three' && threeOrig ? threeOrig
           : await page.evaluate(([v, u, c, b]) => window.conformance.render(v, u, c, b), [viewer, server.urlOf(m.original), m.cams, [BG_A, BG_B]]);
-        const baked = await page.evaluate(([v, u, c, b]) => window.conformance.render(v, u, c, b), [viewer, server.urlOf(m.baked), m.cams, [BG_A]]);
-        renders[viewer] = m.cams.map((_, i) => ({ origA: decode(orig[i][0]), origB: decode(orig[i][1]), baked: decode(baked[i][0]) }));
-        if (pageErrors.length) renders[viewer].warn = pageErrors.slice(0, 3).join(' | ');
       } catch (e) {
-        renders[viewer] = { error: e.message.split('\n')[0] };
+        // The viewer cannot show the input file at all: nothing celhull can be judged on.
+        renders[viewer] = { error: e.message.split('\n')[0].replace(/^page\.evaluate: /, ''), originalFailed: true };
+      }
+      if (orig) {
+        try {
+          const baked = await page.evaluate(([v, u, c, b]) => window.conformance.render(v, u, c, b), [viewer, server.urlOf(m.baked), m.cams, [BG_A]]);
+          renders[viewer] = m.cams.map((_, i) => ({ origA: decode(orig[i][0]), origB: decode(orig[i][1]), baked: decode(baked[i][0]) }));
+          if (pageErrors.length) renders[viewer].warn = pageErrors.slice(0, 3).join(' | ');
+        } catch (e) {
+          renders[viewer] = { error: `the baked file fails to render although the original renders: ${e.message.split('\n')[0].replace(/^page\.evaluate: /, '')}` };
+        }
       }
       m.ms = (m.ms || 0) + (Date.now() - t);
     }
@@ -368,9 +376,13 @@ async function main() {
     for (const viewer of viewers) {
       const rs = m.renders[viewer];
       if (!rs || rs.error) {
-        const note = `render failed: ${rs ? rs.error : 'no render'}`;
-        results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note });
-        m.rows.push({ viewer, view: '-', status: 'fail', note });
+        const excluded = rs && rs.originalFailed && m.kind === 'model';
+        const note = excluded
+          ? `expected exclusion: ${viewer} cannot load the original file itself (${rs.error})`
+          : `render failed: ${rs ? rs.error : 'no render'}`;
+        const status = excluded ? 'excluded' : 'fail';
+        results.push({ model: m.name, kind: m.kind, viewer, view: '-', status, note });
+        m.rows.push({ viewer, view: '-', status, note });
         continue;
       }
       m.cams.forEach((cam, i) => {
@@ -382,7 +394,15 @@ async function main() {
         const ex = exclusions.find((e) => matchEx(e, m.name, viewer, cam.name));
         let status;
         let note = res.reasons.join('; ');
-        if (m.kind === 'negative') status = res.pass ? 'fail' : 'rejected';
+        if (res.maskPx === 0 && m.kind === 'model') {
+          // Nothing to outline: e.g. the back of a single-sided surface. The bake must not draw
+          // anything there either.
+          const drawn = r.baked.rgba.reduce((n, _, k) => (k % 4 === 0 && Math.abs(r.baked.rgba[k] - BG_A[0]) + Math.abs(r.baked.rgba[k + 1] - BG_A[1]) + Math.abs(r.baked.rgba[k + 2] - BG_A[2]) > 24 ? n + 1 : n), 0);
+          status = drawn > 8 ? 'fail' : 'excluded';
+          note = drawn > 8
+            ? `the original shows nothing from this view, but the baked file draws ${drawn} px here (the hull of a single-sided surface seen from behind?)`
+            : 'expected exclusion: the original shows nothing from this view (the back of a single-sided surface), nor does the baked file';
+        } else if (m.kind === 'negative') status = res.pass ? 'fail' : 'rejected';
         else if (ex) { status = res.pass ? 'xpass' : 'excluded'; note = `expected exclusion: ${ex.reason}${note ? ` (${note})` : ''}`; }
         else status = res.pass ? 'pass' : 'fail';
         if (m.kind === 'negative' && res.pass) note = `detector PASSED a broken hull (${m.bug})`;
@@ -434,7 +454,7 @@ async function main() {
 
   // summary
   const seconds = (Date.now() - T0) / 1000;
-  const counted = results.filter((r) => r.view !== '-' || r.status === 'fail');
+  const counted = results;
   const passed = counted.filter((r) => r.status === 'pass' || r.status === 'rejected').length;
   const failed = counted.filter((r) => r.status === 'fail').length;
   const skipped = counted.filter((r) => r.status === 'excluded' || r.status === 'xpass').length;

@@ -14,14 +14,17 @@ import json
 import math
 import sys
 import traceback
+import warnings
 
 import numpy as np
 
-for _name, _type in (("bool", bool), ("int", int), ("float", float), ("complex", complex), ("object", object), ("str", str)):
-    try:
-        getattr(np, _name)
-    except AttributeError:
-        setattr(np, _name, _type)
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    for _name, _type in (("bool", bool), ("int", int), ("float", float), ("complex", complex), ("object", object), ("str", str)):
+        try:
+            getattr(np, _name)
+        except AttributeError:
+            setattr(np, _name, _type)
 
 import bpy  # noqa: E402
 from mathutils import Vector  # noqa: E402
