@@ -206,7 +206,7 @@ pub struct GlbBuilder {
 
 impl GlbBuilder {
     fn push_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let mut v = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
@@ -331,7 +331,7 @@ impl GlbBuilder {
 
     /// Writes the GLB with one scene made of `roots`; `extra` fields merge into the root JSON.
     pub fn finish(mut self, roots: &[usize], extra: Value) -> Vec<u8> {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let mut root = json!({
@@ -359,7 +359,7 @@ impl GlbBuilder {
             }
         }
         let mut js = serde_json::to_vec(&root).unwrap_or_default();
-        while js.len() % 4 != 0 {
+        while !js.len().is_multiple_of(4) {
             js.push(b' ');
         }
         let total = 12 + 8 + js.len() + 8 + self.bin.len();

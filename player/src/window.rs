@@ -289,10 +289,10 @@ impl ApplicationHandler for App {
                 }
             }
             WindowEvent::ModifiersChanged(m) => self.mods = m.state(),
-            WindowEvent::KeyboardInput { event, .. } => {
-                if event.state == ElementState::Pressed && !self.key(&event.logical_key) {
-                    el.exit();
-                }
+            WindowEvent::KeyboardInput { event, .. }
+                if event.state == ElementState::Pressed && !self.key(&event.logical_key) =>
+            {
+                el.exit()
             }
             WindowEvent::MouseInput { state, button, .. } => {
                 self.drag = (state == ElementState::Pressed).then_some((

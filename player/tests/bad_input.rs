@@ -30,7 +30,7 @@ fn edited(f: impl FnOnce(&mut serde_json::Value)) -> Vec<u8> {
     let mut j: serde_json::Value = serde_json::from_slice(&glb[20..20 + jlen]).unwrap();
     f(&mut j);
     let mut js = serde_json::to_vec(&j).unwrap();
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let bin = &glb[20 + jlen..];
