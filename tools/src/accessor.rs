@@ -197,6 +197,10 @@ fn items<'a, T>(doc: &'a Document, acc: &gltf::Accessor<'a>) -> Result<Vec<T>>
 where
     T: Item,
 {
+    if acc.view().is_none() && acc.sparse().is_none() {
+        // No data at all: the spec says all zeros (`check` bounded the count).
+        return Ok((0..acc.count()).map(|_| T::zero()).collect());
+    }
     let buffers = &doc.buffers;
     let iter = gltf::accessor::Iter::<T>::new(acc.clone(), |b: gltf::Buffer<'a>| {
         buffers.get(b.index()).map(|b| b.data.as_slice())

@@ -538,6 +538,7 @@ fn emit_all(
         .map(|(i, b)| (i.to_string(), json!(b.data.len())))
         .collect();
     let created_extras = !doc.json.contains_key("extras");
+    let keys_before: Vec<String> = doc.json.keys().cloned().collect();
     let mut materials: BTreeMap<[u32; 3], usize> = BTreeMap::new();
     let mut hull_nodes_added = false;
     for mut mesh_hulls in hulls {
@@ -602,6 +603,15 @@ fn emit_all(
     }
     if created_extras {
         fields.insert("createdExtras".into(), json!(true));
+    }
+    let created: Vec<Value> = doc
+        .json
+        .keys()
+        .filter(|k| !keys_before.contains(k) && *k != "extras")
+        .map(|k| json!(k))
+        .collect();
+    if !created.is_empty() {
+        fields.insert("createdProperties".into(), Value::Array(created));
     }
     let marker = mark("bake", fields);
     match doc.json.entry("extras").or_insert_with(|| json!({})) {

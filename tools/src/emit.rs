@@ -62,14 +62,6 @@ pub fn push_vec3(doc: &mut Document, values: &[[f32; 3]], extras: Option<Value>)
     doc.push("accessors", Value::Object(a))
 }
 
-/// Append a VEC3 float accessor of `count` zeros that needs no bytes (no buffer view).
-pub fn push_zero_vec3(doc: &mut Document, count: usize, extras: Option<Value>) -> usize {
-    let mut a = accessor(None, component::F32, count, "VEC3", extras);
-    a.insert("min".into(), json!([0.0, 0.0, 0.0]));
-    a.insert("max".into(), json!([0.0, 0.0, 0.0]));
-    doc.push("accessors", Value::Object(a))
-}
-
 /// Append a float accessor of type `kind` ("SCALAR", "VEC2", ...) and return its index.
 pub fn push_floats(doc: &mut Document, values: &[f32], kind: &str, extras: Option<Value>) -> usize {
     let n = match kind {
@@ -217,13 +209,18 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
     p.insert("indices".into(), json!(indices));
     p.insert("material".into(), json!(hull.material));
     if !hull.targets.is_empty() {
+        // Targets that move nothing here share one accessor of real zeros: readers such as
+        // the `gltf` crate refuse accessors without a buffer view, though the spec allows them.
+        let mut zeros = None;
         let targets: Vec<Value> = hull
             .targets
             .iter()
             .map(|t| {
                 let acc = match t {
                     Some(d) => push_vec3(doc, d, extras.clone()),
-                    None => push_zero_vec3(doc, count, extras.clone()),
+                    None => *zeros.get_or_insert_with(|| {
+                        push_vec3(doc, &vec![[0.0; 3]; count], extras.clone())
+                    }),
                 };
                 json!({"POSITION": acc})
             })

@@ -102,7 +102,12 @@ fn validate(root: &gltf_json::Root, path: &Path) -> Result<()> {
     let mut problems = Vec::new();
     root.validate(root, gltf_json::Path::new, &mut |where_, what| {
         let at = where_().to_string();
-        if !at.starts_with("extensionsRequired") {
+        // An accessor without a buffer view is valid glTF (zeros, or sparse only); `gltf`
+        // calls it missing.
+        let viewless = at.starts_with("accessors[")
+            && at.ends_with("].bufferView")
+            && what == gltf_json::validation::Error::Missing;
+        if !at.starts_with("extensionsRequired") && !viewless {
             problems.push(format!("{at}: {}", describe(what)));
         }
     });

@@ -170,6 +170,22 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
     remove(doc, Kind::Buffer, &drop);
 
     unlist_extensions(doc, &root_mark);
+    // Root arrays the bake created ("materials", "bufferViews", ...) go when empty again.
+    for key in root_mark
+        .get("createdProperties")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
+        if let Some(key) = key.as_str()
+            && doc
+                .json
+                .get(key)
+                .is_some_and(|v| v.as_array().is_some_and(Vec::is_empty))
+        {
+            doc.json.remove(key);
+        }
+    }
     if let Some(Value::Object(extras)) = doc.json.get_mut("extras") {
         extras.remove(MARK);
         if extras.is_empty() && root_mark.get("createdExtras") == Some(&Value::Bool(true)) {

@@ -2,7 +2,7 @@
 //! are embedded) or .gltf (with its .bin and images beside it), atomically: every file is
 //! written to a temporary file in its folder, synced, then renamed over the target.
 
-use crate::document::{Document, ImageSource, Storage};
+use crate::document::{Document, ImageSource, MARK, Storage};
 use crate::error::{Context, Error, Result};
 use crate::{glb, load, uri};
 use serde_json::{Map, Value, json};
@@ -133,11 +133,13 @@ impl Bin<'_> {
         const ZEROS: [u8; 16] = [0; 16];
         let mut out: Vec<&[u8]> = Vec::new();
         let mut end = 0;
-        let all = self
+        let mut all: Vec<(usize, &[u8])> = self
             .parts
             .iter()
             .map(|(s, b)| (*s, *b))
-            .chain(self.images.iter().map(|(s, b)| (*s, b.as_slice())));
+            .chain(self.images.iter().map(|(s, b)| (*s, b.as_slice())))
+            .collect();
+        all.sort_by_key(|p| p.0);
         for (start, bytes) in all {
             out.push(&ZEROS[..start - end]);
             out.push(bytes);
@@ -147,10 +149,30 @@ impl Bin<'_> {
     }
 }
 
+/// A run of bytes of one input buffer placed in the BIN chunk.
+struct Segment {
+    buffer: usize,
+    start: usize,
+    end: usize,
+    dest: usize,
+}
+
+/// The first position at or after `at` that is congruent to `like` modulo 16, so that data
+/// moved there keeps every alignment it had.
+fn place(at: usize, like: usize) -> usize {
+    let aligned = at.next_multiple_of(16) + like % 16;
+    if aligned >= 16 && aligned - 16 >= at {
+        aligned - 16
+    } else {
+        aligned
+    }
+}
+
 /// Decide the GLB layout: every buffer with bytes is merged into buffer 0, the BIN chunk (a
-/// GLB can carry one; others would need data: URIs, which validators flag), each at a 16-byte
-/// aligned base so that every view keeps its alignment; file and data: images are appended as
-/// buffer views. Buffers with no bytes of their own (meshopt fallbacks) stay, after it.
+/// GLB carries one; other buffers would need data: URIs, which validators flag), then file and
+/// data: images are appended as buffer views, and celhull's hull data goes last, so that
+/// `strip` only has to cut the chunk short. Moved bytes keep their alignment modulo 16.
+/// Buffers with no bytes of their own (meshopt fallbacks) stay, after the BIN buffer.
 fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Option<Bin<'a>>> {
     let data: Vec<usize> = (0..doc.buffers.len())
         .filter(|&i| doc.buffers[i].storage != Storage::Fallback)
@@ -162,60 +184,44 @@ fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Op
     if data.is_empty() && !has_images {
         return Ok(None);
     }
-    let mut base = vec![None; doc.buffers.len()];
-    let mut parts = Vec::new();
-    let mut end = 0usize;
-    for &i in &data {
-        let start = end.next_multiple_of(16);
-        base[i] = Some(start);
-        parts.push((start, doc.buffers[i].data.as_slice()));
-        end = start + doc.buffers[i].data.len();
-    }
-    let fallbacks: Vec<usize> = (0..doc.buffers.len())
-        .filter(|i| base[*i].is_none())
-        .collect();
-    let new_index = |old: usize| match base[old] {
-        Some(_) => 0,
-        None => 1 + fallbacks.iter().position(|&f| f == old).unwrap_or(0),
-    };
-    // Views: point into the merged buffer at shifted offsets.
-    for view in json
-        .get_mut("bufferViews")
-        .and_then(Value::as_array_mut)
+    // Where the bake's data starts: the recorded length of each buffer before the bake, and
+    // buffers the bake created.
+    let marker = json
+        .get("extras")
+        .and_then(|e| e.get(MARK))
+        .cloned()
+        .unwrap_or(Value::Null);
+    let created: Vec<usize> = marker["createdBuffers"]
+        .as_array()
         .into_iter()
         .flatten()
-    {
-        let Some(view) = view.as_object_mut() else {
-            continue;
+        .filter_map(Value::as_u64)
+        .map(|i| i as usize)
+        .collect();
+    let original_len = |i: usize| {
+        let len = doc.buffers[i].data.len();
+        marker["bufferByteLengths"][i.to_string()]
+            .as_u64()
+            .map_or(len, |l| (l as usize).min(len))
+    };
+    let mut segments = Vec::new();
+    let mut end = 0usize;
+    let push =
+        |segments: &mut Vec<Segment>, buffer: usize, start: usize, stop: usize, end: &mut usize| {
+            let dest = place(*end, start);
+            segments.push(Segment {
+                buffer,
+                start,
+                end: stop,
+                dest,
+            });
+            *end = dest + (stop - start);
         };
-        shift(view, &base, &new_index);
-        if let Some(Value::Object(ext)) = view
-            .get_mut("extensions")
-            .and_then(|e| e.get_mut("EXT_meshopt_compression"))
-        {
-            shift(ext, &base, &new_index);
-        }
+    for &i in data.iter().filter(|i| !created.contains(i)) {
+        push(&mut segments, i, 0, original_len(i), &mut end);
     }
-    let old_buffers: Vec<Value> = json
-        .get("buffers")
-        .and_then(Value::as_array)
-        .cloned()
-        .unwrap_or_default();
-    let mut merged = data
-        .first()
-        .and_then(|&i| old_buffers.get(i))
-        .and_then(Value::as_object)
-        .cloned()
-        .unwrap_or_default();
-    merged.remove("uri");
-    let mut buffers = vec![Value::Object(merged)];
-    buffers.extend(
-        fallbacks
-            .iter()
-            .filter_map(|&f| old_buffers.get(f).cloned()),
-    );
-
     let mut images = Vec::new();
+    let mut image_views = Vec::new();
     for (i, source) in doc.images.iter().enumerate() {
         let bytes = match source {
             ImageSource::File(file) => std::fs::read(file).input_err(file, "cannot read image")?,
@@ -231,15 +237,105 @@ fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Op
             _ => continue,
         };
         let start = end.next_multiple_of(4);
+        end = start + bytes.len();
+        image_views.push((i, start, bytes.len(), uri::sniff_image_mime(&bytes)));
+        images.push((start, bytes));
+    }
+    let content_end = end;
+    for &i in &data {
+        if created.contains(&i) {
+            push(&mut segments, i, 0, doc.buffers[i].data.len(), &mut end);
+        } else if original_len(i) < doc.buffers[i].data.len() {
+            push(
+                &mut segments,
+                i,
+                original_len(i),
+                doc.buffers[i].data.len(),
+                &mut end,
+            );
+        }
+    }
+    let fallbacks: Vec<usize> = (0..doc.buffers.len())
+        .filter(|i| !data.contains(i))
+        .collect();
+    let relocate = |object: &mut Map<String, Value>| {
+        let Some(old) = object
+            .get("buffer")
+            .and_then(Value::as_u64)
+            .map(|b| b as usize)
+        else {
+            return;
+        };
+        if let Some(f) = fallbacks.iter().position(|&f| f == old) {
+            object.insert("buffer".into(), json!(1 + f));
+            return;
+        }
+        let offset = object
+            .get("byteOffset")
+            .and_then(Value::as_u64)
+            .unwrap_or(0) as usize;
+        let Some(seg) = segments
+            .iter()
+            .find(|s| s.buffer == old && offset >= s.start && offset < s.end.max(s.start + 1))
+        else {
+            return;
+        };
+        let moved = seg.dest + offset - seg.start;
+        object.insert("buffer".into(), json!(0));
+        if moved == 0 {
+            object.remove("byteOffset");
+        } else {
+            object.insert("byteOffset".into(), json!(moved));
+        }
+    };
+    for view in json
+        .get_mut("bufferViews")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        let Some(view) = view.as_object_mut() else {
+            continue;
+        };
+        relocate(view);
+        if let Some(Value::Object(ext)) = view
+            .get_mut("extensions")
+            .and_then(|e| e.get_mut("EXT_meshopt_compression"))
+        {
+            relocate(ext);
+        }
+    }
+    let old_buffers: Vec<Value> = json
+        .get("buffers")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    let mut merged = data
+        .first()
+        .and_then(|&i| old_buffers.get(i))
+        .and_then(Value::as_object)
+        .cloned()
+        .unwrap_or_default();
+    merged.remove("uri");
+    merged.insert("byteLength".into(), json!(end));
+    let mut buffers = vec![Value::Object(merged)];
+    buffers.extend(
+        fallbacks
+            .iter()
+            .filter_map(|&f| old_buffers.get(f).cloned()),
+    );
+    json.insert("buffers".into(), Value::Array(buffers));
+
+    for (i, start, len, sniffed) in image_views {
         let views = json.entry("bufferViews").or_insert_with(|| json!([]));
         let Value::Array(views) = views else { continue };
-        views.push(json!({"buffer": 0, "byteOffset": start, "byteLength": bytes.len()}));
+        views.push(json!({"buffer": 0, "byteOffset": start, "byteLength": len}));
         let view_index = views.len() - 1;
         if let Some(Value::Object(image)) = json.get_mut("images").and_then(|a| a.get_mut(i)) {
             let uri_text = image.remove("uri");
             image.insert("bufferView".into(), json!(view_index));
             if !image.contains_key("mimeType") {
-                let mime = uri::sniff_image_mime(&bytes)
+                let mime = sniffed
                     .map(str::to_string)
                     .or_else(|| {
                         uri_text
@@ -251,45 +347,17 @@ fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Op
                 image.insert("mimeType".into(), json!(mime));
             }
         }
-        end = start + bytes.len();
-        images.push((start, bytes));
     }
-    if let Some(Value::Object(b)) = buffers.first_mut() {
-        b.insert("byteLength".into(), json!(end));
+    // The marker now describes the merged buffer: everything before the hull data is original.
+    if let Some(Value::Object(m)) = json.get_mut("extras").and_then(|e| e.get_mut(MARK)) {
+        m.insert("bufferByteLengths".into(), json!({"0": content_end}));
+        m.remove("createdBuffers");
     }
-    json.insert("buffers".into(), Value::Array(buffers));
+    let parts = segments
+        .iter()
+        .map(|s| (s.dest, &doc.buffers[s.buffer].data[s.start..s.end]))
+        .collect();
     Ok(Some(Bin { parts, images }))
-}
-
-/// Move a view (or a meshopt extension) that refers to `buffer`/`byteOffset` into the merged buffer.
-fn shift(
-    object: &mut Map<String, Value>,
-    base: &[Option<usize>],
-    new_index: &dyn Fn(usize) -> usize,
-) {
-    let Some(old) = object
-        .get("buffer")
-        .and_then(Value::as_u64)
-        .map(|b| b as usize)
-    else {
-        return;
-    };
-    if old >= base.len() {
-        return;
-    }
-    object.insert("buffer".into(), json!(new_index(old)));
-    if let Some(b) = base[old] {
-        let offset = object
-            .get("byteOffset")
-            .and_then(Value::as_u64)
-            .unwrap_or(0) as usize
-            + b;
-        if offset == 0 {
-            object.remove("byteOffset");
-        } else {
-            object.insert("byteOffset".into(), json!(offset));
-        }
-    }
 }
 
 fn mime_from_name(name: &str) -> String {
@@ -316,6 +384,7 @@ fn external_files(
     let mut wanted: Vec<(String, PathBuf)> = Vec::new();
     for (i, b) in doc.buffers.iter().enumerate() {
         if let Storage::File(from) = &b.storage
+            && !b.changed // rewritten under the output's name
             && let Some(u) = json["buffers"][i]["uri"].as_str()
             && !uri::is_data(u)
         {

@@ -1,0 +1,559 @@
+//! Helpers for celhull's end-to-end tests: running the binary, finding the corpus, an
+//! independent glTF reader, the Khronos validator and the lossless-JSON comparison.
+#![allow(dead_code)]
+
+use serde_json::{Map, Value};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Run the celhull binary with `args`.
+pub fn celhull(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_celhull"))
+        .args(args)
+        .output()
+        .expect("the celhull binary runs")
+}
+
+/// Run celhull and require success; returns stderr.
+pub fn celhull_ok(args: &[&str]) -> String {
+    let out = celhull(args);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(
+        out.status.success(),
+        "celhull {args:?} failed ({:?}): {stderr}",
+        out.status
+    );
+    stderr
+}
+
+/// The shared third-party corpus (`CELHULL_MODELS`). Without it: under CI a failure, else a
+/// loud note and `None`.
+pub fn corpus() -> Option<PathBuf> {
+    match std::env::var_os("CELHULL_MODELS").map(PathBuf::from) {
+        Some(dir) if dir.join("MODELS.md").is_file() => Some(dir),
+        other => {
+            let message = format!(
+                "\n*** CORPUS NOT FOUND: CELHULL_MODELS={other:?} does not point at the shared models \
+                 (a folder with MODELS.md); the corpus tests are NOT being run. ***\n"
+            );
+            if std::env::var_os("CI").is_some() {
+                panic!("{message}");
+            }
+            eprintln!("{message}");
+            None
+        }
+    }
+}
+
+/// Every .gltf, .glb and .obj under `dir`, sorted.
+pub fn models_in(dir: &Path) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let p = entry.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if matches!(ext(&p).as_str(), "gltf" | "glb" | "obj") {
+                found.push(p);
+            }
+        }
+    }
+    found.sort();
+    found
+}
+
+/// Every model of the corpus and of assets/.
+pub fn all_models() -> Vec<PathBuf> {
+    let mut models = models_in(&root().join("assets"));
+    if let Some(c) = corpus() {
+        models.extend(models_in(&c));
+    }
+    models
+}
+
+/// Lower-case extension.
+pub fn ext(p: &Path) -> String {
+    p.extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase()
+}
+
+/// A short name for a model file (its folder and stem).
+pub fn label(p: &Path) -> String {
+    let parent = p
+        .parent()
+        .and_then(|d| d.file_name())
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    format!("{parent}_{stem}")
+}
+
+/// A glTF file read independently of celhull: its JSON and its buffers.
+pub struct Gltf {
+    /// Root JSON.
+    pub json: Value,
+    /// Bytes of each buffer (empty where none).
+    pub buffers: Vec<Vec<u8>>,
+    /// Folder of the file.
+    pub dir: PathBuf,
+}
+
+fn u32_at(b: &[u8], at: usize) -> usize {
+    u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]]) as usize
+}
+
+fn base64_decode(text: &str) -> Vec<u8> {
+    let mut table = [255u8; 256];
+    for (i, c) in b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/"
+        .iter()
+        .enumerate()
+    {
+        table[*c as usize] = i as u8;
+    }
+    let mut out = Vec::new();
+    let mut acc = 0u32;
+    let mut bits = 0;
+    for &c in text.as_bytes() {
+        let v = table[c as usize];
+        if v == 255 {
+            continue;
+        }
+        acc = (acc << 6) | v as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+        }
+    }
+    out
+}
+
+/// Bytes behind a URI relative to `dir` (data: or file).
+pub fn uri_bytes(uri: &str, dir: &Path) -> Vec<u8> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let comma = rest.find(',').expect("data URI comma");
+        return base64_decode(&rest[comma + 1..]);
+    }
+    let decoded = uri.replace("%20", " ");
+    std::fs::read(dir.join(&decoded)).unwrap_or_else(|e| panic!("read {decoded}: {e}"))
+}
+
+/// Read a .gltf or .glb file without celhull.
+pub fn read_gltf(path: &Path) -> Gltf {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("read {}: {e}", path.display()));
+    let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let (json_bytes, bin) = if bytes.starts_with(b"glTF") {
+        let json_len = u32_at(&bytes, 12);
+        let json = bytes[20..20 + json_len].to_vec();
+        let bin = (bytes.len() > 20 + json_len + 8).then(|| {
+            let at = 20 + json_len;
+            let len = u32_at(&bytes, at);
+            bytes[at + 8..at + 8 + len].to_vec()
+        });
+        (json, bin)
+    } else {
+        (bytes, None)
+    };
+    let json: Value = serde_json::from_slice(&json_bytes).expect("JSON");
+    let mut buffers = Vec::new();
+    for (i, b) in json["buffers"].as_array().into_iter().flatten().enumerate() {
+        let data = match b["uri"].as_str() {
+            Some(uri) => uri_bytes(uri, &dir),
+            None if i == 0 => bin.clone().unwrap_or_default(),
+            None => Vec::new(),
+        };
+        buffers.push(data);
+    }
+    Gltf { json, buffers, dir }
+}
+
+impl Gltf {
+    /// Bytes of buffer view `i`.
+    pub fn view(&self, i: usize) -> &[u8] {
+        let v = &self.json["bufferViews"][i];
+        let b = v["buffer"].as_u64().unwrap() as usize;
+        let off = v["byteOffset"].as_u64().unwrap_or(0) as usize;
+        let len = v["byteLength"].as_u64().unwrap() as usize;
+        &self.buffers[b][off..off + len]
+    }
+
+    /// Decode float VEC3 accessor `i` (non-sparse, float or normalized/int components).
+    pub fn vec3(&self, i: usize) -> Vec<[f32; 3]> {
+        self.floats(i, 3)
+            .chunks(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect()
+    }
+
+    /// Decode accessor `i` as `n` floats per element (float, or integer with normalization).
+    pub fn floats(&self, i: usize, n: usize) -> Vec<f32> {
+        let a = &self.json["accessors"][i];
+        let count = a["count"].as_u64().unwrap() as usize;
+        let ct = a["componentType"].as_u64().unwrap();
+        let normalized = a["normalized"].as_bool().unwrap_or(false);
+        let size = match ct {
+            5120 | 5121 => 1,
+            5122 | 5123 => 2,
+            _ => 4,
+        };
+        let mut out = vec![0f32; count * n];
+        if let Some(view) = a["bufferView"].as_u64() {
+            let data = self.view(view as usize);
+            let stride = self.json["bufferViews"][view as usize]["byteStride"]
+                .as_u64()
+                .map_or(size * n, |s| s as usize);
+            let off = a["byteOffset"].as_u64().unwrap_or(0) as usize;
+            for e in 0..count {
+                for c in 0..n {
+                    let at = off + e * stride + c * size;
+                    let b = &data[at..at + size];
+                    out[e * n + c] = match (ct, normalized) {
+                        (5126, _) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+                        (5120, true) => (b[0] as i8 as f32 / 127.0).max(-1.0),
+                        (5120, false) => b[0] as i8 as f32,
+                        (5121, true) => b[0] as f32 / 255.0,
+                        (5121, false) => b[0] as f32,
+                        (5122, true) => {
+                            (i16::from_le_bytes([b[0], b[1]]) as f32 / 32767.0).max(-1.0)
+                        }
+                        (5122, false) => i16::from_le_bytes([b[0], b[1]]) as f32,
+                        (5123, true) => u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0,
+                        (5123, false) => u16::from_le_bytes([b[0], b[1]]) as f32,
+                        _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+                    };
+                }
+            }
+        }
+        if let Some(sparse) = a.get("sparse") {
+            let k = sparse["count"].as_u64().unwrap() as usize;
+            let iv = &sparse["indices"];
+            let idx_ct = iv["componentType"].as_u64().unwrap();
+            let idata = &self.view(iv["bufferView"].as_u64().unwrap() as usize)
+                [iv["byteOffset"].as_u64().unwrap_or(0) as usize..];
+            let vv = &sparse["values"];
+            let vdata = &self.view(vv["bufferView"].as_u64().unwrap() as usize)
+                [vv["byteOffset"].as_u64().unwrap_or(0) as usize..];
+            for s in 0..k {
+                let target = match idx_ct {
+                    5121 => idata[s] as usize,
+                    5123 => u16::from_le_bytes([idata[2 * s], idata[2 * s + 1]]) as usize,
+                    _ => u32_at(idata, 4 * s),
+                };
+                for c in 0..n {
+                    let at = (s * n + c) * 4;
+                    out[target * n + c] = f32::from_le_bytes([
+                        vdata[at],
+                        vdata[at + 1],
+                        vdata[at + 2],
+                        vdata[at + 3],
+                    ]);
+                }
+            }
+        }
+        out
+    }
+
+    /// Decode an index accessor (or None for `None`).
+    pub fn indices(&self, i: usize) -> Vec<u32> {
+        self.floats(i, 1).into_iter().map(|f| f as u32).collect()
+    }
+
+    /// Triangles of primitive `p` of mesh `m` as index triples (lists only, or implicit).
+    pub fn triangles(&self, m: usize, p: usize) -> Vec<[u32; 3]> {
+        let prim = &self.json["meshes"][m]["primitives"][p];
+        let idx = match prim["indices"].as_u64() {
+            Some(i) => self.indices(i as usize),
+            None => (0..prim["attributes"]["POSITION"].as_u64().map_or(0, |a| {
+                self.json["accessors"][a as usize]["count"]
+                    .as_u64()
+                    .unwrap()
+            }) as u32)
+                .collect(),
+        };
+        idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect()
+    }
+}
+
+/// One validator result.
+#[derive(Debug)]
+pub struct Validation {
+    /// File validated.
+    pub file: String,
+    /// Number of errors.
+    pub errors: u64,
+    /// Code -> (severity, count).
+    pub codes: Map<String, Value>,
+    /// First messages.
+    pub messages: Vec<String>,
+}
+
+impl Validation {
+    /// Codes of errors and warnings.
+    pub fn problem_codes(&self) -> Vec<String> {
+        self.codes
+            .iter()
+            .filter(|(_, v)| matches!(v["severity"].as_str(), Some("error" | "warning")))
+            .map(|(k, _)| k.clone())
+            .collect()
+    }
+}
+
+/// Run the Khronos glTF-Validator (npm gltf-validator, pinned in tests/validator) on `files`,
+/// installing it first when missing.
+pub fn validate(files: &[PathBuf]) -> Vec<Validation> {
+    let dir = root().join("tests/validator");
+    static INSTALL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    {
+        let _guard = INSTALL.lock().unwrap_or_else(|e| e.into_inner());
+        if !dir.join("node_modules/gltf-validator").is_dir() {
+            let status = Command::new("npm")
+                .args(["ci", "--no-audit", "--no-fund"])
+                .current_dir(&dir)
+                .status()
+                .expect("npm runs (install Node.js: apt-get install -y nodejs npm)");
+            assert!(status.success(), "npm ci in tests/validator failed");
+        }
+    }
+    let out = Command::new("node")
+        .arg(dir.join("validate.mjs"))
+        .args(files)
+        .output()
+        .expect("node runs");
+    assert!(
+        out.status.success(),
+        "validator failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| {
+            let v: Value = serde_json::from_str(l).expect("validator JSON");
+            Validation {
+                file: v["file"].as_str().unwrap_or("").into(),
+                errors: v["errors"].as_u64().unwrap_or(0),
+                codes: v["codes"].as_object().cloned().unwrap_or_default(),
+                messages: v["messages"]
+                    .as_array()
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|m| m.as_str().map(String::from))
+                    .collect(),
+            }
+        })
+        .collect()
+}
+
+fn hash(bytes: &[u8]) -> String {
+    // FNV-1a: enough to tell byte strings apart in a comparison.
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}:{}", bytes.len())
+}
+
+/// The JSON of `g` with the storage layout taken out: `buffers` removed; every buffer view's
+/// `buffer`/`byteOffset` replaced by a hash of its bytes; views that only store images
+/// replaced by a placeholder; images' `uri`/`bufferView`/`mimeType` replaced by a hash of
+/// their bytes. What remains must survive a bake unchanged.
+pub fn normalized(g: &Gltf) -> Value {
+    let mut json = g.json.clone();
+    let root = json.as_object_mut().unwrap();
+    root.remove("buffers");
+    let image_views: std::collections::BTreeSet<u64> = root
+        .get("images")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .filter_map(|i| i["bufferView"].as_u64())
+        .collect();
+    let accessor_views: std::collections::BTreeSet<u64> = root
+        .get("accessors")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .flat_map(|a| {
+            [
+                a["bufferView"].as_u64(),
+                a.pointer("/sparse/indices/bufferView")
+                    .and_then(Value::as_u64),
+                a.pointer("/sparse/values/bufferView")
+                    .and_then(Value::as_u64),
+            ]
+        })
+        .flatten()
+        .collect();
+    if let Some(Value::Array(images)) = root.get_mut("images") {
+        for image in images.iter_mut() {
+            let bytes = if let Some(v) = image["bufferView"].as_u64() {
+                g.view(v as usize).to_vec()
+            } else if let Some(u) = image["uri"].as_str() {
+                uri_bytes(u, &g.dir)
+            } else {
+                Vec::new()
+            };
+            let o = image.as_object_mut().unwrap();
+            o.remove("uri");
+            o.remove("bufferView");
+            o.remove("mimeType");
+            o.insert("bytes".into(), Value::String(hash(&bytes)));
+        }
+    }
+    if let Some(Value::Array(views)) = root.get_mut("bufferViews") {
+        for (i, view) in views.iter_mut().enumerate() {
+            let bytes = hash(g.view(i));
+            let o = view.as_object_mut().unwrap();
+            o.remove("buffer");
+            o.remove("byteOffset");
+            o.insert("bytes".into(), Value::String(bytes));
+            if let Some(Value::Object(ext)) = o
+                .get_mut("extensions")
+                .and_then(|e| e.get_mut("EXT_meshopt_compression"))
+            {
+                ext.remove("buffer");
+                ext.remove("byteOffset");
+            }
+        }
+    }
+    // Views that only store images are storage, not content (a GLB embeds images, a .gltf
+    // may not): drop them and renumber the accessors' references.
+    let storage: Vec<u64> = image_views.difference(&accessor_views).copied().collect();
+    if !storage.is_empty() {
+        let renumber = |v: &mut Value| {
+            if let Some(i) = v.as_u64() {
+                *v = Value::from(i - storage.iter().filter(|&&s| s < i).count() as u64);
+            }
+        };
+        if let Some(Value::Array(views)) = root.get_mut("bufferViews") {
+            let mut i = 0u64;
+            views.retain(|_| {
+                i += 1;
+                !storage.contains(&(i - 1))
+            });
+        }
+        for acc in root
+            .get_mut("accessors")
+            .and_then(Value::as_array_mut)
+            .into_iter()
+            .flatten()
+        {
+            for ptr in [
+                "/bufferView",
+                "/sparse/indices/bufferView",
+                "/sparse/values/bufferView",
+            ] {
+                if let Some(v) = acc.pointer_mut(ptr) {
+                    renumber(v);
+                }
+            }
+        }
+    }
+    json
+}
+
+fn is_celhull(v: &Value) -> bool {
+    v.get("extras").and_then(|e| e.get("celhull")).is_some()
+}
+
+/// Differences by which `output` fails to keep `input` (both [`normalized`]): every key of
+/// every input object with an equal value, every input array element in place. Additions are
+/// allowed only where celhull makes them: marked objects appended to the arrays it appends
+/// to, `KHR_materials_unlit` in `extensionsUsed`, `extras.celhull` at the root, child links
+/// to hull nodes, and image-storage views.
+pub fn lost(input: &Value, output: &Value) -> Vec<String> {
+    let mut errors = Vec::new();
+    compare(input, output, "", output, &mut errors);
+    errors
+}
+
+fn generic(path: &str) -> String {
+    path.split('/')
+        .map(|s| if s.parse::<usize>().is_ok() { "*" } else { s })
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+fn compare(input: &Value, output: &Value, path: &str, root: &Value, errors: &mut Vec<String>) {
+    if errors.len() > 20 {
+        return;
+    }
+    match (input, output) {
+        (Value::Object(a), Value::Object(b)) => {
+            for (k, v) in a {
+                match b.get(k) {
+                    Some(w) => compare(v, w, &format!("{path}/{k}"), root, errors),
+                    None => errors.push(format!("{path}/{k} is gone")),
+                }
+            }
+            for (k, w) in b {
+                if a.contains_key(k) {
+                    continue;
+                }
+                let p = format!("{path}/{k}");
+                let ok = match generic(&p).as_str() {
+                    "/extras" => w
+                        .as_object()
+                        .is_some_and(|o| o.keys().all(|k| k == "celhull")),
+                    "/extras/celhull" | "/extensionsUsed" => true,
+                    "/nodes/*/children" => w.as_array().into_iter().flatten().all(|c| {
+                        c.as_u64()
+                            .is_some_and(|c| is_celhull(&root["nodes"][c as usize]))
+                    }),
+                    "/accessors" | "/bufferViews" | "/materials" => true,
+                    _ => false,
+                };
+                if !ok {
+                    errors.push(format!("{p} was added: {w}"));
+                }
+            }
+        }
+        (Value::Array(a), Value::Array(b)) => {
+            if b.len() < a.len() {
+                errors.push(format!("{path} shrank from {} to {}", a.len(), b.len()));
+                return;
+            }
+            for (i, (v, w)) in a.iter().zip(b).enumerate() {
+                compare(v, w, &format!("{path}/{i}"), root, errors);
+            }
+            for (i, w) in b.iter().enumerate().skip(a.len()) {
+                let g = generic(path);
+                let ok = match g.as_str() {
+                    "/extensionsUsed" => w == "KHR_materials_unlit",
+                    "/bufferViews" => is_celhull(w),
+                    "/nodes/*/children" => w
+                        .as_u64()
+                        .is_some_and(|c| is_celhull(&root["nodes"][c as usize])),
+                    "/meshes/*/primitives"
+                    | "/materials"
+                    | "/accessors"
+                    | "/meshes"
+                    | "/nodes"
+                    | "/animations/*/channels" => is_celhull(w),
+                    _ => false,
+                };
+                if !ok {
+                    errors.push(format!("{path}/{i} was added: {w}"));
+                }
+            }
+        }
+        (a, b) if a == b => {}
+        (Value::Number(a), Value::Number(b)) if a.as_f64() == b.as_f64() => {}
+        (a, b) => errors.push(format!("{path} changed from {a} to {b}")),
+    }
+}
+
+/// The celhull-marked role of a JSON object.
+pub fn role(v: &Value) -> Option<&str> {
+    v.pointer("/extras/celhull/role").and_then(Value::as_str)
+}
