@@ -99,6 +99,26 @@ pub(crate) fn typed_root(json: &Map<String, Value>, path: &Path) -> Result<gltf_
 /// those only matter to renderers, and celhull handles the geometry ones itself.
 fn validate(root: &gltf_json::Root, path: &Path) -> Result<()> {
     use gltf_json::validation::Validate;
+    // gltf-json's primitive check indexes `accessors` with POSITION unchecked: check first.
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            for (semantic, index) in &prim.attributes {
+                if index.value() >= root.accessors.len() {
+                    let name = match semantic {
+                        gltf_json::validation::Checked::Valid(s) => s.to_string(),
+                        gltf_json::validation::Checked::Invalid => "?".into(),
+                    };
+                    return Err(Error::input(
+                        path,
+                        format!(
+                            "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"{name}\"]: index out of range (accessors[{}] does not exist)",
+                            index.value()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
     let mut problems = Vec::new();
     root.validate(root, gltf_json::Path::new, &mut |where_, what| {
         let at = where_().to_string();

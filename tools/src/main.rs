@@ -213,6 +213,13 @@ fn output_path(input: &Path, output: &Output) -> Result<PathBuf, Failure> {
             path.display()
         )));
     }
+    let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
+    if !output.in_place && same(input, &path) {
+        return Err(Failure::Usage(format!(
+            "{}: the output is the input; pass --in-place to replace it",
+            path.display()
+        )));
+    }
     Ok(path)
 }
 
