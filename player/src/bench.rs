@@ -1,8 +1,9 @@
 //! Plain vs cel frame rate, measured offscreen in one run on one device.
 //!
 //! Plain = hull primitives not drawn, bands off (the scene pass straight into the output).
-//! Cel = hulls drawn, colour bands on (scene, reduce, quantize). The two alternate frame by frame
-//! so that load from elsewhere on the machine hits both alike. Each frame is submitted and waited
+//! Cel = hulls drawn, colour bands on, exact min/max of this frame (scene, reduce, quantize).
+//! Cel fast = the same with the previous frame's min/max (scene, fused reduce+quantize).
+//! The modes alternate frame by frame so that load from elsewhere on the machine hits all alike. Each frame is submitted and waited
 //! for, so a frame time is the whole latency of one frame.
 
 use std::time::Instant;
@@ -51,18 +52,27 @@ pub struct BenchResult {
     pub frames: u32,
     /// Plain frames.
     pub plain: Stats,
-    /// Cel frames.
+    /// Cel frames (exact min/max, the default).
     pub cel: Stats,
+    /// Cel frames in the fast mode (previous frame's min/max).
+    pub cel_fast: Stats,
     /// Median GPU time of the plain scene pass, ms.
     pub gpu_plain_ms: Option<f64>,
     /// Median GPU time of the cel passes (scene, reduce, quantize), ms.
     pub gpu_cel_ms: Option<[f64; 3]>,
+    /// Median GPU time of the fast cel passes (scene, fused reduce+quantize), ms.
+    pub gpu_fast_ms: Option<[f64; 2]>,
 }
 
 impl BenchResult {
     /// fps cel / fps plain.
     pub fn ratio(&self) -> f64 {
         self.cel.fps / self.plain.fps
+    }
+
+    /// fps cel fast / fps plain.
+    pub fn ratio_fast(&self) -> f64 {
+        self.cel_fast.fps / self.plain.fps
     }
 }
 
@@ -156,16 +166,20 @@ pub fn run(
         ..Settings::default()
     };
     let cel = Settings::default();
+    let fast = Settings {
+        previous_minmax: true,
+        ..Settings::default()
+    };
+    let modes = [plain, cel, fast];
     let timed = frames.min(MAX_TIMED_FRAMES);
-    let timers = gpu
+    let timers: Option<Vec<Timer>> = gpu
         .timestamps
-        .then(|| [Timer::new(dev, timed), Timer::new(dev, timed)]);
-    let mut times = [Vec::new(), Vec::new()];
+        .then(|| modes.iter().map(|_| Timer::new(dev, timed)).collect());
+    let mut times = vec![Vec::new(); modes.len()];
     for i in 0..WARMUP + frames {
-        // Alternate which mode goes first so neither always follows the other.
-        let order = if i % 2 == 0 { [0, 1] } else { [1, 0] };
-        for m in order {
-            let s = if m == 0 { &plain } else { &cel };
+        // Rotate which mode goes first so that none always follows another.
+        for j in 0..modes.len() {
+            let m = (i as usize + j) % modes.len();
             let f = i.checked_sub(WARMUP);
             let ts = match (&timers, f) {
                 (Some(t), Some(f)) if f < timed => Some((&t[m].set, f * TIMESTAMPS_PER_FRAME)),
@@ -177,10 +191,9 @@ pub fn run(
                 dev,
                 &gpu.queue,
                 &mut enc,
-                &out.view,
-                render::OUTPUT_FORMAT,
+                &out.output(true),
                 &cam,
-                s,
+                &modes[m],
                 ts,
             );
             gpu.queue.submit([enc.finish()]);
@@ -191,14 +204,15 @@ pub fn run(
             }
         }
     }
-    let (gpu_plain_ms, gpu_cel_ms) = match &timers {
-        Some([tp, tc]) => {
-            let p = tp.medians(gpu, 1)?;
-            let c = tc.medians(gpu, 3)?;
-            (Some(p[0]), Some([c[0], c[1], c[2]]))
-        }
-        None => (None, None),
-    };
+    let (mut gpu_plain_ms, mut gpu_cel_ms, mut gpu_fast_ms) = (None, None, None);
+    if let Some(t) = &timers {
+        let p = t[0].medians(gpu, 1)?;
+        let c = t[1].medians(gpu, 3)?;
+        let f = t[2].medians(gpu, 3)?;
+        gpu_plain_ms = Some(p[0]);
+        gpu_cel_ms = Some([c[0], c[1], c[2]]);
+        gpu_fast_ms = Some([f[0], f[2]]);
+    }
     let ((polygons, vertices), (hull_polygons, _)) = model.counts();
     Ok(BenchResult {
         name: name.to_string(),
@@ -209,29 +223,28 @@ pub fn run(
         frames,
         plain: stats(&times[0]),
         cel: stats(&times[1]),
+        cel_fast: stats(&times[2]),
         gpu_plain_ms,
         gpu_cel_ms,
+        gpu_fast_ms,
     })
 }
 
-/// The method-style table (markdown).
+/// The method-style table (markdown), plus a second table of GPU time per pass.
 pub fn table(gpu: &Gpu, rows: &[BenchResult]) -> String {
     let mut s = format!("device: {}\n\n", gpu.describe());
-    s += "| model | polygons | vertices | resolution | fps plain | fps cel | ratio | plain median / p95 ms | cel median / p95 ms | GPU plain scene ms | GPU cel scene / reduce / quantize ms |\n";
-    s += "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|\n";
+    s += "| model | polygons | vertices | resolution | fps plain | fps cel | ratio | fps cel fast | ratio fast | frame ms plain (median / p95) | frame ms cel | frame ms cel fast |\n";
+    s += "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     s += &format!(
-        "| reference (2001 hardware) | 1,024 | | 300x300 | {:.1} | {:.1} | {:.2} | | | | |\n",
+        "| reference (2001 hardware) | 1,024 | | 300x300 | {:.1} | {:.1} | {:.2} | | | | | |\n",
         REFERENCE.0,
         REFERENCE.1,
         REFERENCE.1 / REFERENCE.0
     );
+    let ms = |st: &Stats| format!("{:.2} / {:.2}", st.median_ms, st.p95_ms);
     for r in rows {
-        let gp = r.gpu_plain_ms.map_or("n/a".into(), |v| format!("{v:.2}"));
-        let gc = r.gpu_cel_ms.map_or("n/a".into(), |[a, b, c]| {
-            format!("{a:.2} / {b:.2} / {c:.2}")
-        });
         s += &format!(
-            "| {} | {} (+{} hull) | {} | {}x{} | {:.1} | {:.1} | {:.2} | {:.2} / {:.2} | {:.2} / {:.2} | {} | {} |\n",
+            "| {} | {} (+{} hull) | {} | {}x{} | {:.1} | {:.1} | {:.2} | {:.1} | {:.2} | {} | {} | {} |\n",
             r.name,
             r.polygons,
             r.hull_polygons,
@@ -241,13 +254,26 @@ pub fn table(gpu: &Gpu, rows: &[BenchResult]) -> String {
             r.plain.fps,
             r.cel.fps,
             r.ratio(),
-            r.plain.median_ms,
-            r.plain.p95_ms,
-            r.cel.median_ms,
-            r.cel.p95_ms,
-            gp,
-            gc
+            r.cel_fast.fps,
+            r.ratio_fast(),
+            ms(&r.plain),
+            ms(&r.cel),
+            ms(&r.cel_fast),
         );
+    }
+    s += "\nGPU time per pass (timestamp queries, median ms):\n\n";
+    s += "| model | plain: scene | cel: scene | cel: reduce | cel: quantize | fast: scene | fast: reduce+quantize |\n";
+    s += "|---|---:|---:|---:|---:|---:|---:|\n";
+    for r in rows {
+        match (r.gpu_plain_ms, r.gpu_cel_ms, r.gpu_fast_ms) {
+            (Some(p), Some([a, b, c]), Some([d, e])) => {
+                s += &format!(
+                    "| {} | {p:.2} | {a:.2} | {b:.2} | {c:.2} | {d:.2} | {e:.2} |\n",
+                    r.name
+                )
+            }
+            _ => s += &format!("| {} | n/a | n/a | n/a | n/a | n/a | n/a |\n", r.name),
+        }
     }
     s
 }
@@ -268,12 +294,16 @@ pub fn to_json(gpu: &Gpu, rows: &[BenchResult]) -> String {
             "frames": r.frames,
             "plain": st(&r.plain),
             "cel": st(&r.cel),
+            "cel_fast": st(&r.cel_fast),
             "ratio": r.ratio(),
+            "ratio_fast": r.ratio_fast(),
             "gpu_ms": {
                 "plain_scene": r.gpu_plain_ms,
                 "cel_scene": r.gpu_cel_ms.map(|c| c[0]),
                 "cel_reduce": r.gpu_cel_ms.map(|c| c[1]),
                 "cel_quantize": r.gpu_cel_ms.map(|c| c[2]),
+                "fast_scene": r.gpu_fast_ms.map(|c| c[0]),
+                "fast_reduce_quantize": r.gpu_fast_ms.map(|c| c[1]),
             },
         })).collect::<Vec<_>>(),
     });

@@ -82,6 +82,19 @@ struct ViewArgs {
     /// Do not draw celhull outline (hull) primitives.
     #[arg(long)]
     no_outline: bool,
+    /// Band range: exact (this frame's min/max, the default) or previous (last frame's, with
+    /// reduce and quantize fused into one pass; offscreen only, a window uses exact).
+    #[arg(long, value_enum, default_value = "exact")]
+    minmax: MinMaxArg,
+}
+
+/// Where the band range comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MinMaxArg {
+    /// This frame's exact min/max.
+    Exact,
+    /// The previous frame's min/max (fast mode).
+    Previous,
 }
 
 #[derive(Args, Debug)]
@@ -180,6 +193,7 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
         t1: v.t1,
         t2: v.t2,
         hulls: !v.no_outline,
+        previous_minmax: v.minmax == MinMaxArg::Previous,
     };
     let view = v.view.unwrap_or(DEFAULT_VIEW);
     let model = model::load(&file)?;

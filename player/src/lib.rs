@@ -21,7 +21,7 @@ pub use render::{Bands, Settings};
 /// Default view direction (target to eye): a little from the right and above.
 pub const DEFAULT_VIEW: Vec3 = Vec3::new(0.4, 0.3, 1.0);
 
-/// Renders `model` offscreen and returns tightly packed sRGB RGBA8 pixels.
+/// Renders `model` offscreen, framed from direction `view`; returns sRGB RGBA8 pixels.
 pub fn render_model(
     gpu: &gpu::Gpu,
     model: &model::Model,
@@ -29,21 +29,37 @@ pub fn render_model(
     view: Vec3,
     settings: &Settings,
 ) -> Result<Vec<u8>> {
+    let cam = camera::Camera::framing(model.bounds, view);
+    render_model_with(gpu, model, size, &cam, settings, true)
+}
+
+/// Renders `model` offscreen from `cam`; `compute` picks the compute quantize (else the
+/// full-screen draw).
+pub fn render_model_with(
+    gpu: &gpu::Gpu,
+    model: &model::Model,
+    size: (u32, u32),
+    cam: &camera::Camera,
+    settings: &Settings,
+    compute: bool,
+) -> Result<Vec<u8>> {
     let out = render::Offscreen::new(&gpu.device, size);
     let mut r = render::Renderer::new(&gpu.device, &gpu.queue, model, size);
-    let cam = camera::Camera::framing(model.bounds, view);
-    let mut enc = gpu.device.create_command_encoder(&Default::default());
-    r.render(
-        &gpu.device,
-        &gpu.queue,
-        &mut enc,
-        &out.view,
-        render::OUTPUT_FORMAT,
-        &cam,
-        settings,
-        None,
-    );
-    gpu.queue.submit([enc.finish()]);
+    // The fast mode needs a previous frame; render one first.
+    let frames = if settings.previous_minmax { 2 } else { 1 };
+    for _ in 0..frames {
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        r.render(
+            &gpu.device,
+            &gpu.queue,
+            &mut enc,
+            &out.output(compute),
+            cam,
+            settings,
+            None,
+        );
+        gpu.queue.submit([enc.finish()]);
+    }
     out.read(&gpu.device, &gpu.queue)
 }
 

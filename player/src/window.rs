@@ -21,7 +21,7 @@ use crate::render::{Bands, Renderer, Settings};
 
 /// Key help, printed at start.
 pub const KEYS: &str = "keys: B bands off/color/shading, O outlines on/off, 1/2 t1 -/+, 3/4 t2 -/+, \
-R reset view, P screenshot, Esc quit; drag: orbit, right/middle-drag or shift-drag: pan, wheel: zoom";
+F fast mode for screenshots, R reset view, P screenshot, Esc quit; drag: orbit, right/middle-drag or shift-drag: pan, wheel: zoom";
 
 struct State {
     window: Arc<Window>,
@@ -160,8 +160,11 @@ impl App {
             &st.gpu.device,
             &st.gpu.queue,
             &mut enc,
-            &view,
-            st.config.format,
+            &crate::render::Output {
+                view: &view,
+                format: st.config.format,
+                storage: None,
+            },
             &st.camera,
             &self.settings,
             None,
@@ -207,6 +210,9 @@ impl App {
                     }
                 }
                 "o" | "O" => s.hulls = !s.hulls,
+                // The surface takes no storage writes, so the window always runs the exact
+                // path; F only affects screenshots taken with P.
+                "f" | "F" => s.previous_minmax = !s.previous_minmax,
                 "1" => s.t1 = (s.t1 - 0.05).max(0.0),
                 "2" => s.t1 = (s.t1 + 0.05).min(s.t2),
                 "3" => s.t2 = (s.t2 - 0.05).max(s.t1),
@@ -227,26 +233,11 @@ impl App {
     fn screenshot(&mut self) {
         let Some(st) = &self.state else { return };
         let size = (st.config.width, st.config.height);
-        let out = crate::render::Offscreen::new(&st.gpu.device, size);
-        let mut r = Renderer::new(&st.gpu.device, &st.gpu.queue, &self.model, size);
-        let mut enc = st.gpu.device.create_command_encoder(&Default::default());
-        r.render(
-            &st.gpu.device,
-            &st.gpu.queue,
-            &mut enc,
-            &out.view,
-            crate::render::OUTPUT_FORMAT,
-            &st.camera,
-            &self.settings,
-            None,
-        );
-        st.gpu.queue.submit([enc.finish()]);
+        let shot =
+            crate::render_model_with(&st.gpu, &self.model, size, &st.camera, &self.settings, true);
         let path = PathBuf::from(format!("celhull-shot-{}.png", self.shots));
         self.shots += 1;
-        match out
-            .read(&st.gpu.device, &st.gpu.queue)
-            .and_then(|px| crate::write_png(&path, &px, size))
-        {
+        match shot.and_then(|px| crate::write_png(&path, &px, size)) {
             Ok(()) => println!("wrote {}", path.display()),
             Err(e) => eprintln!("error: {e}"),
         }

@@ -159,6 +159,26 @@ fn three_bands_match_the_cpu_computation() {
         },
     );
     check_bands(&a, &c, 0.2, 0.5);
+
+    // The full-screen-draw quantize (used for windows) gives the same result.
+    let cam = celhull_player::camera::Camera::framing(m.bounds, view);
+    let px = celhull_player::render_model_with(&gpu, &m, (S, S), &cam, &Settings::default(), false)
+        .expect("render");
+    check_bands(&a, &Img { w: S, h: S, px }, 1.0 / 3.0, 2.0 / 3.0);
+
+    // The fast mode (previous frame's min/max) matches the exact one for a still camera.
+    let fast = shot(
+        &gpu,
+        &m,
+        S,
+        view,
+        &Settings {
+            previous_minmax: true,
+            ..Settings::default()
+        },
+    );
+    let off = fast.px.iter().zip(&b.px).filter(|(x, y)| x != y).count();
+    assert_eq!(off, 0, "fast mode differs from exact in {off} bytes");
 }
 
 #[test]

@@ -49,6 +49,9 @@ pub struct Settings {
     pub t2: f32,
     /// Draw celhull hull primitives.
     pub hulls: bool,
+    /// Fast mode: quantize with the previous frame's min/max, fusing reduce and quantize into
+    /// one pass (needs a storage-capable output; otherwise the exact path runs).
+    pub previous_minmax: bool,
 }
 
 impl Default for Settings {
@@ -58,12 +61,25 @@ impl Default for Settings {
             t1: 1.0 / 3.0,
             t2: 2.0 / 3.0,
             hulls: true,
+            previous_minmax: false,
         }
     }
 }
 
 /// Timestamp slots per frame: begin/end for each of the three passes.
 pub const TIMESTAMPS_PER_FRAME: u32 = 6;
+
+/// Where a frame goes.
+#[derive(Clone, Copy)]
+pub struct Output<'a> {
+    /// View to render into (sRGB format for correct encoding).
+    pub view: &'a wgpu::TextureView,
+    /// Its format.
+    pub format: wgpu::TextureFormat,
+    /// An Rgba8Unorm storage view of the same texture, if it allows storage writes: the
+    /// quantize step then runs as a compute dispatch, which is cheaper on CPU rasterizers.
+    pub storage: Option<&'a wgpu::TextureView>,
+}
 
 /// Renders a loaded model with the three-step frame.
 pub struct Renderer {
@@ -73,11 +89,14 @@ pub struct Renderer {
     quantize: quantize::QuantizePass,
     size: (u32, u32),
     scene_view: wgpu::TextureView,
+    scene_raw: wgpu::TextureView,
     depth_view: wgpu::TextureView,
-    minmax: wgpu::Buffer,
+    /// Two min/max slots: the exact path uses the first; the fast path alternates.
+    minmax: [wgpu::Buffer; 2],
     params: wgpu::Buffer,
     reduce_bg: wgpu::BindGroup,
     quantize_bg: wgpu::BindGroup,
+    frame: u64,
 }
 
 impl Renderer {
@@ -91,13 +110,15 @@ impl Renderer {
         let scene = scene::ScenePass::new(device, queue, model);
         let reduce = reduce::ReducePass::new(device);
         let quantize = quantize::QuantizePass::new(device);
-        let minmax = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("minmax"),
-            size: 8,
-            usage: wgpu::BufferUsages::STORAGE
-                | wgpu::BufferUsages::COPY_DST
-                | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
+        let minmax = [0, 1].map(|_| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("minmax"),
+                size: 8,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
         });
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("band params"),
@@ -105,20 +126,22 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let (scene_view, depth_view) = targets(device, size);
-        let reduce_bg = reduce.bind(device, &scene_view, &minmax, &params);
-        let quantize_bg = quantize.bind(device, &scene_view, &minmax, &params);
+        let (scene_view, scene_raw, depth_view) = targets(device, size);
+        let reduce_bg = reduce.bind(device, &scene_view, &minmax[0], &params);
+        let quantize_bg = quantize.bind(device, &scene_view, &minmax[0], &params);
         Renderer {
             scene,
             reduce,
             quantize,
             size,
             scene_view,
+            scene_raw,
             depth_view,
             minmax,
             params,
             reduce_bg,
             quantize_bg,
+            frame: 0,
         }
     }
 
@@ -127,9 +150,9 @@ impl Renderer {
         self.size
     }
 
-    /// The buffer holding this frame's `[!bits(min), bits(max)]` (for tests and diagnostics).
+    /// The buffer holding the exact path's `[!bits(min), bits(max)]` (for diagnostics).
     pub fn minmax_buffer(&self) -> &wgpu::Buffer {
-        &self.minmax
+        &self.minmax[0]
     }
 
     /// Reallocates the targets for a new size.
@@ -139,15 +162,16 @@ impl Renderer {
             return;
         }
         self.size = size;
-        let (s, d) = targets(device, size);
+        let (s, raw, d) = targets(device, size);
         self.scene_view = s;
+        self.scene_raw = raw;
         self.depth_view = d;
         self.reduce_bg = self
             .reduce
-            .bind(device, &self.scene_view, &self.minmax, &self.params);
-        self.quantize_bg = self
-            .quantize
-            .bind(device, &self.scene_view, &self.minmax, &self.params);
+            .bind(device, &self.scene_view, &self.minmax[0], &self.params);
+        self.quantize_bg =
+            self.quantize
+                .bind(device, &self.scene_view, &self.minmax[0], &self.params);
     }
 
     /// Records one frame into `output`. `timestamps` gives a query set and the first of
@@ -158,8 +182,7 @@ impl Renderer {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
-        output: &wgpu::TextureView,
-        format: wgpu::TextureFormat,
+        output: &Output<'_>,
         camera: &Camera,
         settings: &Settings,
         timestamps: Option<(&wgpu::QuerySet, u32)>,
@@ -186,8 +209,8 @@ impl Renderer {
             self.scene.record(
                 device,
                 encoder,
-                output,
-                format,
+                output.view,
+                output.format,
                 &self.depth_view,
                 BACKGROUND,
                 settings.hulls,
@@ -218,33 +241,71 @@ impl Renderer {
             render_ts(0),
         );
 
+        let compute_ts = |k: u32| {
+            timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
+                query_set: q,
+                beginning_of_pass_write_index: Some(base + 2 * k),
+                end_of_pass_write_index: Some(base + 2 * k + 1),
+            })
+        };
+        self.frame += 1;
+
+        if let (true, Some(storage)) = (settings.previous_minmax, output.storage) {
+            // Fast mode, steps 2+3 fused: quantize with last frame's min/max, measure this one's.
+            let (prev, next) = if self.frame % 2 == 0 { (1, 0) } else { (0, 1) };
+            let b = quantize::ComputeBinding {
+                scene: &self.scene_view,
+                scene_raw: &self.scene_raw,
+                minmax: &self.minmax[prev],
+                next_minmax: &self.minmax[next],
+                params: &self.params,
+                output: storage,
+            };
+            self.quantize
+                .record_compute(device, encoder, &b, true, self.size, compute_ts(2));
+            return;
+        }
+
         // Step 2: exact min/max over the lit pixels of this frame.
-        let compute_ts = timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
-            query_set: q,
-            beginning_of_pass_write_index: Some(base + 2),
-            end_of_pass_write_index: Some(base + 3),
-        });
         self.reduce.record(
             encoder,
             &self.reduce_bg,
-            &self.minmax,
+            &self.minmax[0],
             self.size,
-            compute_ts,
+            compute_ts(1),
         );
 
         // Step 3: quantize into the output.
-        self.quantize.record(
-            device,
-            encoder,
-            &self.quantize_bg,
-            output,
-            format,
-            render_ts(2),
-        );
+        match output.storage {
+            Some(storage) => {
+                let b = quantize::ComputeBinding {
+                    scene: &self.scene_view,
+                    scene_raw: &self.scene_raw,
+                    minmax: &self.minmax[0],
+                    next_minmax: &self.minmax[1],
+                    params: &self.params,
+                    output: storage,
+                };
+                self.quantize
+                    .record_compute(device, encoder, &b, false, self.size, compute_ts(2));
+            }
+            None => self.quantize.record(
+                device,
+                encoder,
+                &self.quantize_bg,
+                output.view,
+                output.format,
+                render_ts(2),
+            ),
+        }
     }
 }
 
-fn targets(device: &wgpu::Device, (w, h): (u32, u32)) -> (wgpu::TextureView, wgpu::TextureView) {
+/// Scene target (sRGB view and raw view) and depth.
+fn targets(
+    device: &wgpu::Device,
+    (w, h): (u32, u32),
+) -> (wgpu::TextureView, wgpu::TextureView, wgpu::TextureView) {
     let size = wgpu::Extent3d {
         width: w,
         height: h,
@@ -258,7 +319,7 @@ fn targets(device: &wgpu::Device, (w, h): (u32, u32)) -> (wgpu::TextureView, wgp
         dimension: wgpu::TextureDimension::D2,
         format: SCENE_FORMAT,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
+        view_formats: &[wgpu::TextureFormat::Rgba8Unorm],
     });
     let depth = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("depth"),
@@ -270,8 +331,13 @@ fn targets(device: &wgpu::Device, (w, h): (u32, u32)) -> (wgpu::TextureView, wgp
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
         view_formats: &[],
     });
+    let raw = scene.create_view(&wgpu::TextureViewDescriptor {
+        format: Some(wgpu::TextureFormat::Rgba8Unorm),
+        ..Default::default()
+    });
     (
         scene.create_view(&Default::default()),
+        raw,
         depth.create_view(&Default::default()),
     )
 }
@@ -280,8 +346,10 @@ fn targets(device: &wgpu::Device, (w, h): (u32, u32)) -> (wgpu::TextureView, wgp
 pub struct Offscreen {
     /// The texture.
     pub texture: wgpu::Texture,
-    /// Its view.
+    /// Its sRGB view (render target).
     pub view: wgpu::TextureView,
+    /// Its Rgba8Unorm view (storage writes by the compute quantize).
+    pub storage: wgpu::TextureView,
     /// Size.
     pub size: (u32, u32),
 }
@@ -299,15 +367,33 @@ impl Offscreen {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: OUTPUT_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::STORAGE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[OUTPUT_FORMAT],
         });
-        let view = texture.create_view(&Default::default());
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(OUTPUT_FORMAT),
+            // sRGB views cannot be storage bindings: this one is only rendered into.
+            usage: Some(wgpu::TextureUsages::RENDER_ATTACHMENT),
+            ..Default::default()
+        });
+        let storage = texture.create_view(&Default::default());
         Offscreen {
             texture,
             view,
+            storage,
             size,
+        }
+    }
+
+    /// This texture as a frame [`Output`]; `compute` allows the compute quantize.
+    pub fn output(&self, compute: bool) -> Output<'_> {
+        Output {
+            view: &self.view,
+            format: OUTPUT_FORMAT,
+            storage: compute.then_some(&self.storage),
         }
     }
 

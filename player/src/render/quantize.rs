@@ -1,13 +1,69 @@
-//! Step 3 of the frame, the quantize pass: three brightness bands, one full-screen triangle.
+//! Step 3 of the frame, the quantize pass: three brightness bands, reading the scene target once.
 
 use std::collections::HashMap;
 
-/// The quantize pass; one pipeline per output format.
+/// The quantize pass: a full-screen draw (one pipeline per output format), or, where the
+/// output takes storage writes, a compute dispatch (exact) or the fused reduce+quantize dispatch
+/// (fast mode, previous frame's min/max).
 pub struct QuantizePass {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
     pipelines: HashMap<wgpu::TextureFormat, wgpu::RenderPipeline>,
+    compute_layout: wgpu::BindGroupLayout,
+    cs_quantize: wgpu::ComputePipeline,
+    cs_fused: wgpu::ComputePipeline,
+}
+
+/// Pixels per compute thread along each axis, and threads per workgroup along each axis.
+const BLOCK: u32 = 4;
+const WORKGROUP: u32 = 8;
+
+fn entry(binding: u32, ty: wgpu::BindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    }
+}
+
+fn texture_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    entry(
+        binding,
+        wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+    )
+}
+
+fn buffer_entry(binding: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    entry(
+        binding,
+        wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+    )
+}
+
+/// What the compute variants read and write.
+pub struct ComputeBinding<'a> {
+    /// The scene target, sRGB view (decoded on load).
+    pub scene: &'a wgpu::TextureView,
+    /// The scene target, raw Rgba8Unorm view (bytes copied as they are).
+    pub scene_raw: &'a wgpu::TextureView,
+    /// min/max to quantize with.
+    pub minmax: &'a wgpu::Buffer,
+    /// min/max to accumulate into (fused mode; another buffer than `minmax`).
+    pub next_minmax: &'a wgpu::Buffer,
+    /// Band thresholds and mode.
+    pub params: &'a wgpu::Buffer,
+    /// Rgba8Unorm storage view of the output.
+    pub output: &'a wgpu::TextureView,
 }
 
 impl QuantizePass {
@@ -54,12 +110,108 @@ impl QuantizePass {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
+        let compute_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quantize compute"),
+            entries: &[
+                texture_entry(0),
+                buffer_entry(1, wgpu::BufferBindingType::Storage { read_only: true }),
+                buffer_entry(2, wgpu::BufferBindingType::Uniform),
+                texture_entry(3),
+                entry(
+                    4,
+                    wgpu::BindingType::StorageTexture {
+                        access: wgpu::StorageTextureAccess::WriteOnly,
+                        format: wgpu::TextureFormat::Rgba8Unorm,
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                    },
+                ),
+                buffer_entry(5, wgpu::BufferBindingType::Storage { read_only: false }),
+            ],
+        });
+        let cpl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("quantize compute"),
+            bind_group_layouts: &[Some(&compute_layout)],
+            immediate_size: 0,
+        });
+        let cs = |name| {
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(name),
+                layout: Some(&cpl),
+                module: &module,
+                entry_point: Some(name),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        let cs_quantize = cs("cs_quantize");
+        let cs_fused = cs("cs_fused");
         QuantizePass {
             module,
             layout,
             pipeline_layout,
             pipelines: HashMap::new(),
+            compute_layout,
+            cs_quantize,
+            cs_fused,
         }
+    }
+
+    /// Records the compute variant: `fused` also measures this frame's min/max into
+    /// `next_minmax` (cleared here) while quantizing with `minmax`.
+    pub fn record_compute(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        b: &ComputeBinding<'_>,
+        fused: bool,
+        (width, height): (u32, u32),
+        timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
+        let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("quantize compute"),
+            layout: &self.compute_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(b.scene),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: b.minmax.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: b.params.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(b.scene_raw),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::TextureView(b.output),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 5,
+                    resource: b.next_minmax.as_entire_binding(),
+                },
+            ],
+        });
+        if fused {
+            encoder.clear_buffer(b.next_minmax, 0, None);
+        }
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(if fused { "reduce+quantize" } else { "quantize" }),
+            timestamp_writes: timestamps,
+        });
+        pass.set_pipeline(if fused {
+            &self.cs_fused
+        } else {
+            &self.cs_quantize
+        });
+        pass.set_bind_group(0, &bind, &[]);
+        let per_group = WORKGROUP * BLOCK;
+        pass.dispatch_workgroups(width.div_ceil(per_group), height.div_ceil(per_group), 1);
     }
 
     /// A bind group reading `scene`, the measured `minmax` and the band `params`.
@@ -131,6 +283,7 @@ impl QuantizePass {
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
+                    // SAFETY: the full-screen triangle writes every pixel before the store.
                     load: wgpu::LoadOp::DontCare(unsafe { wgpu::LoadOpDontCare::enabled() }),
                     store: wgpu::StoreOp::Store,
                 },
