@@ -557,3 +557,200 @@ fn compare(input: &Value, output: &Value, path: &str, root: &Value, errors: &mut
 pub fn role(v: &Value) -> Option<&str> {
     v.pointer("/extras/celhull/role").and_then(Value::as_str)
 }
+
+/// Local matrix of a node (matrix or TRS).
+pub fn local_matrix(node: &Value) -> glam::Mat4 {
+    if let Some(m) = node["matrix"].as_array() {
+        let v: Vec<f32> = m.iter().map(|x| x.as_f64().unwrap() as f32).collect();
+        return glam::Mat4::from_cols_slice(&v);
+    }
+    let get = |k: &str, d: Vec<f32>| {
+        node[k]
+            .as_array()
+            .map(|a| a.iter().map(|x| x.as_f64().unwrap() as f32).collect())
+            .unwrap_or(d)
+    };
+    let t = get("translation", vec![0.0; 3]);
+    let r = get("rotation", vec![0.0, 0.0, 0.0, 1.0]);
+    let s = get("scale", vec![1.0; 3]);
+    glam::Mat4::from_scale_rotation_translation(
+        glam::Vec3::from_slice(&s),
+        glam::Quat::from_slice(&r),
+        glam::Vec3::from_slice(&t),
+    )
+}
+
+/// World matrix of every node.
+pub fn world_matrices(json: &Value) -> Vec<glam::Mat4> {
+    let nodes = json["nodes"].as_array().cloned().unwrap_or_default();
+    let mut parent = vec![None; nodes.len()];
+    for (i, n) in nodes.iter().enumerate() {
+        for c in n["children"].as_array().into_iter().flatten() {
+            parent[c.as_u64().unwrap() as usize] = Some(i);
+        }
+    }
+    (0..nodes.len())
+        .map(|mut i| {
+            let mut m = local_matrix(&nodes[i]);
+            while let Some(p) = parent[i] {
+                m = local_matrix(&nodes[p]) * m;
+                i = p;
+            }
+            m
+        })
+        .collect()
+}
+
+/// The first node (in node order) that shows mesh `m`.
+pub fn first_node_of(json: &Value, m: usize) -> Option<usize> {
+    json["nodes"]
+        .as_array()?
+        .iter()
+        .position(|n| n["mesh"].as_u64() == Some(m as u64))
+}
+
+/// (body primitive index, hull primitive index) pairs of mesh `m` of a baked file.
+pub fn hull_pairs(json: &Value, m: usize) -> Vec<(usize, usize)> {
+    let prims = json["meshes"][m]["primitives"]
+        .as_array()
+        .cloned()
+        .unwrap_or_default();
+    prims
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| role(p) == Some("hull"))
+        .map(|(h, p)| {
+            (
+                p.pointer("/extras/celhull/body")
+                    .and_then(Value::as_u64)
+                    .unwrap() as usize,
+                h,
+            )
+        })
+        .collect()
+}
+
+/// A small glTF built in code: accessors over one inline buffer.
+#[derive(Default)]
+pub struct Builder {
+    /// The JSON being built.
+    pub json: Value,
+    bin: Vec<u8>,
+}
+
+impl Builder {
+    /// An empty asset.
+    pub fn new() -> Builder {
+        Builder {
+            json: serde_json::json!({"asset": {"version": "2.0"}}),
+            bin: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, key: &str, v: Value) -> usize {
+        let arr = self
+            .json
+            .as_object_mut()
+            .unwrap()
+            .entry(key)
+            .or_insert_with(|| Value::Array(vec![]));
+        let a = arr.as_array_mut().unwrap();
+        a.push(v);
+        a.len() - 1
+    }
+
+    fn view(&mut self, bytes: &[u8]) -> usize {
+        while self.bin.len() % 4 != 0 {
+            self.bin.push(0);
+        }
+        let off = self.bin.len();
+        self.bin.extend_from_slice(bytes);
+        self.push(
+            "bufferViews",
+            serde_json::json!({"buffer": 0, "byteOffset": off, "byteLength": bytes.len()}),
+        )
+    }
+
+    /// A float accessor of `n` components per element ("VEC3" etc. from n).
+    pub fn floats(&mut self, data: &[f32], n: usize) -> usize {
+        let bytes: Vec<u8> = data.iter().flat_map(|f| f.to_le_bytes()).collect();
+        let view = self.view(&bytes);
+        let kind = ["", "SCALAR", "VEC2", "VEC3", "VEC4"][n];
+        let mut a = serde_json::json!({"bufferView": view, "componentType": 5126, "count": data.len() / n, "type": kind});
+        if n == 3 {
+            let mut lo = [f32::INFINITY; 3];
+            let mut hi = [f32::NEG_INFINITY; 3];
+            for c in data.chunks(3) {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(c[k]);
+                    hi[k] = hi[k].max(c[k]);
+                }
+            }
+            a["min"] = serde_json::json!(lo);
+            a["max"] = serde_json::json!(hi);
+        }
+        self.push("accessors", a)
+    }
+
+    /// A u16 index accessor.
+    pub fn indices(&mut self, idx: &[u16]) -> usize {
+        let bytes: Vec<u8> = idx.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let view = self.view(&bytes);
+        self.push("accessors", serde_json::json!({"bufferView": view, "componentType": 5123, "count": idx.len(), "type": "SCALAR"}))
+    }
+
+    /// A mesh from primitive JSONs.
+    pub fn mesh(&mut self, name: &str, primitives: Vec<Value>) -> usize {
+        self.push(
+            "meshes",
+            serde_json::json!({"name": name, "primitives": primitives}),
+        )
+    }
+
+    /// A material.
+    pub fn material(&mut self, m: Value) -> usize {
+        self.push("materials", m)
+    }
+
+    /// A node.
+    pub fn node(&mut self, n: Value) -> usize {
+        self.push("nodes", n)
+    }
+
+    /// Finish with a scene of `roots` and write a .gltf with the buffer inline.
+    pub fn write(mut self, path: &Path, roots: &[usize]) -> PathBuf {
+        self.json["scenes"] = serde_json::json!([{"nodes": roots}]);
+        self.json["scene"] = serde_json::json!(0);
+        const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let mut s = String::from("data:application/octet-stream;base64,");
+        for chunk in self.bin.chunks(3) {
+            let b = [
+                chunk[0],
+                *chunk.get(1).unwrap_or(&0),
+                *chunk.get(2).unwrap_or(&0),
+            ];
+            let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+            for k in 0..4 {
+                s.push(if k <= chunk.len() {
+                    T[(n >> (18 - 6 * k) & 63) as usize] as char
+                } else {
+                    '='
+                });
+            }
+        }
+        self.json["buffers"] = serde_json::json!([{"byteLength": self.bin.len(), "uri": s}]);
+        std::fs::write(path, serde_json::to_vec_pretty(&self.json).unwrap()).unwrap();
+        path.to_path_buf()
+    }
+}
+
+/// An octahedron (6 vertices at the unit axes, 8 faces facing out).
+pub fn octahedron() -> (Vec<f32>, Vec<u16>) {
+    let p = vec![
+        1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, -1.0,
+    ];
+    let i = vec![
+        0, 2, 4, 2, 1, 4, 1, 3, 4, 3, 0, 4, 2, 0, 5, 1, 2, 5, 3, 1, 5, 0, 3, 5,
+    ];
+    (p, i)
+}

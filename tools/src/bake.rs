@@ -675,9 +675,11 @@ fn add_hull_mesh(doc: &mut Document, body: usize, prims: Vec<Value>) {
             }
         }
         // The hull must morph like the body: copy the animation channels of its weights.
-        for animation in doc
-            .array_mut("animations")
-            .iter_mut()
+        // (Without creating an `animations` array where there is none: an empty one is invalid.)
+        let animations = doc.json.get_mut("animations").and_then(Value::as_array_mut);
+        for animation in animations
+            .into_iter()
+            .flatten()
             .filter_map(Value::as_object_mut)
         {
             let Some(Value::Array(channels)) = animation.get_mut("channels") else {

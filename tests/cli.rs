@@ -1,0 +1,679 @@
+//! The command line as a user meets it: help, verbosity, inspect, in-place, output formats,
+//! and every bake option doing what it says.
+
+mod common;
+
+use common::*;
+use glam::{Mat4, Vec3};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+fn robot() -> PathBuf {
+    root().join("assets/robot.glb")
+}
+
+fn bake(input: &Path, out: &Path, extra: &[&str]) -> (Gltf, String) {
+    let mut args = vec!["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend(extra);
+    let stderr = celhull_ok(&args);
+    (read_gltf(out), stderr)
+}
+
+fn hulls(g: &Gltf) -> Vec<(usize, usize)> {
+    (0..g.json["meshes"].as_array().map_or(0, |m| m.len()))
+        .flat_map(|m| hull_pairs(&g.json, m).into_iter().map(move |(_, h)| (m, h)))
+        .collect()
+}
+
+fn hull_positions(g: &Gltf, m: usize, h: usize) -> Vec<Vec3> {
+    let acc = g.json["meshes"][m]["primitives"][h]["attributes"]["POSITION"]
+        .as_u64()
+        .unwrap() as usize;
+    g.vec3(acc).into_iter().map(Vec3::from_array).collect()
+}
+
+/// A 1x1 PNG.
+const PNG: &[u8] = &[
+    0x89, 0x50, 0x4E, 0x47, 0x0D, 0x0A, 0x1A, 0x0A, 0x00, 0x00, 0x00, 0x0D, 0x49, 0x48, 0x44, 0x52,
+    0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x06, 0x00, 0x00, 0x00, 0x1F, 0x15, 0xC4,
+    0x89, 0x00, 0x00, 0x00, 0x0D, 0x49, 0x44, 0x41, 0x54, 0x78, 0x9C, 0x63, 0xF8, 0xCF, 0xC0, 0xF0,
+    0x1F, 0x00, 0x05, 0x00, 0x01, 0xFF, 0x89, 0x99, 0x3D, 0x1D, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45,
+    0x4E, 0x44, 0xAE, 0x42, 0x60, 0x82,
+];
+
+#[test]
+fn help_has_examples_and_exit_codes() {
+    let out = celhull(&["--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "Examples:",
+        "celhull bake model.glb -o model.outlined.glb",
+        "Exit status",
+        "strip",
+        "inspect",
+        "bench",
+    ] {
+        assert!(text.contains(needle), "--help lacks {needle:?}:\n{text}");
+    }
+    let bake_help = String::from_utf8_lossy(&celhull(&["bake", "--help"]).stdout).into_owned();
+    for flag in [
+        "--width",
+        "--width-frac",
+        "--width-channel",
+        "--color",
+        "--hull-as",
+        "--weld-epsilon",
+        "--exclude-material",
+        "--exclude-mesh",
+        "--include-transparent",
+        "--in-place",
+        "--allow-external",
+        "--stretch-edges",
+    ] {
+        assert!(bake_help.contains(flag), "bake --help lacks {flag}");
+    }
+}
+
+#[test]
+fn default_quiet_and_verbose_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.glb");
+    let (_, stderr) = bake(&robot(), &out, &[]);
+    assert!(stderr.contains("4 hulls on 2 meshes"), "{stderr}");
+    let (_, quiet) = bake(&robot(), &out, &["-q"]);
+    assert!(quiet.is_empty(), "-q printed: {quiet}");
+    let (_, verbose) = bake(&robot(), &out, &["-v", "--exclude-material", "eye*"]);
+    assert!(
+        verbose.contains("note:") && verbose.contains("excluded by --exclude-material"),
+        "{verbose}"
+    );
+    // Baking the baked file says that it replaced the old hulls.
+    let again = dir.path().join("again.glb");
+    let (_, replaced) = bake(&out, &again, &["-v"]);
+    assert!(replaced.contains("replaced"), "{replaced}");
+}
+
+#[test]
+fn inspect_reports_hulls_and_width() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.glb");
+    bake(&robot(), &out, &["--width", "0.02"]);
+    let text =
+        String::from_utf8_lossy(&celhull(&["inspect", out.to_str().unwrap()]).stdout).into_owned();
+    assert!(
+        text.contains("HULL") && text.contains("hulls: 4") && text.contains("width 0.020000"),
+        "{text}"
+    );
+    let json_out = celhull(&["inspect", out.to_str().unwrap(), "--json"]);
+    let summary: Value = serde_json::from_slice(&json_out.stdout).unwrap();
+    assert_eq!(summary["totals"]["hulls"], 4);
+    assert_eq!(summary["totals"]["outline_materials"], 1);
+    assert_eq!(summary["totals"]["triangles"], 108);
+    assert_eq!(summary["totals"]["hull_triangles"], 108);
+    assert!((summary["width"].as_f64().unwrap() - 0.02).abs() < 1e-9);
+    let plain: Value =
+        serde_json::from_slice(&celhull(&["inspect", robot().to_str().unwrap(), "--json"]).stdout)
+            .unwrap();
+    assert_eq!(plain["totals"]["hulls"], 0);
+}
+
+#[test]
+fn in_place_replaces_the_file_atomically_and_only_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("robot.glb");
+    std::fs::copy(robot(), &file).unwrap();
+    for _ in 0..2 {
+        celhull_ok(&["bake", file.to_str().unwrap(), "--in-place", "-q"]);
+        let g = read_gltf(&file);
+        assert_eq!(hulls(&g).len(), 4, "hulls replaced, not added");
+    }
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["robot.glb".to_string()]);
+    celhull_ok(&["strip", file.to_str().unwrap(), "--in-place", "-q"]);
+    assert_eq!(
+        normalized(&read_gltf(&file)),
+        normalized(&read_gltf(&robot()))
+    );
+}
+
+fn textured_model(dir: &Path) -> PathBuf {
+    std::fs::create_dir_all(dir.join("tex")).unwrap();
+    std::fs::write(dir.join("tex/dot.png"), PNG).unwrap();
+    let mut b = Builder::new();
+    let (p, i) = octahedron();
+    let pos = b.floats(&p, 3);
+    let uv: Vec<f32> = (0..6).flat_map(|k| [k as f32 / 6.0, 0.5]).collect();
+    let uv = b.floats(&uv, 2);
+    let idx = b.indices(&i);
+    b.json["images"] = json!([{"uri": "tex/dot.png"}]);
+    b.json["textures"] = json!([{"source": 0}]);
+    let mat = b.material(
+        json!({"name": "dotted", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}),
+    );
+    let mesh = b.mesh("gem", vec![json!({"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": mat})]);
+    let node = b.node(json!({"mesh": mesh}));
+    b.write(&dir.join("gem.gltf"), &[node])
+}
+
+#[test]
+fn gltf_output_has_its_bin_and_images_beside_it_and_glb_embeds_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = textured_model(&dir.path().join("in"));
+    let out = dir.path().join("out/deeper/gem.outlined.gltf");
+    let (g, _) = bake(&input, &out, &["-q"]);
+    let folder = out.parent().unwrap();
+    assert!(
+        folder.join("gem.outlined.bin").is_file(),
+        "no .bin beside the .gltf"
+    );
+    assert_eq!(
+        std::fs::read(folder.join("tex/dot.png")).unwrap(),
+        PNG,
+        "image not copied beside the .gltf"
+    );
+    assert_eq!(g.json["buffers"][0]["uri"], "gem.outlined.bin");
+    assert_eq!(g.json["images"][0]["uri"], "tex/dot.png");
+    let glb = dir.path().join("gem.glb");
+    let (g2, _) = bake(&input, &glb, &["-q"]);
+    let image = &g2.json["images"][0];
+    assert!(image.get("uri").is_none() && image["mimeType"] == "image/png");
+    assert_eq!(g2.view(image["bufferView"].as_u64().unwrap() as usize), PNG);
+    let reports = validate(&[out.clone(), glb.clone()]);
+    for r in reports {
+        assert!(r.problem_codes().is_empty(), "{}: {:?}", r.file, r.messages);
+    }
+    let before = normalized(&read_gltf(&input));
+    assert!(lost(&before, &normalized(&g)).is_empty());
+    assert!(lost(&before, &normalized(&g2)).is_empty());
+}
+
+#[test]
+fn hull_as_mesh_puts_the_outline_on_child_nodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.glb");
+    let (g, _) = bake(&robot(), &out, &["--hull-as", "mesh", "-q"]);
+    let meshes = g.json["meshes"].as_array().unwrap();
+    assert_eq!(meshes.len(), 4);
+    assert!(
+        meshes[..2].iter().all(|m| m["primitives"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|p| role(p).is_none())),
+        "body meshes untouched"
+    );
+    let nodes = g.json["nodes"].as_array().unwrap();
+    assert_eq!(nodes.len(), 6);
+    for (i, body) in nodes[..3].iter().enumerate() {
+        let child = body["children"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_u64().unwrap() as usize)
+            .find(|&c| role(&nodes[c]) == Some("hull-node"));
+        let child = child.unwrap_or_else(|| panic!("nodes[{i}] has no hull child"));
+        let hull_mesh = nodes[child]["mesh"].as_u64().unwrap() as usize;
+        assert_eq!(role(&meshes[hull_mesh]), Some("hull"));
+        assert!(nodes[child].get("translation").is_none() && nodes[child].get("scale").is_none());
+    }
+    let reports = validate(&[out.clone()]);
+    assert!(
+        reports[0].problem_codes().is_empty(),
+        "{:?}",
+        reports[0].messages
+    );
+    let stripped = dir.path().join("s.glb");
+    celhull_ok(&[
+        "strip",
+        out.to_str().unwrap(),
+        "-o",
+        stripped.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(
+        normalized(&read_gltf(&stripped)),
+        normalized(&read_gltf(&robot()))
+    );
+}
+
+/// An octahedron shown by nodes with `transforms`, baked with `width`; returns the baked file.
+fn scaled_octahedra(dir: &Path, transforms: &[Value], extra: &[&str]) -> (Gltf, String) {
+    let mut b = Builder::new();
+    let (p, i) = octahedron();
+    let pos = b.floats(&p, 3);
+    let idx = b.indices(&i);
+    let mesh = b.mesh(
+        "oct",
+        vec![json!({"attributes": {"POSITION": pos}, "indices": idx})],
+    );
+    let mut roots = Vec::new();
+    for t in transforms {
+        let mut n = t.clone();
+        n["mesh"] = json!(mesh);
+        roots.push(b.node(n));
+    }
+    let input = b.write(&dir.join("oct.gltf"), &roots);
+    bake(&input, &dir.join("oct.glb"), extra)
+}
+
+#[test]
+fn width_is_in_world_space_whatever_the_node_scale() {
+    for t in [
+        json!({"scale": [2.0, 2.0, 2.0]}),
+        json!({"scale": [1.0, 3.0, 0.5], "rotation": [0.0, 0.3826834, 0.0, 0.9238795]}),
+        json!({"scale": [-2.0, 2.0, 2.0]}),
+        json!({"matrix": [1.0, 0.0, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]}),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let (g, _) = scaled_octahedra(dir.path(), &[t.clone()], &["--width", "0.1", "-q"]);
+        let m: Mat4 = local_matrix(&g.json["nodes"][0]);
+        let body: Vec<Vec3> = g
+            .vec3(0)
+            .into_iter()
+            .map(|p| m.transform_point3(Vec3::from_array(p)))
+            .collect();
+        let hull = hull_positions(&g, 0, 1);
+        assert_eq!(hull.len(), 6);
+        for h in hull {
+            let hw = m.transform_point3(h);
+            let d = body
+                .iter()
+                .map(|b| (hw - *b).length())
+                .fold(f32::INFINITY, f32::min);
+            assert!(
+                (d - 0.1).abs() < 1e-3,
+                "{t}: hull vertex {h} is {d} from the body in world space"
+            );
+            // And outward: further from the centre than the body vertex it came from.
+            let nearest = body
+                .iter()
+                .min_by(|a, b| (hw - **a).length().total_cmp(&(hw - **b).length()))
+                .unwrap();
+            assert!(
+                hw.length() > nearest.length(),
+                "{t}: hull vertex goes inward"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_mesh_shown_at_two_scales_warns_and_names_the_other_node() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, stderr) = scaled_octahedra(
+        dir.path(),
+        &[
+            json!({"name": "small"}),
+            json!({"name": "big", "scale": [3.0, 3.0, 3.0]}),
+        ],
+        &["--width", "0.1"],
+    );
+    assert!(
+        stderr.contains("warning")
+            && stderr.contains("nodes[1] \"big\"")
+            && stderr.contains("nodes[0] \"small\""),
+        "{stderr}"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let (_, quiet) = scaled_octahedra(
+        dir.path(),
+        &[
+            json!({}),
+            json!({"translation": [3.0, 0.0, 0.0], "rotation": [0.0, 0.0, 0.7071068, 0.7071068]}),
+        ],
+        &["--width", "0.1"],
+    );
+    assert!(
+        !quiet.contains("warning"),
+        "same scale, no warning: {quiet}"
+    );
+}
+
+#[test]
+fn width_fraction_is_of_the_scene_diagonal() {
+    let dir = tempfile::tempdir().unwrap();
+    // Octahedron diagonal: from (-1,-1,-1) to (1,1,1) = 2*sqrt(3); scaled by 2 in the scene.
+    let (g, _) = scaled_octahedra(
+        dir.path(),
+        &[json!({"scale": [2.0, 2.0, 2.0]})],
+        &["--width-frac", "0.01", "-q"],
+    );
+    let width = g
+        .json
+        .pointer("/extras/celhull/width")
+        .unwrap()
+        .as_f64()
+        .unwrap();
+    assert!((width - 0.01 * 4.0 * 3f64.sqrt()).abs() < 1e-6, "{width}");
+    let (g, _) = scaled_octahedra(dir.path(), &[json!({})], &["-q"]);
+    let default = g
+        .json
+        .pointer("/extras/celhull/width")
+        .unwrap()
+        .as_f64()
+        .unwrap();
+    assert!(
+        (default - 0.005 * 2.0 * 3f64.sqrt()).abs() < 1e-6,
+        "default width {default}"
+    );
+}
+
+#[test]
+fn width_channel_scales_the_line_per_vertex() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = Builder::new();
+    let (p, i) = octahedron();
+    let pos = b.floats(&p, 3);
+    // Alpha 0 at +X (no line there), 0.5 at -X, 1 elsewhere; red 1 everywhere.
+    let colors: Vec<f32> = (0..6)
+        .flat_map(|k| [1.0, 0.0, 0.0, [0.0, 0.5, 1.0, 1.0, 1.0, 1.0][k]])
+        .collect();
+    let col = b.floats(&colors, 4);
+    let idx = b.indices(&i);
+    let mesh = b.mesh(
+        "oct",
+        vec![json!({"attributes": {"POSITION": pos, "COLOR_0": col}, "indices": idx})],
+    );
+    let node = b.node(json!({"mesh": mesh}));
+    let input = b.write(&dir.path().join("c.gltf"), &[node]);
+    let (g, _) = bake(
+        &input,
+        &dir.path().join("a.glb"),
+        &["--width", "0.2", "--width-channel", "a", "-q"],
+    );
+    let h = hull_positions(&g, 0, 1);
+    let at = |target: Vec3| {
+        h.iter()
+            .map(|x| (*x - target).length())
+            .fold(f32::INFINITY, f32::min)
+    };
+    assert!(at(Vec3::X) < 1e-6, "alpha 0: the hull stays on the surface");
+    assert!((at(-Vec3::X) - 0.1).abs() < 1e-4, "alpha 0.5: half width");
+    assert!((at(Vec3::Y) - 0.2).abs() < 1e-4, "alpha 1: full width");
+    let (g, _) = bake(
+        &input,
+        &dir.path().join("r.glb"),
+        &["--width", "0.2", "--width-channel", "r", "-q"],
+    );
+    assert!(
+        (hull_positions(&g, 0, 1)
+            .iter()
+            .map(|x| (*x - Vec3::X).length())
+            .fold(f32::INFINITY, f32::min)
+            - 0.2)
+            .abs()
+            < 1e-4
+    );
+    // Green is 0 everywhere: no line anywhere, so no hull at all.
+    let (g, stderr) = bake(
+        &input,
+        &dir.path().join("g.glb"),
+        &["--width", "0.2", "--width-channel", "g"],
+    );
+    assert!(
+        hulls(&g).is_empty() && stderr.contains("no hull"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn outline_material_is_unlit_single_sided_and_coloured() {
+    let dir = tempfile::tempdir().unwrap();
+    let (g, _) = bake(
+        &robot(),
+        &dir.path().join("r.glb"),
+        &["--color", "#FF0000", "-q"],
+    );
+    let (m, h) = hulls(&g)[0];
+    let material = &g.json["materials"][g.json["meshes"][m]["primitives"][h]["material"]
+        .as_u64()
+        .unwrap() as usize];
+    assert_eq!(role(material), Some("outline"));
+    assert_eq!(material["doubleSided"], false);
+    assert!(material.get("alphaMode").is_none_or(|a| a == "OPAQUE"));
+    assert!(
+        material
+            .pointer("/extensions/KHR_materials_unlit")
+            .is_some()
+    );
+    assert_eq!(
+        material
+            .pointer("/pbrMetallicRoughness/baseColorFactor")
+            .unwrap(),
+        &json!([1.0, 0.0, 0.0, 1.0])
+    );
+    assert_eq!(
+        material
+            .pointer("/pbrMetallicRoughness/metallicFactor")
+            .unwrap(),
+        0.0
+    );
+    assert_eq!(
+        material
+            .pointer("/pbrMetallicRoughness/roughnessFactor")
+            .unwrap(),
+        1.0
+    );
+    assert!(
+        g.json["extensionsUsed"]
+            .as_array()
+            .unwrap()
+            .contains(&json!("KHR_materials_unlit"))
+    );
+    assert!(
+        g.json.get("extensionsRequired").is_none(),
+        "unlit must not be required"
+    );
+    // One material per distinct colour: black by default, shared by all hulls.
+    let (g, _) = bake(&robot(), &dir.path().join("b.glb"), &["-q"]);
+    let outlines: Vec<&Value> = g.json["materials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|m| role(m) == Some("outline"))
+        .collect();
+    assert_eq!(outlines.len(), 1);
+    assert_eq!(
+        outlines[0]
+            .pointer("/pbrMetallicRoughness/baseColorFactor")
+            .unwrap(),
+        &json!([0.0, 0.0, 0.0, 1.0])
+    );
+    // auto: each body material's colour, darkened.
+    let (g, _) = bake(
+        &robot(),
+        &dir.path().join("a.glb"),
+        &["--color", "auto", "-q"],
+    );
+    let outlines: Vec<&Value> = g.json["materials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|m| role(m) == Some("outline"))
+        .collect();
+    assert_eq!(
+        outlines.len(),
+        3,
+        "steel, paint and eyes give three outline colours"
+    );
+    for (m, h) in hulls(&g) {
+        let hp = &g.json["meshes"][m]["primitives"][h];
+        let body = &g.json["meshes"][m]["primitives"][hp
+            .pointer("/extras/celhull/body")
+            .unwrap()
+            .as_u64()
+            .unwrap() as usize];
+        let base = g.json["materials"][body["material"].as_u64().unwrap() as usize]
+            .pointer("/pbrMetallicRoughness/baseColorFactor")
+            .unwrap()
+            .clone();
+        let outline = g.json["materials"][hp["material"].as_u64().unwrap() as usize]
+            .pointer("/pbrMetallicRoughness/baseColorFactor")
+            .unwrap()
+            .clone();
+        for k in 0..3 {
+            let (b, o) = (base[k].as_f64().unwrap(), outline[k].as_f64().unwrap());
+            assert!(o < b && o > 0.0, "auto colour {o} is not a darkened {b}");
+        }
+    }
+}
+
+#[test]
+fn exclusions_and_transparency() {
+    let dir = tempfile::tempdir().unwrap();
+    let (g, _) = bake(
+        &robot(),
+        &dir.path().join("a.glb"),
+        &["--exclude-material", "eye?", "-q"],
+    );
+    assert_eq!(hulls(&g).len(), 3);
+    let (g, _) = bake(
+        &robot(),
+        &dir.path().join("b.glb"),
+        &["--exclude-mesh", "robot a*", "-q"],
+    );
+    assert_eq!(hulls(&g).iter().filter(|(m, _)| *m == 1).count(), 0);
+    assert_eq!(hulls(&g).len(), 3);
+    // A BLEND material: no hull unless asked for.
+    let mut b = Builder::new();
+    let (p, i) = octahedron();
+    let pos = b.floats(&p, 3);
+    let idx = b.indices(&i);
+    let glass = b.material(json!({"name": "glass", "alphaMode": "BLEND", "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 0.3]}}));
+    let mesh = b.mesh(
+        "oct",
+        vec![json!({"attributes": {"POSITION": pos}, "indices": idx, "material": glass})],
+    );
+    let node = b.node(json!({"mesh": mesh}));
+    let input = b.write(&dir.path().join("glass.gltf"), &[node]);
+    let (g, stderr) = bake(&input, &dir.path().join("g.glb"), &["-v", "--width", "0.1"]);
+    assert!(
+        hulls(&g).is_empty() && stderr.contains("transparent"),
+        "{stderr}"
+    );
+    let (g, _) = bake(
+        &input,
+        &dir.path().join("t.glb"),
+        &["--include-transparent", "--width", "0.1", "-q"],
+    );
+    assert_eq!(hulls(&g).len(), 1);
+}
+
+#[test]
+fn strips_fans_points_and_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = Builder::new();
+    // A quad as a strip (0,1,2,3) and as a fan (0,1,2,3), counter-clockwise, facing +z.
+    let strip = b.floats(
+        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0],
+        3,
+    );
+    let fan = b.floats(
+        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0],
+        3,
+    );
+    let mesh = b.mesh(
+        "modes",
+        vec![
+            json!({"attributes": {"POSITION": strip}, "mode": 5}),
+            json!({"attributes": {"POSITION": fan}, "mode": 6}),
+            json!({"attributes": {"POSITION": fan}, "mode": 1}),
+            json!({"attributes": {"POSITION": fan}, "mode": 0}),
+        ],
+    );
+    let node = b.node(json!({"mesh": mesh}));
+    let input = b.write(&dir.path().join("modes.gltf"), &[node]);
+    let (g, stderr) = bake(
+        &input,
+        &dir.path().join("m.glb"),
+        &["-v", "--width", "0.1", "--stretch-edges", "0"],
+    );
+    assert!(
+        stderr.contains("primitive 2: mode Lines has no surface")
+            && stderr.contains("primitive 3: mode Points"),
+        "{stderr}"
+    );
+    let pairs = hull_pairs(&g.json, 0);
+    assert_eq!(pairs.iter().map(|p| p.0).collect::<Vec<_>>(), vec![0, 1]);
+    for (_, h) in pairs {
+        let hp = &g.json["meshes"][0]["primitives"][h];
+        assert!(
+            hp.get("mode").is_none_or(|m| m == 4),
+            "hulls are triangle lists"
+        );
+        let pos = hull_positions(&g, 0, h);
+        let tris = g.triangles(0, h);
+        assert_eq!(tris.len(), 2);
+        for t in tris {
+            let [a, b2, c] = t.map(|i| pos[i as usize]);
+            assert!(
+                (b2 - a).cross(c - a).z < 0.0,
+                "hull triangle must face -z (reversed)"
+            );
+        }
+        assert!(
+            pos.iter().all(|p| (p.z - 0.1).abs() < 1e-6),
+            "pushed along +z by the width"
+        );
+    }
+}
+
+#[test]
+fn open_edges_tilt_outward_unless_told_not_to() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = Builder::new();
+    let pos = b.floats(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0], 3);
+    let mesh = b.mesh("card", vec![json!({"attributes": {"POSITION": pos}})]);
+    let node = b.node(json!({"mesh": mesh}));
+    let input = b.write(&dir.path().join("card.gltf"), &[node]);
+    let (flat, _) = bake(
+        &input,
+        &dir.path().join("f.glb"),
+        &["--width", "0.1", "--stretch-edges", "0", "-q"],
+    );
+    for p in hull_positions(&flat, 0, 1) {
+        assert!((p.z - 0.1).abs() < 1e-6);
+    }
+    let (tilted, _) = bake(&input, &dir.path().join("t.glb"), &["--width", "0.1", "-q"]);
+    let p = hull_positions(&tilted, 0, 1);
+    // The corner at the origin moves out of the triangle (negative x and y) and up.
+    let corner = p.iter().find(|q| q.x < 0.05 && q.y < 0.05).unwrap();
+    assert!(
+        corner.x < -0.01 && corner.y < -0.01 && corner.z > 0.01,
+        "{corner}"
+    );
+}
+
+#[test]
+fn near_welding_closes_small_gaps() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = Builder::new();
+    // Two triangles of a quad whose shared edge is 1e-5 apart.
+    let pos = b.floats(
+        &[
+            0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.00001, 0.0, 0.0, 1.0, 1.00001, 0.0, 0.0,
+            1.0, 0.0,
+        ],
+        3,
+    );
+    let idx = b.indices(&[0, 1, 2, 3, 4, 5]);
+    let mesh = b.mesh(
+        "quad",
+        vec![json!({"attributes": {"POSITION": pos}, "indices": idx})],
+    );
+    let node = b.node(json!({"mesh": mesh}));
+    let input = b.write(&dir.path().join("q.gltf"), &[node]);
+    let (exact, _) = bake(&input, &dir.path().join("e.glb"), &["--width", "0.1", "-q"]);
+    assert_eq!(hull_positions(&exact, 0, 1).len(), 6);
+    let (near, _) = bake(
+        &input,
+        &dir.path().join("n.glb"),
+        &["--width", "0.1", "--weld-epsilon", "0.0001", "-q"],
+    );
+    assert_eq!(hull_positions(&near, 0, 1).len(), 4);
+}

@@ -1,0 +1,207 @@
+//! The hull's geometry: welded (no cracks at hard edges), pushed out by the width in world
+//! space, winding reversed.
+
+mod common;
+
+use common::*;
+use glam::Vec3;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+fn key(p: [f32; 3]) -> [u32; 3] {
+    (Vec3::from_array(p) + Vec3::ZERO)
+        .to_array()
+        .map(f32::to_bits)
+}
+
+/// Check every hull of `baked` (baked from `model`): one hull vertex per distinct body
+/// position, all hull positions distinct, each `width` away in world space from the nearest
+/// body position of its primitive, and as many triangles as the body (less degenerate ones).
+fn check_welded(model: &Path, baked: &Gltf) -> Vec<String> {
+    let mut problems = Vec::new();
+    let json = &baked.json;
+    let world = world_matrices(json);
+    let width = json
+        .pointer("/extras/celhull/width")
+        .and_then(|w| w.as_f64())
+        .unwrap() as f32;
+    for m in 0..json["meshes"].as_array().map_or(0, |a| a.len()) {
+        let Some(node) = first_node_of(json, m) else {
+            continue;
+        };
+        let to_world = world[node];
+        for (body, hull) in hull_pairs(json, m) {
+            let bp = &json["meshes"][m]["primitives"][body];
+            let hp = &json["meshes"][m]["primitives"][hull];
+            let positions = baked.vec3(bp["attributes"]["POSITION"].as_u64().unwrap() as usize);
+            let tris = baked.triangles(m, body);
+            let used: HashSet<[u32; 3]> = tris
+                .iter()
+                .flatten()
+                .map(|&i| key(positions[i as usize]))
+                .collect();
+            let hull_positions =
+                baked.vec3(hp["attributes"]["POSITION"].as_u64().unwrap() as usize);
+            let distinct: HashSet<[u32; 3]> = hull_positions.iter().map(|p| key(*p)).collect();
+            let label = format!("{} mesh {m} primitive {body}", model.display());
+            if distinct.len() != hull_positions.len() {
+                problems.push(format!(
+                    "{label}: {} hull vertices share positions",
+                    hull_positions.len() - distinct.len()
+                ));
+            }
+            if hull_positions.len() != used.len() {
+                problems.push(format!(
+                    "{label}: {} hull vertices for {} distinct body positions (a crack)",
+                    hull_positions.len(),
+                    used.len()
+                ));
+            }
+            let nondegenerate = tris
+                .iter()
+                .filter(|t| {
+                    let k = t.map(|i| key(positions[i as usize]));
+                    k[0] != k[1] && k[1] != k[2] && k[0] != k[2]
+                })
+                .count();
+            let hull_tris = baked.triangles(m, hull).len();
+            if hull_tris != nondegenerate {
+                problems.push(format!(
+                    "{label}: hull has {hull_tris} triangles, body {nondegenerate}"
+                ));
+            }
+            let body_world: Vec<Vec3> = used
+                .iter()
+                .map(|k| to_world.transform_point3(Vec3::from_array(k.map(f32::from_bits))))
+                .collect();
+            for h in &hull_positions {
+                let hw = to_world.transform_point3(Vec3::from_array(*h));
+                let nearest = body_world
+                    .iter()
+                    .map(|b| (hw - *b).length())
+                    .fold(f32::INFINITY, f32::min);
+                if (nearest - width).abs() > 0.02 * width {
+                    problems.push(format!("{label}: hull vertex {h:?} is {nearest} from the body in world space, width {width}"));
+                    break;
+                }
+            }
+        }
+    }
+    problems
+}
+
+fn bake_to(model: &Path, dir: &Path, extra: &[&str]) -> Gltf {
+    let out = dir.join(format!("{}.glb", label(model)));
+    let mut args = vec![
+        "bake",
+        model.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ];
+    args.extend(extra);
+    celhull_ok(&args);
+    read_gltf(&out)
+}
+
+#[test]
+fn hard_edged_models_get_hulls_without_cracks() {
+    let mut models: Vec<PathBuf> = vec![
+        root().join("assets/robot.glb"),
+        root().join("assets/block.obj"),
+    ];
+    if let Some(c) = corpus() {
+        for m in [
+            "Box/Box.gltf",
+            "BoxTextured/BoxTextured.gltf",
+            "KenneyAlien/alien.glb",
+            "obj_CornellBox/cornell_box.obj",
+            "AnimatedMorphCube/AnimatedMorphCube.gltf",
+        ] {
+            models.push(c.join(m));
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut problems = Vec::new();
+    for model in &models {
+        // Stretch-free so that every vertex moves by exactly the width (boundaries tilt otherwise).
+        let baked = bake_to(model, dir.path(), &["--stretch-edges", "0"]);
+        problems.extend(check_welded(model, &baked));
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+#[test]
+fn split_normals_are_not_what_the_hull_follows() {
+    // The robot's boxes have 24 vertices each (3 normals per corner): a hull that followed
+    // NORMAL would have 24 vertices per box; a welded one has 8.
+    let dir = tempfile::tempdir().unwrap();
+    let baked = bake_to(&root().join("assets/robot.glb"), dir.path(), &[]);
+    let pairs = hull_pairs(&baked.json, 1);
+    let hp = &baked.json["meshes"][1]["primitives"][pairs[0].1];
+    let count =
+        baked.json["accessors"][hp["attributes"]["POSITION"].as_u64().unwrap() as usize]["count"]
+            .as_u64()
+            .unwrap();
+    assert_eq!(count, 16, "the arm is two boxes: 16 welded corners");
+}
+
+#[test]
+fn the_collar_seam_is_welded_across_primitives() {
+    // The robot's torso (primitive 0) and collar (primitive 1) share four corners. Welded across
+    // primitives, each of those corners gets the same hull position in both hull primitives.
+    let dir = tempfile::tempdir().unwrap();
+    let baked = bake_to(&root().join("assets/robot.glb"), dir.path(), &[]);
+    let pairs = hull_pairs(&baked.json, 0);
+    let hull_positions = |body: usize| {
+        let h = pairs.iter().find(|p| p.0 == body).unwrap().1;
+        let hp = &baked.json["meshes"][0]["primitives"][h];
+        baked
+            .vec3(hp["attributes"]["POSITION"].as_u64().unwrap() as usize)
+            .into_iter()
+            .map(key)
+            .collect::<HashSet<_>>()
+    };
+    let shared = hull_positions(0).intersection(&hull_positions(1)).count();
+    assert_eq!(
+        shared, 4,
+        "torso and collar hulls must meet at the 4 shared corners"
+    );
+}
+
+#[test]
+fn hull_winding_is_reversed() {
+    // A convex box: every body triangle faces away from the centre, every hull triangle towards it.
+    let dir = tempfile::tempdir().unwrap();
+    let baked = bake_to(&root().join("assets/robot.glb"), dir.path(), &[]);
+    let json = &baked.json;
+    // The arm's hand box is convex: check the arm mesh's triangles against their own box centre.
+    let (body, hull) = hull_pairs(json, 1)[0];
+    for (prim, inward) in [(body, false), (hull, true)] {
+        let p = &json["meshes"][1]["primitives"][prim];
+        let pos = baked.vec3(p["attributes"]["POSITION"].as_u64().unwrap() as usize);
+        let tris = baked.triangles(1, prim);
+        let mut facing_in = 0;
+        assert_eq!(tris.len(), 24);
+        for (k, t) in tris.iter().enumerate() {
+            let [a, b, c] = t.map(|i| Vec3::from_array(pos[i as usize]));
+            // The first 12 triangles are the upper arm, the next 12 the hand (in both).
+            let centre_of_box = if k < 12 {
+                Vec3::new(0.2, -0.35, 0.0)
+            } else {
+                Vec3::new(0.2, -0.8, 0.0)
+            };
+            let n = (b - a).cross(c - a);
+            if n.dot((a + b + c) / 3.0 - centre_of_box) < 0.0 {
+                facing_in += 1;
+            }
+        }
+        let expected = if inward { tris.len() } else { 0 };
+        assert_eq!(
+            facing_in,
+            expected,
+            "primitive {prim}: {facing_in} of {} triangles face inward",
+            tris.len()
+        );
+    }
+}
