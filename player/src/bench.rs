@@ -187,15 +187,10 @@ pub fn run(
             };
             let start = Instant::now();
             let mut enc = dev.create_command_encoder(&Default::default());
-            r.render(
-                dev,
-                &gpu.queue,
-                &mut enc,
-                &out.output(true),
-                &cam,
-                &modes[m],
-                ts,
-            );
+            // Exact cel uses the full-screen-draw quantize (faster on lavapipe than the compute
+            // one); the fast mode needs the storage output for its fused pass.
+            let output = out.output(modes[m].previous_minmax);
+            r.render(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts);
             gpu.queue.submit([enc.finish()]);
             dev.poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;

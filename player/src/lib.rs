@@ -30,7 +30,9 @@ pub fn render_model(
     settings: &Settings,
 ) -> Result<Vec<u8>> {
     let cam = camera::Camera::framing(model.bounds, view);
-    render_model_with(gpu, model, size, &cam, settings, true)
+    // The full-screen-draw quantize is the faster one on lavapipe; the fast mode needs the
+    // storage output for its fused compute pass.
+    render_model_with(gpu, model, size, &cam, settings, settings.previous_minmax)
 }
 
 /// Renders `model` offscreen from `cam`; `compute` picks the compute quantize (else the

@@ -233,8 +233,14 @@ impl App {
     fn screenshot(&mut self) {
         let Some(st) = &self.state else { return };
         let size = (st.config.width, st.config.height);
-        let shot =
-            crate::render_model_with(&st.gpu, &self.model, size, &st.camera, &self.settings, true);
+        let shot = crate::render_model_with(
+            &st.gpu,
+            &self.model,
+            size,
+            &st.camera,
+            &self.settings,
+            self.settings.previous_minmax,
+        );
         let path = PathBuf::from(format!("celhull-shot-{}.png", self.shots));
         self.shots += 1;
         match shot.and_then(|px| crate::write_png(&path, &px, size)) {

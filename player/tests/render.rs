@@ -160,9 +160,9 @@ fn three_bands_match_the_cpu_computation() {
     );
     check_bands(&a, &c, 0.2, 0.5);
 
-    // The full-screen-draw quantize (used for windows) gives the same result.
+    // The compute quantize (storage output) gives the same result as the full-screen draw.
     let cam = celhull_player::camera::Camera::framing(m.bounds, view);
-    let px = celhull_player::render_model_with(&gpu, &m, (S, S), &cam, &Settings::default(), false)
+    let px = celhull_player::render_model_with(&gpu, &m, (S, S), &cam, &Settings::default(), true)
         .expect("render");
     check_bands(&a, &Img { w: S, h: S, px }, 1.0 / 3.0, 2.0 / 3.0);
 
