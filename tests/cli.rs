@@ -221,7 +221,7 @@ fn hull_as_mesh_puts_the_outline_on_child_nodes() {
         assert_eq!(role(&meshes[hull_mesh]), Some("hull"));
         assert!(nodes[child].get("translation").is_none() && nodes[child].get("scale").is_none());
     }
-    let reports = validate(&[out.clone()]);
+    let reports = validate(std::slice::from_ref(&out));
     assert!(
         reports[0].problem_codes().is_empty(),
         "{:?}",
@@ -270,7 +270,11 @@ fn width_is_in_world_space_whatever_the_node_scale() {
         json!({"matrix": [1.0, 0.0, 0.0, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]}),
     ] {
         let dir = tempfile::tempdir().unwrap();
-        let (g, _) = scaled_octahedra(dir.path(), &[t.clone()], &["--width", "0.1", "-q"]);
+        let (g, _) = scaled_octahedra(
+            dir.path(),
+            std::slice::from_ref(&t),
+            &["--width", "0.1", "-q"],
+        );
         let m: Mat4 = local_matrix(&g.json["nodes"][0]);
         let body: Vec<Vec3> = g
             .vec3(0)
@@ -324,7 +328,7 @@ fn a_mesh_shown_at_two_scales_warns_and_names_the_other_node() {
         dir.path(),
         &[
             json!({}),
-            json!({"translation": [3.0, 0.0, 0.0], "rotation": [0.0, 0.0, 0.7071068, 0.7071068]}),
+            json!({"translation": [3.0, 0.0, 0.0], "rotation": [0.0, 0.0, std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2]}),
         ],
         &["--width", "0.1"],
     );

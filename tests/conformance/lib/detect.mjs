@@ -147,14 +147,20 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg }) {
     for (let x = 0; x < w; x++) {
       const p = y * w + x;
       if (Number.isNaN(D(x, y))) continue;
-      let jump = false;
       for (const [dx, dy] of [[1, 0], [-1, 0], [0, 1], [0, -1]]) {
-        if (isJump(x, y, dx, dy)) { jump = true; break; }
-      }
-      if (!jump) continue;
-      const r = Math.ceil(1.5 * (k / depth[p])) + 1;
-      for (let yy = Math.max(0, y - r); yy <= Math.min(h - 1, y + r); yy++) {
-        for (let xx = Math.max(0, x - r); xx <= Math.min(w - 1, x + r); xx++) band[yy * w + xx] = 1;
+        if (!isJump(x, y, dx, dy)) continue;
+        // p is on the near part. Its hull can draw over the far surface beyond the contour, up to
+        // its on-screen width there (and a pixel for rasterization): only far-surface pixels
+        // (deeper than p by more than the hull width) in that reach are set apart; the near part's
+        // own pixels never are, so a hull that covers a part itself is still counted.
+        const r = Math.ceil(1.25 * (k / depth[p])) + 1;
+        const limit = depth[p] + widthWorld;
+        for (let yy = Math.max(0, y - r); yy <= Math.min(h - 1, y + r); yy++) {
+          for (let xx = Math.max(0, x - r); xx <= Math.min(w - 1, x + r); xx++) {
+            const q = yy * w + xx;
+            if (mask[q] && depth[q] > limit) band[q] = 1;
+          }
+        }
       }
     }
   }
