@@ -541,6 +541,23 @@ fn texture_srgb(
     height: u32,
     rgba: &[u8],
 ) -> wgpu::TextureView {
+    // Images beyond the device's limit would be a validation error (a panic): shrink them.
+    let max = device.limits().max_texture_dimension_2d;
+    let shrunk;
+    let (width, height, rgba) = if width > max || height > max {
+        let scale = max as f32 / width.max(height) as f32;
+        let (w, h) = (
+            ((width as f32 * scale) as u32).clamp(1, max),
+            ((height as f32 * scale) as u32).clamp(1, max),
+        );
+        shrunk = image::RgbaImage::from_raw(width, height, rgba.to_vec())
+            .map(|img| image::imageops::resize(&img, w, h, image::imageops::FilterType::Triangle))
+            .map(|img| img.into_raw())
+            .unwrap_or_else(|| vec![255; (w * h * 4) as usize]);
+        (w, h, &shrunk[..])
+    } else {
+        (width, height, rgba)
+    };
     let size = wgpu::Extent3d {
         width,
         height,
