@@ -252,7 +252,11 @@ impl Renderer {
 
         if let (true, Some(storage)) = (settings.previous_minmax, output.storage) {
             // Fast mode, steps 2+3 fused: quantize with last frame's min/max, measure this one's.
-            let (prev, next) = if self.frame % 2 == 0 { (1, 0) } else { (0, 1) };
+            let (prev, next) = if self.frame.is_multiple_of(2) {
+                (1, 0)
+            } else {
+                (0, 1)
+            };
             let b = quantize::ComputeBinding {
                 scene: &self.scene_view,
                 scene_raw: &self.scene_raw,
