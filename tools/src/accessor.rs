@@ -264,15 +264,39 @@ fn expect_dims(
 /// infinities. `what` names the accessor's role in messages.
 pub fn read_vec3(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec<Vec3>> {
     expect_dims(doc, acc, what, &[Dimensions::Vec3])?;
-    let values = read_floats::<3>(doc, acc)?;
-    if let Some(bad) = values.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+    let values: Vec<Vec3> = match plain(doc, acc) {
+        Some((bytes, stride)) if acc.data_type() == DataType::F32 => (0..acc.count())
+            .map(|e| {
+                let b = &bytes[e * stride..e * stride + 12];
+                let f = |k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
+                Vec3::new(f(0), f(4), f(8))
+            })
+            .collect(),
+        _ => read_floats::<3>(doc, acc)?
+            .into_iter()
+            .map(Vec3::from_array)
+            .collect(),
+    };
+    if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
         return Err(doc.error(format!(
-            "{what}: accessors[{}] element {bad} is not finite ({:?})",
+            "{what}: accessors[{}] element {bad} is not finite ({})",
             acc.index(),
             values[bad]
         )));
     }
-    Ok(values.into_iter().map(Vec3::from_array).collect())
+    Ok(values)
+}
+
+/// The bytes and stride of an accessor with plain storage (a buffer view, not sparse), from
+/// its first element on: the fast path for the common case. `check` made every element fit.
+fn plain<'a>(doc: &'a Document, acc: &gltf::Accessor) -> Option<(&'a [u8], usize)> {
+    if acc.sparse().is_some() {
+        return None;
+    }
+    let view = acc.view()?;
+    let bytes = doc.view_bytes(view.index())?.get(acc.offset()..)?;
+    let elem = element_size(acc.data_type(), acc.dimensions()) as usize;
+    Some((bytes, view.stride().unwrap_or(elem)))
 }
 
 /// Decode a VEC3 or VEC4 accessor as four floats (a missing fourth component reads as 1).
@@ -304,6 +328,32 @@ pub fn read_joints(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<V
 /// Decode a SCALAR integer accessor as indices.
 pub fn read_indices(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec<u32>> {
     expect_dims(doc, acc, what, &[Dimensions::Scalar])?;
+    if let Some((bytes, stride)) = plain(doc, acc) {
+        let n = acc.count();
+        match acc.data_type() {
+            DataType::U16 => {
+                return Ok((0..n)
+                    .map(|e| u16::from_le_bytes([bytes[e * stride], bytes[e * stride + 1]]) as u32)
+                    .collect());
+            }
+            DataType::U32 if stride == 4 => {
+                let b = &bytes[..4 * n];
+                return Ok(b
+                    .chunks_exact(4)
+                    .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                    .collect());
+            }
+            DataType::U32 => {
+                return Ok((0..n)
+                    .map(|e| {
+                        let b = &bytes[e * stride..e * stride + 4];
+                        u32::from_le_bytes([b[0], b[1], b[2], b[3]])
+                    })
+                    .collect());
+            }
+            _ => {}
+        }
+    }
     let values: Option<Vec<u32>> = match acc.data_type() {
         DataType::U8 => items::<u8>(doc, acc)?
             .into_iter()

@@ -297,7 +297,13 @@ fn scene_bounds(
         }
         let slot = &mut local[mesh.index()];
         if slot.is_none() {
-            *slot = Some(mesh_bounds(doc, &mesh)?);
+            // Decoded positions of the selected primitives are at hand; decode only the rest.
+            let selected = surfaces.iter().find(|s| s.mesh == mesh.index());
+            let skip: Vec<usize> = selected
+                .map(|s| s.parts.iter().map(|p| p.primitive).collect())
+                .unwrap_or_default();
+            let known = selected.map_or(Bounds::EMPTY, |s| Bounds::of(&s.positions));
+            *slot = Some(known.union(&mesh_bounds(doc, &mesh, &skip)?));
         }
         if let Some(b) = slot {
             total = total.union(&b.transformed(&scene.world[node]));
@@ -306,10 +312,11 @@ fn scene_bounds(
     Ok(total)
 }
 
-/// Local bounds of all primitives of a mesh (decoded: accessor min/max may be absent or wrong).
-fn mesh_bounds(doc: &Document, mesh: &gltf::Mesh) -> Result<Bounds> {
+/// Local bounds of the primitives of a mesh but `skip` (decoded: accessor min/max may be absent
+/// or wrong).
+fn mesh_bounds(doc: &Document, mesh: &gltf::Mesh, skip: &[usize]) -> Result<Bounds> {
     let mut b = Bounds::EMPTY;
-    for prim in mesh.primitives() {
+    for prim in mesh.primitives().filter(|p| !skip.contains(&p.index())) {
         let json_prim = &doc.array("meshes")[mesh.index()]["primitives"][prim.index()];
         if role_of(json_prim).is_some() || surface::is_draco(json_prim) {
             continue;
@@ -445,7 +452,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
                 .as_ref()
                 .is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
         };
-        let (used, indices) = emit::compact(tris, n, keep);
+        let (used, indices) = emit::compact(tris, n, s.parts.len() == 1, keep);
         if indices.is_empty() {
             notes.push(format!(
                 "mesh {} primitive {}: nothing left to outline",

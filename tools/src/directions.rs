@@ -89,8 +89,10 @@ pub fn directions(
     let per_vertex = |v: usize, scratch: &mut Vec<(u32, u32)>| -> (Vec3, bool) {
         let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
         let mut sum = Vec3::ZERO;
-        scratch.clear();
-        for &code in &inc.corners[range] {
+        // Around an interior vertex every neighbour follows v in one face and precedes it in
+        // another: equal sums and xors of "next" and "prev" ids say so without sorting.
+        let (mut next_sum, mut prev_sum, mut next_xor, mut prev_xor) = (0u64, 0u64, 0u32, 0u32);
+        for &code in &inc.corners[range.clone()] {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
             let (a, b, c) = (t[corner], t[(corner + 1) % 3], t[(corner + 2) % 3]);
@@ -99,10 +101,10 @@ pub fn directions(
             let e2 = positions[c as usize] - p;
             let n = e1.cross(e2);
             let len = n.length();
-            if stretch > 0.0 {
-                scratch.push((b, code));
-                scratch.push((c, code));
-            }
+            next_sum += b as u64;
+            prev_sum += c as u64;
+            next_xor ^= b;
+            prev_xor ^= c;
             if !len.is_finite() || len <= f32::MIN_POSITIVE {
                 continue; // degenerate face: no direction, no NaN
             }
@@ -115,8 +117,15 @@ pub fn directions(
             };
         }
         let dir = sum.normalize_or_zero();
-        if stretch <= 0.0 {
+        if stretch <= 0.0 || (next_sum == prev_sum && next_xor == prev_xor) {
             return (dir, false);
+        }
+        scratch.clear();
+        for &code in &inc.corners[range] {
+            let t = triangles[code as usize / 3];
+            let corner = code as usize % 3;
+            scratch.push((t[(corner + 1) % 3], code));
+            scratch.push((t[(corner + 2) % 3], code));
         }
         // An edge to neighbour w is on the boundary when only one face around v uses it.
         scratch.sort_unstable_by_key(|&(w, _)| w);

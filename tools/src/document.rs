@@ -157,11 +157,24 @@ impl Document {
     ///
     /// `target` is the GPU binding hint (34962 vertices, 34963 indices); `extras` marks it.
     pub fn push_view(&mut self, bytes: &[u8], target: Option<u32>, extras: Option<Value>) -> usize {
+        self.push_view_with(bytes.len(), target, extras, |out| {
+            out.copy_from_slice(bytes)
+        })
+    }
+
+    /// [`Document::push_view`] for `len` bytes that `fill` writes straight into the buffer.
+    pub fn push_view_with(
+        &mut self,
+        len: usize,
+        target: Option<u32>,
+        extras: Option<Value>,
+        fill: impl FnOnce(&mut [u8]),
+    ) -> usize {
         let buffer = self.append_buffer();
         let data = &mut self.buffers[buffer].data;
         let offset = data.len().next_multiple_of(4);
-        data.resize(offset, 0);
-        data.extend_from_slice(bytes);
+        data.resize(offset + len, 0);
+        fill(&mut data[offset..]);
         let length = data.len();
         self.buffers[buffer].changed = true;
         if let Some(Value::Object(b)) = self.array_mut("buffers").get_mut(buffer) {
@@ -172,7 +185,7 @@ impl Document {
         if offset != 0 {
             view.insert("byteOffset".into(), json!(offset));
         }
-        view.insert("byteLength".into(), json!(bytes.len()));
+        view.insert("byteLength".into(), json!(len));
         if let Some(target) = target {
             view.insert("target".into(), json!(target));
         }

@@ -49,12 +49,16 @@ fn min_max(values: &[[f32; 3]]) -> (Value, Value) {
 
 /// Append a float VEC3 accessor (with exact min/max) and return its index.
 pub fn push_vec3(doc: &mut Document, values: &[[f32; 3]], extras: Option<Value>) -> usize {
-    let bytes: Vec<u8> = values
-        .iter()
-        .flatten()
-        .flat_map(|c| c.to_le_bytes())
-        .collect();
-    let view = doc.push_view(&bytes, Some(ARRAY_BUFFER), extras.clone());
+    let view = doc.push_view_with(
+        values.len() * 12,
+        Some(ARRAY_BUFFER),
+        extras.clone(),
+        |out| {
+            for (dst, c) in out.chunks_exact_mut(4).zip(values.as_flattened()) {
+                dst.copy_from_slice(&c.to_le_bytes());
+            }
+        },
+    );
     let mut a = accessor(Some(view), component::F32, values.len(), "VEC3", extras);
     let (lo, hi) = min_max(values);
     a.insert("min".into(), lo);
@@ -84,21 +88,28 @@ pub fn push_indices(
     vertex_count: usize,
     extras: Option<Value>,
 ) -> usize {
-    let (bytes, component_type): (Vec<u8>, u64) = if vertex_count <= 65535 {
-        (
-            indices
-                .iter()
-                .flat_map(|&i| (i as u16).to_le_bytes())
-                .collect(),
-            component::U16,
-        )
+    let short = vertex_count <= 65535;
+    let (size, component_type) = if short {
+        (2, component::U16)
     } else {
-        (
-            indices.iter().flat_map(|i| i.to_le_bytes()).collect(),
-            component::U32,
-        )
+        (4, component::U32)
     };
-    let view = doc.push_view(&bytes, Some(ELEMENT_ARRAY_BUFFER), extras.clone());
+    let view = doc.push_view_with(
+        indices.len() * size,
+        Some(ELEMENT_ARRAY_BUFFER),
+        extras.clone(),
+        |out| {
+            if short {
+                for (dst, &i) in out.chunks_exact_mut(2).zip(indices) {
+                    dst.copy_from_slice(&(i as u16).to_le_bytes());
+                }
+            } else {
+                for (dst, &i) in out.chunks_exact_mut(4).zip(indices) {
+                    dst.copy_from_slice(&i.to_le_bytes());
+                }
+            }
+        },
+    );
     let a = accessor(Some(view), component_type, indices.len(), "SCALAR", extras);
     doc.push("accessors", Value::Object(a))
 }
@@ -282,19 +293,23 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 
 /// Reverse the winding of welded triangles and renumber their vertices compactly in order of
 /// first use. Returns (local -> welded vertex, indices); triangles with two equal vertices are
-/// dropped, as are those `keep` rejects.
+/// dropped, as are those `keep` rejects. When `triangles` are all the surface has (one part),
+/// the welded numbering already is compact and is kept, unless a triangle is dropped.
 pub fn compact(
     triangles: &[[u32; 3]],
     welded_count: usize,
+    whole_surface: bool,
     keep: impl Fn(&[u32; 3]) -> bool,
 ) -> (Vec<u32>, Vec<u32>) {
+    let usable = |t: &[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && keep(t);
+    if whole_surface && triangles.iter().all(usable) {
+        let indices = triangles.iter().flat_map(|t| [t[0], t[2], t[1]]).collect();
+        return ((0..welded_count as u32).collect(), indices);
+    }
     let mut local = vec![u32::MAX; welded_count];
     let mut used = Vec::new();
     let mut indices = Vec::with_capacity(triangles.len() * 3);
-    for t in triangles {
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] || !keep(t) {
-            continue;
-        }
+    for t in triangles.iter().filter(|t| usable(t)) {
         for &w in &[t[0], t[2], t[1]] {
             let slot = &mut local[w as usize];
             if *slot == u32::MAX {

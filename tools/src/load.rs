@@ -31,7 +31,7 @@ pub fn load(path: &Path, options: &LoadOptions) -> Result<Document> {
         ));
     }
     let bytes = read_file(path)?;
-    from_slice(&bytes, path, options)
+    from_vec(bytes, path, options)
 }
 
 /// The lower-case extension of `path` ("" if none).
@@ -59,12 +59,21 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
 
 /// Parse glTF JSON or GLB bytes; `path` names the file and anchors relative URIs.
 pub fn from_slice(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Document> {
-    let (json_bytes, bin) = if glb::is_glb(bytes) {
-        let chunks = glb::parse(bytes).map_err(|e| Error::input(path, e))?;
-        (chunks.json, chunks.bin)
+    from_vec(bytes.to_vec(), path, options)
+}
+
+/// [`from_slice`], reusing the allocation of `bytes` for a GLB's binary chunk (no copy of the
+/// largest part of the file).
+pub fn from_vec(mut bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Result<Document> {
+    let (json_range, bin_range) = if glb::is_glb(&bytes) {
+        let chunks = glb::parse(&bytes).map_err(|e| Error::input(path, e))?;
+        let at = |s: &[u8]| s.as_ptr() as usize - bytes.as_ptr() as usize;
+        let json = at(chunks.json)..at(chunks.json) + chunks.json.len();
+        (json, chunks.bin.map(|b| at(b)..at(b) + b.len()))
     } else {
-        (bytes, None)
+        (0..bytes.len(), None)
     };
+    let json_bytes = &bytes[json_range];
     let value: Value = serde_json::from_slice(json_bytes).input_err(path, "bad JSON")?;
     let Value::Object(json) = value else {
         return Err(Error::input(path, "the glTF JSON is not an object"));
@@ -80,6 +89,11 @@ pub fn from_slice(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Do
         path: path.to_path_buf(),
         base_dir,
     };
+    let bin = bin_range.map(|r| {
+        bytes.truncate(r.end);
+        bytes.drain(..r.start);
+        bytes
+    });
     load_buffers(&mut doc, bin, options)?;
     load_images(&mut doc, options)?;
     meshopt_decode::decode_fallbacks(&mut doc)?;
@@ -152,7 +166,7 @@ fn describe(error: gltf_json::validation::Error) -> &'static str {
     }
 }
 
-fn load_buffers(doc: &mut Document, bin: Option<&[u8]>, options: &LoadOptions) -> Result<()> {
+fn load_buffers(doc: &mut Document, mut bin: Option<Vec<u8>>, options: &LoadOptions) -> Result<()> {
     let entries: Vec<Value> = doc.array("buffers").to_vec();
     for (i, entry) in entries.iter().enumerate() {
         let declared = entry.get("byteLength").and_then(Value::as_u64).unwrap_or(0);
@@ -162,9 +176,7 @@ fn load_buffers(doc: &mut Document, bin: Option<&[u8]>, options: &LoadOptions) -
             == Some(true);
         let uri = entry.get("uri").and_then(Value::as_str);
         let (mut data, storage) = match uri {
-            None if i == 0 && bin.is_some() => {
-                (bin.unwrap_or_default().to_vec(), Storage::GlbChunk)
-            }
+            None if i == 0 && bin.is_some() => (bin.take().unwrap_or_default(), Storage::GlbChunk),
             None if is_fallback => (Vec::new(), Storage::Fallback),
             None => {
                 return Err(doc.error(format!(
