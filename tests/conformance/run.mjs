@@ -243,6 +243,9 @@ async function main() {
     if (IN_CI) failures.push('shared model corpus missing (CELHULL_MODELS) while CI is set');
   }
   let models = folders.flatMap(findModels);
+  // Parts of a scene rendered on their own (framing.json): e.g. PalmTree's tree without the landscape.
+  const parts = JSON.parse(readFileSync(path.join(HERE, 'framing.json'), 'utf8')).parts;
+  models = models.flatMap((m) => [m, ...parts.filter((p) => p.model === m.name).map((p) => ({ ...m, name: `${m.name}#${p.name}`, hide: p.hideNodes, why: p.why }))]);
   const assetCount = models.filter((m) => m.name.startsWith('assets/')).length;
   if (!opts.models && assetCount === 0) notes.push('assets/ holds no model yet.');
   const controls = writeControls(path.join(work, 'controls'), opts.widthFrac);
@@ -319,7 +322,7 @@ async function main() {
       continue;
     }
     try {
-      m.box = await page.evaluate((u) => window.conformance.frame(u), server.urlOf(m.original));
+      m.box = await page.evaluate(([u, h]) => window.conformance.frame(u, h), [server.urlOf(m.original), m.hide || []]);
     } catch (e) {
       m.error = `three.js could not load the original: ${e.message.split('\n')[0]}`;
       for (const viewer of viewers) results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note: m.error });
@@ -328,11 +331,22 @@ async function main() {
     }
     m.cams = cameras(m.box);
     m.widthWorld = opts.widthFrac * Math.hypot(...[0, 1, 2].map((k) => m.box.max[k] - m.box.min[k]));
+    if (m.hide) {
+      // A part on its own: baked again with the same fraction of the part's own diagonal, as an
+      // absolute --width (the scene's --width-frac would follow the whole scene's extent).
+      const rb = celhullRun(opts.celhull, ['bake', m.file, '-o', m.baked, '--width', String(m.widthWorld), '-q']);
+      if (!rb.ok) {
+        m.error = `celhull bake --width exited ${rb.status}: ${rb.msg.split('\n')[0]}`;
+        for (const viewer of viewers) results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note: m.error });
+        m.rows.push({ viewer: '-', view: '-', status: 'fail', note: m.error });
+        continue;
+      }
+    }
     const renders = {};
     // three.js renders the original once more as a depth map, for the inner-contour band.
     let threeOrig = null;
     try {
-      const r = await page.evaluate(([u, c, b]) => window.conformance.depthAndRender(u, c, b), [server.urlOf(m.original), m.cams, [BG_A, BG_B]]);
+      const r = await page.evaluate(([u, c, b, h]) => window.conformance.depthAndRender(u, c, b, h), [server.urlOf(m.original), m.cams, [BG_A, BG_B], m.hide || []]);
       m.depth = r.map((x) => new Float32Array(Buffer.from(x.depth, 'base64').buffer.slice(0)));
       threeOrig = r.map((x) => x.images);
     } catch (e) {
@@ -344,14 +358,14 @@ async function main() {
       try {
         pageErrors.length = 0;
         orig = viewer === 'three' && threeOrig ? threeOrig
-          : await page.evaluate(([v, u, c, b]) => window.conformance.render(v, u, c, b), [viewer, server.urlOf(m.original), m.cams, [BG_A, BG_B]]);
+          : await page.evaluate(([v, u, c, b, h]) => window.conformance.render(v, u, c, b, h), [viewer, server.urlOf(m.original), m.cams, [BG_A, BG_B], m.hide || []]);
       } catch (e) {
         // The viewer cannot show the input file at all: nothing celhull can be judged on.
         renders[viewer] = { error: e.message.split('\n')[0].replace(/^page\.evaluate: /, ''), originalFailed: true };
       }
       if (orig) {
         try {
-          const baked = await page.evaluate(([v, u, c, b]) => window.conformance.render(v, u, c, b), [viewer, server.urlOf(m.baked), m.cams, [BG_A]]);
+          const baked = await page.evaluate(([v, u, c, b, h]) => window.conformance.render(v, u, c, b, h), [viewer, server.urlOf(m.baked), m.cams, [BG_A], m.hide || []]);
           renders[viewer] = m.cams.map((_, i) => ({ origA: decode(orig[i][0]), origB: decode(orig[i][1]), baked: decode(baked[i][0]) }));
           if (pageErrors.length) renders[viewer].warn = pageErrors.slice(0, 3).join(' | ');
         } catch (e) {
@@ -394,7 +408,10 @@ async function main() {
         const ex = exclusions.find((e) => matchEx(e, m.name, viewer, cam.name));
         let status;
         let note = res.reasons.join('; ');
-        if (res.maskPx === 0 && m.kind === 'model') {
+        if (m.kind === 'model' && m.hulls === 0 && m.transparentOnly) {
+          status = 'excluded';
+          note = 'expected exclusion: every material is transparent (alphaMode BLEND), which celhull gives no hull by default (--include-transparent)';
+        } else if (res.maskPx === 0 && m.kind === 'model') {
           // Nothing to outline: e.g. the back of a single-sided surface. The bake must not draw
           // anything there either.
           const drawn = r.baked.rgba.reduce((n, _, k) => (k % 4 === 0 && Math.abs(r.baked.rgba[k] - BG_A[0]) + Math.abs(r.baked.rgba[k + 1] - BG_A[1]) + Math.abs(r.baked.rgba[k + 2] - BG_A[2]) > 24 ? n + 1 : n), 0);
@@ -444,7 +461,8 @@ async function main() {
     const sub = m.kind === 'model'
       ? `${path.relative(REPO, m.file).startsWith('..') ? m.file : path.relative(REPO, m.file)}; baked with --width-frac ${opts.widthFrac}${m.hulls !== undefined ? `; ${m.hulls} hull primitive(s)` : ''}`
       : `${m.kind} control${m.bug ? `: ${m.bug}` : ''}`;
-    await sheetPage.setContent(sheetHtml(m.name, sub, m.rows));
+    const subtitle = m.hide ? `${sub}; without nodes ${m.hide.join(', ')}: ${m.why}` : sub;
+    await sheetPage.setContent(sheetHtml(m.name, subtitle, m.rows));
     const file = path.join(sheets, `${m.name.replace(/[^A-Za-z0-9_.+-]+/g, '_')}.png`);
     await sheetPage.screenshot({ path: file, fullPage: true });
     m.sheet = file;

@@ -97,6 +97,22 @@ def no_outline_shadows():
                 mat.use_backface_culling_shadow = True
 
 
+def hide_nodes(names):
+    # the same nodes the browser viewers take out, with their children
+    doomed = set()
+
+    def walk(o):
+        doomed.add(o)
+        for c in o.children:
+            walk(c)
+
+    for o in list(bpy.context.scene.objects):
+        if o.name in names:
+            walk(o)
+    for o in doomed:
+        bpy.data.objects.remove(o, do_unlink=True)
+
+
 def place_camera(cam, c):
     pos = to_blender(c["position"])
     target = to_blender(c["target"])
@@ -120,6 +136,7 @@ def main():
             bpy.ops.wm.read_factory_settings(use_empty=True)
             engine, cam = setup_scene(spec["size"])
             bpy.ops.import_scene.gltf(filepath=job["file"])
+            hide_nodes(job.get("hide") or [])
             no_outline_shadows()
             bpy.context.scene.frame_set(bpy.context.scene.frame_start)
             for i, c in enumerate(job["cams"]):

@@ -44,7 +44,7 @@ export function renderAll(bin, models, dir, size, [bgA, bgB]) {
   const byModel = new Map();
   models.forEach((m, i) => {
     for (const which of ['original', 'baked']) {
-      jobs.push({ file: m[which], out: path.join(dir, `${i}-${which}`), cams: m.cams, model: i, which });
+      jobs.push({ file: m[which], out: path.join(dir, `${i}-${which}`), cams: m.cams, hide: m.hide || [], model: i, which });
     }
   });
   const jobFile = path.join(dir, 'jobs.json');
@@ -65,7 +65,7 @@ export function renderAll(bin, models, dir, size, [bgA, bgB]) {
   }
   const res = JSON.parse(readFileSync(resFile, 'utf8'));
   models.forEach((m, i) => {
-    const jr = (which) => res.results.find((x) => x.file === m[which]);
+    const jr = (which) => res.results[jobs.findIndex((j) => j.model === i && j.which === which)];
     const o = jr('original');
     const b = jr('baked');
     if (!o || !o.ok || !b || !b.ok) {

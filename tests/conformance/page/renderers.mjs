@@ -78,16 +78,22 @@ function threeScene(root, bg) {
   return scene;
 }
 
-async function loadThree(url) {
+/** Loads the default scene; nodes named in hide are taken out (with their children). */
+async function loadThree(url, hide = []) {
   const gltf = await three.loader.loadAsync(url);
   const root = gltf.scene || gltf.scenes[0];
+  if (hide.length) {
+    const gone = [];
+    root.traverse((o) => { if (o !== root && hide.includes(o.name)) gone.push(o); });
+    for (const o of gone) o.removeFromParent();
+  }
   root.updateMatrixWorld(true);
   return root;
 }
 
 /** Bounding box of the file's default scene in three.js, with skinning and morphs applied. */
-async function frame(url) {
-  const root = await loadThree(url);
+async function frame(url, hide) {
+  const root = await loadThree(url, hide);
   const box = new THREE.Box3().setFromObject(root, true);
   if (box.isEmpty()) throw new Error('empty bounding box (nothing renderable in the default scene)');
   return { min: box.min.toArray(), max: box.max.toArray() };
@@ -145,8 +151,8 @@ function renderDepth(root, c, cam) {
 }
 
 /** Renders url from each camera, once on each of the given backgrounds (and a depth map if asked). */
-async function renderThree(url, cameras, backgrounds, withDepth) {
-  const root = await loadThree(url);
+async function renderThree(url, cameras, backgrounds, withDepth, hide) {
+  const root = await loadThree(url, hide);
   const out = [];
   for (const cam of cameras) {
     const c = threeCamera(cam);
@@ -217,9 +223,15 @@ async function initKhronos(opts) {
   Object.assign(khr, { canvas, gl, view, loader, state });
 }
 
-async function renderKhronos(url, cameras, backgrounds) {
+async function renderKhronos(url, cameras, backgrounds, hide = []) {
   const { state, view, loader, gl } = khr;
   state.gltf = await loader.loadGltf(url);
+  if (hide.length) {
+    // the same nodes three.js takes out, with their subtrees
+    const nodes = state.gltf.nodes;
+    const drop = (i) => { nodes[i].mesh = undefined; for (const c of nodes[i].children || []) drop(c); };
+    nodes.forEach((n, i) => { if (hide.includes(n.name)) drop(i); });
+  }
   state.sceneIndex = state.gltf.scene ?? 0;
   state.cameraIndex = undefined;
   state.animationIndices = [];
@@ -250,10 +262,10 @@ window.conformance = {
     return { log, three: THREE.REVISION };
   },
   frame,
-  depthAndRender: (url, cameras, backgrounds) => renderThree(url, cameras, backgrounds, true),
-  render(viewer, url, cameras, backgrounds) {
-    if (viewer === 'three') return renderThree(url, cameras, backgrounds);
-    if (viewer === 'khronos') return renderKhronos(url, cameras, backgrounds);
+  depthAndRender: (url, cameras, backgrounds, hide) => renderThree(url, cameras, backgrounds, true, hide),
+  render(viewer, url, cameras, backgrounds, hide) {
+    if (viewer === 'three') return renderThree(url, cameras, backgrounds, false, hide);
+    if (viewer === 'khronos') return renderKhronos(url, cameras, backgrounds, hide);
     throw new Error(`unknown viewer ${viewer}`);
   },
   log: () => log.splice(0),
