@@ -404,6 +404,15 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
             s.mesh, base.directions.boundary
         ));
     }
+    let lengthened: Vec<f32> = base.directions.lengths.iter().copied().filter(|&l| l > 1.0).collect();
+    if !lengthened.is_empty() {
+        notes.push(format!(
+            "mesh {}: {} vertices in folds get a longer offset (up to {:.2}x) to keep the width from the faces around them",
+            s.mesh,
+            lengthened.len(),
+            lengthened.iter().fold(1.0f32, |a, &b| a.max(b))
+        ));
+    }
 
     // Morph targets: the body's delta plus the change of the offset on the morphed surface.
     let hull_deltas: Vec<Option<Vec<Vec3>>> = s

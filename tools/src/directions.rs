@@ -35,7 +35,14 @@ pub struct Directions {
     pub zero: usize,
     /// Vertices on an open boundary.
     pub boundary: usize,
+    /// Per vertex, how much longer than the width the offset must be for the hull to stay the
+    /// width away from the faces around the vertex (1 on flat and convex surface; up to
+    /// [`MAX_MITER`] in folds and concave corners).
+    pub lengths: Vec<f32>,
 }
+
+/// The most an offset is lengthened in a concave fold (beyond, the hull would poke out far).
+pub const MAX_MITER: f32 = 3.0;
 
 /// Vertex -> incident (triangle, corner) lists in compressed-row form, in triangle order.
 struct Incidence {
@@ -86,7 +93,39 @@ pub fn directions(
 ) -> Directions {
     let inc = incidence(positions.len(), triangles);
     let stretch = options.stretch_edges;
-    let per_vertex = |v: usize, scratch: &mut Vec<(u32, u32)>| -> (Vec3, bool) {
+    // Pushed along `dir` by t, a vertex ends up t * c from the faces around it, where c is the
+    // smallest of: 1 (the vertex itself is nearest, as at a convex corner); cos(dir, n) for
+    // each face the point projects into (dir leans over it, as in a fold or concave corner);
+    // sin(dir, e) for each edge that points outward (e . dir > 0). Lengthen the offset by
+    // 1 / c so that the hull stays the full width from the surface.
+    let miter = |v: usize, dir: Vec3| -> f32 {
+        let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
+        let mut c = 1.0f32;
+        for &code in &inc.corners[range] {
+            let t = triangles[code as usize / 3];
+            let corner = code as usize % 3;
+            let p = positions[t[corner] as usize];
+            let e1 = positions[t[(corner + 1) % 3] as usize] - p;
+            let e2 = positions[t[(corner + 2) % 3] as usize] - p;
+            for e in [e1, e2] {
+                let along = dir.dot(e.normalize_or_zero());
+                if along > 0.0 {
+                    c = c.min((1.0 - along * along).max(0.0).sqrt());
+                }
+            }
+            let n = e1.cross(e2).normalize_or_zero();
+            let cos = dir.dot(n);
+            if n == Vec3::ZERO || cos >= c {
+                continue;
+            }
+            let lean = dir - n * cos;
+            if e1.cross(lean).dot(n) >= 0.0 && lean.cross(e2).dot(n) >= 0.0 {
+                c = cos;
+            }
+        }
+        if c >= 1.0 { 1.0 } else { 1.0 / c.max(1.0 / MAX_MITER) }
+    };
+    let per_vertex = |v: usize, scratch: &mut Vec<(u32, u32)>| -> (Vec3, bool, f32) {
         let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
         let mut sum = Vec3::ZERO;
         // Around an interior vertex every neighbour follows v in one face and precedes it in
@@ -118,7 +157,7 @@ pub fn directions(
         }
         let dir = sum.normalize_or_zero();
         if stretch <= 0.0 || (next_sum == prev_sum && next_xor == prev_xor) {
-            return (dir, false);
+            return (dir, false, miter(v, dir));
         }
         scratch.clear();
         for &code in &inc.corners[range] {
@@ -153,20 +192,21 @@ pub fn directions(
             i = j;
         }
         if !on_boundary {
-            return (dir, false);
+            return (dir, false, miter(v, dir));
         }
         let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
-        ((dir + tilt * stretch).normalize_or_zero(), true)
+        ((dir + tilt * stretch).normalize_or_zero(), true, 1.0)
     };
-    let results: Vec<(Vec3, bool)> = (0..positions.len())
+    let results: Vec<(Vec3, bool, f32)> = (0..positions.len())
         .into_par_iter()
         .with_min_len(4096)
         .map_init(Vec::new, |scratch, v| per_vertex(v, scratch))
         .collect();
-    let zero = results.iter().filter(|(d, _)| *d == Vec3::ZERO).count();
-    let boundary = results.iter().filter(|(_, b)| *b).count();
+    let zero = results.iter().filter(|r| r.0 == Vec3::ZERO).count();
+    let boundary = results.iter().filter(|r| r.1).count();
     Directions {
-        directions: results.into_iter().map(|(d, _)| d).collect(),
+        lengths: results.iter().map(|r| r.2).collect(),
+        directions: results.into_iter().map(|r| r.0).collect(),
         zero,
         boundary,
     }
@@ -208,6 +248,28 @@ mod tests {
             assert!((*dir - v.normalize()).length() < 1e-3, "{v} -> {dir}");
         }
         assert_eq!((d.zero, d.boundary), (0, 0));
+    }
+
+    #[test]
+    fn folds_lengthen_the_offset_and_ridges_do_not() {
+        // A strip of four triangles folded along x = 0: a valley (z = |x|) and a ridge (z = -|x|).
+        for (sign, expected) in [(1.0f32, 2f32.sqrt()), (-1.0, 1.0)] {
+            let p = vec![
+                Vec3::new(-1.0, -1.0, sign),
+                Vec3::new(0.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, sign),
+                Vec3::new(-1.0, 1.0, sign),
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(1.0, 1.0, sign),
+            ];
+            let t = [[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]];
+            let d = directions(&p, &t, &DirectionOptions::default());
+            // Vertex 1 and 4 lie on the fold line; the direction there is straight up.
+            for v in [1, 4] {
+                assert!((d.directions[v] - Vec3::Z).length() < 1e-4, "{}", d.directions[v]);
+                assert!((d.lengths[v] - expected).abs() < 1e-4, "sign {sign}: length {}", d.lengths[v]);
+            }
+        }
     }
 
     #[test]

@@ -99,7 +99,7 @@ pub fn offsets(
                 .directions
                 .iter()
                 .enumerate()
-                .map(|(v, d)| *d * (width * factor(v) / scale))
+                .map(|(v, d)| *d * (width * factor(v) * dirs.lengths[v] / scale))
                 .collect();
             return Offsets {
                 offsets,
@@ -125,7 +125,7 @@ pub fn offsets(
             let a = Mat3::from_mat4(*map(v));
             // Cross products of mirrored triangles point inward: flip them back out.
             let outward = if a.determinant() < 0.0 { -*d } else { *d };
-            a.inverse() * (outward * (width * factor(v)))
+            a.inverse() * (outward * (width * factor(v) * dirs.lengths[v]))
         })
         .collect();
     Offsets {
