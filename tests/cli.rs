@@ -572,13 +572,14 @@ fn exclusions_and_transparency() {
 fn strips_fans_points_and_lines() {
     let dir = tempfile::tempdir().unwrap();
     let mut b = Builder::new();
-    // A quad as a strip (0,1,2,3) and as a fan (0,1,2,3), counter-clockwise, facing +z.
+    // A quad as a strip (0,1,2,3) and, beside it, as a fan (0,1,2,3), counter-clockwise,
+    // facing +z. Both are single-sided cards: their hulls go behind them, winding kept.
     let strip = b.floats(
         &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0],
         3,
     );
     let fan = b.floats(
-        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0],
+        &[2.0, 0.0, 0.0, 3.0, 0.0, 0.0, 3.0, 1.0, 0.0, 2.0, 1.0, 0.0],
         3,
     );
     let mesh = b.mesh(
@@ -616,41 +617,79 @@ fn strips_fans_points_and_lines() {
         for t in tris {
             let [a, b2, c] = t.map(|i| pos[i as usize]);
             assert!(
-                (b2 - a).cross(c - a).z < 0.0,
-                "hull triangle must face -z (reversed)"
+                (b2 - a).cross(c - a).z > 0.0,
+                "a card's hull keeps the winding of a correctly converted strip or fan"
             );
         }
         assert!(
-            pos.iter().all(|p| (p.z - 0.1).abs() < 1e-6),
-            "pushed along +z by the width"
+            pos.iter().all(|p| (p.z + 0.1).abs() < 1e-6),
+            "pushed behind the card by the width"
         );
     }
 }
 
-#[test]
-fn open_edges_tilt_outward_unless_told_not_to() {
-    let dir = tempfile::tempdir().unwrap();
+/// A one-triangle card in the z = 0 plane facing +z, baked with `args`.
+fn card(dir: &Path, name: &str, double_sided: bool, args: &[&str]) -> Gltf {
     let mut b = Builder::new();
     let pos = b.floats(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0], 3);
-    let mesh = b.mesh("card", vec![json!({"attributes": {"POSITION": pos}})]);
+    let mat = b.material(json!({"name": "leaf", "doubleSided": double_sided}));
+    let mesh = b.mesh(
+        "card",
+        vec![json!({"attributes": {"POSITION": pos}, "material": mat})],
+    );
     let node = b.node(json!({"mesh": mesh}));
-    let input = b.write(&dir.path().join("card.gltf"), &[node]);
-    let (flat, _) = bake(
-        &input,
-        &dir.path().join("f.glb"),
+    let input = b.write(&dir.join(format!("{name}.gltf")), &[node]);
+    bake(&input, &dir.join(format!("{name}.glb")), args).0
+}
+
+fn facing_z(g: &Gltf, h: usize) -> Vec<f32> {
+    let pos = hull_positions(g, 0, h);
+    g.triangles(0, h)
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| pos[i as usize]);
+            (b - a).cross(c - a).z.signum()
+        })
+        .collect()
+}
+
+#[test]
+fn cards_get_their_hull_behind_them_and_open_edges_tilt_outward() {
+    // Seen from behind, a single-sided card shows nothing: an inverted hull there would be a
+    // black card. Its hull goes behind it, winding kept, so only the stretched rim shows.
+    let dir = tempfile::tempdir().unwrap();
+    let flat = card(
+        dir.path(),
+        "flat",
+        false,
         &["--width", "0.1", "--stretch-edges", "0", "-q"],
     );
-    for p in hull_positions(&flat, 0, 1) {
-        assert!((p.z - 0.1).abs() < 1e-6);
-    }
-    let (tilted, _) = bake(&input, &dir.path().join("t.glb"), &["--width", "0.1", "-q"]);
+    let p = hull_positions(&flat, 0, 1);
+    assert_eq!(p.len(), 3);
+    assert!(p.iter().all(|q| (q.z + 0.1).abs() < 1e-6), "{p:?}");
+    assert_eq!(facing_z(&flat, 1), vec![1.0]);
+    let tilted = card(dir.path(), "tilted", false, &["--width", "0.1", "-q"]);
     let p = hull_positions(&tilted, 0, 1);
-    // The corner at the origin moves out of the triangle (negative x and y) and up.
+    // The corner at the origin moves out of the triangle (negative x and y), behind it.
     let corner = p.iter().find(|q| q.x < 0.05 && q.y < 0.05).unwrap();
     assert!(
-        corner.x < -0.01 && corner.y < -0.01 && corner.z > 0.01,
+        corner.x < -0.01 && corner.y < -0.01 && corner.z < -0.01,
         "{corner}"
     );
+    // A double-sided card is seen from both sides: a hull behind each side.
+    let both = card(
+        dir.path(),
+        "both",
+        true,
+        &["--width", "0.1", "--stretch-edges", "0", "-q"],
+    );
+    let p = hull_positions(&both, 0, 1);
+    assert_eq!(p.len(), 6);
+    assert_eq!(p.iter().filter(|q| (q.z - 0.1).abs() < 1e-6).count(), 3);
+    assert_eq!(p.iter().filter(|q| (q.z + 0.1).abs() < 1e-6).count(), 3);
+    let mut facing = facing_z(&both, 1);
+    facing.sort_by(f32::total_cmp);
+    assert_eq!(facing, vec![-1.0, 1.0]);
 }
 
 #[test]

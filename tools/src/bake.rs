@@ -9,7 +9,7 @@ use crate::offset::{self, Placement, SkinWeights};
 use crate::scene::{Bounds, Scene};
 use crate::strip::{self, StripReport};
 use crate::surface::{self, Selection, Surface};
-use crate::weld;
+use crate::{cards, weld};
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
@@ -383,15 +383,31 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
         }
     }
 
-    let base = offset::offsets(
+    let settings = offset::Settings {
         placement,
-        &welded.positions,
-        &s.triangles,
-        skin_for_offsets,
-        factors.as_deref(),
+        triangles: &s.triangles,
+        skin: skin_for_offsets,
+        factors: factors.as_deref(),
         width,
-        &options.directions,
-    );
+        directions: &options.directions,
+    };
+    let offsets_of =
+        |positions: &[Vec3], back_for: &[bool]| offset::offsets(&settings, positions, back_for);
+    let mut base = offsets_of(&welded.positions, &[]);
+    // Open surfaces may hold cards, whose hull goes behind them (see `cards`).
+    let cards = if base.directions.boundary > 0 {
+        cards::card_vertices(&welded.positions, &s.triangles, &base.directions.open)
+    } else {
+        Vec::new()
+    };
+    if cards.iter().any(|&c| c) {
+        base = offsets_of(&welded.positions, &cards);
+        notes.push(format!(
+            "mesh {}: {} vertices belong to cards (open sheets or inward-facing parts): their hull goes behind them",
+            s.mesh,
+            cards.iter().filter(|&&c| c).count()
+        ));
+    }
     if base.directions.zero > 0 {
         notes.push(format!(
             "mesh {}: {} hull vertices have no outline direction (degenerate or cancelling faces) and stay on the surface",
@@ -404,7 +420,13 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
             s.mesh, base.directions.boundary
         ));
     }
-    let lengthened: Vec<f32> = base.directions.lengths.iter().copied().filter(|&l| l > 1.0).collect();
+    let lengthened: Vec<f32> = base
+        .directions
+        .lengths
+        .iter()
+        .copied()
+        .filter(|&l| l > 1.001)
+        .collect();
     if !lengthened.is_empty() {
         notes.push(format!(
             "mesh {}: {} vertices in folds get a longer offset (up to {:.2}x) to keep the width from the faces around them",
@@ -414,8 +436,9 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
         ));
     }
 
-    // Morph targets: the body's delta plus the change of the offset on the morphed surface.
-    let hull_deltas: Vec<Option<Vec<Vec3>>> = s
+    // Morph targets: the body's delta plus the change of the offset on the morphed surface,
+    // for the front (and, on cards, the back) hull layer.
+    let hull_deltas: Vec<Option<(Vec<Vec3>, Vec<Vec3>)>> = s
         .targets
         .iter()
         .map(|deltas| {
@@ -433,22 +456,20 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
                 .zip(&moved)
                 .map(|(p, d)| *p + *d)
                 .collect();
-            let o = offset::offsets(
-                placement,
-                &morphed,
-                &s.triangles,
-                skin_for_offsets,
-                factors.as_deref(),
-                width,
-                &options.directions,
-            );
-            Some(
+            let o = offsets_of(&morphed, &cards);
+            let change = |now: &[Vec3], then: &[Vec3]| -> Vec<Vec3> {
                 moved
                     .iter()
-                    .zip(o.offsets.iter().zip(&base.offsets))
-                    .map(|(d, (om, ob))| *d + (*om - *ob))
-                    .collect(),
-            )
+                    .zip(now.iter().zip(then))
+                    .map(|(d, (a, b))| *d + (*a - *b))
+                    .collect()
+            };
+            let back = if cards.is_empty() {
+                Vec::new()
+            } else {
+                change(&o.back, &base.back)
+            };
+            Some((change(&o.offsets, &base.offsets), back))
         })
         .collect();
 
@@ -461,7 +482,20 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
                 .as_ref()
                 .is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
         };
-        let (used, indices) = emit::compact(tris, n, s.parts.len() == 1, keep);
+        let layers = |t: &[u32; 3]| -> emit::Layers {
+            match cards.get(t[0] as usize) {
+                Some(true) if part.double_sided => emit::Layers::Both,
+                Some(true) => emit::Layers::Back,
+                _ => emit::Layers::Front,
+            }
+        };
+        let (used, indices) = emit::compact(
+            tris,
+            n,
+            s.parts.len() == 1 && cards.is_empty(),
+            keep,
+            layers,
+        );
         if indices.is_empty() {
             notes.push(format!(
                 "mesh {} primitive {}: nothing left to outline",
@@ -477,9 +511,12 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
                 |(set, &(joints_type, weights_type, normalized))| emit::SkinSet {
                     joints: used
                         .iter()
-                        .map(|&w| joints[set][w as usize].map(f32::from))
+                        .map(|u| joints[set][u.vertex as usize].map(f32::from))
                         .collect(),
-                    weights: used.iter().map(|&w| weights[set][w as usize]).collect(),
+                    weights: used
+                        .iter()
+                        .map(|u| weights[set][u.vertex as usize])
+                        .collect(),
                     joints_type,
                     weights_type,
                     normalized,
@@ -489,9 +526,16 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
         let targets = hull_deltas
             .iter()
             .map(|d| {
-                d.as_ref().map(|d| {
+                d.as_ref().map(|(front, back)| {
                     used.iter()
-                        .map(|&w| d[w as usize].to_array())
+                        .map(|u| {
+                            if u.back {
+                                back[u.vertex as usize]
+                            } else {
+                                front[u.vertex as usize]
+                            }
+                            .to_array()
+                        })
                         .collect::<Vec<_>>()
                 })
             })
@@ -499,7 +543,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
             .collect();
         parts.push(HullPrimitive {
             body_primitive: part.primitive,
-            positions: emit::displaced(&used, &welded.positions, &base.offsets),
+            positions: emit::displaced(&used, &welded.positions, &base.offsets, &base.back),
             indices,
             skin: skin_sets,
             targets,

@@ -35,14 +35,32 @@ pub struct Directions {
     pub zero: usize,
     /// Vertices on an open boundary.
     pub boundary: usize,
+    /// Which vertices those are, in order.
+    pub open: Vec<u32>,
     /// Per vertex, how much longer than the width the offset must be for the hull to stay the
     /// width away from the faces around the vertex (1 on flat and convex surface; up to
     /// [`MAX_MITER`] in folds and concave corners).
     pub lengths: Vec<f32>,
+    /// For the vertices asked for in `back_for`: the same as `lengths`, for the surface seen
+    /// from behind (a card's back hull); empty when none was asked for.
+    pub back_lengths: Vec<f32>,
+    /// The surface normal of each vertex whose direction was tilted at a boundary (for every
+    /// other vertex it equals the direction), sorted by vertex.
+    pub untilted: Vec<(u32, Vec3)>,
+}
+
+impl Directions {
+    /// The surface normal at vertex `v` (the direction before any boundary tilt).
+    pub fn normal(&self, v: usize) -> Vec3 {
+        match self.untilted.binary_search_by_key(&(v as u32), |e| e.0) {
+            Ok(i) => self.untilted[i].1,
+            Err(_) => self.directions[v],
+        }
+    }
 }
 
 /// The most an offset is lengthened in a concave fold (beyond, the hull would poke out far).
-pub const MAX_MITER: f32 = 3.0;
+pub const MAX_MITER: f32 = 2.0;
 
 /// Vertex -> incident (triangle, corner) lists in compressed-row form, in triangle order.
 struct Incidence {
@@ -82,7 +100,8 @@ fn fast_acos(x: f32) -> f32 {
 }
 
 /// Compute the outline direction of every vertex of the welded surface (`positions`,
-/// `triangles`), in the space the positions are in.
+/// `triangles`), in the space the positions are in, and offset lengths for the front and (for
+/// the vertices in `back_for`) the back of the surface.
 ///
 /// Cost: O(triangles) time, 16 bytes per triangle of scratch; parallel over vertices and
 /// deterministic (each vertex sums its faces in triangle order, whatever the thread count).
@@ -90,6 +109,7 @@ pub fn directions(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     options: &DirectionOptions,
+    back_for: &[bool],
 ) -> Directions {
     let inc = incidence(positions.len(), triangles);
     let stretch = options.stretch_edges;
@@ -98,15 +118,19 @@ pub fn directions(
     // each face the point projects into (dir leans over it, as in a fold or concave corner);
     // sin(dir, e) for each edge that points outward (e . dir > 0). Lengthen the offset by
     // 1 / c so that the hull stays the full width from the surface.
-    let miter = |v: usize, dir: Vec3| -> f32 {
+    // `flipped`: for the surface seen from behind (faces turned over), as a card's back hull is.
+    let miter = |v: usize, dir: Vec3, flipped: bool| -> f32 {
         let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
         let mut c = 1.0f32;
         for &code in &inc.corners[range] {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
             let p = positions[t[corner] as usize];
-            let e1 = positions[t[(corner + 1) % 3] as usize] - p;
-            let e2 = positions[t[(corner + 2) % 3] as usize] - p;
+            let mut e1 = positions[t[(corner + 1) % 3] as usize] - p;
+            let mut e2 = positions[t[(corner + 2) % 3] as usize] - p;
+            if flipped {
+                std::mem::swap(&mut e1, &mut e2);
+            }
             for e in [e1, e2] {
                 let along = dir.dot(e.normalize_or_zero());
                 if along > 0.0 {
@@ -123,9 +147,13 @@ pub fn directions(
                 c = cos;
             }
         }
-        if c >= 1.0 { 1.0 } else { 1.0 / c.max(1.0 / MAX_MITER) }
+        if c >= 1.0 {
+            1.0
+        } else {
+            1.0 / c.max(1.0 / MAX_MITER)
+        }
     };
-    let per_vertex = |v: usize, scratch: &mut Vec<(u32, u32)>| -> (Vec3, bool, f32) {
+    let per_vertex = |v: usize, scratch: &mut Vec<(u32, u32)>| -> (Vec3, Option<Vec3>, f32, bool) {
         let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
         let mut sum = Vec3::ZERO;
         // Around an interior vertex every neighbour follows v in one face and precedes it in
@@ -156,8 +184,9 @@ pub fn directions(
             };
         }
         let dir = sum.normalize_or_zero();
-        if stretch <= 0.0 || (next_sum == prev_sum && next_xor == prev_xor) {
-            return (dir, false, miter(v, dir));
+        let open = next_sum != prev_sum || next_xor != prev_xor;
+        if !open {
+            return (dir, None, miter(v, dir, false), false);
         }
         scratch.clear();
         for &code in &inc.corners[range] {
@@ -191,24 +220,55 @@ pub fn directions(
             }
             i = j;
         }
-        if !on_boundary {
-            return (dir, false, miter(v, dir));
+        if !on_boundary || stretch <= 0.0 {
+            return (dir, None, miter(v, dir, false), on_boundary);
         }
         let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
-        ((dir + tilt * stretch).normalize_or_zero(), true, 1.0)
+        (
+            (dir + tilt * stretch).normalize_or_zero(),
+            Some(dir),
+            1.0,
+            true,
+        )
     };
-    let results: Vec<(Vec3, bool, f32)> = (0..positions.len())
+    let results: Vec<(Vec3, Option<Vec3>, f32, bool)> = (0..positions.len())
         .into_par_iter()
         .with_min_len(4096)
         .map_init(Vec::new, |scratch, v| per_vertex(v, scratch))
         .collect();
+    let back_lengths = if back_for.iter().any(|&b| b) {
+        (0..results.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|v| {
+                let normal = results[v].1.unwrap_or(results[v].0);
+                if back_for[v] {
+                    miter(v, -normal, true)
+                } else {
+                    1.0
+                }
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let zero = results.iter().filter(|r| r.0 == Vec3::ZERO).count();
-    let boundary = results.iter().filter(|r| r.1).count();
+    let untilted: Vec<(u32, Vec3)> = results
+        .iter()
+        .enumerate()
+        .filter_map(|(v, r)| r.1.map(|n| (v as u32, n)))
+        .collect();
+    let open: Vec<u32> = (0..results.len() as u32)
+        .filter(|&v| results[v as usize].3)
+        .collect();
     Directions {
+        back_lengths,
+        boundary: open.len(),
+        open,
+        untilted,
         lengths: results.iter().map(|r| r.2).collect(),
         directions: results.into_iter().map(|r| r.0).collect(),
         zero,
-        boundary,
     }
 }
 
@@ -243,7 +303,7 @@ mod tests {
     #[test]
     fn angle_weighting_points_cube_corners_along_diagonals() {
         let (p, t) = cube();
-        let d = directions(&p, &t, &DirectionOptions::default());
+        let d = directions(&p, &t, &DirectionOptions::default(), &[]);
         for (v, dir) in p.iter().zip(&d.directions) {
             assert!((*dir - v.normalize()).length() < 1e-3, "{v} -> {dir}");
         }
@@ -263,11 +323,19 @@ mod tests {
                 Vec3::new(1.0, 1.0, sign),
             ];
             let t = [[0, 1, 4], [0, 4, 3], [1, 2, 5], [1, 5, 4]];
-            let d = directions(&p, &t, &DirectionOptions::default());
+            let d = directions(&p, &t, &DirectionOptions::default(), &[]);
             // Vertex 1 and 4 lie on the fold line; the direction there is straight up.
             for v in [1, 4] {
-                assert!((d.directions[v] - Vec3::Z).length() < 1e-4, "{}", d.directions[v]);
-                assert!((d.lengths[v] - expected).abs() < 1e-4, "sign {sign}: length {}", d.lengths[v]);
+                assert!(
+                    (d.directions[v] - Vec3::Z).length() < 1e-4,
+                    "{}",
+                    d.directions[v]
+                );
+                assert!(
+                    (d.lengths[v] - expected).abs() < 1e-4,
+                    "sign {sign}: length {}",
+                    d.lengths[v]
+                );
             }
         }
     }
@@ -275,7 +343,7 @@ mod tests {
     #[test]
     fn degenerate_faces_give_zero_not_nan() {
         let p = vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0];
-        let d = directions(&p, &[[0, 1, 2]], &DirectionOptions::default());
+        let d = directions(&p, &[[0, 1, 2]], &DirectionOptions::default(), &[]);
         assert!(d.directions.iter().all(|x| *x == Vec3::ZERO));
         assert_eq!(d.zero, 3);
     }
@@ -285,7 +353,7 @@ mod tests {
         // A single triangle in the z=0 plane facing +z.
         let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
         let t = [[0, 1, 2]];
-        let flat = directions(&p, &t, &DirectionOptions::default());
+        let flat = directions(&p, &t, &DirectionOptions::default(), &[]);
         assert!(
             flat.directions
                 .iter()
@@ -298,6 +366,7 @@ mod tests {
                 stretch_edges: 1.0,
                 ..Default::default()
             },
+            &[],
         );
         assert_eq!(tilted.boundary, 3);
         let d0 = tilted.directions[0];

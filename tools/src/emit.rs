@@ -291,40 +291,91 @@ pub fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-/// Reverse the winding of welded triangles and renumber their vertices compactly in order of
-/// first use. Returns (local -> welded vertex, indices); triangles with two equal vertices are
-/// dropped, as are those `keep` rejects. When `triangles` are all the surface has (one part),
-/// the welded numbering already is compact and is kept, unless a triangle is dropped.
+/// Which hull layers a body triangle gets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Layers {
+    /// The inverted hull: pushed out, winding reversed (solids).
+    Front,
+    /// Pushed behind the surface, winding kept (single-sided cards).
+    Back,
+    /// Both (double-sided cards, seen from either side).
+    Both,
+}
+
+/// A hull vertex: a welded vertex, in front of the surface or behind it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HullVertex {
+    /// Welded vertex id.
+    pub vertex: u32,
+    /// Whether this is the layer behind the surface.
+    pub back: bool,
+}
+
+/// Build a hull primitive's triangles from welded body triangles: the front layer with its
+/// winding reversed, the back layer (cards) with its winding kept, vertices renumbered
+/// compactly in order of first use. Triangles with two equal vertices are dropped, as are those
+/// `keep` rejects. When `triangles` are the whole surface (one part, no cards) the welded
+/// numbering already is compact and is kept, unless a triangle is dropped.
 pub fn compact(
     triangles: &[[u32; 3]],
     welded_count: usize,
     whole_surface: bool,
     keep: impl Fn(&[u32; 3]) -> bool,
-) -> (Vec<u32>, Vec<u32>) {
+    layers: impl Fn(&[u32; 3]) -> Layers,
+) -> (Vec<HullVertex>, Vec<u32>) {
     let usable = |t: &[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && keep(t);
     if whole_surface && triangles.iter().all(usable) {
         let indices = triangles.iter().flat_map(|t| [t[0], t[2], t[1]]).collect();
-        return ((0..welded_count as u32).collect(), indices);
+        let used = (0..welded_count as u32)
+            .map(|vertex| HullVertex {
+                vertex,
+                back: false,
+            })
+            .collect();
+        return (used, indices);
     }
-    let mut local = vec![u32::MAX; welded_count];
+    let mut front = vec![u32::MAX; welded_count];
+    let mut behind: Vec<u32> = Vec::new();
     let mut used = Vec::new();
     let mut indices = Vec::with_capacity(triangles.len() * 3);
     for t in triangles.iter().filter(|t| usable(t)) {
-        for &w in &[t[0], t[2], t[1]] {
-            let slot = &mut local[w as usize];
-            if *slot == u32::MAX {
-                *slot = used.len() as u32;
-                used.push(w);
+        let l = layers(t);
+        for (back, order) in [(false, [t[0], t[2], t[1]]), (true, *t)] {
+            if (back && l == Layers::Front) || (!back && l == Layers::Back) {
+                continue;
             }
-            indices.push(*slot);
+            if back && behind.is_empty() {
+                behind = vec![u32::MAX; welded_count];
+            }
+            let slots = if back { &mut behind } else { &mut front };
+            for w in order {
+                let slot = &mut slots[w as usize];
+                if *slot == u32::MAX {
+                    *slot = used.len() as u32;
+                    used.push(HullVertex { vertex: w, back });
+                }
+                indices.push(*slot);
+            }
         }
     }
     (used, indices)
 }
 
-/// Positions plus offsets, as arrays.
-pub fn displaced(used: &[u32], positions: &[Vec3], offsets: &[Vec3]) -> Vec<[f32; 3]> {
+/// Hull vertex positions: welded positions plus their front or back offsets.
+pub fn displaced(
+    used: &[HullVertex],
+    positions: &[Vec3],
+    offsets: &[Vec3],
+    back: &[Vec3],
+) -> Vec<[f32; 3]> {
     used.iter()
-        .map(|&w| (positions[w as usize] + offsets[w as usize]).to_array())
+        .map(|u| {
+            let o = if u.back {
+                back[u.vertex as usize]
+            } else {
+                offsets[u.vertex as usize]
+            };
+            (positions[u.vertex as usize] + o).to_array()
+        })
         .collect()
 }

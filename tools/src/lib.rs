@@ -7,6 +7,7 @@
 pub mod accessor;
 pub mod bake;
 pub mod bench;
+pub mod cards;
 pub mod directions;
 pub mod document;
 pub mod emit;

@@ -28,6 +28,9 @@ pub struct SkinWeights<'a> {
 pub struct Offsets {
     /// Offset to add to each welded position.
     pub offsets: Vec<Vec3>,
+    /// For vertices asked for in `back_for`: the offset mirrored through the surface (the
+    /// hull behind a card); zero elsewhere, empty when none was asked for.
+    pub back: Vec<Vec3>,
     /// Statistics of the directions pass.
     pub directions: Directions,
 }
@@ -75,39 +78,81 @@ fn linear_maps(placement: &Placement, count: usize, skin: Option<&SkinWeights>) 
     }
 }
 
-/// Offsets for the welded surface `positions`/`triangles`: `width` in world units times the
-/// per-vertex `factors` (if any), along the world-space outline direction, mapped back.
+/// Everything the offset pass needs besides the positions (fixed for a mesh and its targets).
+pub struct Settings<'a> {
+    /// How the mesh reaches world space.
+    pub placement: &'a Placement,
+    /// The welded triangles.
+    pub triangles: &'a [[u32; 3]],
+    /// Skin weights per welded vertex, for skinned placements.
+    pub skin: Option<&'a SkinWeights<'a>>,
+    /// Per-vertex width factors.
+    pub factors: Option<&'a [f32]>,
+    /// World-space width.
+    pub width: f32,
+    /// Face weighting and boundary tilt.
+    pub directions: &'a DirectionOptions,
+}
+
+/// Offsets for the welded surface `positions` (and `settings.triangles`): the width in world
+/// units times the per-vertex factor, along the world-space outline direction, mapped back;
+/// and, for the vertices in `back_for`, the offsets of a hull behind the surface.
 ///
 /// Cost: one directions pass (O(triangles)); for non-similarity transforms and skins, one more
 /// copy of the positions in world space.
-pub fn offsets(
-    placement: &Placement,
-    positions: &[Vec3],
-    triangles: &[[u32; 3]],
-    skin: Option<&SkinWeights>,
-    factors: Option<&[f32]>,
-    width: f32,
-    options: &DirectionOptions,
-) -> Offsets {
+pub fn offsets(settings: &Settings, positions: &[Vec3], back_for: &[bool]) -> Offsets {
+    let Settings {
+        placement,
+        triangles,
+        skin,
+        factors,
+        width,
+        directions: options,
+    } = *settings;
     let factor = |v: usize| factors.map_or(1.0, |f| f[v]);
+    // The mirror image of a direction through the surface (keeping a boundary tilt outward).
+    let mirrored = |d: Vec3, n: Vec3| d - n * (2.0 * d.dot(n));
+    let wants_back = back_for.iter().any(|&b| b);
     if let Placement::Rigid(m) = placement {
         let a = Mat3::from_mat4(*m);
         if let Some(scale) = similarity_scale(&a) {
             // Rotation and uniform scale keep angles: work in mesh space, divide by the scale.
-            let dirs = directions::directions(positions, triangles, options);
-            let offsets = dirs
+            let dirs = directions::directions(positions, triangles, options, back_for);
+            let offsets: Vec<Vec3> = dirs
                 .directions
                 .iter()
                 .enumerate()
                 .map(|(v, d)| *d * (width * factor(v) * dirs.lengths[v] / scale))
                 .collect();
+            let back = if wants_back {
+                (0..offsets.len())
+                    .map(|v| {
+                        if back_for[v] {
+                            let d = mirrored(dirs.directions[v], dirs.normal(v));
+                            d * (width * factor(v) * dirs.back_lengths[v] / scale)
+                        } else {
+                            Vec3::ZERO
+                        }
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             return Offsets {
                 offsets,
+                back,
                 directions: dirs,
             };
         }
     }
-    let maps = linear_maps(placement, positions.len(), skin);
+    let mut maps = linear_maps(placement, positions.len(), skin);
+    // A mirroring node turns the world-space winding over, and with it every cross product and
+    // fold test: mirror once more (in x) so that the world copy keeps the mesh's orientation.
+    if let [only] = maps.as_mut_slice()
+        && only.determinant() < 0.0
+    {
+        *only = Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0)) * *only;
+    }
     let map = |v: usize| &maps[if maps.len() == 1 { 0 } else { v }];
     let world: Vec<Vec3> = positions
         .par_iter()
@@ -115,21 +160,31 @@ pub fn offsets(
         .with_min_len(4096)
         .map(|(v, p)| map(v).transform_point3(*p))
         .collect();
-    let dirs = directions::directions(&world, triangles, options);
-    let offsets = dirs
-        .directions
-        .par_iter()
-        .enumerate()
+    let dirs = directions::directions(&world, triangles, options, back_for);
+    // World-space offset of vertex v mapped back (front) and its mirror (back).
+    let both = |v: usize| -> (Vec3, Vec3) {
+        let a = Mat3::from_mat4(*map(v));
+        // Cross products of triangles mirrored by their skin point inward: flip them back out
+        // (their fold lengths are then those of the other side; mirrored skins are rare).
+        let flip = if a.determinant() < 0.0 { -1.0 } else { 1.0 };
+        let o = dirs.directions[v] * (flip * width * factor(v) * dirs.lengths[v]);
+        let inv = a.inverse();
+        let back = if wants_back && back_for[v] {
+            let d = mirrored(dirs.directions[v], dirs.normal(v));
+            inv * (d * (flip * width * factor(v) * dirs.back_lengths[v]))
+        } else {
+            Vec3::ZERO
+        };
+        (inv * o, back)
+    };
+    let (offsets, back): (Vec<Vec3>, Vec<Vec3>) = (0..positions.len())
+        .into_par_iter()
         .with_min_len(4096)
-        .map(|(v, d)| {
-            let a = Mat3::from_mat4(*map(v));
-            // Cross products of mirrored triangles point inward: flip them back out.
-            let outward = if a.determinant() < 0.0 { -*d } else { *d };
-            a.inverse() * (outward * (width * factor(v) * dirs.lengths[v]))
-        })
-        .collect();
+        .map(both)
+        .unzip();
     Offsets {
         offsets,
+        back: if wants_back { back } else { Vec::new() },
         directions: dirs,
     }
 }
@@ -183,15 +238,15 @@ mod tests {
             Mat4::from_scale(Vec3::new(-2.0, 2.0, 2.0)),
             Mat4::from_scale(Vec3::new(1.0, 4.0, 0.5)),
         ] {
-            let o = offsets(
-                &Placement::Rigid(m),
-                &p,
-                &t,
-                None,
-                None,
-                0.1,
-                &DirectionOptions::default(),
-            );
+            let settings = Settings {
+                placement: &Placement::Rigid(m),
+                triangles: &t,
+                skin: None,
+                factors: None,
+                width: 0.1,
+                directions: &DirectionOptions::default(),
+            };
+            let o = offsets(&settings, &p, &[]);
             for (v, off) in o.offsets.iter().enumerate() {
                 let base = m.transform_point3(p[v]);
                 let pushed = m.transform_point3(p[v] + *off);
@@ -210,15 +265,15 @@ mod tests {
     fn factors_scale_the_width() {
         let (p, t) = octahedron();
         let f = [0.0, 0.5, 1.0, 1.0, 1.0, 1.0];
-        let o = offsets(
-            &Placement::Rigid(Mat4::IDENTITY),
-            &p,
-            &t,
-            None,
-            Some(&f),
-            0.2,
-            &DirectionOptions::default(),
-        );
+        let settings = Settings {
+            placement: &Placement::Rigid(Mat4::IDENTITY),
+            triangles: &t,
+            skin: None,
+            factors: Some(&f),
+            width: 0.2,
+            directions: &DirectionOptions::default(),
+        };
+        let o = offsets(&settings, &p, &[]);
         assert_eq!(o.offsets[0], Vec3::ZERO);
         assert!((o.offsets[1].length() - 0.1).abs() < 1e-6);
     }

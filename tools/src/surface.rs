@@ -32,6 +32,8 @@ pub struct Part {
     pub vertices: Range<usize>,
     /// Its triangles in the surface's arrays.
     pub triangles: Range<usize>,
+    /// Whether its material is double-sided.
+    pub double_sided: bool,
     /// Accessor types of its JOINTS_n / WEIGHTS_n sets: (joints component, weights component,
     /// weights normalized).
     pub skin_types: Vec<(u64, u64, bool)>,
@@ -243,6 +245,7 @@ pub fn collect(
         surface.parts.push(Part {
             primitive: prim.index(),
             material: material.index(),
+            double_sided: material.double_sided(),
             vertices: base as usize..end,
             triangles: first_triangle..surface.triangles.len(),
             skin_types,
