@@ -266,8 +266,14 @@ fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Op
         else {
             return;
         };
+        // Values are replaced in place (keeping key order) and only when they change.
+        let set = |object: &mut Map<String, Value>, key: &str, value: usize| {
+            if object.get(key).and_then(Value::as_u64) != Some(value as u64) {
+                object.insert(key.into(), json!(value));
+            }
+        };
         if let Some(f) = fallbacks.iter().position(|&f| f == old) {
-            object.insert("buffer".into(), json!(1 + f));
+            set(object, "buffer", 1 + f);
             return;
         }
         let offset = object
@@ -281,11 +287,9 @@ fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Op
             return;
         };
         let moved = seg.dest + offset - seg.start;
-        object.insert("buffer".into(), json!(0));
-        if moved == 0 {
-            object.remove("byteOffset");
-        } else {
-            object.insert("byteOffset".into(), json!(moved));
+        set(object, "buffer", 0);
+        if moved != 0 || object.contains_key("byteOffset") {
+            set(object, "byteOffset", moved);
         }
     };
     for view in json
