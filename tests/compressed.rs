@@ -47,12 +47,12 @@ fn compress(input: &Path, output: &Path) {
                 meshopt::encode_vertex_buffer(&verts).unwrap(),
             )
         };
-        while compressed.len() % 4 != 0 {
+        while !compressed.len().is_multiple_of(4) {
             compressed.push(0);
         }
         let offset = compressed.len();
         compressed.extend_from_slice(&encoded);
-        while fallback_len % 4 != 0 {
+        while !fallback_len.is_multiple_of(4) {
             fallback_len += 1;
         }
         let fb_offset = fallback_len;
