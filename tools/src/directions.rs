@@ -153,13 +153,15 @@ pub fn directions(
             1.0 / c.max(1.0 / MAX_MITER)
         }
     };
-    let per_vertex = |v: usize, scratch: &mut Vec<(u32, u32)>| -> (Vec3, Option<Vec3>, f32, bool) {
+    // Pass 1, every vertex: the direction, its fold length, and whether its fan of faces is
+    // open (then the length is returned negative, so that the pass needs 16 bytes a vertex).
+    let front = |v: usize| -> (Vec3, f32) {
         let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
         let mut sum = Vec3::ZERO;
         // Around an interior vertex every neighbour follows v in one face and precedes it in
         // another: equal sums and xors of "next" and "prev" ids say so without sorting.
         let (mut next_sum, mut prev_sum, mut next_xor, mut prev_xor) = (0u64, 0u64, 0u32, 0u32);
-        for &code in &inc.corners[range.clone()] {
+        for &code in &inc.corners[range] {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
             let (a, b, c) = (t[corner], t[(corner + 1) % 3], t[(corner + 2) % 3]);
@@ -184,12 +186,23 @@ pub fn directions(
             };
         }
         let dir = sum.normalize_or_zero();
+        let length = miter(v, dir, false);
         let open = next_sum != prev_sum || next_xor != prev_xor;
-        if !open {
-            return (dir, None, miter(v, dir, false), false);
-        }
+        (dir, if open { -length } else { length })
+    };
+    let (mut dirs, mut lengths): (Vec<Vec3>, Vec<f32>) = (0..positions.len())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(front)
+        .unzip();
+
+    // Pass 2, open fans only (few): which edges are on the boundary, and the outward tilt.
+    let candidates: Vec<u32> = (0..lengths.len() as u32)
+        .filter(|&v| lengths[v as usize] < 0.0)
+        .collect();
+    let boundary = |v: usize, scratch: &mut Vec<(u32, u32)>| -> Option<Vec3> {
         scratch.clear();
-        for &code in &inc.corners[range] {
+        for &code in &inc.corners[inc.offsets[v] as usize..inc.offsets[v + 1] as usize] {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
             scratch.push((t[(corner + 1) % 3], code));
@@ -220,28 +233,36 @@ pub fn directions(
             }
             i = j;
         }
-        if !on_boundary || stretch <= 0.0 {
-            return (dir, None, miter(v, dir, false), on_boundary);
-        }
-        let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
-        (
-            (dir + tilt * stretch).normalize_or_zero(),
-            Some(dir),
-            1.0,
-            true,
-        )
+        on_boundary.then_some(outward)
     };
-    let results: Vec<(Vec3, Option<Vec3>, f32, bool)> = (0..positions.len())
-        .into_par_iter()
-        .with_min_len(4096)
-        .map_init(Vec::new, |scratch, v| per_vertex(v, scratch))
+    let found: Vec<(u32, Option<Vec3>)> = candidates
+        .par_iter()
+        .map_init(Vec::new, |scratch, &v| (v, boundary(v as usize, scratch)))
         .collect();
+    let mut open = Vec::new();
+    let mut untilted = Vec::new();
+    for (v, outward) in found {
+        let v_ = v as usize;
+        lengths[v_] = -lengths[v_];
+        let Some(outward) = outward else { continue };
+        open.push(v);
+        if stretch > 0.0 {
+            let dir = dirs[v_];
+            let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
+            untilted.push((v, dir));
+            dirs[v_] = (dir + tilt * stretch).normalize_or_zero();
+            lengths[v_] = 1.0;
+        }
+    }
     let back_lengths = if back_for.iter().any(|&b| b) {
-        (0..results.len())
+        (0..dirs.len())
             .into_par_iter()
             .with_min_len(4096)
             .map(|v| {
-                let normal = results[v].1.unwrap_or(results[v].0);
+                let normal = match untilted.binary_search_by_key(&(v as u32), |e| e.0) {
+                    Ok(i) => untilted[i].1,
+                    Err(_) => dirs[v],
+                };
                 if back_for[v] {
                     miter(v, -normal, true)
                 } else {
@@ -252,23 +273,15 @@ pub fn directions(
     } else {
         Vec::new()
     };
-    let zero = results.iter().filter(|r| r.0 == Vec3::ZERO).count();
-    let untilted: Vec<(u32, Vec3)> = results
-        .iter()
-        .enumerate()
-        .filter_map(|(v, r)| r.1.map(|n| (v as u32, n)))
-        .collect();
-    let open: Vec<u32> = (0..results.len() as u32)
-        .filter(|&v| results[v as usize].3)
-        .collect();
+    let zero = dirs.iter().filter(|d| **d == Vec3::ZERO).count();
     Directions {
-        back_lengths,
+        directions: dirs,
+        zero,
         boundary: open.len(),
         open,
+        lengths,
+        back_lengths,
         untilted,
-        lengths: results.iter().map(|r| r.2).collect(),
-        directions: results.into_iter().map(|r| r.0).collect(),
-        zero,
     }
 }
 

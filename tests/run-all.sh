@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Every test of celhull, from a fresh Debian machine with Rust: installs what it needs (Mesa's
+# software Vulkan, Xvfb, Node.js, Chromium come from apt; the pinned npm packages are installed
+# by the suites themselves), then runs formatting and lint checks, the Rust tests of both crates
+# (the player's render on lavapipe), the window check under Xvfb and the real-viewer
+# conformance suite. Exits non-zero on the first failure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+say() { printf '\n=== %s\n' "$*"; }
+as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
+
+# The shared third-party models: .ci/run sets CELHULL_MODELS; a developer checkout finds them
+# beside the repo. Without them the corpus tests say so loudly (and fail under CI).
+if [ -z "${CELHULL_MODELS:-}" ] && [ -f ../shared/models/MODELS.md ]; then
+  export CELHULL_MODELS="$(cd ../shared/models && pwd)"
+fi
+
+say "system packages"
+need=()
+ls /usr/share/vulkan/icd.d/lvp_icd.*.json >/dev/null 2>&1 || need+=(mesa-vulkan-drivers)
+command -v xvfb-run >/dev/null || need+=(xvfb xauth)
+command -v import >/dev/null || need+=(imagemagick)
+for lib in libxcursor1 libxi6 libxkbcommon-x11-0; do
+  dpkg -s "$lib" >/dev/null 2>&1 || need+=("$lib")
+done
+command -v node >/dev/null || need+=(nodejs npm)
+command -v chromium >/dev/null || need+=(chromium)
+if [ ${#need[@]} -gt 0 ]; then
+  echo "installing: ${need[*]}"
+  as_root apt-get update -qq
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends "${need[@]}"
+else
+  echo "all present"
+fi
+
+# lavapipe, the CPU Vulkan driver, for the player's tests and the window check.
+mkdir -p -m 700 /tmp/celhull-xdg
+export XDG_RUNTIME_DIR=/tmp/celhull-xdg WGPU_BACKEND=vulkan
+
+say "format and lint"
+cargo fmt --all --check
+cargo clippy --workspace --all-targets -q -- -D warnings
+
+say "Rust tests (celhull and celhull-player)"
+cargo test --workspace -q
+
+say "release build"
+cargo build --release -q -p celhull -p celhull-player
+mkdir -p target/run-all
+target/release/celhull bake assets/knot.glb -o target/run-all/knot.outlined.glb -q
+
+say "celhull-player in a window (Xvfb)"
+shot=target/run-all/window.png
+rm -f "$shot" target/run-all/window.log
+xvfb-run -a -s "-screen 0 1024x768x24" sh -c '
+  target/release/celhull-player target/run-all/knot.outlined.glb --size 800x600 > target/run-all/window.log 2>&1 &
+  pid=$!
+  sleep 12
+  import -window root '"$shot"'
+  kill $pid 2>/dev/null || true
+  wait $pid 2>/dev/null || true'
+grep -q "fps" target/run-all/window.log || { cat target/run-all/window.log; echo "the window printed no fps line"; exit 1; }
+# The window must show the model: a screen of one colour has no spread of values.
+spread=$(convert "$shot" -colorspace gray -format '%[fx:standard_deviation]' info:)
+awk -v s="$spread" 'BEGIN { exit !(s > 0.02) }' || { echo "the window screenshot is blank (spread $spread)"; exit 1; }
+echo "window ok: $(tail -n 1 target/run-all/window.log); screenshot $shot (spread $spread)"
+
+say "real viewers: three.js and the Khronos Sample Renderer (and Blender if installed)"
+node --test tests/conformance/test/
+node tests/conformance/run.mjs --celhull target/release/celhull
+
+say "all tests passed"
