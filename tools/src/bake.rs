@@ -560,12 +560,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
     }
 }
 
-fn outline_color(
-    doc: &Document,
-    typed: &gltf::Document,
-    body: Option<usize>,
-    color: OutlineColor,
-) -> Color {
+fn outline_color(typed: &gltf::Document, body: Option<usize>, color: OutlineColor) -> Color {
     match color {
         OutlineColor::Fixed(c) => c,
         OutlineColor::Auto => {
@@ -573,7 +568,6 @@ fn outline_color(
                 .and_then(|m| typed.materials().nth(m))
                 .map(|m| m.pbr_metallic_roughness().base_color_factor())
                 .unwrap_or([1.0; 4]);
-            let _ = doc;
             [
                 base[0] * AUTO_DARKEN,
                 base[1] * AUTO_DARKEN,
@@ -600,7 +594,6 @@ fn emit_all(
     let created_extras = !doc.json.contains_key("extras");
     let keys_before: Vec<String> = doc.json.keys().cloned().collect();
     let mut materials: BTreeMap<[u32; 3], usize> = BTreeMap::new();
-    let mut hull_nodes_added = false;
     for mut mesh_hulls in hulls {
         report.notes.append(&mut mesh_hulls.notes);
         if mesh_hulls.parts.is_empty() {
@@ -609,7 +602,7 @@ fn emit_all(
         report.meshes += 1;
         let mut prims = Vec::with_capacity(mesh_hulls.parts.len());
         for (part, body_material) in mesh_hulls.parts.iter_mut().zip(&mesh_hulls.body_materials) {
-            let color = outline_color(doc, typed, *body_material, options.color);
+            let color = outline_color(typed, *body_material, options.color);
             let key = color.map(f32::to_bits);
             part.material = match materials.get(&key) {
                 Some(&m) => m,
@@ -634,11 +627,9 @@ fn emit_all(
             }
             HullAs::Mesh => {
                 add_hull_mesh(doc, mesh_hulls.mesh, prims);
-                hull_nodes_added = true;
             }
         }
     }
-    let _ = hull_nodes_added;
     report.materials = materials.len();
     if report.hulls == 0 {
         report

@@ -4,6 +4,8 @@
 //! mesh [`surface`] (decode), [`weld`], [`directions`], [`offset`], then [`emit`] and [`write`].
 //! [`strip`] undoes it; [`inspect`] reports.
 
+#![warn(missing_docs)]
+
 pub mod accessor;
 pub mod bake;
 pub mod bench;

@@ -2,7 +2,7 @@
 
 use celhull::bake::{BakeOptions, HullAs, OutlineColor, Width};
 use celhull::directions::Weighting;
-use celhull::{Document, ErrorKind, LoadOptions, SaveOptions, load};
+use celhull::{ErrorKind, LoadOptions, SaveOptions, load};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -379,7 +379,6 @@ fn inspect(args: InspectArgs) -> Result<(), Failure> {
     } else {
         print!("{}", celhull::inspect::to_text(&summary));
     }
-    let _ = Document::load;
     Ok(())
 }
 

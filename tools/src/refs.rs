@@ -193,6 +193,7 @@ pub fn visit(json: &mut Map<String, Value>, kind: Kind, f: &mut dyn FnMut(&mut V
     }
 }
 
+/// The root array that holds objects of `kind`.
 pub fn array_name(kind: Kind) -> &'static str {
     match kind {
         Kind::Node => "nodes",

@@ -15,7 +15,8 @@ pub struct Selection {
     pub exclude_materials: Vec<glob::Pattern>,
     /// Skip meshes whose name matches one of these.
     pub exclude_meshes: Vec<glob::Pattern>,
-    /// Give BLEND materials a hull too (it shows through them otherwise... or is hidden).
+    /// Give BLEND (transparent) materials a hull too; by default they get none, since the
+    /// hull would show through them.
     pub include_transparent: bool,
     /// Read this vertex-colour channel (0..=3) of COLOR_0 as a per-vertex width factor.
     pub width_channel: Option<usize>,
@@ -58,8 +59,6 @@ pub struct Surface {
     pub weights: Vec<Vec<[f32; 4]>>,
     /// POSITION deltas per morph target, per vertex (zero where a target moves nothing).
     pub targets: Vec<Vec<Vec3>>,
-    /// What was skipped and why (shown with -v).
-    pub notes: Vec<String>,
 }
 
 fn name_or_index(name: Option<&str>, kind: &str, index: usize) -> String {
@@ -251,7 +250,6 @@ pub fn collect(
             skin_types,
         });
     }
-    notes.append(&mut surface.notes);
     if surface.parts.is_empty() {
         return Ok(None);
     }

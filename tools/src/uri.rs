@@ -8,7 +8,12 @@ use std::path::{Component, Path, PathBuf};
 #[derive(Debug)]
 pub enum Target {
     /// Inline base64 data, with its media type (may be empty).
-    Data { mime: String, bytes: Vec<u8> },
+    Data {
+        /// The media type (may be empty).
+        mime: String,
+        /// The decoded bytes.
+        bytes: Vec<u8>,
+    },
     /// A file, resolved against the input's folder.
     File(PathBuf),
 }
