@@ -124,50 +124,10 @@ struct Pose {
     target_alone: Option<usize>,
 }
 
-fn local(node: &Value, pose: &Pose, i: usize) -> Mat4 {
-    if node.get("matrix").is_some() {
-        return local_matrix(node);
-    }
-    let get = |path: &str, default: Vec<f32>| {
-        pose.trs
-            .get(&(i, path.to_string()))
-            .cloned()
-            .or_else(|| {
-                node[path]
-                    .as_array()
-                    .map(|a| a.iter().map(|x| x.as_f64().unwrap() as f32).collect())
-            })
-            .unwrap_or(default)
-    };
-    let t = get("translation", vec![0.0; 3]);
-    let r = get("rotation", vec![0.0, 0.0, 0.0, 1.0]);
-    let s = get("scale", vec![1.0; 3]);
-    Mat4::from_scale_rotation_translation(
-        Vec3::from_slice(&s),
-        Quat::from_slice(&r).normalize(),
-        Vec3::from_slice(&t),
-    )
-}
-
 fn world(json: &Value, pose: &Pose) -> Vec<Mat4> {
-    let nodes = json["nodes"].as_array().cloned().unwrap_or_default();
-    let mut parent = vec![None; nodes.len()];
-    for (i, n) in nodes.iter().enumerate() {
-        for c in n["children"].as_array().into_iter().flatten() {
-            parent[c.as_u64().unwrap() as usize] = Some(i);
-        }
-    }
-    (0..nodes.len())
-        .map(|start| {
-            let mut i = start;
-            let mut m = local(&nodes[i], pose, i);
-            while let Some(p) = parent[i] {
-                m = local(&nodes[p], pose, p) * m;
-                i = p;
-            }
-            m
-        })
-        .collect()
+    world_matrices_posed(json, &|i, path| {
+        pose.trs.get(&(i, path.to_string())).cloned()
+    })
 }
 
 /// Posed positions of primitive `p` of the mesh on `node`.

@@ -558,16 +558,22 @@ pub fn role(v: &Value) -> Option<&str> {
     v.pointer("/extras/celhull/role").and_then(Value::as_str)
 }
 
-/// Local matrix of a node (matrix or TRS).
-pub fn local_matrix(node: &Value) -> glam::Mat4 {
+/// A TRS property of node `i` that overrides the file's (an animation sample), if any.
+pub type Override<'a> = &'a dyn Fn(usize, &str) -> Option<Vec<f32>>;
+
+/// Local matrix of node `i` (matrix, or TRS with `pose` overriding the file's values).
+pub fn local_matrix_posed(node: &Value, i: usize, pose: Override) -> glam::Mat4 {
     if let Some(m) = node["matrix"].as_array() {
         let v: Vec<f32> = m.iter().map(|x| x.as_f64().unwrap() as f32).collect();
         return glam::Mat4::from_cols_slice(&v);
     }
     let get = |k: &str, d: Vec<f32>| {
-        node[k]
-            .as_array()
-            .map(|a| a.iter().map(|x| x.as_f64().unwrap() as f32).collect())
+        pose(i, k)
+            .or_else(|| {
+                node[k]
+                    .as_array()
+                    .map(|a| a.iter().map(|x| x.as_f64().unwrap() as f32).collect())
+            })
             .unwrap_or(d)
     };
     let t = get("translation", vec![0.0; 3]);
@@ -575,13 +581,18 @@ pub fn local_matrix(node: &Value) -> glam::Mat4 {
     let s = get("scale", vec![1.0; 3]);
     glam::Mat4::from_scale_rotation_translation(
         glam::Vec3::from_slice(&s),
-        glam::Quat::from_slice(&r),
+        glam::Quat::from_slice(&r).normalize(),
         glam::Vec3::from_slice(&t),
     )
 }
 
-/// World matrix of every node.
-pub fn world_matrices(json: &Value) -> Vec<glam::Mat4> {
+/// Local matrix of a node (matrix or TRS) as the file has it.
+pub fn local_matrix(node: &Value) -> glam::Mat4 {
+    local_matrix_posed(node, 0, &|_, _| None)
+}
+
+/// World matrix of every node, with `pose` overriding TRS values.
+pub fn world_matrices_posed(json: &Value, pose: Override) -> Vec<glam::Mat4> {
     let nodes = json["nodes"].as_array().cloned().unwrap_or_default();
     let mut parent = vec![None; nodes.len()];
     for (i, n) in nodes.iter().enumerate() {
@@ -591,14 +602,19 @@ pub fn world_matrices(json: &Value) -> Vec<glam::Mat4> {
     }
     (0..nodes.len())
         .map(|mut i| {
-            let mut m = local_matrix(&nodes[i]);
+            let mut m = local_matrix_posed(&nodes[i], i, pose);
             while let Some(p) = parent[i] {
-                m = local_matrix(&nodes[p]) * m;
+                m = local_matrix_posed(&nodes[p], p, pose) * m;
                 i = p;
             }
             m
         })
         .collect()
+}
+
+/// World matrix of every node, as the file has them.
+pub fn world_matrices(json: &Value) -> Vec<glam::Mat4> {
+    world_matrices_posed(json, &|_, _| None)
 }
 
 /// The first node (in node order) that shows mesh `m`.
@@ -628,6 +644,28 @@ pub fn hull_pairs(json: &Value, m: usize) -> Vec<(usize, usize)> {
             )
         })
         .collect()
+}
+
+/// `bytes` as a base64 data: URI (written here, not with celhull's encoder, which is under test).
+pub fn data_uri(bytes: &[u8]) -> String {
+    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::from("data:application/octet-stream;base64,");
+    for chunk in bytes.chunks(3) {
+        let b = [
+            chunk[0],
+            *chunk.get(1).unwrap_or(&0),
+            *chunk.get(2).unwrap_or(&0),
+        ];
+        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for k in 0..4 {
+            s.push(if k <= chunk.len() {
+                T[(n >> (18 - 6 * k) & 63) as usize] as char
+            } else {
+                '='
+            });
+        }
+    }
+    s
 }
 
 /// A small glTF built in code: accessors over one inline buffer.
@@ -721,23 +759,7 @@ impl Builder {
     pub fn write(mut self, path: &Path, roots: &[usize]) -> PathBuf {
         self.json["scenes"] = serde_json::json!([{"nodes": roots}]);
         self.json["scene"] = serde_json::json!(0);
-        const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-        let mut s = String::from("data:application/octet-stream;base64,");
-        for chunk in self.bin.chunks(3) {
-            let b = [
-                chunk[0],
-                *chunk.get(1).unwrap_or(&0),
-                *chunk.get(2).unwrap_or(&0),
-            ];
-            let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-            for k in 0..4 {
-                s.push(if k <= chunk.len() {
-                    T[(n >> (18 - 6 * k) & 63) as usize] as char
-                } else {
-                    '='
-                });
-            }
-        }
+        let s = data_uri(&self.bin);
         self.json["buffers"] = serde_json::json!([{"byteLength": self.bin.len(), "uri": s}]);
         std::fs::write(path, serde_json::to_vec_pretty(&self.json).unwrap()).unwrap();
         path.to_path_buf()
