@@ -239,6 +239,7 @@ fn placement(
         Some(name) => format!("mesh {name:?}"),
         None => format!("mesh {mesh}"),
     };
+    let mut others = Vec::new();
     for &other in &nodes[1..] {
         let differs = match (&chosen, place(other)?) {
             (Placement::Rigid(a), Placement::Rigid(b)) => {
@@ -248,12 +249,21 @@ fn placement(
             _ => true,
         };
         if differs {
-            warnings.push(format!(
-                "{mesh_label} is also shown by {} at another scale or pose; its outline width is right for {} only",
-                node_label(other),
-                node_label(first)
-            ));
+            others.push(node_label(other));
         }
+    }
+    if !others.is_empty() {
+        // One line per mesh, however many instances it has.
+        let shown = others.len().min(3);
+        let more = match others.len() - shown {
+            0 => String::new(),
+            n => format!(" and {n} more"),
+        };
+        warnings.push(format!(
+            "{mesh_label} is also shown by {}{more} at another scale or pose; its outline width is right for {} only",
+            others[..shown].join(", "),
+            node_label(first)
+        ));
     }
     Ok(chosen)
 }
