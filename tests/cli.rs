@@ -720,3 +720,72 @@ fn near_welding_closes_small_gaps() {
     );
     assert_eq!(hull_positions(&near, 0, 1).len(), 4);
 }
+
+#[test]
+fn obj_groups_materials_textures_and_ngons() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("dot.png"), PNG).unwrap();
+    std::fs::write(
+        dir.path().join("house.mtl"),
+        "newmtl wall\nKd 0.8 0.2 0.1\nmap_Kd .\\dot.png\nnewmtl glass\nKd 0.5 0.5 1\nd 0.4\n",
+    )
+    .unwrap();
+    // A pentagonal prism: two pentagon caps (n-gons) and five quads, as two groups.
+    let mut obj = String::from("mtllib house.mtl\n");
+    for z in [0.0f32, 1.0] {
+        for k in 0..5 {
+            let a = k as f32 * std::f32::consts::TAU / 5.0;
+            obj.push_str(&format!("v {} {} {z}\n", a.cos(), a.sin()));
+        }
+    }
+    obj.push_str("vt 0 0\nvt 1 0\nvt 1 1\ng walls\nusemtl wall\n");
+    for k in 0..5 {
+        let (a, b) = (k + 1, (k + 1) % 5 + 1);
+        obj.push_str(&format!("f {a}/1 {b}/2 {}/3 {}/3\n", b + 5, a + 5));
+    }
+    obj.push_str("g caps\nusemtl glass\nf 5 4 3 2 1\nf 6 7 8 9 10\n");
+    let input = dir.path().join("house.obj");
+    std::fs::write(&input, obj).unwrap();
+    let out = dir.path().join("house.glb");
+    let (g, stderr) = bake(&input, &out, &["-v"]);
+    let json = &g.json;
+    let materials = json["materials"].as_array().unwrap();
+    let wall = materials.iter().find(|m| m["name"] == "wall").unwrap();
+    assert!(
+        wall.pointer("/pbrMetallicRoughness/baseColorTexture")
+            .is_some(),
+        "map_Kd became a texture"
+    );
+    let glass = materials.iter().find(|m| m["name"] == "glass").unwrap();
+    assert_eq!(glass["alphaMode"], "BLEND");
+    assert!(
+        stderr.contains("transparent"),
+        "the glass gets no hull: {stderr}"
+    );
+    let prims = json["meshes"][0]["primitives"].as_array().unwrap();
+    let body: Vec<&Value> = prims.iter().filter(|p| role(p).is_none()).collect();
+    assert_eq!(body.len(), 2, "one primitive per group");
+    assert_eq!(
+        g.triangles(0, 0).len(),
+        10,
+        "five quads, two triangles each"
+    );
+    assert_eq!(
+        g.triangles(0, 1).len(),
+        6,
+        "two pentagons, three triangles each"
+    );
+    assert_eq!(body[0]["extras"]["name"], "walls");
+    let image = &json["images"][0];
+    assert_eq!(
+        g.view(image["bufferView"].as_u64().unwrap() as usize),
+        PNG,
+        "the texture is embedded"
+    );
+    let reports = validate(std::slice::from_ref(&out));
+    assert!(
+        reports[0].problem_codes().is_empty(),
+        "{:?}",
+        reports[0].messages
+    );
+}
