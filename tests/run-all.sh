@@ -45,29 +45,31 @@ cargo clippy --workspace --all-targets -q -- -D warnings
 say "Rust tests (celhull and celhull-player)"
 cargo test --workspace -q
 
-say "release build"
-cargo build --release -q -p celhull -p celhull-player
-mkdir -p target/run-all
-target/release/celhull bake assets/knot.glb -o target/run-all/knot.outlined.glb -q
+# The binaries the tests just built (debug: a release build would double CI's compile time).
+bin="${CARGO_TARGET_DIR:-target}/debug"
+work="${CARGO_TARGET_DIR:-target}/run-all"
+mkdir -p "$work"
+"$bin/celhull" bake assets/knot.glb -o "$work/knot.outlined.glb" -q
 
 say "celhull-player in a window (Xvfb)"
-shot=target/run-all/window.png
-rm -f "$shot" target/run-all/window.log
-xvfb-run -a -s "-screen 0 1024x768x24" sh -c '
-  target/release/celhull-player target/run-all/knot.outlined.glb --size 800x600 > target/run-all/window.log 2>&1 &
+shot="$work/window.png"
+log="$work/window.log"
+rm -f "$shot" "$log"
+BIN="$bin" WORK="$work" SHOT="$shot" LOG="$log" xvfb-run -a -s "-screen 0 1024x768x24" sh -c '
+  "$BIN/celhull-player" "$WORK/knot.outlined.glb" --size 800x600 > "$LOG" 2>&1 &
   pid=$!
-  sleep 12
-  import -window root '"$shot"'
+  sleep 15
+  import -window root "$SHOT"
   kill $pid 2>/dev/null || true
   wait $pid 2>/dev/null || true'
-grep -q "fps" target/run-all/window.log || { cat target/run-all/window.log; echo "the window printed no fps line"; exit 1; }
+grep -q "fps" "$log" || { cat "$log"; echo "the window printed no fps line"; exit 1; }
 # The window must show the model: a screen of one colour has no spread of values.
 spread=$(convert "$shot" -colorspace gray -format '%[fx:standard_deviation]' info:)
 awk -v s="$spread" 'BEGIN { exit !(s > 0.02) }' || { echo "the window screenshot is blank (spread $spread)"; exit 1; }
-echo "window ok: $(tail -n 1 target/run-all/window.log); screenshot $shot (spread $spread)"
+echo "window ok: $(tail -n 1 "$log"); screenshot $shot (spread $spread)"
 
 say "real viewers: three.js and the Khronos Sample Renderer (and Blender if installed)"
 node --test tests/conformance/test/
-node tests/conformance/run.mjs --celhull target/release/celhull
+node tests/conformance/run.mjs --celhull "$bin/celhull"
 
 say "all tests passed"

@@ -14,10 +14,11 @@ mkdir -p -m 700 /tmp/celhull-xdg
 export XDG_RUNTIME_DIR=/tmp/celhull-xdg WGPU_BACKEND=${WGPU_BACKEND:-vulkan}
 
 cargo build --release -q -p celhull -p celhull-player
+bin="${CARGO_TARGET_DIR:-target}/release"
 mkdir -p out
-target/release/celhull bake assets/knot.glb -o out/knot.outlined.glb
-target/release/celhull inspect out/knot.outlined.glb
-target/release/celhull-player out/knot.outlined.glb --shot out/knot-bands.png --size 800x600
-target/release/celhull-player out/knot.outlined.glb --shot out/knot-plain.png --size 800x600 --bands off
+"$bin/celhull" bake assets/knot.glb -o out/knot.outlined.glb
+"$bin/celhull" inspect out/knot.outlined.glb
+"$bin/celhull-player" out/knot.outlined.glb --shot out/knot-bands.png --size 800x600
+"$bin/celhull-player" out/knot.outlined.glb --shot out/knot-plain.png --size 800x600 --bands off
 echo "wrote out/knot.outlined.glb, out/knot-bands.png and out/knot-plain.png"
-target/release/celhull-player bench out/knot.outlined.glb --size 300x300 --frames 300
+"$bin/celhull-player" bench out/knot.outlined.glb --size 300x300 --frames 300
