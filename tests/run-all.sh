@@ -63,8 +63,9 @@ BIN="$bin" WORK="$work" SHOT="$shot" LOG="$log" xvfb-run -a -s "-screen 0 1024x7
   kill $pid 2>/dev/null || true
   wait $pid 2>/dev/null || true'
 grep -q "fps" "$log" || { cat "$log"; echo "the window printed no fps line"; exit 1; }
-# The window must show the model: a screen of one colour has no spread of values.
-spread=$(convert "$shot" -colorspace gray -format '%[fx:standard_deviation]' info:)
+# The window (800x600 at the top left: Xvfb runs no window manager) must show the model: a
+# window of background colour alone has no spread of values.
+spread=$(convert "$shot" -crop 800x600+0+0 -colorspace gray -format '%[fx:standard_deviation]' info:)
 awk -v s="$spread" 'BEGIN { exit !(s > 0.02) }' || { echo "the window screenshot is blank (spread $spread)"; exit 1; }
 echo "window ok: $(tail -n 1 "$log"); screenshot $shot (spread $spread)"
 
