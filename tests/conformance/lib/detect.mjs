@@ -116,13 +116,23 @@ function distanceFromMask(mask, w, h, limit) {
   return dist;
 }
 
+// The inner-contour band (see contourBand). A contour is a depth step between neighbouring pixels
+// of at least CONTOUR.jumpFrac hull widths that is CONTOUR.steep times steeper than the surface on
+// either side. A quarter of the hull width, not a whole one: where a near part occludes a farther
+// surface, a correct hull draws its line over the far surface whatever the step's depth (the hull of
+// the occluding edge lies between the two depths), so shallow steps have full-width lines too:
+// PalmTree's stacked trunk segments (ledges of about half the width), the milk truck's door and
+// grille recesses. Not lower: steps of a few percent of the width are what quantized positions and
+// coplanar layers produce, and they are no occlusion.
+export const CONTOUR = { jumpFrac: 0.25, steep: 4 };
+
 /**
- * Inner contours: mask pixels next to a depth jump larger than the hull width (a near part in front
- * of a farther surface). There the hull of the near part rightly draws a line over the far surface
- * (the inner silhouette lines of a cel outline), so a band around them, as wide as the hull can be
- * on screen there, is set apart from the interior measure. Returns a Uint8Array band mask.
+ * Inner contours: mask pixels next to a depth step (a near part in front of a farther surface, see
+ * CONTOUR). There the hull of the near part rightly draws a line over the far surface (the inner
+ * silhouette lines of a cel outline), so a band beyond them, as wide as the hull can be on screen
+ * there, is set apart from the interior measure. Returns a Uint8Array band mask.
  */
-export function contourBand(mask, depth, w, h, { widthWorld, fovDeg }) {
+export function contourBand(mask, depth, w, h, { widthWorld, fovDeg, jumpFrac = CONTOUR.jumpFrac, steep = CONTOUR.steep }) {
   const band = new Uint8Array(w * h);
   const k = (w / (2 * Math.tan((fovDeg * Math.PI) / 360))) * widthWorld; // hull width in px at depth 1
   const D = (x, y) => {
@@ -130,18 +140,29 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg }) {
     const p = y * w + x;
     return mask[p] && Number.isFinite(depth[p]) ? depth[p] : NaN;
   };
-  // A jump between neighbours p and q counts when it exceeds the hull width and is far steeper than
-  // the surface on either side of it (so that a surface seen at a grazing angle, whose depth ramps
-  // up quickly but smoothly, is not taken for an occluding contour).
+  // A jump between neighbours p and q counts when it exceeds jumpFrac hull widths and is far steeper
+  // than the surface on either side of it (so that a surface seen at a grazing angle, whose depth
+  // ramps up quickly but smoothly, is not taken for an occluding contour).
   const isJump = (x, y, dx, dy) => {
     const dp = D(x, y);
     const dq = D(x + dx, y + dy);
-    if (!(dq - dp > widthWorld)) return false;
+    if (!(dq - dp > jumpFrac * widthWorld)) return false;
     const before = Math.abs(dp - D(x - dx, y - dy));
     const after = Math.abs(D(x + 2 * dx, y + 2 * dy) - dq);
     // next to the silhouette (a side missing) the slope is unknown: not counted
     if (Number.isNaN(before) || Number.isNaN(after)) return false;
-    return dq - dp > 4 * Math.max(before, after);
+    return dq - dp > steep * Math.max(before, after);
+  };
+  // A contour-sized step either way between neighbours a and a + e (for the flood below; a side
+  // whose slope is unknown counts as flat, so that more steps block).
+  const blocks = (ax, ay, ex, ey) => {
+    const da = D(ax, ay);
+    const db = D(ax + ex, ay + ey);
+    const jump = Math.abs(db - da);
+    if (!(jump >= jumpFrac * widthWorld)) return false;
+    const before = Math.abs(da - D(ax - ex, ay - ey)) || 0;
+    const after = Math.abs(D(ax + 2 * ex, ay + 2 * ey) - db) || 0;
+    return jump > steep * Math.max(before, after);
   };
   for (let y = 0; y < h; y++) {
     for (let x = 0; x < w; x++) {
@@ -149,16 +170,34 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg }) {
       if (Number.isNaN(D(x, y))) continue;
       for (const [dx, dy] of [[1, 0], [-1, 0], [0, 1], [0, -1]]) {
         if (!isJump(x, y, dx, dy)) continue;
-        // p is on the near part. Its hull can draw over the far surface beyond the contour, up to
-        // its on-screen width there (and a pixel for rasterization): only far-surface pixels
-        // (deeper than p by more than the hull width) in that reach are set apart; the near part's
-        // own pixels never are, so a hull that covers a part itself is still counted.
-        const r = Math.ceil(1.25 * (k / depth[p])) + 1;
-        const limit = depth[p] + widthWorld;
-        for (let yy = Math.max(0, y - r); yy <= Math.min(h - 1, y + r); yy++) {
-          for (let xx = Math.max(0, x - r); xx <= Math.min(w - 1, x + r); xx++) {
-            const q = yy * w + xx;
-            if (mask[q] && depth[q] > limit) band[q] = 1;
+        // p is on the near part, q = p + (dx, dy) on the far surface. The near part's hull can draw
+        // over the far surface beyond the contour, up to its on-screen width there (and a pixel for
+        // rasterization): a disk of radius 1.25 hull widths + 1 px around p. Only the far surface
+        // is set apart: the pixels in that disk that are joined to q without crossing a contour (a
+        // step as the one from p to q, either way), and deeper than p by the hull width or, at a
+        // shallower step, by half the step. The near part's own pixels lie across the contour and
+        // are never set apart (not even where the near part recedes from the camera), so a hull
+        // that covers a part itself is still counted; nor is a line wider than a hull of the given
+        // width can draw (control-wide).
+        const r = 1.25 * (k / depth[p]) + 1;
+        const q0 = p + dy * w + dx;
+        const limit = depth[p] + Math.min(widthWorld, (depth[q0] - depth[p]) / 2);
+        const stack = [q0];
+        const seen = new Set([q0]);
+        while (stack.length) {
+          const q = stack.pop();
+          band[q] = 1;
+          const qx = q % w;
+          const qy = (q - qx) / w;
+          for (const [ex, ey] of [[1, 0], [-1, 0], [0, 1], [0, -1]]) {
+            const nx = qx + ex;
+            const ny = qy + ey;
+            if ((nx - x) ** 2 + (ny - y) ** 2 > r * r) continue;
+            const dn = D(nx, ny);
+            const n = ny * w + nx;
+            if (!(dn > limit) || seen.has(n) || blocks(qx, qy, ex, ey)) continue;
+            seen.add(n);
+            stack.push(n);
           }
         }
       }

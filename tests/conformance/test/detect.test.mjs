@@ -86,3 +86,39 @@ test('inner-contour band: changes along a depth jump are set apart, elsewhere th
   const flat = detect({ ...args, depth: new Float32Array(W * H).map((_, p) => (inDisk(p % W, Math.floor(p / W)) ? 5 : Infinity)) });
   assert.ok(!flat.pass);
 });
+
+// A near part (x < 32) over a far one (x >= 32); depth(x) gives the depth of a disk pixel.
+function bandCase(depthAt, lineAt) {
+  const depth = new Float32Array(W * H).fill(Infinity);
+  for (let y = 0; y < H; y++) for (let x = 0; x < W; x++) if (inDisk(x, y)) depth[y * W + x] = depthAt(x);
+  const baked = image((x, y) => (inDisk(x, y) ? (lineAt(x) ? [0, 0, 0] : BODY) : r(x, y) <= 23 ? [0, 0, 0] : BG_A));
+  // widthWorld 0.1 at depth 5: a hull 2.4 px wide on screen
+  return detect({ origA: orig(BG_A), origB: orig(BG_B), baked, width: W, height: H, depth, widthWorld: 0.1, fovDeg: 30 });
+}
+const farLine = (x) => x >= 32 && x < 35;
+
+test('inner-contour band: a step shallower than the hull width (half of it) is still a contour', () => {
+  const res = bandCase((x) => (x < 32 ? 5 : 5.05), farLine);
+  assert.ok(res.interiorChangedRaw > 0.02, `raw ${res.interiorChangedRaw}`);
+  assert.equal(res.interiorChanged, 0);
+  assert.ok(res.pass, res.reasons.join());
+});
+
+test('inner-contour band: a step of a fifth of the hull width is not a contour', () => {
+  const res = bandCase((x) => (x < 32 ? 5 : 5.02), farLine);
+  assert.ok(!res.pass, 'a line at a 0.2-width step passed');
+});
+
+test('inner-contour band: a line wider than the hull can draw is counted beyond its reach', () => {
+  const res = bandCase((x) => (x < 32 ? 5 : 9), (x) => x >= 32 && x < 41);
+  assert.ok(res.interiorChanged > 0.02, `changed ${res.interiorChanged}`);
+  assert.ok(!res.pass);
+});
+
+test('inner-contour band: the near part is never set apart, even where it recedes past the far limit', () => {
+  // the near part's depth grows by 0.05 a pixel away from the contour: 3 px in, it is deeper than
+  // the near edge by more than the hull width; a line drawn there is on the near part itself
+  const res = bandCase((x) => (x < 32 ? 5 + 0.05 * (31 - x) : 5.5), (x) => x >= 27 && x < 29);
+  assert.ok(res.interiorChanged > 0.02, `changed ${res.interiorChanged}`);
+  assert.ok(!res.pass);
+});
