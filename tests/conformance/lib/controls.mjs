@@ -1,6 +1,7 @@
-// Control models the suite builds itself, independent of celhull: a hard-edged cube and a smooth
-// torus with a correct inverted hull (positive controls, which must pass), and three broken hulls on
-// the cube (negative controls, which every viewer must show as failures).
+// Control models the suite builds itself, independent of celhull: a hard-edged cube, a smooth torus
+// and a stepped block with shallow ledges, with a correct inverted hull (positive controls, which
+// must pass), and broken hulls (negative controls, which every viewer must show as failures): three
+// on the cube, and one on the stepped block for the inner-contour band.
 import { mkdirSync, writeFileSync } from 'node:fs';
 import path from 'node:path';
 import { buildGlb } from './glb.mjs';
@@ -41,6 +42,39 @@ export function hardCube() {
   return { positions: new Float32Array(pos), normals: new Float32Array(nor), indices: new Uint16Array(idx) };
 }
 
+/** An axis-aligned box [x0,x1] x [y0,y1] x [z0,z1] with split vertices, appended to body. */
+function addBox(body, [x0, y0, z0], [x1, y1, z1]) {
+  const c = hardCube();
+  const base = body.pos.length / 3;
+  for (let i = 0; i < c.positions.length; i += 3) {
+    body.pos.push(x0 + ((c.positions[i] + 1) / 2) * (x1 - x0), y0 + ((c.positions[i + 1] + 1) / 2) * (y1 - y0), z0 + ((c.positions[i + 2] + 1) / 2) * (z1 - z0));
+    body.nor.push(c.normals[i], c.normals[i + 1], c.normals[i + 2]);
+  }
+  for (const k of c.indices) body.idx.push(base + k);
+}
+
+/**
+ * A stepped block: a base slab with two thin tiers stacked on it, each a separate closed box (as
+ * PalmTree's trunk segments are), set back by 8 outline widths and 0.3 outline widths tall, so that
+ * from the suite's views (elevation 20° and 35°) the ledge behind a tier is a depth step of about
+ * 0.5-0.9 outline widths: shallower than the width, where the hull of the tier still draws its line
+ * over the tier below (the inner-contour band has to set such lines apart, and only them).
+ */
+const SETBACK = 8;
+export function steppedBlock(widthFrac) {
+  const body = { pos: [], nor: [], idx: [] };
+  // the extent (and so the outline width) is nearly that of the base slab alone
+  const w = widthFrac * Math.hypot(2, 0.62, 2);
+  addBox(body, [-1, 0, -1], [1, 0.6, 1]);
+  let y = 0.6;
+  for (let k = 1; k <= 2; k++) {
+    const e = 1 - SETBACK * w * k;
+    addBox(body, [-e, y, -e], [e, y + 0.3 * w, e]);
+    y += 0.3 * w;
+  }
+  return { positions: new Float32Array(body.pos), normals: new Float32Array(body.nor), indices: new Uint16Array(body.idx) };
+}
+
 /** A smooth torus (major radius R, minor r), seam vertices shared: no hard edges. */
 export function smoothTorus(R = 1, r = 0.4, nu = 48, nv = 24) {
   const pos = [];
@@ -69,9 +103,9 @@ export function smoothTorus(R = 1, r = 0.4, nu = 48, nv = 24) {
 
 /**
  * An inverted hull of a body.
- * weld: true welds vertices by exact position and offsets along the area-weighted average of the
- *       face normals around each welded vertex (what celhull does); false offsets every vertex along
- *       its own split NORMAL (the classic crack bug).
+ * weld: true welds vertices by exact position and offsets along the angle-weighted average of the
+ *       face normals around each welded vertex (what celhull does by default); false offsets every
+ *       vertex along its own split NORMAL (the classic crack bug).
  * reverse: reverse the winding (correct) or keep it (bug).
  */
 export function hull(body, width, { weld = true, reverse = true } = {}) {
@@ -90,12 +124,21 @@ export function hull(body, width, { weld = true, reverse = true } = {}) {
       remap[i] = key.get(k);
     }
     const acc = new Float64Array(outPos.length);
+    const sub = (u, v) => [0, 1, 2].map((k) => P[3 * u + k] - P[3 * v + k]);
+    const dot = (u, v) => u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
     for (let t = 0; t < I.length; t += 3) {
       const [a, b, c] = [I[t], I[t + 1], I[t + 2]];
-      const e1 = [0, 1, 2].map((k) => P[3 * b + k] - P[3 * a + k]);
-      const e2 = [0, 1, 2].map((k) => P[3 * c + k] - P[3 * a + k]);
+      const e1 = sub(b, a);
+      const e2 = sub(c, a);
       const cr = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
-      for (const v of [a, b, c]) for (let k = 0; k < 3; k++) acc[3 * remap[v] + k] += cr[k];
+      const area2 = Math.hypot(...cr);
+      if (!area2) continue;
+      for (const [v, p, q] of [[a, b, c], [b, c, a], [c, a, b]]) {
+        const u1 = sub(p, v);
+        const u2 = sub(q, v);
+        const angle = Math.acos(Math.max(-1, Math.min(1, dot(u1, u2) / (Math.hypot(...u1) * Math.hypot(...u2)))));
+        for (let k = 0; k < 3; k++) acc[3 * remap[v] + k] += (cr[k] / area2) * angle;
+      }
     }
     for (let v = 0; v < outPos.length / 3; v++) {
       const l = Math.hypot(acc[3 * v], acc[3 * v + 1], acc[3 * v + 2]) || 1;
@@ -151,18 +194,25 @@ export function writeControls(dir, widthFrac) {
   mkdirSync(dir, { recursive: true });
   const cube = hardCube();
   const torus = smoothTorus();
+  const steps = steppedBlock(widthFrac);
   const wc = diagonal(cube.positions) * widthFrac;
   const wt = diagonal(torus.positions) * widthFrac;
+  const ws = diagonal(steps.positions) * widthFrac;
   const defs = [
     { name: 'control+cube', kind: 'positive', bug: null, body: cube, hull: hull(cube, wc), doubleSided: false },
     { name: 'control+torus', kind: 'positive', bug: null, body: torus, hull: hull(torus, wt), doubleSided: false },
     { name: 'control-winding', kind: 'negative', bug: 'hull winding not reversed', body: cube, hull: hull(cube, wc, { reverse: false }), doubleSided: false },
     { name: 'control-doublesided', kind: 'negative', bug: 'outline material doubleSided: true', body: cube, hull: hull(cube, wc), doubleSided: true },
     { name: 'control-splitnormals', kind: 'negative', bug: 'hull offset along split (unwelded) normals', body: cube, hull: hull(cube, wc, { weld: false }), doubleSided: false },
+    { name: 'control+steps', kind: 'positive', bug: null, body: steps, hull: hull(steps, ws), doubleSided: false },
+    // A hull three times the width asked for (as a width taken in a node's local space under a
+    // scale of 3 would be): the rim is still whole, but the inner lines at the ledges are wider
+    // than any correct hull can draw, so the inner-contour band must not swallow them.
+    { name: 'control-wide', kind: 'negative', bug: 'hull three times the width asked for', body: steps, hull: hull(steps, 3 * ws), doubleSided: false },
   ];
   const written = new Map();
   return defs.map((d) => {
-    const bodyName = d.body === cube ? 'cube' : 'torus';
+    const bodyName = d.body === cube ? 'cube' : d.body === torus ? 'torus' : 'steps';
     const original = path.join(dir, `${bodyName}.glb`);
     if (!written.has(original)) {
       writeFileSync(original, bodyOnly(d.body, bodyName));
