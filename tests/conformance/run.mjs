@@ -118,7 +118,8 @@ function modelFolders(opts) {
   const folders = [{ dir: path.join(REPO, 'assets'), label: 'assets' }];
   let corpus = process.env.CELHULL_MODELS;
   let corpusMissing = false;
-  if (!corpus) {
+  // Under CI the corpus must be named: a run that quietly tests fewer models must not pass.
+  if (!corpus && !IN_CI) {
     const fallback = path.resolve(REPO, '..', 'shared', 'models');
     if (existsSync(fallback)) {
       say(`CELHULL_MODELS is not set; using ${fallback}`);
@@ -127,7 +128,7 @@ function modelFolders(opts) {
   }
   if (!corpus || !existsSync(corpus) || !statSync(corpus).isDirectory()) {
     corpusMissing = true;
-    loud(`THE SHARED MODEL CORPUS IS MISSING (CELHULL_MODELS=${process.env.CELHULL_MODELS ?? '<unset>'}).\n!! Only assets/ and the suite's own controls are tested.${IN_CI ? '\n!! CI is set: this run fails.' : ''}`);
+    loud(`THE SHARED MODEL CORPUS IS MISSING (CELHULL_MODELS=${process.env.CELHULL_MODELS ?? '<unset>'}${process.env.CELHULL_MODELS && !existsSync(process.env.CELHULL_MODELS) ? ': no such folder' : ''}).\n!! Only assets/ and the suite's own controls are tested.${IN_CI ? '\n!! CI is set: this run fails (set CELHULL_MODELS to the corpus folder; under CI it is not guessed).' : ''}`);
   } else folders.push({ dir: path.resolve(corpus), label: 'corpus' });
   return { folders, corpusMissing };
 }
@@ -184,16 +185,17 @@ const VIEWS = [
 ];
 const FOV = 30;
 
-function cameras(box) {
+function cameras(box, views = VIEWS) {
   const c = [0, 1, 2].map((k) => (box.min[k] + box.max[k]) / 2);
   const r = Math.max(1e-6, Math.hypot(...[0, 1, 2].map((k) => box.max[k] - box.min[k])) / 2);
   const dist = (r * 1.06) / Math.sin(((FOV / 2) * Math.PI) / 180);
-  return VIEWS.map((v) => {
+  return views.map((v) => {
     const az = (v.az * Math.PI) / 180;
     const el = (v.el * Math.PI) / 180;
     const dir = [Math.sin(az) * Math.cos(el), Math.sin(el), Math.cos(az) * Math.cos(el)];
     return {
       name: v.name,
+      why: v.why,
       position: c.map((x, k) => x + dir[k] * dist),
       target: c,
       fov: FOV,
@@ -218,6 +220,8 @@ async function main() {
   const { launchBrowser } = await import('./lib/browser.mjs');
   const blender = await import('./lib/blender.mjs');
   const exclusions = JSON.parse(readFileSync(path.join(HERE, 'exclusions.json'), 'utf8')).entries;
+  const modelOptions = loadModelOptions(path.join(HERE, 'model-options.json'));
+  const framing = JSON.parse(readFileSync(path.join(HERE, 'framing.json'), 'utf8'));
 
   const failures = [];
   const notes = [];
@@ -240,12 +244,27 @@ async function main() {
   const { folders, corpusMissing } = modelFolders(opts);
   if (corpusMissing) {
     notes.push('**The shared model corpus was missing**: only assets/ and the controls were tested.');
-    if (IN_CI) failures.push('shared model corpus missing (CELHULL_MODELS) while CI is set');
+    if (IN_CI) failures.push(`shared model corpus missing while CI is set (CELHULL_MODELS=${process.env.CELHULL_MODELS ?? '<unset>'})`);
   }
   let models = folders.flatMap(findModels);
   // Parts of a scene rendered on their own (framing.json): e.g. PalmTree's tree without the landscape.
-  const parts = JSON.parse(readFileSync(path.join(HERE, 'framing.json'), 'utf8')).parts;
+  const parts = framing.parts;
   models = models.flatMap((m) => [m, ...parts.filter((p) => p.model === m.name).map((p) => ({ ...m, name: `${m.name}#${p.name}`, hide: p.hideNodes, why: p.why }))]);
+  // Per-model options (model-options.json) and extra views (framing.json), each with its reason.
+  for (const m of models) {
+    m.bake = modelOptions.find((b) => b.model === m.name) || null;
+    m.widthFrac = m.bake && m.bake.widthFrac !== undefined ? m.bake.widthFrac : opts.widthFrac;
+    m.bakeArgs = m.bake && m.bake.bakeArgs ? m.bake.bakeArgs : [];
+    m.size = m.bake && m.bake.size ? m.bake.size : opts.size;
+    const extra = (framing.views || []).filter((v) => v.model === m.name);
+    m.views = [...VIEWS, ...extra.flatMap((v) => v.views.map((x) => ({ ...x, why: v.why })))];
+  }
+  if (!opts.models && !opts.only && !corpusMissing) {
+    const names = new Set(models.map((m) => m.name));
+    for (const b of modelOptions) if (!names.has(b.model)) notes.push(`model-options.json names ${b.model}, which is not among the models (stale entry?)`);
+    for (const v of framing.views || []) if (!names.has(v.model)) notes.push(`framing.json gives views for ${v.model}, which is not among the models (stale entry?)`);
+    for (const e of exclusions) if (e.model && !e.model.includes('*') && !names.has(e.model)) notes.push(`exclusions.json names ${e.model}, which is not among the models (stale entry?)`);
+  }
   const assetCount = models.filter((m) => m.name.startsWith('assets/')).length;
   if (!opts.models && assetCount === 0) notes.push('assets/ holds no model yet.');
   const controls = writeControls(path.join(work, 'controls'), opts.widthFrac);
@@ -269,7 +288,7 @@ async function main() {
     m.dir = dir;
     if (!celhullOk) { m.error = 'celhull binary missing'; continue; }
     const baked = path.join(dir, 'baked.glb');
-    const r = celhullRun(opts.celhull, ['bake', m.file, '-o', baked, '--width-frac', String(opts.widthFrac), '-q']);
+    const r = celhullRun(opts.celhull, ['bake', m.file, '-o', baked, '--width-frac', String(m.widthFrac), ...m.bakeArgs, '-q']);
     if (!r.ok) { m.error = `celhull bake exited ${r.status}: ${r.msg.split('\n')[0]}`; continue; }
     linkResources(baked, path.dirname(m.file), readGltf);
     m.baked = baked;
@@ -329,12 +348,12 @@ async function main() {
       m.rows.push({ viewer: '-', view: '-', status: 'fail', note: m.error });
       continue;
     }
-    m.cams = cameras(m.box);
-    m.widthWorld = opts.widthFrac * Math.hypot(...[0, 1, 2].map((k) => m.box.max[k] - m.box.min[k]));
+    m.cams = cameras(m.box, m.views || VIEWS);
+    m.widthWorld = (m.widthFrac ?? opts.widthFrac) * Math.hypot(...[0, 1, 2].map((k) => m.box.max[k] - m.box.min[k]));
     if (m.hide) {
       // A part on its own: baked again with the same fraction of the part's own diagonal, as an
       // absolute --width (the scene's --width-frac would follow the whole scene's extent).
-      const rb = celhullRun(opts.celhull, ['bake', m.file, '-o', m.baked, '--width', String(m.widthWorld), '-q']);
+      const rb = celhullRun(opts.celhull, ['bake', m.file, '-o', m.baked, '--width', String(m.widthWorld), ...m.bakeArgs, '-q']);
       if (!rb.ok) {
         m.error = `celhull bake --width exited ${rb.status}: ${rb.msg.split('\n')[0]}`;
         for (const viewer of viewers) results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note: m.error });
@@ -343,6 +362,7 @@ async function main() {
       }
     }
     const renders = {};
+    await page.evaluate((n) => window.conformance.setSize(n), m.size || opts.size);
     // three.js renders the original once more as a depth map, for the inner-contour band.
     let threeOrig = null;
     try {
@@ -426,6 +446,7 @@ async function main() {
         if (rs.warn && status === 'fail') note += ` [page: ${rs.warn}]`;
         const row = {
           model: m.name, kind: m.kind, viewer, view: cam.name, status, note,
+          bake: m.bake ? bakeFlags(m, opts) : '', viewWhy: cam.why || '',
           coverage: res.coverage, gaps: res.gaps, longestGap: res.longestGap, interiorChanged: res.interiorChanged, interiorChangedRaw: res.interiorChangedRaw, bandFrac: res.maskPx ? res.contourBandPx / res.maskPx : 0, rimPx: res.rimPx, ringPx: res.ringPx,
         };
         results.push(row);
@@ -439,6 +460,8 @@ async function main() {
         writeFileSync(`${base}.baked.png`, bufs.baked);
         writeFileSync(`${base}.detector.png`, bufs.diag);
         if (process.env.CONFORMANCE_DEBUG && m.depth) writeFileSync(`${base}.depth.f32`, Buffer.from(m.depth[i].buffer));
+        if (process.env.CONFORMANCE_DEBUG) writeFileSync(`${base}.originalB.png`, pngBuffer(r.origB.rgba, r.origB.width, r.origB.height));
+        if (process.env.CONFORMANCE_DEBUG) writeFileSync(path.join(m.dir, 'meta.json'), JSON.stringify({ widthWorld: m.widthWorld, cams: m.cams, box: m.box }));
         m.rows.push({ viewer, view: cam.name, status, note, result: res, ...bufs });
       });
     }
@@ -459,7 +482,7 @@ async function main() {
   const sheetPage = await browser.newPage();
   for (const m of cases) {
     const sub = m.kind === 'model'
-      ? `${path.relative(REPO, m.file).startsWith('..') ? m.file : path.relative(REPO, m.file)}; baked with --width-frac ${opts.widthFrac}${m.hulls !== undefined ? `; ${m.hulls} hull primitive(s)` : ''}`
+      ? `${path.relative(REPO, m.file).startsWith('..') ? m.file : path.relative(REPO, m.file)}; baked with ${bakeFlags(m, opts)}${m.bake ? ` (per-model options: ${m.bake.reason})` : ''}${m.hulls !== undefined ? `; ${m.hulls} hull primitive(s)` : ''}`
       : `${m.kind} control${m.bug ? `: ${m.bug}` : ''}`;
     const subtitle = m.hide ? `${sub}; without nodes ${m.hide.join(', ')}: ${m.why}` : sub;
     await sheetPage.setContent(sheetHtml(m.name, subtitle, m.rows));
@@ -485,7 +508,9 @@ async function main() {
     console.error(`\nconformance FAILED (${failures.length}):`);
     for (const f of failures) console.error(`  - ${f}`);
   }
-  console.log(`\nconformance: ${passed} passed, ${failed} failed, ${skipped} skipped`);
+  // failures that are not a failed row (a missing corpus or binary, a negative control not rejected)
+  const other = failures.length - results.filter((r) => r.status === 'fail' && r.kind !== 'negative').length;
+  console.log(`\nconformance: ${failures.length ? 'FAILED' : 'PASSED'}: ${passed} passed, ${failed} failed, ${skipped} skipped${other > 0 ? `, ${other} other failure(s) (listed above)` : ''}`);
   process.exit(failures.length ? 1 : 0);
 }
 
@@ -502,6 +527,41 @@ function khronosIblTuning(src) {
     src = src.replace(a, b);
   }
   return src;
+}
+
+/**
+ * Per-model options: what a user would do for that model, each with its reason.
+ * { model, bakeArgs?: [celhull bake arguments], widthFrac?: number, size?: render px, reason }.
+ * The width is only given as widthFrac (so that the detector knows it); the output and the width
+ * flags cannot be set in bakeArgs.
+ */
+function loadModelOptions(file) {
+  if (!existsSync(file)) return [];
+  const entries = JSON.parse(readFileSync(file, 'utf8')).models || [];
+  const known = new Set(['model', 'bakeArgs', 'widthFrac', 'size', 'reason']);
+  for (const e of entries) {
+    const where = `model-options.json entry ${JSON.stringify(e.model)}`;
+    if (typeof e.model !== 'string' || !e.model) throw new Error(`${where}: needs a model name`);
+    const unknown = Object.keys(e).filter((k) => !known.has(k));
+    if (unknown.length) throw new Error(`${where}: unknown field(s) ${unknown.join(', ')}`);
+    if (typeof e.reason !== 'string' || e.reason.trim().length < 20) throw new Error(`${where}: needs a reason`);
+    if (e.bakeArgs !== undefined && !(Array.isArray(e.bakeArgs) && e.bakeArgs.every((a) => typeof a === 'string'))) throw new Error(`${where}: bakeArgs must be a list of strings`);
+    const banned = (e.bakeArgs || []).filter((a) => /^(-o|--output|--in-place|--width|--width-frac|-q|--quiet)(=|$)/.test(a));
+    if (banned.length) throw new Error(`${where}: ${banned.join(', ')} cannot be set in bakeArgs (give the width as widthFrac)`);
+    if (e.widthFrac !== undefined && !(e.widthFrac > 0 && e.widthFrac < 0.2)) throw new Error(`${where}: widthFrac must be in (0, 0.2)`);
+    if (e.size !== undefined && !(Number.isInteger(e.size) && e.size >= 64 && e.size <= 1024)) throw new Error(`${where}: size must be an integer in 64..1024`);
+    if (!e.bakeArgs?.length && e.widthFrac === undefined && e.size === undefined) throw new Error(`${where}: gives no option`);
+  }
+  return entries;
+}
+
+/** The bake options of a model as a user would type them (after the input and -o). */
+function bakeFlags(m, opts) {
+  if (!m || m.kind !== 'model') return '';
+  const wf = m.widthFrac ?? opts.widthFrac;
+  const width = m.hide ? `--width ${Number(m.widthWorld ?? 0).toPrecision(4)} (${wf} of the part)` : `--width-frac ${wf}`;
+  const flags = [width, ...(m.bakeArgs || []).map((a) => (/[\s*?'"]/.test(a) ? `'${a}'` : a))].join(' ');
+  return m.size && m.size !== opts.size ? `${flags}; rendered at ${m.size} px` : flags;
 }
 
 function matchEx(e, model, viewer, view) {
@@ -532,7 +592,7 @@ function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, TH
   lines.push('# celhull real-viewer conformance');
   lines.push('');
   lines.push(`Run on ${new Date().toISOString()} in ${seconds.toFixed(0)} s (${os.cpus().length} cores). Viewers: ${viewers.join(', ')} (three.js r${info.three}; Khronos glTF Sample Renderer 1.1.0; headless Chromium with SwiftShader WebGL2).`);
-  lines.push(`Renders ${opts.size}x${opts.size} px, perspective ${FOV}° framed on the original's bounding box, views ${VIEWS.map((v) => `${v.name} (azimuth ${v.az}°, elevation ${v.el}°)`).join(' and ')}; bake \`--width-frac ${opts.widthFrac}\`.`);
+  lines.push(`Renders ${opts.size}x${opts.size} px, perspective ${FOV}° framed on the original's bounding box, views ${VIEWS.map((v) => `${v.name} (azimuth ${v.az}°, elevation ${v.el}°)`).join(' and ')}; bake \`--width-frac ${opts.widthFrac}\` (a rim of 2-3 px), except for the models of *Per-model options* below.`);
   lines.push(`Pass: coverage >= ${THRESHOLDS.coverage}, no gap (run of ${THRESHOLDS.gapRun}+ non-dark ring pixels), interior changed <= ${THRESHOLDS.interiorChanged * 100}%. Negative controls must be *rejected*.`);
   lines.push('');
   lines.push(`**${failures.length ? 'FAILED' : 'PASSED'}**: ${passed} passed, ${failed} failed, ${skipped} excluded.`);
@@ -540,13 +600,32 @@ function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, TH
   if (notes.length) { for (const n of notes) lines.push(`- ${n}`); lines.push(''); }
   if (failures.length) { lines.push('## Failures', ''); for (const f of failures) lines.push(`- ${f}`); lines.push(''); }
   lines.push('## Results', '');
-  lines.push('| model | viewer | view | coverage | gaps | interior changed | raw interior changed (contour band) | rim px | result | note |');
-  lines.push('|---|---|---|---:|---:|---:|---:|---:|---|---|');
+  lines.push('| model | viewer | view | bake options | coverage | gaps | interior changed | raw interior changed (contour band) | rim px | result | note |');
+  lines.push('|---|---|---|---|---:|---:|---:|---:|---:|---|---|');
+  const cell = (x) => String(x || '').replace(/\|/g, '\\|');
   for (const r of results) {
     const raw = r.interiorChangedRaw === undefined ? '' : `${pc(r.interiorChangedRaw)} (${pc(r.bandFrac)})`;
-    lines.push(`| ${r.model} | ${r.viewer} | ${r.view} | ${f3(r.coverage)} | ${r.gaps ?? ''} | ${pc(r.interiorChanged)} | ${raw} | ${r.rimPx === undefined ? '' : r.rimPx.toFixed(1)} | ${r.status.toUpperCase()} | ${(r.note || '').replace(/\|/g, '\\|')} |`);
+    lines.push(`| ${r.model} | ${r.viewer} | ${r.view} | ${r.bake ? `\`${cell(r.bake)}\`` : 'default'} | ${f3(r.coverage)} | ${r.gaps ?? ''} | ${pc(r.interiorChanged)} | ${raw} | ${r.rimPx === undefined ? '' : r.rimPx.toFixed(1)} | ${r.status.toUpperCase()} | ${cell(r.note)} |`);
   }
   lines.push('');
+  const withOpts = cases.filter((c) => c.bake);
+  if (withOpts.length) {
+    lines.push('## Per-model options', '');
+    lines.push('Models baked (and rendered) with options of their own (`model-options.json`), as a user would for that model; every other model gets the defaults above.', '');
+    lines.push('| model | options | reason |', '|---|---|---|');
+    for (const c of withOpts) lines.push(`| ${c.name} | \`${cell(bakeFlags(c, opts))}\` | ${cell(c.bake.reason)} |`);
+    lines.push('');
+  }
+  const extraViews = cases.flatMap((c) => (c.cams || []).filter((v) => v.why).map((v) => ({ c, v })));
+  if (extraViews.length) {
+    lines.push('## Extra views', '');
+    lines.push('Views added for one model (`framing.json`), beside the two every model gets:', '');
+    for (const { c, v } of extraViews) {
+      const def = (c.views || []).find((x) => x.name === v.name);
+      lines.push(`- ${c.name} / ${v.name} (azimuth ${def.az}°, elevation ${def.el}°): ${v.why}`);
+    }
+    lines.push('');
+  }
   const ex = results.filter((r) => r.status === 'excluded' || r.status === 'xpass');
   if (ex.length) {
     lines.push('## Expected exclusions', '');
@@ -561,6 +640,6 @@ function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, TH
 
 main().catch((e) => {
   console.error(`conformance: internal error: ${e.stack || e}`);
-  console.log('\nconformance: 0 passed, 1 failed');
+  console.log('\nconformance: FAILED: internal error');
   process.exit(1);
 });

@@ -1,6 +1,6 @@
 # Blender (Eevee) side of the celhull conformance suite. Run by lib/blender.mjs as
 #   blender -b --factory-startup --python-exit-code 1 --python render.py -- JOBS.json
-# JOBS.json: {"size": N, "jobs": [{"file": ..., "out": PREFIX, "cams": [{position, target, fov, near, far}]}]}
+# JOBS.json: {"size": N, "jobs": [{"file": ..., "out": PREFIX, "size": N (optional, the job's own), "cams": [{position, target, fov, near, far}]}]}
 # For each job it imports the glTF/GLB with Blender's own importer (which turns doubleSided: false
 # into per-material backface culling), renders every camera with Eevee on a transparent film and
 # writes PREFIX-<i>.png (RGBA; the suite composites the backgrounds itself).
@@ -134,7 +134,7 @@ def main():
     for job in spec["jobs"]:
         try:
             bpy.ops.wm.read_factory_settings(use_empty=True)
-            engine, cam = setup_scene(spec["size"])
+            engine, cam = setup_scene(job.get("size") or spec["size"])
             bpy.ops.import_scene.gltf(filepath=job["file"])
             hide_nodes(job.get("hide") or [])
             no_outline_shadows()

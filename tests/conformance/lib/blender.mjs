@@ -44,7 +44,7 @@ export function renderAll(bin, models, dir, size, [bgA, bgB]) {
   const byModel = new Map();
   models.forEach((m, i) => {
     for (const which of ['original', 'baked']) {
-      jobs.push({ file: m[which], out: path.join(dir, `${i}-${which}`), cams: m.cams, hide: m.hide || [], model: i, which });
+      jobs.push({ file: m[which], out: path.join(dir, `${i}-${which}`), cams: m.cams, hide: m.hide || [], size: m.size || size, model: i, which });
     }
   });
   const jobFile = path.join(dir, 'jobs.json');

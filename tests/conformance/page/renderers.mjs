@@ -102,15 +102,23 @@ async function frame(url, hide) {
 /**
  * Distance from the camera plane (view-space depth, scene units) of every pixel, Infinity where
  * nothing is drawn, top row first; rendered by three.js with each mesh's own culling side, alpha
- * test, skinning and morphs (MeshDepthMaterial), into a float target.
+ * test, skinning and morphs (MeshDepthMaterial), into a float target. Transparent (alphaMode BLEND)
+ * surfaces are left out: they hide nothing, so the depth is that of what is seen through them (a
+ * goggle's lens does not hide the inner contours behind it).
  */
 function renderDepth(root, c, cam) {
   if (!three.depthTarget) {
     three.depthTarget = new THREE.WebGLRenderTarget(SIZE, SIZE, { type: THREE.FloatType, format: THREE.RGBAFormat });
   }
   const saved = new Map();
+  const hidden = [];
   root.traverse((o) => {
     if (!o.isMesh) return;
+    if (o.visible && [].concat(o.material).every((m) => m.transparent)) {
+      o.visible = false;
+      hidden.push(o);
+      return;
+    }
     saved.set(o, o.material);
     const mats = [].concat(o.material).map((m) => new THREE.MeshDepthMaterial({
       depthPacking: THREE.BasicDepthPacking,
@@ -136,6 +144,7 @@ function renderDepth(root, c, cam) {
     for (const d of [].concat(o.material)) d.dispose();
     o.material = m;
   }
+  for (const o of hidden) o.visible = true;
   const n = cam.near;
   const f = cam.far;
   const out = new Float32Array(SIZE * SIZE);
@@ -262,6 +271,24 @@ window.conformance = {
     return { log, three: THREE.REVISION };
   },
   frame,
+  /** Renders at size x size px from now on (a model's own render size; see model-options.json). */
+  setSize(size) {
+    if (size === SIZE) return SIZE;
+    SIZE = size;
+    for (const c of [three.canvas, khr.canvas]) {
+      if (!c) continue;
+      c.width = SIZE;
+      c.height = SIZE;
+      c.style.width = `${SIZE}px`;
+      c.style.height = `${SIZE}px`;
+    }
+    three.renderer.setSize(SIZE, SIZE, false);
+    if (three.depthTarget) {
+      three.depthTarget.dispose();
+      three.depthTarget = null;
+    }
+    return SIZE;
+  },
   depthAndRender: (url, cameras, backgrounds, hide) => renderThree(url, cameras, backgrounds, true, hide),
   render(viewer, url, cameras, backgrounds, hide) {
     if (viewer === 'three') return renderThree(url, cameras, backgrounds, false, hide);
