@@ -33,7 +33,7 @@ export function sheetHtml(title, subtitle, rows) {
   }).join('\n');
   return `<!doctype html><html><head><meta charset="utf-8"><style>
     body { font: 13px 'DejaVu Sans', sans-serif; margin: 8px; background: #fff; color: #111; width: max-content; }
-    h1 { font-size: 16px; margin: 0 0 2px; } p { margin: 0 0 6px; color: #444; }
+    h1 { font-size: 16px; margin: 0 0 2px; } p { margin: 0 0 6px; color: #444; max-width: 1060px; }
     table { border-collapse: collapse; } td, th { border: 1px solid #ccc; padding: 3px; vertical-align: middle; }
     th { text-align: left; width: 90px; } .nums { width: 190px; } img { display: block; image-rendering: pixelated; }
     .none { width: 128px; text-align: center; color: #888; }
