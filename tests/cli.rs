@@ -722,6 +722,41 @@ fn near_welding_closes_small_gaps() {
 }
 
 #[test]
+fn weld_epsilon_is_in_scene_units() {
+    // The same quad in millimetre mesh units under a node that scales by 1000: the gap is
+    // 1e-5 mesh units = 0.01 scene units, so an epsilon of 0.02 scene units closes it and one of
+    // 0.005 does not, whatever the mesh's own units are.
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = Builder::new();
+    let pos = b.floats(
+        &[
+            0.0, 0.0, 0.0, 0.001, 0.0, 0.0, 0.001, 0.001, 0.0, 0.00001, 0.0, 0.0, 0.001, 0.00101,
+            0.0, 0.0, 0.001, 0.0,
+        ],
+        3,
+    );
+    let idx = b.indices(&[0, 1, 2, 3, 4, 5]);
+    let mesh = b.mesh(
+        "quad",
+        vec![json!({"attributes": {"POSITION": pos}, "indices": idx})],
+    );
+    let node = b.node(json!({"mesh": mesh, "scale": [1000.0, 1000.0, 1000.0]}));
+    let input = b.write(&dir.path().join("q.gltf"), &[node]);
+    let (near, _) = bake(
+        &input,
+        &dir.path().join("n.glb"),
+        &["--width", "0.1", "--weld-epsilon", "0.02", "-q"],
+    );
+    assert_eq!(hull_positions(&near, 0, 1).len(), 4);
+    let (apart, _) = bake(
+        &input,
+        &dir.path().join("a.glb"),
+        &["--width", "0.1", "--weld-epsilon", "0.005", "-q"],
+    );
+    assert_eq!(hull_positions(&apart, 0, 1).len(), 6);
+}
+
+#[test]
 fn obj_groups_materials_textures_and_ngons() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("dot.png"), PNG).unwrap();

@@ -54,7 +54,7 @@ pub struct BakeOptions {
     pub color: OutlineColor,
     /// Where hull primitives go.
     pub hull_as: HullAs,
-    /// Weld positions closer than this (0: exact matches only).
+    /// Weld positions closer than this, in scene units (0: exact matches only).
     pub weld_epsilon: f32,
     /// Face weighting and boundary tilt.
     pub directions: DirectionOptions,
@@ -343,7 +343,9 @@ fn mesh_bounds(doc: &Document, mesh: &gltf::Mesh, skip: &[usize]) -> Result<Boun
 /// Weld, direct and offset one mesh's surface, then cut it into hull primitives.
 fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOptions) -> MeshHulls {
     let mut notes = Vec::new();
-    let welded = weld::weld(&mut s.positions, &mut s.triangles, options.weld_epsilon);
+    // The epsilon is given in scene units; the weld works in the mesh's own.
+    let epsilon = options.weld_epsilon / placement.mean_scale();
+    let welded = weld::weld(&mut s.positions, &mut s.triangles, epsilon);
     let n = welded.positions.len();
     let from_first = |data: &[[u16; 4]]| {
         welded

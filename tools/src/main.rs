@@ -82,7 +82,8 @@ struct BakeArgs {
     /// Where hulls go: primitives of the body mesh, or a mesh of their own on a child node.
     #[arg(long, value_enum, default_value_t = HullAsArg::Primitive)]
     hull_as: HullAsArg,
-    /// Weld positions closer than this (scene units); 0 welds exact matches only.
+    /// Weld positions closer than this, in scene units (world space, through the mesh's node
+    /// scale); 0 welds exact matches only.
     #[arg(long, default_value_t = 0.0)]
     weld_epsilon: f32,
     /// How faces weigh in a vertex's outline direction.

@@ -16,6 +16,22 @@ pub enum Placement {
     Skinned(Vec<Mat4>),
 }
 
+impl Placement {
+    /// How many world units one mesh unit is, on average (the cube root of the determinant;
+    /// for a skin, the mean over its joints): converts lengths given in scene units.
+    pub fn mean_scale(&self) -> f32 {
+        let scale = |m: &Mat4| Mat3::from_mat4(*m).determinant().abs().cbrt();
+        let s = match self {
+            Placement::Rigid(m) => scale(m),
+            Placement::Skinned(joints) => {
+                let scales: Vec<f32> = joints.iter().map(scale).filter(|s| *s > 0.0).collect();
+                scales.iter().sum::<f32>() / scales.len().max(1) as f32
+            }
+        };
+        if s.is_finite() && s > 0.0 { s } else { 1.0 }
+    }
+}
+
 /// Skin data per welded vertex: joint indices and weights of each JOINTS_n/WEIGHTS_n set.
 pub struct SkinWeights<'a> {
     /// JOINTS_n per set.
