@@ -3,8 +3,10 @@
 //! Plain = hull primitives not drawn, bands off (the scene pass straight into the output).
 //! Cel = hulls drawn, colour bands on, exact min/max of this frame (scene, reduce, quantize).
 //! Cel fast = the same with the previous frame's min/max (scene, fused reduce+quantize).
-//! The modes alternate frame by frame so that load from elsewhere on the machine hits all alike. Each frame is submitted and waited
-//! for, so a frame time is the whole latency of one frame.
+//! The modes alternate frame by frame so that load from elsewhere on the machine hits all alike.
+//! Each frame is submitted and waited for, so a frame time is the whole latency of one frame.
+//! GPU time per pass comes from separate profiled frames (timestamp queries change the timing
+//! they measure on lavapipe, so the frames counted for fps carry none).
 
 use std::time::Instant;
 
@@ -176,26 +178,37 @@ pub fn run(
         .timestamps
         .then(|| modes.iter().map(|_| Timer::new(dev, timed)).collect());
     let mut times = vec![Vec::new(); modes.len()];
+    // Each measured round (every mode once, untimed) is followed by a profiled round with
+    // timestamp queries, which is not counted in the frame times: on lavapipe the queries make
+    // every pass wait for the one before, which costs more with more passes.
     for i in 0..WARMUP + frames {
-        // Rotate which mode goes first so that none always follows another.
-        for j in 0..modes.len() {
-            let m = (i as usize + j) % modes.len();
-            let f = i.checked_sub(WARMUP);
-            let ts = match (&timers, f) {
-                (Some(t), Some(f)) if f < timed => Some((&t[m].set, f * TIMESTAMPS_PER_FRAME)),
-                _ => None,
-            };
-            let start = Instant::now();
-            let mut enc = dev.create_command_encoder(&Default::default());
-            // Exact cel uses the full-screen-draw quantize (faster on lavapipe than the compute
-            // one); the fast mode needs the storage output for its fused pass.
-            let output = out.output(modes[m].previous_minmax);
-            r.render(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts);
-            gpu.queue.submit([enc.finish()]);
-            dev.poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
-            if f.is_some() {
-                times[m].push(start.elapsed().as_secs_f64() * 1000.0);
+        let f = i.checked_sub(WARMUP);
+        let profiled = match (&timers, f) {
+            (Some(t), Some(f)) if f < timed => Some((t, f * TIMESTAMPS_PER_FRAME)),
+            _ => None,
+        };
+        for ts_round in [false, true] {
+            if ts_round && profiled.is_none() {
+                continue;
+            }
+            // Rotate which mode goes first so that none always follows another.
+            for j in 0..modes.len() {
+                let m = (i as usize + j) % modes.len();
+                let ts = profiled
+                    .filter(|_| ts_round)
+                    .map(|(t, slot)| (&t[m].set, slot));
+                let start = Instant::now();
+                let mut enc = dev.create_command_encoder(&Default::default());
+                // Exact cel uses the full-screen-draw quantize (faster on lavapipe than the
+                // compute one); the fast mode needs the storage output for its fused pass.
+                let output = out.output(modes[m].previous_minmax);
+                r.render(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts);
+                gpu.queue.submit([enc.finish()]);
+                dev.poll(wgpu::PollType::wait_indefinitely())
+                    .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
+                if f.is_some() && !ts_round {
+                    times[m].push(start.elapsed().as_secs_f64() * 1000.0);
+                }
             }
         }
     }

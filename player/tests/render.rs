@@ -182,6 +182,54 @@ fn three_bands_match_the_cpu_computation() {
 }
 
 #[test]
+fn bands_only_work_inside_the_drawn_rectangle() {
+    let Some(gpu) = gpu() else { return };
+    let m = load(&sphere_with_hull(true), "sphere.glb");
+    let view = Vec3::new(0.3, 0.2, 1.0);
+    // A small sphere in a wide frame: the band passes only see the rectangle around it and the
+    // quantize pass clears the rest to the background.
+    let (w, h) = (160, 96);
+    let mut cam = celhull_player::camera::Camera::framing(m.bounds, view);
+    cam.distance *= 2.5;
+    let r = celhull_player::render::Renderer::new(&gpu.device, &gpu.queue, &m, (w, h));
+    let rect = r
+        .scene
+        .screen_rect(cam.proj(w as f32 / h as f32) * cam.view(), (w, h), true);
+    assert!(
+        rect.size().0 * rect.size().1 < w * h / 4,
+        "the rectangle should be small here: {rect:?}"
+    );
+    let render = |s: &Settings, compute: bool| Img {
+        w,
+        h,
+        px: celhull_player::render_model_with(&gpu, &m, (w, h), &cam, s, compute).expect("render"),
+    };
+    let a = render(&plain(), false);
+    // The rectangle is conservative: nothing is drawn outside it.
+    for y in 0..h {
+        for x in 0..w {
+            let inside = (rect.x0..rect.x1).contains(&x) && (rect.y0..rect.y1).contains(&y);
+            assert!(
+                inside || a.class(x, y) == Class::Background,
+                "pixel ({x},{y}) drawn outside {rect:?}"
+            );
+        }
+    }
+    check_bands(
+        &a,
+        &render(&Settings::default(), false),
+        1.0 / 3.0,
+        2.0 / 3.0,
+    );
+    check_bands(
+        &a,
+        &render(&Settings::default(), true),
+        1.0 / 3.0,
+        2.0 / 3.0,
+    );
+}
+
+#[test]
 fn shading_bands_give_three_levels_on_a_grey_sphere() {
     let Some(gpu) = gpu() else { return };
     let m = load(&sphere_with_hull(true), "sphere.glb");

@@ -122,7 +122,7 @@ impl Renderer {
         });
         let params = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("band params"),
-            size: 16,
+            size: 32,
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -221,11 +221,17 @@ impl Renderer {
         let t1 = settings.t1.clamp(0.0, 1.0);
         let t2 = settings.t2.clamp(t1, 1.0);
         let shading = (settings.bands == Bands::Shading) as u32 as f32;
-        queue.write_buffer(
-            &self.params,
-            0,
-            bytemuck::cast_slice(&[t1, t2, shading, 0.0f32]),
+        // Only the pixels the drawn geometry can reach need reducing and quantizing; the rest
+        // is background, which the quantize pass clears to.
+        let rect = self.scene.screen_rect(
+            camera.proj(aspect) * camera.view(),
+            self.size,
+            settings.hulls,
         );
+        let mut p = [0u32; 8];
+        p[..4].copy_from_slice(&[t1, t2, shading, 0.0f32].map(f32::to_bits));
+        p[4..].copy_from_slice(&[rect.x0, rect.y0, rect.x1, rect.y1]);
+        queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&p));
         let clear = wgpu::Color {
             a: 0.0,
             ..BACKGROUND
@@ -264,9 +270,10 @@ impl Renderer {
                 next_minmax: &self.minmax[next],
                 params: &self.params,
                 output: storage,
+                output_view: output.view,
             };
             self.quantize
-                .record_compute(device, encoder, &b, true, self.size, compute_ts(2));
+                .record_compute(device, encoder, &b, true, rect, compute_ts(2));
             return;
         }
 
@@ -275,7 +282,7 @@ impl Renderer {
             encoder,
             &self.reduce_bg,
             &self.minmax[0],
-            self.size,
+            rect,
             compute_ts(1),
         );
 
@@ -289,9 +296,10 @@ impl Renderer {
                     next_minmax: &self.minmax[1],
                     params: &self.params,
                     output: storage,
+                    output_view: output.view,
                 };
                 self.quantize
-                    .record_compute(device, encoder, &b, false, self.size, compute_ts(2));
+                    .record_compute(device, encoder, &b, false, rect, compute_ts(2));
             }
             None => self.quantize.record(
                 device,
@@ -299,6 +307,7 @@ impl Renderer {
                 &self.quantize_bg,
                 output.view,
                 output.format,
+                rect,
                 render_ts(2),
             ),
         }

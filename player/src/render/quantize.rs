@@ -64,6 +64,28 @@ pub struct ComputeBinding<'a> {
     pub params: &'a wgpu::Buffer,
     /// Rgba8Unorm storage view of the output.
     pub output: &'a wgpu::TextureView,
+    /// sRGB render view of the output (cleared to the background outside the rectangle).
+    pub output_view: &'a wgpu::TextureView,
+}
+
+/// Clears `view` to the background colour (what lies outside the drawn rectangle).
+fn clear_background(encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("background"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(super::BACKGROUND),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
 }
 
 impl QuantizePass {
@@ -156,7 +178,8 @@ impl QuantizePass {
         }
     }
 
-    /// Records the compute variant: `fused` also measures this frame's min/max into
+    /// Records the compute variant over `rect` (also in the params buffer; the rest of the
+    /// output is cleared to the background): `fused` also measures this frame's min/max into
     /// `next_minmax` (cleared here) while quantizing with `minmax`.
     pub fn record_compute(
         &self,
@@ -164,7 +187,7 @@ impl QuantizePass {
         encoder: &mut wgpu::CommandEncoder,
         b: &ComputeBinding<'_>,
         fused: bool,
-        (width, height): (u32, u32),
+        rect: super::scene::Rect,
         timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -200,6 +223,11 @@ impl QuantizePass {
         if fused {
             encoder.clear_buffer(b.next_minmax, 0, None);
         }
+        let (width, height) = rect.size();
+        let dims = b.output.texture().size();
+        if rect != super::scene::Rect::full((dims.width, dims.height)) {
+            clear_background(encoder, b.output_view);
+        }
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(if fused { "reduce+quantize" } else { "quantize" }),
             timestamp_writes: timestamps,
@@ -211,7 +239,9 @@ impl QuantizePass {
         });
         pass.set_bind_group(0, &bind, &[]);
         let per_group = WORKGROUP * BLOCK;
-        pass.dispatch_workgroups(width.div_ceil(per_group), height.div_ceil(per_group), 1);
+        if !rect.is_empty() {
+            pass.dispatch_workgroups(width.div_ceil(per_group), height.div_ceil(per_group), 1);
+        }
     }
 
     /// A bind group reading `scene`, the measured `minmax` and the band `params`.
@@ -242,7 +272,9 @@ impl QuantizePass {
         })
     }
 
-    /// Records the pass writing `output` (every pixel is written, so no clear).
+    /// Records the pass writing `output`: the full-screen triangle, scissored to `rect`, over
+    /// the background clear (no clear when `rect` is the whole target).
+    #[allow(clippy::too_many_arguments)]
     pub fn record(
         &mut self,
         device: &wgpu::Device,
@@ -250,8 +282,13 @@ impl QuantizePass {
         bind: &wgpu::BindGroup,
         output: &wgpu::TextureView,
         format: wgpu::TextureFormat,
+        rect: super::scene::Rect,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
+        let full = {
+            let s = output.texture().size();
+            (s.width, s.height)
+        };
         let (module, pl) = (&self.module, &self.pipeline_layout);
         let pipeline = self.pipelines.entry(format).or_insert_with(|| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -283,8 +320,12 @@ impl QuantizePass {
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
-                    // SAFETY: the full-screen triangle writes every pixel before the store.
-                    load: wgpu::LoadOp::DontCare(unsafe { wgpu::LoadOpDontCare::enabled() }),
+                    load: if rect == super::scene::Rect::full(full) {
+                        // SAFETY: the full-screen triangle writes every pixel before the store.
+                        wgpu::LoadOp::DontCare(unsafe { wgpu::LoadOpDontCare::enabled() })
+                    } else {
+                        wgpu::LoadOp::Clear(super::BACKGROUND)
+                    },
                     store: wgpu::StoreOp::Store,
                 },
             })],
@@ -293,8 +334,13 @@ impl QuantizePass {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        if rect.is_empty() {
+            return;
+        }
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, bind, &[]);
+        let (w, h) = rect.size();
+        pass.set_scissor_rect(rect.x0, rect.y0, w, h);
         pass.draw(0..3, 0..1);
     }
 }

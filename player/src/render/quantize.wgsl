@@ -6,6 +6,8 @@
 struct Params {
     // x: t1, y: t2 (fractions of the range), z: 1 = shading bands
     t: vec4<f32>,
+    // the rectangle holding every drawn pixel: x0, y0, x1, y1 (exclusive)
+    rect: vec4<u32>,
 };
 
 @group(0) @binding(0) var scene: texture_2d<f32>;
@@ -87,13 +89,13 @@ fn quantize_pixel(p: vec2<u32>, t: vec4<f32>, have: bool, lo: f32, hi: f32) {
 
 @compute @workgroup_size(8, 8, 1)
 fn cs_quantize(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let dims = textureDimensions(scene);
+    let dims = min(textureDimensions(scene), params.rect.zw);
     let inv_lo = minmax[0];
     let lo = bitcast<f32>(~inv_lo);
     let hi = bitcast<f32>(minmax[1]);
     for (var y = 0u; y < 4u; y++) {
         for (var x = 0u; x < 4u; x++) {
-            let p = gid.xy * 4u + vec2<u32>(x, y);
+            let p = params.rect.xy + gid.xy * 4u + vec2<u32>(x, y);
             if p.x < dims.x && p.y < dims.y {
                 quantize_pixel(p, textureLoad(scene, p, 0), inv_lo != 0u, lo, hi);
             }
@@ -108,7 +110,7 @@ var<workgroup> wg_max: atomic<u32>;
 // scene target is read once. Exact for a still camera; one frame late when the view changes.
 @compute @workgroup_size(8, 8, 1)
 fn cs_fused(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) li: u32) {
-    let dims = textureDimensions(scene);
+    let dims = min(textureDimensions(scene), params.rect.zw);
     let inv_lo = minmax[0];
     let lo = bitcast<f32>(~inv_lo);
     let hi = bitcast<f32>(minmax[1]);
@@ -116,7 +118,7 @@ fn cs_fused(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invoca
     var my_hi = -1.0;
     for (var y = 0u; y < 4u; y++) {
         for (var x = 0u; x < 4u; x++) {
-            let p = gid.xy * 4u + vec2<u32>(x, y);
+            let p = params.rect.xy + gid.xy * 4u + vec2<u32>(x, y);
             if p.x < dims.x && p.y < dims.y {
                 let t = textureLoad(scene, p, 0);
                 if t.a > 0.0 {
@@ -141,3 +143,4 @@ fn cs_fused(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invoca
         }
     }
 }
+

@@ -59,6 +59,52 @@ struct GpuPrim {
     attrs: wgpu::Buffer,
     indices: wgpu::Buffer,
     count: u32,
+    /// Object-space points whose convex hull holds every vertex (see [`bound_points`]).
+    bound_points: Vec<glam::Vec3>,
+}
+
+/// Primitives with at most this many vertices bound themselves with their vertices.
+const EXACT_BOUND_VERTICES: usize = 4096;
+/// Cells per axis of the grid that bounds larger primitives.
+const BOUND_GRID: usize = 16;
+
+/// Points whose convex hull holds every vertex of `positions`, for the per-frame screen
+/// rectangle: the vertices themselves for small primitives; for larger ones, the corners of the
+/// bounding box of the vertices in each occupied cell of a 16^3 grid over the primitive's box
+/// (some ten thousand points for a million vertices, at most a cell's size looser than exact),
+/// unless that gives more points than vertices.
+fn bound_points(positions: &[[f32; 3]]) -> Vec<glam::Vec3> {
+    use glam::Vec3;
+    if positions.len() <= EXACT_BOUND_VERTICES {
+        return positions.iter().map(|p| Vec3::from(*p)).collect();
+    }
+    let (lo, hi) = crate::model::bounds_of(positions);
+    let n = BOUND_GRID as f32;
+    let scale = (hi - lo).max(Vec3::splat(1e-30)).recip() * n;
+    let mut cells: HashMap<(usize, usize, usize), (Vec3, Vec3)> = HashMap::new();
+    for p in positions {
+        let p = Vec3::from(*p);
+        let c = ((p - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(n - 1.0));
+        let e = cells
+            .entry((c.x as usize, c.y as usize, c.z as usize))
+            .or_insert((p, p));
+        e.0 = e.0.min(p);
+        e.1 = e.1.max(p);
+    }
+    if cells.len() * 8 >= positions.len() {
+        return positions.iter().map(|p| Vec3::from(*p)).collect();
+    }
+    let mut out = Vec::with_capacity(cells.len() * 8);
+    for (a, b) in cells.into_values() {
+        for i in 0..8 {
+            out.push(Vec3::new(
+                if i & 1 == 0 { a.x } else { b.x },
+                if i & 2 == 0 { a.y } else { b.y },
+                if i & 4 == 0 { a.z } else { b.z },
+            ));
+        }
+    }
+    out
 }
 
 struct GpuDraw {
@@ -69,6 +115,54 @@ struct GpuDraw {
     hull: bool,
     /// Depth of the draw's centre in view space, for sorting blended draws back to front.
     center: glam::Vec3,
+    /// World transform (for the draw's screen rectangle).
+    world: Mat4,
+}
+
+/// A pixel rectangle `[x0, x1) x [y0, y1)` of the target.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rect {
+    /// Left column.
+    pub x0: u32,
+    /// Top row.
+    pub y0: u32,
+    /// One past the right column.
+    pub x1: u32,
+    /// One past the bottom row.
+    pub y1: u32,
+}
+
+impl Rect {
+    /// The whole target.
+    pub fn full((w, h): (u32, u32)) -> Rect {
+        Rect {
+            x0: 0,
+            y0: 0,
+            x1: w,
+            y1: h,
+        }
+    }
+
+    /// No pixel.
+    pub const EMPTY: Rect = Rect {
+        x0: 0,
+        y0: 0,
+        x1: 0,
+        y1: 0,
+    };
+
+    /// Width and height.
+    pub fn size(&self) -> (u32, u32) {
+        (
+            self.x1.saturating_sub(self.x0),
+            self.y1.saturating_sub(self.y0),
+        )
+    }
+
+    /// No pixel inside.
+    pub fn is_empty(&self) -> bool {
+        self.x1 <= self.x0 || self.y1 <= self.y0
+    }
 }
 
 /// The scene pass: GPU copies of the model and the pipelines that draw it.
@@ -275,6 +369,7 @@ impl ScenePass {
                         wgpu::BufferUsages::INDEX,
                     ),
                     count: p.indices.len() as u32,
+                    bound_points: bound_points(&p.positions),
                 }
             })
             .collect();
@@ -304,6 +399,7 @@ impl ScenePass {
                 },
                 hull: p.hull,
                 center: d.world.transform_point3((p.bounds.0 + p.bounds.1) * 0.5),
+                world: d.world,
             });
         }
         // Opaque first, hulls after bodies (their fragments then fail the depth test early),
@@ -465,6 +561,41 @@ impl ScenePass {
         });
     }
 
+    /// A rectangle of the `size` target that holds every pixel the drawn primitives (hulls too
+    /// when `hulls`) can cover under `view_proj`: the bounding box of each draw's projected
+    /// bound points, widened by a pixel. Pixels outside it are background. The whole target
+    /// when a point lies behind the eye.
+    pub fn screen_rect(&self, view_proj: Mat4, (w, h): (u32, u32), hulls: bool) -> Rect {
+        let (mut lo, mut hi) = (glam::Vec2::MAX, glam::Vec2::MIN);
+        for d in &self.draws {
+            let prim = &self.prims[d.prim];
+            if (d.hull && !hulls) || prim.count == 0 {
+                continue;
+            }
+            let m = view_proj * d.world;
+            for c in &prim.bound_points {
+                let q = m * c.extend(1.0);
+                // Behind the eye (or not a number): the projection does not bound it.
+                if q.w.is_nan() || q.w <= 1e-6 || !q.is_finite() {
+                    return Rect::full((w, h));
+                }
+                let ndc = glam::Vec2::new(q.x, q.y) / q.w;
+                lo = lo.min(ndc);
+                hi = hi.max(ndc);
+            }
+        }
+        if lo.x > hi.x {
+            return Rect::EMPTY;
+        }
+        // NDC to pixels (y down), with a pixel of margin for rounding.
+        let px = |v: f32, n: u32| ((v * 0.5 + 0.5) * n as f32).clamp(0.0, n as f32);
+        let x0 = (px(lo.x, w).floor() as u32).saturating_sub(1);
+        let x1 = (px(hi.x, w).ceil() as u32 + 1).min(w);
+        let y0 = (px(-hi.y, h).floor() as u32).saturating_sub(1);
+        let y1 = (px(-lo.y, h).ceil() as u32 + 1).min(h);
+        Rect { x0, y0, x1, y1 }
+    }
+
     /// Records the scene pass into `color` (cleared to `clear`) and `depth`.
     #[allow(clippy::too_many_arguments)]
     pub fn record(
@@ -589,4 +720,31 @@ fn texture_srgb(
         size,
     );
     tex.create_view(&Default::default())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bound_points_hold_every_vertex() {
+        let small = crate::synth::torus(8, 8).positions;
+        assert_eq!(bound_points(&small).len(), small.len());
+        let big = crate::synth::torus_knot(300, 100).positions;
+        assert!(big.len() > EXACT_BOUND_VERTICES);
+        let pts = bound_points(&big);
+        assert!(pts.len() < big.len(), "{} points", pts.len());
+        // The points are box corners, 8 per occupied cell: every vertex lies in one of the boxes.
+        let boxes: Vec<(glam::Vec3, glam::Vec3)> =
+            pts.chunks_exact(8).map(|c| (c[0], c[7])).collect();
+        for v in &big {
+            let v = glam::Vec3::from(*v);
+            assert!(
+                boxes
+                    .iter()
+                    .any(|(a, b)| v.cmpge(*a).all() && v.cmple(*b).all()),
+                "vertex {v} outside every box"
+            );
+        }
+    }
 }
