@@ -226,11 +226,34 @@ fn key(p: Vec3) -> [u32; 3] {
 /// What one pose showed: the worst relative width error, how many hull vertices were checked,
 /// how many were within 25% of the width, and how many crossed the surface (are on the other
 /// side of it than in the rest pose: inside the body, for a solid).
-struct PoseCheck {
+#[derive(Default, Clone, Copy)]
+struct Stats {
     worst: f32,
     checked: usize,
     within: usize,
     inside: usize,
+}
+
+impl Stats {
+    fn add(&mut self, error: f32, crossed: bool) {
+        self.worst = self.worst.max(error);
+        self.checked += 1;
+        self.within += usize::from(error <= 0.25);
+        self.inside += usize::from(crossed);
+    }
+    fn merge(&mut self, o: &Stats) {
+        self.worst = self.worst.max(o.worst);
+        self.checked += o.checked;
+        self.within += o.within;
+        self.inside += o.inside;
+    }
+}
+
+/// Hull vertices (pushed out, or behind a card) and the outer edges of cards' rims (in the
+/// card's plane), counted apart.
+struct PoseCheck {
+    hull: Stats,
+    rim: Stats,
 }
 
 fn check_pose(g: &Gltf, pose: &Pose, width: f32) -> PoseCheck {
@@ -238,7 +261,7 @@ fn check_pose(g: &Gltf, pose: &Pose, width: f32) -> PoseCheck {
     let worlds = world(json, pose);
     let rest = Pose::default();
     let rest_worlds = world(json, &rest);
-    let (mut worst, mut inside, mut checked, mut within) = (0.0f32, 0, 0, 0);
+    let (mut hull, mut rim) = (Stats::default(), Stats::default());
     for (node, n) in json["nodes"].as_array().unwrap().iter().enumerate() {
         let Some(m) = n["mesh"].as_u64().map(|m| m as usize) else {
             continue;
@@ -325,23 +348,28 @@ fn check_pose(g: &Gltf, pose: &Pose, width: f32) -> PoseCheck {
                 if mirrored {
                     rest_normal = -rest_normal;
                 }
-                let baked_side = (*hr - rest_all[first_of[source]]).dot(rest_normal) > 0.0;
-                checked += 1;
+                let offset_at_rest = *hr - rest_all[first_of[source]];
+                // The inner edge of a card's rim lies on the body and follows it by construction.
+                if offset_at_rest.length() < 1e-3 * width {
+                    continue;
+                }
+                let baked_side = offset_at_rest.dot(rest_normal) > 0.0;
+                // A card's outer rim edge lies in the card's plane: it has no side to keep.
+                let sided = offset_at_rest.dot(rest_normal.normalize_or_zero()).abs()
+                    > 0.5 * offset_at_rest.length();
                 let error = (nearest - width).abs() / width;
-                worst = worst.max(error);
-                within += usize::from(error <= 0.25);
-                if ((*hposed - body_posed).dot(normal) > 0.0) != baked_side {
-                    inside += 1;
+                if sided {
+                    hull.add(
+                        error,
+                        ((*hposed - body_posed).dot(normal) > 0.0) != baked_side,
+                    );
+                } else {
+                    rim.add(error, false);
                 }
             }
         }
     }
-    PoseCheck {
-        worst,
-        checked,
-        within,
-        inside,
-    }
+    PoseCheck { hull, rim }
 }
 
 #[test]
@@ -455,60 +483,95 @@ fn hulls_follow_skins_and_morph_targets() {
             }
         }
         let mut model_worst = (0.0f32, String::new());
-        let (mut total, mut total_within, mut total_inside) = (0, 0, 0);
-        let (mut skinned_checked, mut skinned_within, mut skinned_crossed) = (0, 0, 0);
+        let (mut all_hull, mut all_rim) = (Stats::default(), Stats::default());
+        let (mut skinned_hull, mut animated_rim) = (Stats::default(), Stats::default());
         for pose in &poses {
             let c = check_pose(&g, pose, width);
-            total += c.checked;
-            total_within += c.within;
-            total_inside += c.inside;
-            if c.worst > model_worst.0 {
-                model_worst = (c.worst, pose.label.clone());
+            all_hull.merge(&c.hull);
+            all_rim.merge(&c.rim);
+            if c.hull.worst > model_worst.0 {
+                model_worst = (c.hull.worst, pose.label.clone());
             }
-            // Exact everywhere but in skinned animation poses: linear-blend skinning bends the
-            // faces around a vertex at sharp creases near joints, where no offset fixed in the
-            // bind pose keeps the width (see the README); there the totals are checked below.
-            let skinned_pose = skinned && pose.label.starts_with("animation");
-            if skinned_pose {
-                skinned_checked += c.checked;
-                skinned_within += c.within;
-                skinned_crossed += c.inside;
-            } else if c.worst > 0.25 || c.inside > 0 {
+            let animation = pose.label.starts_with("animation");
+            // Hull vertices are held to the bound in every pose but a skin's animation poses:
+            // linear-blend skinning bends the faces around a vertex at sharp creases near joints,
+            // where no offset fixed in the bind pose keeps the width (see the README); there
+            // the totals are checked below.
+            if skinned && animation {
+                skinned_hull.merge(&c.hull);
+            } else if c.hull.worst > 0.25 || c.hull.inside > 0 {
                 failures.push(format!(
                     "{} {}: worst width error {:.1}%, {} of {} hull vertices within 25%, {} crossed the surface",
                     model.display(),
                     pose.label,
-                    c.worst * 100.0,
-                    c.within,
-                    c.checked,
-                    c.inside
+                    c.hull.worst * 100.0,
+                    c.hull.within,
+                    c.hull.checked,
+                    c.hull.inside
+                ));
+            }
+            // A card's rim is exact where it was baked (rest, each target alone); animation
+            // blends its offsets linearly, which shortens them where the rim turns.
+            if animation {
+                animated_rim.merge(&c.rim);
+            } else if c.rim.worst > 0.25 {
+                failures.push(format!(
+                    "{} {}: a rim vertex is {:.1}% off the width",
+                    model.display(),
+                    pose.label,
+                    c.rim.worst * 100.0
                 ));
             }
         }
-        // Through the animations of a skin: 95% of hull vertex-poses within 25% of the width,
-        // fewer than 1% crossing the surface.
-        if skinned_checked > 0
-            && (skinned_within * 100 < skinned_checked * 95
-                || skinned_crossed * 100 >= skinned_checked)
-        {
+        // Through a skin's animations: 95% of hull vertex-poses within 25% of the width, fewer
+        // than 1% crossing the surface. Rims through animations (their offsets are blended
+        // linearly, by morph weights or skin joints, and shorten where the rim turns): 80% within
+        // 25%, none off by more than 75%.
+        let s = &skinned_hull;
+        if s.checked > 0 && (s.within * 100 < s.checked * 95 || s.inside * 100 >= s.checked) {
             failures.push(format!(
-                "{} animations: {skinned_within} of {skinned_checked} hull vertex-poses within 25% of the width, {skinned_crossed} crossed the surface",
-                model.display()
+                "{} animations: {} of {} hull vertex-poses within 25% of the width, {} crossed the surface",
+                model.display(),
+                s.within,
+                s.checked,
+                s.inside
             ));
         }
+        let r = &animated_rim;
+        if r.checked > 0 && (r.within * 100 < r.checked * 80 || r.worst > 0.75) {
+            failures.push(format!(
+                "{} animations: {} of {} rim vertex-poses within 25% of the width, worst {:.1}% off",
+                model.display(),
+                r.within,
+                r.checked,
+                r.worst * 100.0
+            ));
+        }
+        let share = |s: &Stats| 100.0 * s.within as f64 / s.checked.max(1) as f64;
+        let rim_cell = if all_rim.checked == 0 {
+            "-".to_string()
+        } else {
+            format!(
+                "{} / {:.2}% / {:.1}%",
+                all_rim.checked,
+                all_rim.worst * 100.0,
+                share(&all_rim)
+            )
+        };
         table.push(format!(
-            "| {} | {} | {} | {:.2}% ({}) | {:.1}% | {} |",
+            "| {} | {} | {} | {:.2}% ({}) | {:.1}% | {} | {} |",
             label(&model),
             poses.len(),
-            total,
+            all_hull.checked,
             model_worst.0 * 100.0,
             model_worst.1,
-            100.0 * total_within as f64 / total.max(1) as f64,
-            total_inside
+            share(&all_hull),
+            all_hull.inside,
+            rim_cell
         ));
     }
     eprintln!(
-        "| model | poses | hull vertex-poses checked | worst width error (pose) | within 25% | crossed |\n|---|---:|---:|---|---:|---:|\n{}",
+        "| model | poses | hull vertex-poses | worst width error (pose) | within 25% | crossed | rim vertex-poses / worst / within 25% |\n|---|---:|---:|---|---:|---:|---|\n{}",
         table.join("\n")
     );
     assert!(

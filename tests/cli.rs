@@ -573,7 +573,7 @@ fn strips_fans_points_and_lines() {
     let dir = tempfile::tempdir().unwrap();
     let mut b = Builder::new();
     // A quad as a strip (0,1,2,3) and, beside it, as a fan (0,1,2,3), counter-clockwise,
-    // facing +z. Both are single-sided cards: their hulls go behind them, winding kept.
+    // facing +z. Both are single-sided cards, which get a rim along their open edges.
     let strip = b.floats(
         &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0],
         3,
@@ -593,11 +593,7 @@ fn strips_fans_points_and_lines() {
     );
     let node = b.node(json!({"mesh": mesh}));
     let input = b.write(&dir.path().join("modes.gltf"), &[node]);
-    let (g, stderr) = bake(
-        &input,
-        &dir.path().join("m.glb"),
-        &["-v", "--width", "0.1", "--stretch-edges", "0"],
-    );
+    let (g, stderr) = bake(&input, &dir.path().join("m.glb"), &["-v", "--width", "0.1"]);
     assert!(
         stderr.contains("primitive 2: mode Lines has no surface")
             && stderr.contains("primitive 3: mode Points"),
@@ -613,17 +609,22 @@ fn strips_fans_points_and_lines() {
         );
         let pos = hull_positions(&g, 0, h);
         let tris = g.triangles(0, h);
-        assert_eq!(tris.len(), 2);
+        assert_eq!(
+            tris.len(),
+            10,
+            "the quad behind, and a rim quad on each of its four open edges"
+        );
         for t in tris {
             let [a, b2, c] = t.map(|i| pos[i as usize]);
             assert!(
                 (b2 - a).cross(c - a).z > 0.0,
-                "a card's hull keeps the winding of a correctly converted strip or fan"
+                "a card's hull and rim face like the card, that is like a correctly converted strip or fan"
             );
         }
         assert!(
-            pos.iter().all(|p| (p.z + 0.1).abs() < 1e-6),
-            "pushed behind the card by the width"
+            pos.iter()
+                .all(|p| p.z.abs() < 1e-6 || (p.z + 0.1).abs() < 1e-6),
+            "the rim lies in the card's plane, the rest behind it"
         );
     }
 }
@@ -654,42 +655,84 @@ fn facing_z(g: &Gltf, h: usize) -> Vec<f32> {
 }
 
 #[test]
-fn cards_get_their_hull_behind_them_and_open_edges_tilt_outward() {
+fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
     // Seen from behind, a single-sided card shows nothing: an inverted hull there would be a
-    // black card. Its hull goes behind it, winding kept, so only the stretched rim shows.
+    // black card. A card's hull goes behind it instead, winding kept (hidden by the card from the
+    // front, culled from behind), plus a rim: a quad on each open edge reaching the width out in
+    // the card's plane, facing like the card, so the outline shows from the front at any angle.
     let dir = tempfile::tempdir().unwrap();
-    let flat = card(
+    for stretch in ["1", "3"] {
+        let g = card(
+            dir.path(),
+            &format!("one{stretch}"),
+            false,
+            &["--width", "0.1", "--stretch-edges", stretch, "-q"],
+        );
+        let p = hull_positions(&g, 0, 1);
+        assert_eq!(
+            p.len(),
+            9,
+            "three corners behind, on and beyond the card: {p:?}"
+        );
+        assert_eq!(
+            p.iter().filter(|q| (q.z + 0.1).abs() < 1e-6).count(),
+            3,
+            "behind: {p:?}"
+        );
+        assert_eq!(
+            p.iter().filter(|q| q.z.abs() < 1e-6).count(),
+            6,
+            "the rim, in the plane: {p:?}"
+        );
+        assert!(
+            p.iter().any(|q| q.length() < 1e-6),
+            "the rim starts on the card's corner"
+        );
+        let out = p
+            .iter()
+            .find(|q| q.x < 0.0 && q.y < 0.0 && q.z.abs() < 1e-6)
+            .expect("a vertex beyond the corner");
+        assert!((out.length() - 0.1).abs() < 1e-4, "{out}");
+        let facing = facing_z(&g, 1);
+        assert_eq!(
+            facing.len(),
+            7,
+            "the card behind, and two triangles on each of its three edges"
+        );
+        assert!(
+            facing.iter().all(|&f| f > 0.0),
+            "everything faces like the card: {facing:?}"
+        );
+    }
+    // `--stretch-edges 0`: no lines at open edges, so a card keeps only its hull behind it.
+    let plain = card(
         dir.path(),
-        "flat",
+        "plain",
         false,
         &["--width", "0.1", "--stretch-edges", "0", "-q"],
     );
-    let p = hull_positions(&flat, 0, 1);
-    assert_eq!(p.len(), 3);
-    assert!(p.iter().all(|q| (q.z + 0.1).abs() < 1e-6), "{p:?}");
-    assert_eq!(facing_z(&flat, 1), vec![1.0]);
-    let tilted = card(dir.path(), "tilted", false, &["--width", "0.1", "-q"]);
-    let p = hull_positions(&tilted, 0, 1);
-    // The corner at the origin moves out of the triangle (negative x and y), behind it.
-    let corner = p.iter().find(|q| q.x < 0.05 && q.y < 0.05).unwrap();
+    let p = hull_positions(&plain, 0, 1);
     assert!(
-        corner.x < -0.01 && corner.y < -0.01 && corner.z < -0.01,
-        "{corner}"
+        p.len() == 3 && p.iter().all(|q| (q.z + 0.1).abs() < 1e-6),
+        "{p:?}"
     );
-    // A double-sided card is seen from both sides: a hull behind each side.
-    let both = card(
-        dir.path(),
-        "both",
-        true,
-        &["--width", "0.1", "--stretch-edges", "0", "-q"],
-    );
+    // A double-sided card is seen from both sides: a hull behind each side, a rim facing both ways.
+    let both = card(dir.path(), "both", true, &["--width", "0.1", "-q"]);
     let p = hull_positions(&both, 0, 1);
-    assert_eq!(p.len(), 6);
-    assert_eq!(p.iter().filter(|q| (q.z - 0.1).abs() < 1e-6).count(), 3);
-    assert_eq!(p.iter().filter(|q| (q.z + 0.1).abs() < 1e-6).count(), 3);
-    let mut facing = facing_z(&both, 1);
-    facing.sort_by(f32::total_cmp);
-    assert_eq!(facing, vec![-1.0, 1.0]);
+    assert_eq!(p.len(), 12);
+    assert_eq!(
+        p.iter().filter(|q| q.z > 0.01).count(),
+        3,
+        "behind the back side: {p:?}"
+    );
+    assert_eq!(
+        p.iter().filter(|q| (q.z + 0.1).abs() < 1e-6).count(),
+        3,
+        "behind the front side: {p:?}"
+    );
+    let facing = facing_z(&both, 1);
+    assert_eq!(facing.len(), 14);
+    assert_eq!(facing.iter().filter(|&&f| f > 0.0).count(), 7);
 }
 
 #[test]
@@ -711,14 +754,29 @@ fn near_welding_closes_small_gaps() {
     );
     let node = b.node(json!({"mesh": mesh}));
     let input = b.write(&dir.path().join("q.gltf"), &[node]);
+    // The quad is a card: its hull lies behind it, with a rim along its open edges: three
+    // vertices per corner. Apart, the two triangles have six corners and six open edges; welded,
+    // four and four (the diagonal is shared and gets no rim).
     let (exact, _) = bake(&input, &dir.path().join("e.glb"), &["--width", "0.1", "-q"]);
-    assert_eq!(hull_positions(&exact, 0, 1).len(), 6);
+    assert_eq!(
+        (
+            hull_positions(&exact, 0, 1).len(),
+            exact.triangles(0, 1).len()
+        ),
+        (18, 14)
+    );
     let (near, _) = bake(
         &input,
         &dir.path().join("n.glb"),
         &["--width", "0.1", "--weld-epsilon", "0.0001", "-q"],
     );
-    assert_eq!(hull_positions(&near, 0, 1).len(), 4);
+    assert_eq!(
+        (
+            hull_positions(&near, 0, 1).len(),
+            near.triangles(0, 1).len()
+        ),
+        (12, 10)
+    );
 }
 
 #[test]
@@ -747,13 +805,13 @@ fn weld_epsilon_is_in_scene_units() {
         &dir.path().join("n.glb"),
         &["--width", "0.1", "--weld-epsilon", "0.02", "-q"],
     );
-    assert_eq!(hull_positions(&near, 0, 1).len(), 4);
+    assert_eq!(hull_positions(&near, 0, 1).len(), 12);
     let (apart, _) = bake(
         &input,
         &dir.path().join("a.glb"),
         &["--width", "0.1", "--weld-epsilon", "0.005", "-q"],
     );
-    assert_eq!(hull_positions(&apart, 0, 1).len(), 6);
+    assert_eq!(hull_positions(&apart, 0, 1).len(), 18);
 }
 
 #[test]

@@ -51,7 +51,10 @@ fn check_welded(model: &Path, baked: &Gltf, check_width: bool) -> Vec<String> {
                     hull_positions.len() - distinct.len()
                 ));
             }
-            if hull_positions.len() != used.len() {
+            // A hull vertex on the body itself is the inner edge of a card's rim; a primitive with
+            // cards has rims, whose vertex and triangle counts follow its open edges instead.
+            let has_rim = hull_positions.iter().any(|h| used.contains(&key(*h)));
+            if !has_rim && hull_positions.len() != used.len() {
                 problems.push(format!(
                     "{label}: {} hull vertices for {} distinct body positions (a crack)",
                     hull_positions.len(),
@@ -66,7 +69,7 @@ fn check_welded(model: &Path, baked: &Gltf, check_width: bool) -> Vec<String> {
                 })
                 .count();
             let hull_tris = baked.triangles(m, hull).len();
-            if hull_tris != nondegenerate {
+            if !has_rim && hull_tris != nondegenerate {
                 problems.push(format!(
                     "{label}: hull has {hull_tris} triangles, body {nondegenerate}"
                 ));
@@ -75,7 +78,7 @@ fn check_welded(model: &Path, baked: &Gltf, check_width: bool) -> Vec<String> {
                 .iter()
                 .map(|p| to_world.transform_point3(Vec3::from_array(*p)))
                 .collect();
-            for h in &hull_positions {
+            for h in hull_positions.iter().filter(|h| !used.contains(&key(**h))) {
                 let hw = to_world.transform_point3(Vec3::from_array(*h));
                 // Its body position: the nearest one; the faces around it are its surface.
                 let source = (0..body_world.len())

@@ -13,7 +13,7 @@ use crate::{cards, weld};
 use glam::{Mat4, Vec3};
 use rayon::prelude::*;
 use serde_json::{Map, Value, json};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// Outline width.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -106,6 +106,18 @@ pub struct BakeReport {
     pub notes: Vec<String>,
     /// Things the user should know (shown unless -q).
     pub warnings: Vec<String>,
+}
+
+/// One morph target's POSITION deltas per welded vertex, for each kind of hull vertex.
+struct TargetDeltas {
+    /// Pushed-out vertices: the body's delta plus the change of the offset.
+    front: Vec<Vec3>,
+    /// Back-hull vertices of cards: the body's delta plus the change of the back offset.
+    back: Vec<Vec3>,
+    /// Outer rim vertices of cards: the body's delta plus the change of the rim offset.
+    rim: Vec<Vec3>,
+    /// Inner rim vertices: the body's own delta.
+    body: Vec<Vec3>,
 }
 
 /// One mesh's hulls, computed in parallel and emitted in order.
@@ -415,7 +427,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
     if cards.iter().any(|&c| c) {
         base = offsets_of(&welded.positions, &cards);
         notes.push(format!(
-            "mesh {}: {} vertices belong to cards (open sheets or inward-facing parts): their hull goes behind them",
+            "mesh {}: {} vertices belong to cards (open sheets or inward-facing parts): their hull goes behind them, with a rim along their open edges",
             s.mesh,
             cards.iter().filter(|&&c| c).count()
         ));
@@ -450,7 +462,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
 
     // Morph targets: the body's delta plus the change of the offset on the morphed surface,
     // for the front (and, on cards, the back) hull layer.
-    let hull_deltas: Vec<Option<(Vec<Vec3>, Vec<Vec3>)>> = s
+    let hull_deltas: Vec<Option<TargetDeltas>> = s
         .targets
         .iter()
         .map(|deltas| {
@@ -476,14 +488,31 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
                     .map(|(d, (a, b))| *d + (*a - *b))
                     .collect()
             };
-            let back = if cards.is_empty() {
-                Vec::new()
+            let (back, rim) = if cards.is_empty() {
+                (Vec::new(), Vec::new())
             } else {
-                change(&o.back, &base.back)
+                (change(&o.back, &base.back), change(&o.rim, &base.rim))
             };
-            Some((change(&o.offsets, &base.offsets), back))
+            Some(TargetDeltas {
+                front: change(&o.offsets, &base.offsets),
+                back,
+                rim,
+                body: moved,
+            })
         })
         .collect();
+    // A card's rim runs along its boundary edges: those only one card triangle uses.
+    let mut card_edges: HashMap<(u32, u32), u32> = HashMap::new();
+    if !cards.is_empty() {
+        for t in s.triangles.iter().filter(|t| cards[t[0] as usize]) {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                *card_edges.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+    }
+    // `--stretch-edges 0` turns the lines at open edges off: no tilt on solids, no rim on cards.
+    let rims = options.directions.stretch_edges > 0.0;
+    let boundary = |a: u32, b: u32| rims && card_edges.get(&(a.min(b), a.max(b))) == Some(&1);
 
     let mut parts = Vec::with_capacity(s.parts.len());
     let mut body_materials = Vec::with_capacity(s.parts.len());
@@ -496,8 +525,9 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
         };
         let layers = |t: &[u32; 3]| -> emit::Layers {
             match cards.get(t[0] as usize) {
-                Some(true) if part.double_sided => emit::Layers::Both,
-                Some(true) => emit::Layers::Back,
+                Some(true) => emit::Layers::Card {
+                    two_sided: part.double_sided,
+                },
                 _ => emit::Layers::Front,
             }
         };
@@ -507,6 +537,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
             s.parts.len() == 1 && cards.is_empty(),
             keep,
             layers,
+            boundary,
         );
         if indices.is_empty() {
             notes.push(format!(
@@ -538,13 +569,15 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
         let targets = hull_deltas
             .iter()
             .map(|d| {
-                d.as_ref().map(|(front, back)| {
+                d.as_ref().map(|d| {
                     used.iter()
                         .map(|u| {
-                            if u.back {
-                                back[u.vertex as usize]
-                            } else {
-                                front[u.vertex as usize]
+                            let w = u.vertex as usize;
+                            match u.kind {
+                                emit::Kind::Front => d.front[w],
+                                emit::Kind::Back => d.back[w],
+                                emit::Kind::Inner => d.body[w],
+                                emit::Kind::Outer => d.rim[w],
                             }
                             .to_array()
                         })
@@ -555,7 +588,13 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
             .collect();
         parts.push(HullPrimitive {
             body_primitive: part.primitive,
-            positions: emit::displaced(&used, &welded.positions, &base.offsets, &base.back),
+            positions: emit::displaced(
+                &used,
+                &welded.positions,
+                &base.offsets,
+                &base.back,
+                &base.rim,
+            ),
             indices,
             skin: skin_sets,
             targets,

@@ -1,8 +1,9 @@
 //! Cards: open connected parts of a surface that are not the outside of a solid: sheets whose
 //! faces mostly face one way (leaves, walls, single quads), and cavities whose faces face
 //! inward (a room). Seen from behind they show nothing, so an inverted hull (which is seen
-//! exactly from behind) would draw black walls there. Cards get their hull behind them
-//! instead, where only its stretched rim shows.
+//! exactly from behind) would draw black walls there. A card's hull goes behind it instead,
+//! winding kept (hidden by the card from the front, culled from behind), with a rim along its
+//! open edges in its own plane, facing like it, which shows from the front at any angle.
 
 use glam::Vec3;
 

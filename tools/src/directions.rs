@@ -44,12 +44,23 @@ pub struct Directions {
     /// For the vertices asked for in `back_for`: the same as `lengths`, for the surface seen
     /// from behind (a card's back hull); empty when none was asked for.
     pub back_lengths: Vec<f32>,
+    /// For each vertex in `open`: the unit direction in the surface's tangent plane that points
+    /// away from the surface across its boundary edges (where a card's rim goes).
+    pub outward: Vec<Vec3>,
     /// The surface normal of each vertex whose direction was tilted at a boundary (for every
     /// other vertex it equals the direction), sorted by vertex.
     pub untilted: Vec<(u32, Vec3)>,
 }
 
 impl Directions {
+    /// The direction across the boundary at vertex `v`, if it is on one.
+    pub fn across(&self, v: usize) -> Option<Vec3> {
+        self.open
+            .binary_search(&(v as u32))
+            .ok()
+            .map(|i| self.outward[i])
+    }
+
     /// The surface normal at vertex `v` (the direction before any boundary tilt).
     pub fn normal(&self, v: usize) -> Vec3 {
         match self.untilted.binary_search_by_key(&(v as u32), |e| e.0) {
@@ -240,15 +251,17 @@ pub fn directions(
         .map_init(Vec::new, |scratch, &v| (v, boundary(v as usize, scratch)))
         .collect();
     let mut open = Vec::new();
+    let mut across = Vec::new();
     let mut untilted = Vec::new();
     for (v, outward) in found {
         let v_ = v as usize;
         lengths[v_] = -lengths[v_];
         let Some(outward) = outward else { continue };
         open.push(v);
+        let dir = dirs[v_];
+        let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
+        across.push(tilt);
         if stretch > 0.0 {
-            let dir = dirs[v_];
-            let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
             untilted.push((v, dir));
             dirs[v_] = (dir + tilt * stretch).normalize_or_zero();
             lengths[v_] = 1.0;
@@ -281,6 +294,7 @@ pub fn directions(
         open,
         lengths,
         back_lengths,
+        outward: across,
         untilted,
     }
 }

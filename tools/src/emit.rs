@@ -291,37 +291,54 @@ pub fn srgb_to_linear(c: f32) -> f32 {
     }
 }
 
-/// Which hull layers a body triangle gets.
+/// What a body triangle gets in the hull.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Layers {
     /// The inverted hull: pushed out, winding reversed (solids).
     Front,
-    /// Pushed behind the surface, winding kept (single-sided cards).
-    Back,
-    /// Both (double-sided cards, seen from either side).
-    Both,
+    /// Cards: a hull behind the card (winding kept), a rim along its boundary edges in its
+    /// plane facing like it, and, when `two_sided`, the same for the other side.
+    Card {
+        /// Whether the card is seen from both sides (double-sided material).
+        two_sided: bool,
+    },
 }
 
-/// A hull vertex: a welded vertex, in front of the surface or behind it.
+/// Which copy of a welded vertex a hull vertex is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Pushed out along the outline direction.
+    Front,
+    /// Pushed straight behind a card.
+    Back,
+    /// On a card's boundary, where the body is (the inner edge of its rim).
+    Inner,
+    /// Across a card's boundary in its plane (the outer edge of its rim).
+    Outer,
+}
+
+/// A hull vertex: a welded vertex, and which copy of it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct HullVertex {
     /// Welded vertex id.
     pub vertex: u32,
-    /// Whether this is the layer behind the surface.
-    pub back: bool,
+    /// Which copy.
+    pub kind: Kind,
 }
 
-/// Build a hull primitive's triangles from welded body triangles: the front layer with its
-/// winding reversed, the back layer (cards) with its winding kept, vertices renumbered
-/// compactly in order of first use. Triangles with two equal vertices are dropped, as are those
-/// `keep` rejects. When `triangles` are the whole surface (one part, no cards) the welded
-/// numbering already is compact and is kept, unless a triangle is dropped.
+/// Build a hull primitive's triangles from welded body triangles: solids get the inverted
+/// hull (winding reversed); cards a hull behind them (winding kept) and a rim quad on every
+/// edge `boundary` names, for each side they are seen from; vertices are
+/// renumbered compactly in order of first use. Triangles with two equal vertices are dropped, as
+/// are those `keep` rejects. When `triangles` are the whole surface (one part, no cards) the
+/// welded numbering already is compact and is kept, unless a triangle is dropped.
 pub fn compact(
     triangles: &[[u32; 3]],
     welded_count: usize,
     whole_surface: bool,
     keep: impl Fn(&[u32; 3]) -> bool,
     layers: impl Fn(&[u32; 3]) -> Layers,
+    boundary: impl Fn(u32, u32) -> bool,
 ) -> (Vec<HullVertex>, Vec<u32>) {
     let usable = |t: &[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && keep(t);
     if whole_surface && triangles.iter().all(usable) {
@@ -329,53 +346,98 @@ pub fn compact(
         let used = (0..welded_count as u32)
             .map(|vertex| HullVertex {
                 vertex,
-                back: false,
+                kind: Kind::Front,
             })
             .collect();
         return (used, indices);
     }
-    let mut front = vec![u32::MAX; welded_count];
-    let mut behind: Vec<u32> = Vec::new();
+    let mut slots: [Vec<u32>; 4] = [
+        vec![u32::MAX; welded_count],
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    ];
     let mut used = Vec::new();
     let mut indices = Vec::with_capacity(triangles.len() * 3);
+    let mut push = |w: u32, kind: Kind, indices: &mut Vec<u32>| {
+        let table = &mut slots[kind as usize];
+        if table.is_empty() {
+            *table = vec![u32::MAX; welded_count];
+        }
+        let slot = &mut table[w as usize];
+        if *slot == u32::MAX {
+            *slot = used.len() as u32;
+            used.push(HullVertex { vertex: w, kind });
+        }
+        indices.push(*slot);
+    };
     for t in triangles.iter().filter(|t| usable(t)) {
-        let l = layers(t);
-        for (back, order) in [(false, [t[0], t[2], t[1]]), (true, *t)] {
-            if (back && l == Layers::Front) || (!back && l == Layers::Back) {
-                continue;
-            }
-            if back && behind.is_empty() {
-                behind = vec![u32::MAX; welded_count];
-            }
-            let slots = if back { &mut behind } else { &mut front };
-            for w in order {
-                let slot = &mut slots[w as usize];
-                if *slot == u32::MAX {
-                    *slot = used.len() as u32;
-                    used.push(HullVertex { vertex: w, back });
+        match layers(t) {
+            Layers::Front => {
+                for w in [t[0], t[2], t[1]] {
+                    push(w, Kind::Front, &mut indices);
                 }
-                indices.push(*slot);
+            }
+            Layers::Card { two_sided } => {
+                for w in *t {
+                    push(w, Kind::Back, &mut indices);
+                }
+                if two_sided {
+                    for w in [t[0], t[2], t[1]] {
+                        push(w, Kind::Front, &mut indices);
+                    }
+                }
+                for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                    if !boundary(a, b) || !keep(&[a, b, b]) {
+                        continue;
+                    }
+                    use Kind::{Inner, Outer};
+                    let mut quad = vec![
+                        (a, Inner),
+                        (a, Outer),
+                        (b, Outer),
+                        (a, Inner),
+                        (b, Outer),
+                        (b, Inner),
+                    ];
+                    if two_sided {
+                        quad.extend([
+                            (a, Inner),
+                            (b, Outer),
+                            (a, Outer),
+                            (a, Inner),
+                            (b, Inner),
+                            (b, Outer),
+                        ]);
+                    }
+                    for (w, kind) in quad {
+                        push(w, kind, &mut indices);
+                    }
+                }
             }
         }
     }
     (used, indices)
 }
 
-/// Hull vertex positions: welded positions plus their front or back offsets.
+/// Hull vertex positions: welded positions plus the offset of their copy.
 pub fn displaced(
     used: &[HullVertex],
     positions: &[Vec3],
     offsets: &[Vec3],
     back: &[Vec3],
+    rim: &[Vec3],
 ) -> Vec<[f32; 3]> {
     used.iter()
         .map(|u| {
-            let o = if u.back {
-                back[u.vertex as usize]
-            } else {
-                offsets[u.vertex as usize]
-            };
-            (positions[u.vertex as usize] + o).to_array()
+            let p = positions[u.vertex as usize];
+            match u.kind {
+                Kind::Front => p + offsets[u.vertex as usize],
+                Kind::Back => p + back[u.vertex as usize],
+                Kind::Inner => p,
+                Kind::Outer => p + rim[u.vertex as usize],
+            }
+            .to_array()
         })
         .collect()
 }

@@ -89,8 +89,8 @@ struct BakeArgs {
     /// How faces weigh in a vertex's outline direction.
     #[arg(long, value_enum, default_value_t = WeightingArg::Angle)]
     weighting: WeightingArg,
-    /// Tilt outline directions outward at open boundaries (1 = 45 degrees, 0 = off), so holes
-    /// and cards get a line at their edge.
+    /// Lines at open edges: tilt outline directions outward at the boundaries of solids (1 = 45
+    /// degrees) and give cards (open sheets) a rim; 0 turns both off.
     #[arg(long, default_value_t = celhull::bake::DEFAULT_STRETCH_EDGES)]
     stretch_edges: f32,
     /// Give no hull to materials whose name matches (repeatable; * and ? wildcards).

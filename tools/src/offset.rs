@@ -44,9 +44,12 @@ pub struct SkinWeights<'a> {
 pub struct Offsets {
     /// Offset to add to each welded position.
     pub offsets: Vec<Vec3>,
-    /// For vertices asked for in `back_for`: the offset mirrored through the surface (the
-    /// hull behind a card); zero elsewhere, empty when none was asked for.
+    /// For the vertices asked for in `back_for`: the offset straight behind the surface (a
+    /// card's back hull); zero elsewhere, empty when none was asked for.
     pub back: Vec<Vec3>,
+    /// For the boundary vertices asked for in `back_for`: the offset across the boundary in the
+    /// surface's plane (the outer edge of a card's rim); zero elsewhere, empty likewise.
+    pub rim: Vec<Vec3>,
     /// Statistics of the directions pass.
     pub directions: Directions,
 }
@@ -112,7 +115,7 @@ pub struct Settings<'a> {
 
 /// Offsets for the welded surface `positions` (and `settings.triangles`): the width in world
 /// units times the per-vertex factor, along the world-space outline direction, mapped back;
-/// and, for the vertices in `back_for`, the offsets of a hull behind the surface.
+/// and, for the vertices in `back_for`, the offsets of a card's back hull and rim.
 ///
 /// Cost: one directions pass (O(triangles)); for non-similarity transforms and skins, one more
 /// copy of the positions in world space.
@@ -126,8 +129,6 @@ pub fn offsets(settings: &Settings, positions: &[Vec3], back_for: &[bool]) -> Of
         directions: options,
     } = *settings;
     let factor = |v: usize| factors.map_or(1.0, |f| f[v]);
-    // The mirror image of a direction through the surface (keeping a boundary tilt outward).
-    let mirrored = |d: Vec3, n: Vec3| d - n * (2.0 * d.dot(n));
     let wants_back = back_for.iter().any(|&b| b);
     if let Placement::Rigid(m) = placement {
         let a = Mat3::from_mat4(*m);
@@ -140,23 +141,24 @@ pub fn offsets(settings: &Settings, positions: &[Vec3], back_for: &[bool]) -> Of
                 .enumerate()
                 .map(|(v, d)| *d * (width * factor(v) * dirs.lengths[v] / scale))
                 .collect();
-            let back = if wants_back {
+            let (back, rim) = if wants_back {
                 (0..offsets.len())
                     .map(|v| {
-                        if back_for[v] {
-                            let d = mirrored(dirs.directions[v], dirs.normal(v));
-                            d * (width * factor(v) * dirs.back_lengths[v] / scale)
-                        } else {
-                            Vec3::ZERO
+                        if !back_for[v] {
+                            return (Vec3::ZERO, Vec3::ZERO);
                         }
+                        let k = width * factor(v) / scale;
+                        let rim = dirs.across(v).map_or(Vec3::ZERO, |d| d * k);
+                        (-dirs.normal(v) * (k * dirs.back_lengths[v]), rim)
                     })
-                    .collect()
+                    .unzip()
             } else {
-                Vec::new()
+                (Vec::new(), Vec::new())
             };
             return Offsets {
                 offsets,
                 back,
+                rim,
                 directions: dirs,
             };
         }
@@ -177,30 +179,37 @@ pub fn offsets(settings: &Settings, positions: &[Vec3], back_for: &[bool]) -> Of
         .map(|(v, p)| map(v).transform_point3(*p))
         .collect();
     let dirs = directions::directions(&world, triangles, options, back_for);
-    // World-space offset of vertex v mapped back (front) and its mirror (back).
-    let both = |v: usize| -> (Vec3, Vec3) {
+    // World-space offsets of vertex v mapped back: along its direction, behind the surface and
+    // across the boundary.
+    let all = |v: usize| -> (Vec3, (Vec3, Vec3)) {
         let a = Mat3::from_mat4(*map(v));
         // Cross products of triangles mirrored by their skin point inward: flip them back out
         // (their fold lengths are then those of the other side; mirrored skins are rare).
         let flip = if a.determinant() < 0.0 { -1.0 } else { 1.0 };
-        let o = dirs.directions[v] * (flip * width * factor(v) * dirs.lengths[v]);
+        let k = width * factor(v);
         let inv = a.inverse();
-        let back = if wants_back && back_for[v] {
-            let d = mirrored(dirs.directions[v], dirs.normal(v));
-            inv * (d * (flip * width * factor(v) * dirs.back_lengths[v]))
-        } else {
-            Vec3::ZERO
-        };
-        (inv * o, back)
+        let front = inv * (dirs.directions[v] * (flip * k * dirs.lengths[v]));
+        if !(wants_back && back_for[v]) {
+            return (front, (Vec3::ZERO, Vec3::ZERO));
+        }
+        let back = inv * (-dirs.normal(v) * (flip * k * dirs.back_lengths[v]));
+        let rim = dirs.across(v).map_or(Vec3::ZERO, |d| inv * (d * k));
+        (front, (back, rim))
     };
-    let (offsets, back): (Vec<Vec3>, Vec<Vec3>) = (0..positions.len())
+    let (offsets, (back, rim)): (Vec<Vec3>, (Vec<Vec3>, Vec<Vec3>)) = (0..positions.len())
         .into_par_iter()
         .with_min_len(4096)
-        .map(both)
+        .map(all)
         .unzip();
+    let (back, rim) = if wants_back {
+        (back, rim)
+    } else {
+        (Vec::new(), Vec::new())
+    };
     Offsets {
         offsets,
-        back: if wants_back { back } else { Vec::new() },
+        back,
+        rim,
         directions: dirs,
     }
 }
