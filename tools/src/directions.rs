@@ -133,6 +133,7 @@ pub fn directions(
     let miter = |v: usize, dir: Vec3, flipped: bool| -> f32 {
         let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
         let mut c = 1.0f32;
+        let mut along2 = 0.0f32;
         for &code in &inc.corners[range] {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
@@ -142,11 +143,19 @@ pub fn directions(
             if flipped {
                 std::mem::swap(&mut e1, &mut e2);
             }
-            for e in [e1, e2] {
-                let along = dir.dot(e.normalize_or_zero());
-                if along > 0.0 {
-                    c = c.min((1.0 - along * along).max(0.0).sqrt());
+            let (d1, d2) = (dir.dot(e1), dir.dot(e2));
+            // An edge pointing outward (e . dir > 0) comes within t sin(dir, e) of the point;
+            // track the largest cos^2 without a square root per edge.
+            for (d, e) in [(d1, e1), (d2, e2)] {
+                if d > 0.0 {
+                    along2 = along2.max(d * d / e.length_squared());
                 }
+            }
+            // The point projects into this face only if dir leans towards one of its edges
+            // (dir's projection on the face is a non-negative mix of e1 and e2): most vertices
+            // of convex surface never get past here.
+            if d1 <= 0.0 && d2 <= 0.0 {
+                continue;
             }
             let n = e1.cross(e2).normalize_or_zero();
             let cos = dir.dot(n);
@@ -157,6 +166,9 @@ pub fn directions(
             if e1.cross(lean).dot(n) >= 0.0 && lean.cross(e2).dot(n) >= 0.0 {
                 c = cos;
             }
+        }
+        if along2 > 0.0 {
+            c = c.min((1.0 - along2.min(1.0)).sqrt());
         }
         if c >= 1.0 {
             1.0
