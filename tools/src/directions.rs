@@ -33,9 +33,7 @@ pub struct Directions {
     pub directions: Vec<Vec3>,
     /// Vertices whose faces cancel or are all degenerate (they get no offset).
     pub zero: usize,
-    /// Vertices on an open boundary.
-    pub boundary: usize,
-    /// Which vertices those are, in order.
+    /// The vertices on an open boundary, in order.
     pub open: Vec<u32>,
     /// Per vertex, how much longer than the width the offset must be for the hull to stay the
     /// width away from the faces around the vertex (1 on flat and convex surface; up to
@@ -302,7 +300,6 @@ pub fn directions(
     Directions {
         directions: dirs,
         zero,
-        boundary: open.len(),
         open,
         lengths,
         back_lengths,
@@ -346,7 +343,7 @@ mod tests {
         for (v, dir) in p.iter().zip(&d.directions) {
             assert!((*dir - v.normalize()).length() < 1e-3, "{v} -> {dir}");
         }
-        assert_eq!((d.zero, d.boundary), (0, 0));
+        assert_eq!((d.zero, d.open.len()), (0, 0));
     }
 
     #[test]
@@ -407,7 +404,7 @@ mod tests {
             },
             &[],
         );
-        assert_eq!(tilted.boundary, 3);
+        assert_eq!(tilted.open.len(), 3);
         let d0 = tilted.directions[0];
         assert!(d0.z > 0.5 && d0.x < 0.0 && d0.y < 0.0, "{d0}");
         assert!((d0.length() - 1.0).abs() < 1e-5);
