@@ -419,7 +419,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
         |positions: &[Vec3], back_for: &[bool]| offset::offsets(&settings, positions, back_for);
     let mut base = offsets_of(&welded.positions, &[]);
     // Open surfaces may hold cards, whose hull goes behind them (see `cards`).
-    let cards = if base.directions.open.len() > 0 {
+    let cards = if !base.directions.open.is_empty() {
         cards::card_vertices(&welded.positions, &s.triangles, &base.directions.open)
     } else {
         Vec::new()
@@ -438,7 +438,7 @@ fn build(mut s: Surface, placement: &Placement, width: f32, options: &BakeOption
             s.mesh, base.directions.zero
         ));
     }
-    if base.directions.open.len() > 0 {
+    if !base.directions.open.is_empty() {
         notes.push(format!(
             "mesh {}: {} vertices on open boundaries",
             s.mesh,
