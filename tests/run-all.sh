@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Every test of celhull, from a fresh Debian machine with Rust: installs what it needs (Mesa's
-# software Vulkan, Xvfb, Node.js, Chromium come from apt; the pinned npm packages are installed
-# by the suites themselves), then runs formatting and lint checks, the Rust tests of both crates
+# Every test of celhull, from a fresh Debian machine with Rust: installs what it needs (a C++
+# compiler, Mesa's software Vulkan, Xvfb, Node.js, Chromium come from apt; the pinned npm
+# packages are installed by the suites themselves), then runs formatting and lint checks, the Rust tests of both crates
 # (the player's render on lavapipe), the window check under Xvfb and the real-viewer
 # conformance suite. Exits non-zero on the first failure.
 set -euo pipefail
@@ -24,6 +24,7 @@ command -v import >/dev/null || need+=(imagemagick)
 for lib in libxcursor1 libxi6 libxkbcommon-x11-0; do
   dpkg -s "$lib" >/dev/null 2>&1 || need+=("$lib")
 done
+command -v c++ >/dev/null || need+=(g++)   # meshopt builds meshoptimizer's C++
 command -v node >/dev/null || need+=(nodejs npm)
 command -v chromium >/dev/null || need+=(chromium)
 if [ ${#need[@]} -gt 0 ]; then
