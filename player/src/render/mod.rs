@@ -471,6 +471,36 @@ pub fn read_buffer(device: &wgpu::Device, buf: &wgpu::Buffer) -> Result<Vec<u8>>
     Ok(data)
 }
 
+/// A bind group of `scene` at binding 0 and the buffers `a` and `b` at bindings 1 and 2: the
+/// shape both compute steps (reduce, quantize) read.
+pub(crate) fn scene_and_buffers(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    scene: &wgpu::TextureView,
+    a: &wgpu::Buffer,
+    b: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(scene),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: a.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: b.as_entire_binding(),
+            },
+        ],
+    })
+}
+
 /// A bind group layout entry for a 2D float texture.
 pub(crate) fn texture_entry(
     binding: u32,
