@@ -462,7 +462,15 @@ impl Loader<'_> {
                 let ti = match texture_map.get(&tex.index()) {
                     Some(&t) => t,
                     None => {
-                        let img = tex.source();
+                        let img = tex.source().ok_or_else(|| {
+                            Error::file(
+                                self.path,
+                                format!(
+                                    "textures[{}] has no image source the player can read (KTX2 or WebP through an extension)",
+                                    tex.index()
+                                ),
+                            )
+                        })?;
                         let ii = match image_map.get(&img.index()) {
                             Some(&i) => i,
                             None => {

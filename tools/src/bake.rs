@@ -2,7 +2,7 @@
 //! every triangle primitive of a document.
 
 use crate::directions::DirectionOptions;
-use crate::document::{Document, MARK, mark, role_of};
+use crate::document::{BakeRecord, Document, MARK, Role, mark, mark_of};
 use crate::emit::{self, Color, HullPrimitive};
 use crate::error::{Error, Result};
 use crate::offset::{self, Placement, SkinWeights};
@@ -340,7 +340,7 @@ fn mesh_bounds(doc: &Document, mesh: &gltf::Mesh, skip: &[usize]) -> Result<Boun
     let mut b = Bounds::EMPTY;
     for prim in mesh.primitives().filter(|p| !skip.contains(&p.index())) {
         let json_prim = &doc.array("meshes")[mesh.index()]["primitives"][prim.index()];
-        if role_of(json_prim).is_some() || surface::is_draco(json_prim) {
+        if mark_of(json_prim).is_some() || surface::is_draco(json_prim) {
             continue;
         }
         if let Some(acc) = prim.get(&gltf::Semantic::Positions) {
@@ -637,11 +637,11 @@ fn emit_all(
     report: &mut BakeReport,
 ) -> Result<()> {
     let buffers_before = doc.buffers.len();
-    let lengths: Map<String, Value> = doc
+    let lengths: BTreeMap<usize, u64> = doc
         .buffers
         .iter()
         .enumerate()
-        .map(|(i, b)| (i.to_string(), json!(b.data.len())))
+        .map(|(i, b)| (i, b.data.len() as u64))
         .collect();
     let created_extras = !doc.json.contains_key("extras");
     let keys_before: Vec<String> = doc.json.keys().cloned().collect();
@@ -689,34 +689,26 @@ fn emit_all(
             .push("no triangle primitive to outline: output has no hull".into());
         return Ok(());
     }
-    let mut added = Vec::new();
+    let mut record = BakeRecord {
+        version: env!("CARGO_PKG_VERSION").into(),
+        width: f64::from(report.width),
+        buffer_byte_lengths: lengths,
+        created_buffers: (buffers_before..doc.buffers.len()).collect(),
+        created_extras,
+        ..Default::default()
+    };
     if doc.use_extension("KHR_materials_unlit", false) {
-        added.push(json!("KHR_materials_unlit"));
+        record
+            .added_extensions_used
+            .push("KHR_materials_unlit".into());
     }
-    let created_buffers: Vec<Value> = (buffers_before..doc.buffers.len())
-        .map(|i| json!(i))
-        .collect();
-    let mut fields = Map::new();
-    fields.insert("version".into(), json!(env!("CARGO_PKG_VERSION")));
-    fields.insert("width".into(), json!(f64::from(report.width)));
-    fields.insert("addedExtensionsUsed".into(), Value::Array(added));
-    fields.insert("bufferByteLengths".into(), Value::Object(lengths));
-    if !created_buffers.is_empty() {
-        fields.insert("createdBuffers".into(), Value::Array(created_buffers));
-    }
-    if created_extras {
-        fields.insert("createdExtras".into(), json!(true));
-    }
-    let created: Vec<Value> = doc
+    record.created_properties = doc
         .json
         .keys()
         .filter(|k| !keys_before.contains(k) && *k != "extras")
-        .map(|k| json!(k))
+        .cloned()
         .collect();
-    if !created.is_empty() {
-        fields.insert("createdProperties".into(), Value::Array(created));
-    }
-    let marker = mark("bake", fields);
+    let marker = record.to_mark();
     match doc.json.entry("extras").or_insert_with(|| json!({})) {
         Value::Object(extras) => {
             if let Some(m) = marker.get(MARK) {
@@ -744,14 +736,14 @@ fn add_hull_mesh(doc: &mut Document, body: usize, prims: Vec<Value>) {
     if let Some(w) = body_mesh.get("weights") {
         mesh.insert("weights".into(), w.clone());
     }
-    mesh.insert("extras".into(), mark("hull", Map::new()));
+    mesh.insert("extras".into(), mark(Role::Hull, Map::new()));
     let hull_mesh = doc.push("meshes", Value::Object(mesh));
     let users: Vec<usize> = doc
         .array("nodes")
         .iter()
         .enumerate()
         .filter(|(_, n)| {
-            n.get("mesh").and_then(Value::as_u64) == Some(body as u64) && role_of(n).is_none()
+            n.get("mesh").and_then(Value::as_u64) == Some(body as u64) && mark_of(n).is_none()
         })
         .map(|(i, _)| i)
         .collect();
@@ -769,7 +761,7 @@ fn add_hull_mesh(doc: &mut Document, body: usize, prims: Vec<Value>) {
                 node.insert(key.into(), v.clone());
             }
         }
-        node.insert("extras".into(), mark("hull-node", Map::new()));
+        node.insert("extras".into(), mark(Role::HullNode, Map::new()));
         let child = doc.push("nodes", Value::Object(node));
         if let Value::Object(p) = &mut doc.array_mut("nodes")[parent] {
             match p.entry("children").or_insert_with(|| json!([])) {
@@ -800,7 +792,7 @@ fn add_hull_mesh(doc: &mut Document, body: usize, prims: Vec<Value>) {
                         *t = json!(child);
                     }
                     if let Value::Object(o) = &mut copy {
-                        o.insert("extras".into(), mark("hull-channel", Map::new()));
+                        o.insert("extras".into(), mark(Role::HullChannel, Map::new()));
                     }
                     copy
                 })

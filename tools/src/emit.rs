@@ -1,164 +1,13 @@
 //! Pass 5, emit: append the hull primitives, their accessors and the outline materials to the
 //! document. Only appends: every existing index and byte stays where it was.
 
-use crate::document::{Document, component, mark};
+use crate::document::{Document, Role, mark};
 use glam::Vec3;
 use serde_json::{Map, Value, json};
 
-const ARRAY_BUFFER: u32 = 34962;
-const ELEMENT_ARRAY_BUFFER: u32 = 34963;
-
 /// `extras` for accessors and buffer views that hold hull data.
 pub fn data_mark() -> Value {
-    mark("hull-data", Map::new())
-}
-
-fn accessor(
-    view: Option<usize>,
-    component_type: u64,
-    count: usize,
-    kind: &str,
-    extras: Option<Value>,
-) -> Map<String, Value> {
-    let mut a = Map::new();
-    if let Some(view) = view {
-        a.insert("bufferView".into(), json!(view));
-    }
-    a.insert("componentType".into(), json!(component_type));
-    a.insert("count".into(), json!(count));
-    a.insert("type".into(), json!(kind));
-    if let Some(extras) = extras {
-        a.insert("extras".into(), extras);
-    }
-    a
-}
-
-/// Exact per-component min and max, as JSON numbers.
-fn min_max(values: &[[f32; 3]]) -> (Value, Value) {
-    let mut lo = [f32::INFINITY; 3];
-    let mut hi = [f32::NEG_INFINITY; 3];
-    for v in values {
-        for k in 0..3 {
-            lo[k] = lo[k].min(v[k]);
-            hi[k] = hi[k].max(v[k]);
-        }
-    }
-    // f32 -> f64 is exact, so the JSON holds exactly the stored values.
-    (json!(lo.map(f64::from)), json!(hi.map(f64::from)))
-}
-
-/// Append a float VEC3 accessor (with exact min/max) and return its index.
-pub fn push_vec3(doc: &mut Document, values: &[[f32; 3]], extras: Option<Value>) -> usize {
-    let view = doc.push_view_with(
-        values.len() * 12,
-        Some(ARRAY_BUFFER),
-        extras.clone(),
-        |out| {
-            for (dst, c) in out.chunks_exact_mut(4).zip(values.as_flattened()) {
-                dst.copy_from_slice(&c.to_le_bytes());
-            }
-        },
-    );
-    let mut a = accessor(Some(view), component::F32, values.len(), "VEC3", extras);
-    let (lo, hi) = min_max(values);
-    a.insert("min".into(), lo);
-    a.insert("max".into(), hi);
-    doc.push("accessors", Value::Object(a))
-}
-
-/// Append a float accessor of type `kind` ("SCALAR", "VEC2", ...) and return its index.
-pub fn push_floats(doc: &mut Document, values: &[f32], kind: &str, extras: Option<Value>) -> usize {
-    let n = match kind {
-        "VEC2" => 2,
-        "VEC3" => 3,
-        "VEC4" => 4,
-        _ => 1,
-    };
-    let bytes: Vec<u8> = values.iter().flat_map(|c| c.to_le_bytes()).collect();
-    let view = doc.push_view(&bytes, Some(ARRAY_BUFFER), extras.clone());
-    let a = accessor(Some(view), component::F32, values.len() / n, kind, extras);
-    doc.push("accessors", Value::Object(a))
-}
-
-/// Append an index accessor: unsigned short when every index fits below the restart value,
-/// else unsigned int.
-pub fn push_indices(
-    doc: &mut Document,
-    indices: &[u32],
-    vertex_count: usize,
-    extras: Option<Value>,
-) -> usize {
-    let short = vertex_count <= 65535;
-    let (size, component_type) = if short {
-        (2, component::U16)
-    } else {
-        (4, component::U32)
-    };
-    let view = doc.push_view_with(
-        indices.len() * size,
-        Some(ELEMENT_ARRAY_BUFFER),
-        extras.clone(),
-        |out| {
-            if short {
-                for (dst, &i) in out.chunks_exact_mut(2).zip(indices) {
-                    dst.copy_from_slice(&(i as u16).to_le_bytes());
-                }
-            } else {
-                for (dst, &i) in out.chunks_exact_mut(4).zip(indices) {
-                    dst.copy_from_slice(&i.to_le_bytes());
-                }
-            }
-        },
-    );
-    let a = accessor(Some(view), component_type, indices.len(), "SCALAR", extras);
-    doc.push("accessors", Value::Object(a))
-}
-
-/// Append a VEC4 accessor of joints or weights in `component_type` (normalized for integer
-/// weights) and return its index.
-pub fn push_vec4(
-    doc: &mut Document,
-    values: &[[f32; 4]],
-    component_type: u64,
-    normalized: bool,
-    extras: Option<Value>,
-) -> usize {
-    let bytes: Vec<u8> = match component_type {
-        component::U8 => values
-            .iter()
-            .flatten()
-            .map(|&c| {
-                if normalized {
-                    (c * 255.0).round() as u8
-                } else {
-                    c as u8
-                }
-            })
-            .collect(),
-        component::U16 => values
-            .iter()
-            .flatten()
-            .flat_map(|&c| {
-                (if normalized {
-                    (c * 65535.0).round() as u16
-                } else {
-                    c as u16
-                })
-                .to_le_bytes()
-            })
-            .collect(),
-        _ => values
-            .iter()
-            .flatten()
-            .flat_map(|c| c.to_le_bytes())
-            .collect(),
-    };
-    let view = doc.push_view(&bytes, Some(ARRAY_BUFFER), extras.clone());
-    let mut a = accessor(Some(view), component_type, values.len(), "VEC4", extras);
-    if normalized && component_type != component::F32 {
-        a.insert("normalized".into(), json!(true));
-    }
-    doc.push("accessors", Value::Object(a))
+    mark(Role::HullData, Map::new())
 }
 
 /// One JOINTS_n / WEIGHTS_n pair of a hull, in the body's accessor types.
@@ -200,21 +49,15 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
     let mut attributes = Map::new();
     attributes.insert(
         "POSITION".into(),
-        json!(push_vec3(doc, &hull.positions, extras.clone())),
+        json!(doc.push_vec3(&hull.positions, extras.clone())),
     );
     for (set, s) in hull.skin.iter().enumerate() {
-        let joints = push_vec4(doc, &s.joints, s.joints_type, false, extras.clone());
-        let weights = push_vec4(
-            doc,
-            &s.weights,
-            s.weights_type,
-            s.normalized,
-            extras.clone(),
-        );
+        let joints = doc.push_vec4(&s.joints, s.joints_type, false, extras.clone());
+        let weights = doc.push_vec4(&s.weights, s.weights_type, s.normalized, extras.clone());
         attributes.insert(format!("JOINTS_{set}"), json!(joints));
         attributes.insert(format!("WEIGHTS_{set}"), json!(weights));
     }
-    let indices = push_indices(doc, &hull.indices, count, extras.clone());
+    let indices = doc.push_indices(&hull.indices, count, extras.clone());
     let mut p = Map::new();
     p.insert("attributes".into(), Value::Object(attributes));
     p.insert("indices".into(), json!(indices));
@@ -228,9 +71,9 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
             .iter()
             .map(|t| {
                 let acc = match t {
-                    Some(d) => push_vec3(doc, d, extras.clone()),
+                    Some(d) => doc.push_vec3(d, extras.clone()),
                     None => *zeros.get_or_insert_with(|| {
-                        push_vec3(doc, &vec![[0.0; 3]; count], extras.clone())
+                        doc.push_vec3(&vec![[0.0; 3]; count], extras.clone())
                     }),
                 };
                 json!({"POSITION": acc})
@@ -241,7 +84,7 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
     let mut fields = Map::new();
     fields.insert("width".into(), json!(f64::from(hull.width)));
     fields.insert("body".into(), json!(hull.body_primitive));
-    p.insert("extras".into(), mark("hull", fields));
+    p.insert("extras".into(), mark(Role::Hull, fields));
     Value::Object(p)
 }
 
@@ -263,7 +106,7 @@ pub fn outline_material(doc: &mut Document, color: Color) -> usize {
         },
         "doubleSided": false,
         "extensions": {"KHR_materials_unlit": {}},
-        "extras": mark("outline", {
+        "extras": mark(Role::Outline, {
             let mut m = Map::new();
             m.insert("color".into(), json!(hex));
             m

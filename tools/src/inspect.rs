@@ -1,6 +1,6 @@
 //! `inspect`: what is in a file: meshes, primitives, triangles, materials, hulls and width.
 
-use crate::document::{Document, MARK, mark_of, role_of};
+use crate::document::{BakeRecord, Document, Role, mark_of, role_of};
 use crate::error::Result;
 use gltf::mesh::Mode;
 use serde_json::{Value, json};
@@ -30,7 +30,8 @@ pub fn inspect(doc: &Document) -> Result<Value> {
         let mut prims = Vec::new();
         for prim in mesh.primitives() {
             let json_prim = &json_mesh["primitives"][prim.index()];
-            let is_hull = role_of(json_prim) == Some("hull") || role_of(json_mesh) == Some("hull");
+            let is_hull =
+                role_of(json_prim) == Some(Role::Hull) || role_of(json_mesh) == Some(Role::Hull);
             let t = triangles(&prim);
             let vertices = prim
                 .get(&gltf::Semantic::Positions)
@@ -56,7 +57,7 @@ pub fn inspect(doc: &Document) -> Result<Value> {
         meshes.push(json!({
             "index": mesh.index(),
             "name": mesh.name(),
-            "hull_mesh": role_of(json_mesh) == Some("hull"),
+            "hull_mesh": role_of(json_mesh) == Some(Role::Hull),
             "primitives": prims,
         }));
     }
@@ -66,14 +67,14 @@ pub fn inspect(doc: &Document) -> Result<Value> {
             json!({
                 "index": m.index(),
                 "name": m.name(),
-                "outline": role_of(&doc.array("materials")[m.index().unwrap_or(0)]) == Some("outline"),
+                "outline": role_of(&doc.array("materials")[m.index().unwrap_or(0)]) == Some(Role::Outline),
                 "alpha_mode": format!("{:?}", m.alpha_mode()),
                 "double_sided": m.double_sided(),
             })
         })
         .collect();
     let outline_materials = materials.iter().filter(|m| m["outline"] == true).count();
-    let bake = doc.json.get("extras").and_then(|e| e.get(MARK)).cloned();
+    let bake = BakeRecord::of(&doc.json);
     Ok(json!({
         "file": doc.path.display().to_string(),
         "meshes": meshes,
@@ -91,8 +92,8 @@ pub fn inspect(doc: &Document) -> Result<Value> {
             "materials": materials.len(),
             "outline_materials": outline_materials,
         },
-        "width": bake.as_ref().and_then(|b| b.get("width")).cloned(),
-        "baked_by": bake.as_ref().and_then(|b| b.get("version")).cloned(),
+        "width": bake.as_ref().map(|b| b.width),
+        "baked_by": bake.as_ref().map(|b| b.version.clone()),
     }))
 }
 

@@ -4,8 +4,7 @@
 use crate::document::{Buffer, Document, ImageSource, Storage};
 use crate::error::{Context, Error, Result};
 use crate::{accessor, glb, meshopt_decode, obj, uri};
-use serde::Deserialize as _;
-use serde_json::{Map, Value};
+use serde_json::Value;
 use std::path::Path;
 
 /// Options for reading an input.
@@ -78,9 +77,6 @@ pub fn from_vec(mut bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Resul
     let Value::Object(json) = value else {
         return Err(Error::input(path, "the glTF JSON is not an object"));
     };
-    // Parse once from the text as well: serde_json's errors from text carry line and column.
-    let root = gltf_json::Root::from_slice(json_bytes).input_err(path, "not valid glTF")?;
-    validate(&root, path)?;
     let base_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut doc = Document {
         json,
@@ -89,6 +85,7 @@ pub fn from_vec(mut bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Resul
         path: path.to_path_buf(),
         base_dir,
     };
+    let typed = doc.typed()?;
     let bin = bin_range.map(|r| {
         bytes.truncate(r.end);
         bytes.drain(..r.start);
@@ -97,73 +94,8 @@ pub fn from_vec(mut bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Resul
     load_buffers(&mut doc, bin, options)?;
     load_images(&mut doc, options)?;
     meshopt_decode::decode_fallbacks(&mut doc)?;
-    let typed = gltf::Document::from_json_without_validation(root);
     accessor::check_all(&doc, &typed)?;
     Ok(doc)
-}
-
-/// Deserialize the typed `gltf` root from the lossless JSON.
-pub(crate) fn typed_root(json: &Map<String, Value>, path: &Path) -> Result<gltf_json::Root> {
-    let root = gltf_json::Root::deserialize(json).input_err(path, "not valid glTF")?;
-    validate(&root, path)?;
-    Ok(root)
-}
-
-/// Run `gltf`'s validation, minus its refusal of required extensions it does not implement:
-/// those only matter to renderers, and celhull handles the geometry ones itself.
-fn validate(root: &gltf_json::Root, path: &Path) -> Result<()> {
-    use gltf_json::validation::Validate;
-    // gltf-json's primitive check indexes `accessors` with POSITION unchecked: check first.
-    for (m, mesh) in root.meshes.iter().enumerate() {
-        for (p, prim) in mesh.primitives.iter().enumerate() {
-            for (semantic, index) in &prim.attributes {
-                if index.value() >= root.accessors.len() {
-                    let name = match semantic {
-                        gltf_json::validation::Checked::Valid(s) => s.to_string(),
-                        gltf_json::validation::Checked::Invalid => "?".into(),
-                    };
-                    return Err(Error::input(
-                        path,
-                        format!(
-                            "invalid glTF: meshes[{m}].primitives[{p}].attributes[\"{name}\"]: index out of range (accessors[{}] does not exist)",
-                            index.value()
-                        ),
-                    ));
-                }
-            }
-        }
-    }
-    let mut problems = Vec::new();
-    root.validate(root, gltf_json::Path::new, &mut |where_, what| {
-        let at = where_().to_string();
-        // An accessor without a buffer view is valid glTF (zeros, or sparse only); `gltf`
-        // calls it missing.
-        let viewless = at.starts_with("accessors[")
-            && at.ends_with("].bufferView")
-            && what == gltf_json::validation::Error::Missing;
-        if !at.starts_with("extensionsRequired") && !viewless {
-            problems.push(format!("{at}: {}", describe(what)));
-        }
-    });
-    match problems.len() {
-        0 => Ok(()),
-        1 => Err(Error::input(path, format!("invalid glTF: {}", problems[0]))),
-        n => Err(Error::input(
-            path,
-            format!("invalid glTF: {} (and {} more)", problems[0], n - 1),
-        )),
-    }
-}
-
-fn describe(error: gltf_json::validation::Error) -> &'static str {
-    use gltf_json::validation::Error as E;
-    match error {
-        E::IndexOutOfBounds => "index out of range",
-        E::Invalid => "invalid value",
-        E::Missing => "missing required property",
-        E::Oversize => "too large",
-        E::Unsupported => "unsupported value",
-    }
 }
 
 fn load_buffers(doc: &mut Document, mut bin: Option<Vec<u8>>, options: &LoadOptions) -> Result<()> {

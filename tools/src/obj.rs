@@ -4,7 +4,7 @@
 use crate::document::{Buffer, Document, ImageSource, Storage};
 use crate::error::{Error, Result};
 use crate::load::LoadOptions;
-use crate::{emit, uri};
+use crate::uri;
 use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -125,10 +125,7 @@ pub fn import(path: &Path, options: &LoadOptions) -> Result<Document> {
             .map(|c| [c[0], c[1], c[2]])
             .collect();
         let mut attributes = Map::new();
-        attributes.insert(
-            "POSITION".into(),
-            json!(emit::push_vec3(&mut doc, &positions, None)),
-        );
+        attributes.insert("POSITION".into(), json!(doc.push_vec3(&positions, None)));
         if mesh.normals.len() == mesh.positions.len() {
             let normals: Vec<[f32; 3]> = mesh
                 .normals
@@ -138,10 +135,7 @@ pub fn import(path: &Path, options: &LoadOptions) -> Result<Document> {
                     n.to_array()
                 })
                 .collect();
-            attributes.insert(
-                "NORMAL".into(),
-                json!(emit::push_vec3(&mut doc, &normals, None)),
-            );
+            attributes.insert("NORMAL".into(), json!(doc.push_vec3(&normals, None)));
         }
         if mesh.texcoords.len() == vertex_count * 2 {
             // OBJ's v axis points up, glTF's down.
@@ -152,21 +146,16 @@ pub fn import(path: &Path, options: &LoadOptions) -> Result<Document> {
                 .collect();
             attributes.insert(
                 "TEXCOORD_0".into(),
-                json!(emit::push_floats(&mut doc, &uvs, "VEC2", None)),
+                json!(doc.push_floats(uvs.as_chunks::<2>().0, None)),
             );
         }
         if mesh.vertex_color.len() == mesh.positions.len() {
             attributes.insert(
                 "COLOR_0".into(),
-                json!(emit::push_floats(
-                    &mut doc,
-                    &mesh.vertex_color,
-                    "VEC3",
-                    None
-                )),
+                json!(doc.push_floats(mesh.vertex_color.as_chunks::<3>().0, None)),
             );
         }
-        let indices = emit::push_indices(&mut doc, &mesh.indices, vertex_count, None);
+        let indices = doc.push_indices(&mesh.indices, vertex_count, None);
         let mut primitive = Map::new();
         primitive.insert("attributes".into(), Value::Object(attributes));
         primitive.insert("indices".into(), json!(indices));

@@ -2,7 +2,6 @@
 //! low-poly robot of several materials, a quad-based OBJ) and the benchmark's big meshes.
 
 use crate::document::Document;
-use crate::emit;
 use glam::{DVec3, Vec3};
 use serde_json::{Value, json};
 use std::f64::consts::TAU;
@@ -114,20 +113,17 @@ fn primitive(
     material: usize,
 ) -> Value {
     let mut attributes = serde_json::Map::new();
-    attributes.insert(
-        "POSITION".into(),
-        json!(emit::push_vec3(doc, positions, None)),
-    );
+    attributes.insert("POSITION".into(), json!(doc.push_vec3(positions, None)));
     if let Some(n) = normals {
-        attributes.insert("NORMAL".into(), json!(emit::push_vec3(doc, n, None)));
+        attributes.insert("NORMAL".into(), json!(doc.push_vec3(n, None)));
     }
     if let Some(uv) = uvs {
         attributes.insert(
             "TEXCOORD_0".into(),
-            json!(emit::push_floats(doc, uv, "VEC2", None)),
+            json!(doc.push_floats(uv.as_chunks::<2>().0, None)),
         );
     }
-    let idx = emit::push_indices(doc, indices, positions.len(), None);
+    let idx = doc.push_indices(indices, positions.len(), None);
     json!({"attributes": attributes, "indices": idx, "material": material})
 }
 

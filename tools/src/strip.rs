@@ -2,7 +2,7 @@
 //! materials, their accessors, views and bytes, and the extensions it listed), giving back the
 //! original JSON. Also the first step of every bake, so that baking twice never stacks hulls.
 
-use crate::document::{Document, MARK, mark_of, role_of};
+use crate::document::{BakeRecord, Document, MARK, Role, mark_of, role_of};
 use crate::error::Result;
 use crate::refs::{Kind, array_name, each_object, renumber, visit};
 use serde_json::{Map, Value};
@@ -78,19 +78,13 @@ fn remove(doc: &mut Document, kind: Kind, remove: &BTreeSet<usize>) {
 /// Remove everything celhull added to `doc`.
 pub fn strip(doc: &mut Document) -> Result<StripReport> {
     let mut report = StripReport::default();
-    let root_mark = doc
-        .json
-        .get("extras")
-        .and_then(|e| e.get(MARK))
-        .and_then(Value::as_object)
-        .cloned()
-        .unwrap_or_default();
+    let record = BakeRecord::of(&doc.json).unwrap_or_default();
 
     // Hull primitives inside body meshes, and copied animation channels.
     for mesh in each_object(&mut doc.json, "meshes") {
         if let Some(prims) = mesh.get_mut("primitives").and_then(Value::as_array_mut) {
             let before = prims.len();
-            prims.retain(|p| role_of(p) != Some("hull"));
+            prims.retain(|p| role_of(p) != Some(Role::Hull));
             report.primitives += before - prims.len();
         }
     }
@@ -105,7 +99,7 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
         .array("nodes")
         .iter()
         .enumerate()
-        .filter(|(_, n)| role_of(n) == Some("hull-node"))
+        .filter(|(_, n)| role_of(n) == Some(Role::HullNode))
         .map(|(i, _)| i)
         .collect();
     if !hull_nodes.is_empty() {
@@ -127,9 +121,9 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
 
     // Then each kind of added object that nothing kept still refers to.
     for (kind, role, count) in [
-        (Kind::Mesh, "hull", &mut report.meshes as &mut usize),
-        (Kind::Material, "outline", &mut report.materials),
-        (Kind::Accessor, "hull-data", &mut report.accessors),
+        (Kind::Mesh, Role::Hull, &mut report.meshes as &mut usize),
+        (Kind::Material, Role::Outline, &mut report.materials),
+        (Kind::Accessor, Role::HullData, &mut report.accessors),
     ] {
         let used = referenced(&mut doc.json, kind);
         let drop: BTreeSet<usize> = doc
@@ -147,48 +141,36 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
         .array("bufferViews")
         .iter()
         .enumerate()
-        .filter(|(i, v)| role_of(v) == Some("hull-data") && !used.contains(i))
+        .filter(|(i, v)| role_of(v) == Some(Role::HullData) && !used.contains(i))
         .map(|(i, _)| i)
         .collect();
-    report.bytes = compact_buffers(doc, &dropped_views, &root_mark);
+    report.bytes = compact_buffers(doc, &dropped_views, &record);
     remove(doc, Kind::BufferView, &dropped_views);
 
     // Buffers celhull created that hold nothing any more.
-    let created: BTreeSet<usize> = root_mark
-        .get("createdBuffers")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .filter_map(Value::as_u64)
-        .map(|i| i as usize)
-        .collect();
     let used = referenced(&mut doc.json, Kind::Buffer);
-    let drop: BTreeSet<usize> = created
-        .into_iter()
+    let drop: BTreeSet<usize> = record
+        .created_buffers
+        .iter()
+        .copied()
         .filter(|i| !used.contains(i) && *i < doc.buffers.len())
         .collect();
     remove(doc, Kind::Buffer, &drop);
 
-    unlist_extensions(doc, &root_mark);
+    unlist_extensions(doc, &record);
     // Root arrays the bake created ("materials", "bufferViews", ...) go when empty again.
-    for key in root_mark
-        .get("createdProperties")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-    {
-        if let Some(key) = key.as_str()
-            && doc
-                .json
-                .get(key)
-                .is_some_and(|v| v.as_array().is_some_and(Vec::is_empty))
+    for key in &record.created_properties {
+        if doc
+            .json
+            .get(key)
+            .is_some_and(|v| v.as_array().is_some_and(Vec::is_empty))
         {
             doc.json.remove(key);
         }
     }
     if let Some(Value::Object(extras)) = doc.json.get_mut("extras") {
         extras.remove(MARK);
-        if extras.is_empty() && root_mark.get("createdExtras") == Some(&Value::Bool(true)) {
+        if extras.is_empty() && record.created_extras {
             doc.json.remove("extras");
         }
     }
@@ -197,18 +179,8 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
 
 /// Drop the bytes of removed views: the original part of each buffer (as recorded at bake
 /// time) stays untouched; views after it are packed down, keeping their offset modulo 4.
-fn compact_buffers(
-    doc: &mut Document,
-    dropped: &BTreeSet<usize>,
-    root_mark: &Map<String, Value>,
-) -> usize {
-    let original_len = |b: usize| {
-        root_mark
-            .get("bufferByteLengths")
-            .and_then(|m| m.get(b.to_string()))
-            .and_then(Value::as_u64)
-            .map(|n| n as usize)
-    };
+fn compact_buffers(doc: &mut Document, dropped: &BTreeSet<usize>, record: &BakeRecord) -> usize {
+    let original_len = |b: usize| record.buffer_byte_lengths.get(&b).map(|&n| n as usize);
     let views: Vec<(usize, usize, usize, usize)> = doc
         .array("bufferViews")
         .iter()
@@ -269,20 +241,13 @@ fn compact_buffers(
     removed_bytes
 }
 
-fn unlist_extensions(doc: &mut Document, root_mark: &Map<String, Value>) {
-    let added: Vec<String> = root_mark
-        .get("addedExtensionsUsed")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .filter_map(|v| v.as_str().map(str::to_string))
-        .collect();
-    for name in added {
+fn unlist_extensions(doc: &mut Document, record: &BakeRecord) {
+    for name in &record.added_extensions_used {
         // Keep it if something that stays still uses it (a user's own unlit material).
         let still_used = doc
             .array("materials")
             .iter()
-            .any(|m| m.get("extensions").and_then(|e| e.get(&name)).is_some());
+            .any(|m| m.get("extensions").and_then(|e| e.get(name)).is_some());
         if still_used {
             continue;
         }

@@ -96,7 +96,7 @@ pub fn collect(
     for prim in mesh.primitives() {
         let label = format!("{mesh_label} primitive {}", prim.index());
         let json_prim = &doc.array("meshes")[mesh.index()]["primitives"][prim.index()];
-        if crate::document::role_of(json_prim).is_some() {
+        if crate::document::mark_of(json_prim).is_some() {
             continue; // a hull of an earlier bake (strip removes these first)
         }
         if is_draco(json_prim) {

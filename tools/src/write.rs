@@ -2,7 +2,7 @@
 //! are embedded) or .gltf (with its .bin and images beside it), atomically: every file is
 //! written to a temporary file in its folder, synced, then renamed over the target.
 
-use crate::document::{Document, ImageSource, MARK, Storage};
+use crate::document::{BakeRecord, Document, ImageSource, MARK, Storage};
 use crate::error::{Context, Error, Result};
 use crate::{glb, load, uri};
 use serde_json::{Map, Value, json};
@@ -186,23 +186,14 @@ fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Op
     }
     // Where the bake's data starts: the recorded length of each buffer before the bake, and
     // buffers the bake created.
-    let marker = json
-        .get("extras")
-        .and_then(|e| e.get(MARK))
-        .cloned()
-        .unwrap_or(Value::Null);
-    let created: Vec<usize> = marker["createdBuffers"]
-        .as_array()
-        .into_iter()
-        .flatten()
-        .filter_map(Value::as_u64)
-        .map(|i| i as usize)
-        .collect();
+    let record = BakeRecord::of(json).unwrap_or_default();
+    let created = &record.created_buffers;
     let original_len = |i: usize| {
         let len = doc.buffers[i].data.len();
-        marker["bufferByteLengths"][i.to_string()]
-            .as_u64()
-            .map_or(len, |l| (l as usize).min(len))
+        record
+            .buffer_byte_lengths
+            .get(&i)
+            .map_or(len, |&l| (l as usize).min(len))
     };
     let mut segments = Vec::new();
     let mut end = 0usize;

@@ -1,8 +1,15 @@
 //! The lossless document: the glTF JSON exactly as read (unknown properties, extensions and key
-//! order kept) plus the bytes of every buffer. Passes read it through `gltf`'s typed view and
-//! change it only by appending objects, so every existing index stays valid.
+//! order kept) plus the bytes of every buffer. Passes read it through a typed view of the parts
+//! celhull needs ([`Document::typed`]) and change it only by appending objects (buffer views and
+//! accessors through the `push_*` methods), so every existing index stays valid.
 
-use crate::error::{Error, Result};
+mod append;
+mod marks;
+mod typed;
+
+pub use marks::{BakeRecord, MARK, Role, mark, mark_of, role_of};
+
+use crate::error::Error;
 use serde_json::{Map, Value, json};
 use std::path::{Path, PathBuf};
 
@@ -77,9 +84,6 @@ pub mod component {
     pub const F32: u64 = 5126;
 }
 
-/// The key under which celhull marks what it added (in `extras`).
-pub const MARK: &str = "celhull";
-
 impl Document {
     /// An empty glTF 2.0 document, for importers.
     pub fn new(path: &Path, generator: &str) -> Document {
@@ -95,12 +99,6 @@ impl Document {
             path: path.to_path_buf(),
             base_dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         }
-    }
-
-    /// The typed read view of the current JSON (through the `gltf` crate).
-    pub fn typed(&self) -> Result<gltf::Document> {
-        let root = crate::load::typed_root(&self.json, &self.path)?;
-        Ok(gltf::Document::from_json_without_validation(root))
     }
 
     /// The array `name` of the root (e.g. `"accessors"`), empty if absent.
@@ -229,28 +227,4 @@ fn add_unique(list: &mut Vec<Value>, name: &str) -> bool {
     }
     list.push(Value::String(name.to_string()));
     true
-}
-
-/// The celhull marker inside an object's `extras`, if any.
-pub fn mark_of(object: &Value) -> Option<&Map<String, Value>> {
-    object.get("extras")?.get(MARK)?.as_object()
-}
-
-/// The `role` celhull gave an object it added (e.g. "hull", "outline"), if any.
-pub fn role_of(object: &Value) -> Option<&str> {
-    mark_of(object)?.get("role")?.as_str()
-}
-
-/// `extras` that mark an object as added by celhull, with `role` and more fields.
-pub fn mark(role: &str, mut fields: Map<String, Value>) -> Value {
-    fields.insert("role".into(), json!(role));
-    // The role first, so that a reader of the JSON sees what the object is at once.
-    let mut ordered = Map::new();
-    ordered.insert("role".into(), json!(role));
-    for (k, v) in fields {
-        if k != "role" {
-            ordered.insert(k, v);
-        }
-    }
-    json!({ MARK: Value::Object(ordered) })
 }
