@@ -5,25 +5,44 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-/// How each face around a vertex counts in the vertex's direction.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Weighting {
-    /// By the face's angle at the vertex: independent of how the surface is triangulated, so a
-    /// cube corner points along its diagonal however its faces are split.
-    #[default]
-    Angle,
-    /// By the face's area: cheaper, but biased towards finely split faces.
-    Area,
+pub use crate::options::Weighting;
+
+/// A setting per welded vertex: one value for all, or one each.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PerVertex<'a> {
+    /// The same value for every vertex.
+    All(f32),
+    /// One value per welded vertex.
+    Each(&'a [f32]),
+}
+
+impl PerVertex<'_> {
+    /// The value at vertex `v`.
+    pub fn at(&self, v: usize) -> f32 {
+        match self {
+            PerVertex::All(x) => *x,
+            PerVertex::Each(xs) => xs[v],
+        }
+    }
 }
 
 /// Options of the directions pass.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct DirectionOptions {
+#[derive(Debug, Clone, Copy)]
+pub struct DirectionOptions<'a> {
     /// Face weighting.
     pub weighting: Weighting,
     /// Tilt directions outward at open boundaries (holes, cards) by this much, 0 for none
     /// (1 gives 45 degrees), so that the hull pokes out past the edge and draws a line there.
-    pub stretch_edges: f32,
+    pub stretch_edges: PerVertex<'a>,
+}
+
+impl Default for DirectionOptions<'_> {
+    fn default() -> Self {
+        DirectionOptions {
+            weighting: Weighting::Angle,
+            stretch_edges: PerVertex::All(0.0),
+        }
+    }
 }
 
 /// Directions plus what the pass noticed.
@@ -121,7 +140,6 @@ pub fn directions(
     back_for: &[bool],
 ) -> Directions {
     let inc = incidence(positions.len(), triangles);
-    let stretch = options.stretch_edges;
     // Pushed along `dir` by t, a vertex ends up t * c from the faces around it, where c is the
     // smallest of: 1 (the vertex itself is nearest, as at a convex corner); cos(dir, n) for
     // each face the point projects into (dir leans over it, as in a fold or concave corner);
@@ -271,6 +289,7 @@ pub fn directions(
         let dir = dirs[v_];
         let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
         across.push(tilt);
+        let stretch = options.stretch_edges.at(v_);
         if stretch > 0.0 {
             untilted.push((v, dir));
             dirs[v_] = (dir + tilt * stretch).normalize_or_zero();
@@ -399,7 +418,7 @@ mod tests {
             &p,
             &t,
             &DirectionOptions {
-                stretch_edges: 1.0,
+                stretch_edges: PerVertex::All(1.0),
                 ..Default::default()
             },
             &[],

@@ -2,6 +2,7 @@
 //! document. Only appends: every existing index and byte stays where it was.
 
 use crate::document::{Document, Role, mark};
+use crate::surface::SkinTypes;
 use glam::Vec3;
 use serde_json::{Map, Value, json};
 
@@ -16,17 +17,13 @@ pub struct SkinSet {
     pub joints: Vec<[f32; 4]>,
     /// Weights per vertex.
     pub weights: Vec<[f32; 4]>,
-    /// Component type of the body's JOINTS_n.
-    pub joints_type: u64,
-    /// Component type of the body's WEIGHTS_n.
-    pub weights_type: u64,
-    /// Whether the body's WEIGHTS_n is normalized.
-    pub normalized: bool,
+    /// The body's accessor types.
+    pub types: SkinTypes,
 }
 
 /// The hull of one body primitive, ready to append.
 pub struct HullPrimitive {
-    /// Mesh that receives it (the body's mesh, or a hull mesh).
+    /// The index, in its mesh, of the body primitive this is the hull of.
     pub body_primitive: usize,
     /// Hull vertex positions (mesh space).
     pub positions: Vec<[f32; 3]>,
@@ -52,8 +49,13 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
         json!(doc.push_vec3(&hull.positions, extras.clone())),
     );
     for (set, s) in hull.skin.iter().enumerate() {
-        let joints = doc.push_vec4(&s.joints, s.joints_type, false, extras.clone());
-        let weights = doc.push_vec4(&s.weights, s.weights_type, s.normalized, extras.clone());
+        let joints = doc.push_vec4(&s.joints, s.types.joints, false, extras.clone());
+        let weights = doc.push_vec4(
+            &s.weights,
+            s.types.weights,
+            s.types.normalized,
+            extras.clone(),
+        );
         attributes.insert(format!("JOINTS_{set}"), json!(joints));
         attributes.insert(format!("WEIGHTS_{set}"), json!(weights));
     }
@@ -95,8 +97,7 @@ pub type Color = [f32; 3];
 /// unlit, opaque and single-sided (that is what hides the hull's near side), with the
 /// fallback values KHR_materials_unlit recommends for viewers without the extension.
 pub fn outline_material(doc: &mut Document, color: Color) -> usize {
-    let srgb = color.map(|c| (linear_to_srgb(c) * 255.0).round() as u8);
-    let hex = format!("#{:02X}{:02X}{:02X}", srgb[0], srgb[1], srgb[2]);
+    let hex = hex_color(color);
     let material = json!({
         "name": format!("celhull outline {hex}"),
         "pbrMetallicRoughness": {
@@ -113,6 +114,12 @@ pub fn outline_material(doc: &mut Document, color: Color) -> usize {
         })
     });
     doc.push("materials", material)
+}
+
+/// A linear colour as `#RRGGBB` (sRGB).
+pub fn hex_color(color: Color) -> String {
+    let srgb = color.map(|c| (linear_to_srgb(c) * 255.0).round() as u8);
+    format!("#{:02X}{:02X}{:02X}", srgb[0], srgb[1], srgb[2])
 }
 
 /// sRGB transfer function, linear to encoded.
@@ -149,7 +156,7 @@ pub enum Layers {
 
 /// Which copy of a welded vertex a hull vertex is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
+pub enum VertexKind {
     /// Pushed out along the outline direction.
     Front,
     /// Pushed straight behind a card.
@@ -166,7 +173,43 @@ pub struct HullVertex {
     /// Welded vertex id.
     pub vertex: u32,
     /// Which copy.
-    pub kind: Kind,
+    pub kind: VertexKind,
+}
+
+/// One value for each kind of hull vertex (offsets, morph deltas).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PerKind<T> {
+    /// For [`VertexKind::Front`].
+    pub front: T,
+    /// For [`VertexKind::Back`].
+    pub back: T,
+    /// For [`VertexKind::Inner`].
+    pub inner: T,
+    /// For [`VertexKind::Outer`].
+    pub outer: T,
+}
+
+impl<T> PerKind<T> {
+    /// The value for `kind`.
+    pub fn get(&self, kind: VertexKind) -> &T {
+        match kind {
+            VertexKind::Front => &self.front,
+            VertexKind::Back => &self.back,
+            VertexKind::Inner => &self.inner,
+            VertexKind::Outer => &self.outer,
+        }
+    }
+}
+
+impl PerKind<Vec<Vec3>> {
+    /// The vector of `kind` at welded vertex `v` (zero where the list is empty: no vertex of
+    /// that kind needs one).
+    pub fn at(&self, kind: VertexKind, v: u32) -> Vec3 {
+        self.get(kind)
+            .get(v as usize)
+            .copied()
+            .unwrap_or(Vec3::ZERO)
+    }
 }
 
 /// Build a hull primitive's triangles from welded body triangles: solids get the inverted
@@ -189,7 +232,7 @@ pub fn compact(
         let used = (0..welded_count as u32)
             .map(|vertex| HullVertex {
                 vertex,
-                kind: Kind::Front,
+                kind: VertexKind::Front,
             })
             .collect();
         return (used, indices);
@@ -202,7 +245,7 @@ pub fn compact(
     ];
     let mut used = Vec::new();
     let mut indices = Vec::with_capacity(triangles.len() * 3);
-    let mut push = |w: u32, kind: Kind, indices: &mut Vec<u32>| {
+    let mut push = |w: u32, kind: VertexKind, indices: &mut Vec<u32>| {
         let table = &mut slots[kind as usize];
         if table.is_empty() {
             *table = vec![u32::MAX; welded_count];
@@ -218,23 +261,23 @@ pub fn compact(
         match layers(t) {
             Layers::Front => {
                 for w in [t[0], t[2], t[1]] {
-                    push(w, Kind::Front, &mut indices);
+                    push(w, VertexKind::Front, &mut indices);
                 }
             }
             Layers::Card { two_sided } => {
                 for w in *t {
-                    push(w, Kind::Back, &mut indices);
+                    push(w, VertexKind::Back, &mut indices);
                 }
                 if two_sided {
                     for w in [t[0], t[2], t[1]] {
-                        push(w, Kind::Front, &mut indices);
+                        push(w, VertexKind::Front, &mut indices);
                     }
                 }
                 for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
                     if !boundary(a, b) || !keep(&[a, b, b]) {
                         continue;
                     }
-                    use Kind::{Inner, Outer};
+                    use VertexKind::{Inner, Outer};
                     let mut quad = vec![
                         (a, Inner),
                         (a, Outer),
@@ -263,24 +306,13 @@ pub fn compact(
     (used, indices)
 }
 
-/// Hull vertex positions: welded positions plus the offset of their copy.
+/// Hull vertex positions: welded positions plus the offset of their kind.
 pub fn displaced(
     used: &[HullVertex],
     positions: &[Vec3],
-    offsets: &[Vec3],
-    back: &[Vec3],
-    rim: &[Vec3],
+    offsets: &PerKind<Vec<Vec3>>,
 ) -> Vec<[f32; 3]> {
     used.iter()
-        .map(|u| {
-            let p = positions[u.vertex as usize];
-            match u.kind {
-                Kind::Front => p + offsets[u.vertex as usize],
-                Kind::Back => p + back[u.vertex as usize],
-                Kind::Inner => p,
-                Kind::Outer => p + rim[u.vertex as usize],
-            }
-            .to_array()
-        })
+        .map(|u| (positions[u.vertex as usize] + offsets.at(u.kind, u.vertex)).to_array())
         .collect()
 }

@@ -4,8 +4,6 @@
 //! mesh [`surface`] (decode), [`weld`], [`directions`], [`offset`], then [`emit`] and [`write`].
 //! [`strip`] undoes it; [`inspect`] reports.
 
-#![warn(missing_docs)]
-
 pub mod accessor;
 pub mod bake;
 pub mod bench;
@@ -20,6 +18,7 @@ pub mod load;
 pub mod meshopt_decode;
 pub mod obj;
 pub mod offset;
+pub mod options;
 pub mod refs;
 pub mod samples;
 pub mod scene;
@@ -29,10 +28,11 @@ pub mod uri;
 pub mod weld;
 pub mod write;
 
-pub use bake::{BakeOptions, BakeReport, HullAs, OutlineColor, Width, bake};
+pub use bake::{BakeReport, bake};
 pub use document::Document;
 pub use error::{Error, ErrorKind, Result};
 pub use load::LoadOptions;
+pub use options::{BakeOptions, HullAs, OptionSet, OutlineColor, Width};
 pub use strip::{StripReport, strip};
 pub use write::SaveOptions;
 

@@ -1,9 +1,7 @@
 //! The `celhull` command line: a thin layer over the library.
 
-use celhull::bake::{BakeOptions, HullAs, OutlineColor, Width};
-use celhull::directions::Weighting;
-use celhull::{ErrorKind, LoadOptions, SaveOptions, load};
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use celhull::{BakeOptions, ErrorKind, LoadOptions, OptionSet, SaveOptions, load};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -67,41 +65,14 @@ struct BakeArgs {
     input: PathBuf,
     #[command(flatten)]
     output: Output,
-    /// Outline width in scene units (metres), in world space.
-    #[arg(long, conflicts_with = "width_frac")]
-    width: Option<f32>,
-    /// Outline width as a fraction of the scene's bounding-box diagonal [default: 0.005].
-    #[arg(long)]
-    width_frac: Option<f32>,
-    /// Scale the width per vertex by this COLOR_0 channel (0 = no outline there).
-    #[arg(long, value_enum)]
-    width_channel: Option<Channel>,
-    /// Outline colour: #RRGGBB (sRGB), or `auto` for each body material's base colour, darkened.
-    #[arg(long, default_value = "#000000")]
-    color: String,
-    /// Where hulls go: primitives of the body mesh, or a mesh of their own on a child node.
-    #[arg(long, value_enum, default_value_t = HullAsArg::Primitive)]
-    hull_as: HullAsArg,
-    /// Weld positions closer than this, in scene units (world space, through the mesh's node
-    /// scale); 0 welds exact matches only.
-    #[arg(long, default_value_t = 0.0)]
-    weld_epsilon: f32,
-    /// How faces weigh in a vertex's outline direction.
-    #[arg(long, value_enum, default_value_t = WeightingArg::Angle)]
-    weighting: WeightingArg,
-    /// Lines at open edges: tilt outline directions outward at the boundaries of solids (1 = 45
-    /// degrees) and give cards (open sheets) a rim; 0 turns both off.
-    #[arg(long, default_value_t = celhull::bake::DEFAULT_STRETCH_EDGES)]
-    stretch_edges: f32,
+    #[command(flatten)]
+    options: OptionSet,
     /// Give no hull to materials whose name matches (repeatable; * and ? wildcards).
     #[arg(long, value_name = "GLOB")]
     exclude_material: Vec<String>,
     /// Give no hull to meshes whose name matches (repeatable).
     #[arg(long, value_name = "GLOB")]
     exclude_mesh: Vec<String>,
-    /// Also give a hull to transparent (BLEND) materials.
-    #[arg(long)]
-    include_transparent: bool,
     /// Worker threads (default: all cores); the output is the same for any count.
     #[arg(long)]
     threads: Option<usize>,
@@ -140,28 +111,25 @@ struct BenchArgs {
     json: bool,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum Channel {
-    R,
-    G,
-    B,
-    A,
-}
-
-#[derive(Clone, Copy, PartialEq, ValueEnum)]
-enum HullAsArg {
-    Primitive,
-    Mesh,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum WeightingArg {
-    Angle,
-    Area,
+/// The command line, with each bake setting's default (from `BakeOptions::default()`, the one
+/// place defaults live) shown in `bake --help`.
+fn command() -> clap::Command {
+    Cli::command().mut_subcommand("bake", |mut bake| {
+        for (id, default) in BakeOptions::defaults_for_help() {
+            bake = bake.mut_arg(id, |arg| {
+                let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
+                arg.help(format!("{help} [default: {default}]"))
+            });
+        }
+        bake
+    })
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::from_arg_matches(&command().get_matches()) {
+        Ok(cli) => cli,
+        Err(e) => e.exit(),
+    };
     let verbosity = if cli.quiet {
         0
     } else if cli.verbose {
@@ -224,22 +192,6 @@ fn output_path(input: &Path, output: &Output) -> Result<PathBuf, Failure> {
     Ok(path)
 }
 
-fn parse_color(text: &str) -> Result<OutlineColor, Failure> {
-    if text.eq_ignore_ascii_case("auto") {
-        return Ok(OutlineColor::Auto);
-    }
-    let hex = text.strip_prefix('#').unwrap_or(text);
-    let bad = || Failure::Usage(format!("--color {text:?}: expected #RRGGBB or auto"));
-    if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
-        return Err(bad());
-    }
-    let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
-    let srgb = [byte(0)?, byte(2)?, byte(4)?];
-    Ok(OutlineColor::Fixed(
-        srgb.map(|c| celhull::emit::srgb_to_linear(c as f32 / 255.0)),
-    ))
-}
-
 fn globs(patterns: &[String], flag: &str) -> Result<Vec<glob::Pattern>, Failure> {
     patterns
         .iter()
@@ -255,44 +207,12 @@ fn bake(args: BakeArgs, verbosity: u8) -> Result<(), Failure> {
             .build_global()
             .map_err(|e| Failure::Usage(format!("--threads {n}: {e}")))?;
     }
-    let width = match (args.width, args.width_frac) {
-        (Some(w), _) => Width::Absolute(w),
-        (None, Some(f)) => Width::Fraction(f),
-        (None, None) => Width::Fraction(celhull::bake::DEFAULT_WIDTH_FRACTION),
-    };
-    if let Width::Absolute(w) | Width::Fraction(w) = width
-        && !(w.is_finite() && w > 0.0)
-    {
-        return Err(Failure::Usage(format!(
-            "the outline width must be a positive number, not {w}"
-        )));
-    }
-    if !(args.stretch_edges.is_finite() && args.stretch_edges >= 0.0) {
-        return Err(Failure::Usage("--stretch-edges must be 0 or more".into()));
-    }
     let options = BakeOptions {
-        width,
-        color: parse_color(&args.color)?,
-        hull_as: if args.hull_as == HullAsArg::Mesh {
-            HullAs::Mesh
-        } else {
-            HullAs::Primitive
-        },
-        weld_epsilon: args.weld_epsilon,
-        directions: celhull::directions::DirectionOptions {
-            weighting: match args.weighting {
-                WeightingArg::Angle => Weighting::Angle,
-                WeightingArg::Area => Weighting::Area,
-            },
-            stretch_edges: args.stretch_edges,
-        },
-        selection: celhull::surface::Selection {
-            exclude_materials: globs(&args.exclude_material, "--exclude-material")?,
-            exclude_meshes: globs(&args.exclude_mesh, "--exclude-mesh")?,
-            include_transparent: args.include_transparent,
-            width_channel: args.width_channel.map(|c| c as usize),
-        },
+        exclude_materials: globs(&args.exclude_material, "--exclude-material")?,
+        exclude_meshes: globs(&args.exclude_mesh, "--exclude-mesh")?,
+        ..BakeOptions::default().apply(&args.options)
     };
+    options.check().map_err(Failure::Usage)?;
     let mut doc = load::load(
         &args.input,
         &LoadOptions {

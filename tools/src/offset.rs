@@ -3,6 +3,7 @@
 //! node scale (uniform or not) and skin bind poses do not change the line's thickness.
 
 use crate::directions::{self, DirectionOptions, Directions};
+use crate::emit::PerKind;
 use glam::{Mat3, Mat4, Vec3};
 use rayon::prelude::*;
 
@@ -40,16 +41,15 @@ pub struct SkinWeights<'a> {
     pub weights: &'a [Vec<[f32; 4]>],
 }
 
-/// The mesh-space offset of every welded vertex.
+/// The mesh-space offset of every welded vertex, for each kind of hull vertex.
 pub struct Offsets {
-    /// Offset to add to each welded position.
-    pub offsets: Vec<Vec3>,
-    /// For the vertices asked for in `back_for`: the offset straight behind the surface (a
-    /// card's back hull); zero elsewhere, empty when none was asked for.
-    pub back: Vec<Vec3>,
-    /// For the boundary vertices asked for in `back_for`: the offset across the boundary in the
-    /// surface's plane (the outer edge of a card's rim); zero elsewhere, empty likewise.
-    pub rim: Vec<Vec3>,
+    /// `front`: the offset to add to each welded position (the inverted hull). `back`: for the
+    /// vertices asked for in `back_for`, the offset straight behind the surface (a card's back
+    /// hull); zero elsewhere, empty when none was asked for. `outer`: for the boundary vertices
+    /// asked for in `back_for`, the offset across the boundary in the surface's plane (the
+    /// outer edge of a card's rim); zero elsewhere, empty likewise. `inner`: always empty (the
+    /// inner edge of a rim stays on the body).
+    pub offsets: PerKind<Vec<Vec3>>,
     /// Statistics of the directions pass.
     pub directions: Directions,
 }
@@ -98,7 +98,7 @@ fn linear_maps(placement: &Placement, count: usize, skin: Option<&SkinWeights>) 
 }
 
 /// Everything the offset pass needs besides the positions (fixed for a mesh and its targets).
-pub struct Settings<'a> {
+pub struct MeshSetup<'a> {
     /// How the mesh reaches world space.
     pub placement: &'a Placement,
     /// The welded triangles.
@@ -110,7 +110,7 @@ pub struct Settings<'a> {
     /// World-space width.
     pub width: f32,
     /// Face weighting and boundary tilt.
-    pub directions: &'a DirectionOptions,
+    pub directions: DirectionOptions<'a>,
 }
 
 /// Offsets for the welded surface `positions` (and `settings.triangles`): the width in world
@@ -119,15 +119,15 @@ pub struct Settings<'a> {
 ///
 /// Cost: one directions pass (O(triangles)); for non-similarity transforms and skins, one more
 /// copy of the positions in world space.
-pub fn offsets(settings: &Settings, positions: &[Vec3], back_for: &[bool]) -> Offsets {
-    let Settings {
+pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offsets {
+    let MeshSetup {
         placement,
         triangles,
         skin,
         factors,
         width,
-        directions: options,
-    } = *settings;
+        directions: ref options,
+    } = *setup;
     let factor = |v: usize| factors.map_or(1.0, |f| f[v]);
     let wants_back = back_for.iter().any(|&b| b);
     if let Placement::Rigid(m) = placement {
@@ -156,9 +156,12 @@ pub fn offsets(settings: &Settings, positions: &[Vec3], back_for: &[bool]) -> Of
                 (Vec::new(), Vec::new())
             };
             return Offsets {
-                offsets,
-                back,
-                rim,
+                offsets: PerKind {
+                    front: offsets,
+                    back,
+                    inner: Vec::new(),
+                    outer: rim,
+                },
                 directions: dirs,
             };
         }
@@ -207,9 +210,12 @@ pub fn offsets(settings: &Settings, positions: &[Vec3], back_for: &[bool]) -> Of
         (Vec::new(), Vec::new())
     };
     Offsets {
-        offsets,
-        back,
-        rim,
+        offsets: PerKind {
+            front: offsets,
+            back,
+            inner: Vec::new(),
+            outer: rim,
+        },
         directions: dirs,
     }
 }
@@ -263,16 +269,16 @@ mod tests {
             Mat4::from_scale(Vec3::new(-2.0, 2.0, 2.0)),
             Mat4::from_scale(Vec3::new(1.0, 4.0, 0.5)),
         ] {
-            let settings = Settings {
+            let setup = MeshSetup {
                 placement: &Placement::Rigid(m),
                 triangles: &t,
                 skin: None,
                 factors: None,
                 width: 0.1,
-                directions: &DirectionOptions::default(),
+                directions: DirectionOptions::default(),
             };
-            let o = offsets(&settings, &p, &[]);
-            for (v, off) in o.offsets.iter().enumerate() {
+            let o = offsets(&setup, &p, &[]);
+            for (v, off) in o.offsets.front.iter().enumerate() {
                 let base = m.transform_point3(p[v]);
                 let pushed = m.transform_point3(p[v] + *off);
                 let moved = pushed - base;
@@ -290,17 +296,17 @@ mod tests {
     fn factors_scale_the_width() {
         let (p, t) = octahedron();
         let f = [0.0, 0.5, 1.0, 1.0, 1.0, 1.0];
-        let settings = Settings {
+        let setup = MeshSetup {
             placement: &Placement::Rigid(Mat4::IDENTITY),
             triangles: &t,
             skin: None,
             factors: Some(&f),
             width: 0.2,
-            directions: &DirectionOptions::default(),
+            directions: DirectionOptions::default(),
         };
-        let o = offsets(&settings, &p, &[]);
-        assert_eq!(o.offsets[0], Vec3::ZERO);
-        assert!((o.offsets[1].length() - 0.1).abs() < 1e-6);
+        let o = offsets(&setup, &p, &[]);
+        assert_eq!(o.offsets.front[0], Vec3::ZERO);
+        assert!((o.offsets.front[1].length() - 0.1).abs() < 1e-6);
     }
 
     #[test]

@@ -4,22 +4,20 @@
 use crate::accessor;
 use crate::document::Document;
 use crate::error::Result;
+use crate::options::{BakeOptions, MeshOptions, PartOptions};
 use glam::Vec3;
 use gltf::mesh::Mode;
 use std::ops::Range;
 
-/// Which primitives get a hull.
-#[derive(Debug, Clone, Default)]
-pub struct Selection {
-    /// Skip materials whose name matches one of these.
-    pub exclude_materials: Vec<glob::Pattern>,
-    /// Skip meshes whose name matches one of these.
-    pub exclude_meshes: Vec<glob::Pattern>,
-    /// Give BLEND (transparent) materials a hull too; by default they get none, since the
-    /// hull would show through them.
-    pub include_transparent: bool,
-    /// Read this vertex-colour channel (0..=3) of COLOR_0 as a per-vertex width factor.
-    pub width_channel: Option<usize>,
+/// The accessor types of one JOINTS_n / WEIGHTS_n set, which the hull's copy keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SkinTypes {
+    /// Component type of JOINTS_n.
+    pub joints: u64,
+    /// Component type of WEIGHTS_n.
+    pub weights: u64,
+    /// Whether WEIGHTS_n is normalized.
+    pub normalized: bool,
 }
 
 /// One body primitive inside a [`Surface`].
@@ -35,16 +33,19 @@ pub struct Part {
     pub triangles: Range<usize>,
     /// Whether its material is double-sided.
     pub double_sided: bool,
-    /// Accessor types of its JOINTS_n / WEIGHTS_n sets: (joints component, weights component,
-    /// weights normalized).
-    pub skin_types: Vec<(u64, u64, bool)>,
+    /// Accessor types of its JOINTS_n / WEIGHTS_n sets.
+    pub skin_types: Vec<SkinTypes>,
+    /// The settings that apply to it.
+    pub options: PartOptions,
 }
 
 /// The hull-relevant geometry of one mesh: all selected primitives, concatenated.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct Surface {
     /// Mesh index.
     pub mesh: usize,
+    /// The settings that apply to the whole mesh.
+    pub options: MeshOptions,
     /// Selected primitives.
     pub parts: Vec<Part>,
     /// Body vertex positions (all parts).
@@ -73,19 +74,25 @@ fn name_or_index(name: Option<&str>, kind: &str, index: usize) -> String {
 pub fn collect(
     doc: &Document,
     mesh: &gltf::Mesh,
-    selection: &Selection,
+    options: &BakeOptions,
     notes: &mut Vec<String>,
 ) -> Result<Option<Surface>> {
     let mesh_label = name_or_index(mesh.name(), "mesh", mesh.index());
-    if let Some(name) = mesh.name()
-        && selection.exclude_meshes.iter().any(|p| p.matches(name))
-    {
-        notes.push(format!("{mesh_label}: excluded by --exclude-mesh"));
+    let mesh_options = options.for_mesh(mesh.name());
+    if let Some(why) = &mesh_options.excluded {
+        notes.push(format!("{mesh_label}: {why}"));
         return Ok(None);
     }
     let mut surface = Surface {
         mesh: mesh.index(),
-        ..Default::default()
+        options: mesh_options,
+        parts: Vec::new(),
+        positions: Vec::new(),
+        triangles: Vec::new(),
+        width_factor: None,
+        joints: Vec::new(),
+        weights: Vec::new(),
+        targets: Vec::new(),
     };
     let target_count = mesh
         .primitives()
@@ -114,16 +121,16 @@ pub fn collect(
             }
         }
         let material = prim.material();
-        if let Some(name) = material.name()
-            && selection.exclude_materials.iter().any(|p| p.matches(name))
-        {
+        let part_options = options.for_part(mesh.name(), material.name());
+        if let Some(why) = &part_options.excluded {
             notes.push(format!(
-                "{label}: material {name:?} excluded by --exclude-material"
+                "{label}: material {} {why}",
+                name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
             ));
             continue;
         }
         if material.alpha_mode() == gltf::material::AlphaMode::Blend
-            && !selection.include_transparent
+            && !part_options.include_transparent
         {
             notes.push(format!(
                 "{label}: material {} is transparent (BLEND), no hull (--include-transparent to add one)",
@@ -165,11 +172,11 @@ pub fn collect(
             continue;
         }
         // Width factors, skins and morph deltas, aligned with the positions.
-        if let Some(channel) = selection.width_channel {
+        if let Some(channel) = surface.options.width_channel {
             let factors = match prim.get(&gltf::Semantic::Colors(0)) {
                 Some(acc) => accessor::read_vec4(doc, &acc, &format!("{label} COLOR_0"))?
                     .into_iter()
-                    .map(|c| c[channel].clamp(0.0, 1.0))
+                    .map(|c| c[channel.index()].clamp(0.0, 1.0))
                     .collect(),
                 None => {
                     notes.push(format!("{label}: no COLOR_0, full width everywhere"));
@@ -203,11 +210,11 @@ pub fn collect(
             }
             surface.joints[set].extend(joints);
             surface.weights[set].extend(weights);
-            skin_types.push((
-                j.data_type().as_gl_enum() as u64,
-                w.data_type().as_gl_enum() as u64,
-                w.normalized(),
-            ));
+            skin_types.push(SkinTypes {
+                joints: j.data_type().as_gl_enum() as u64,
+                weights: w.data_type().as_gl_enum() as u64,
+                normalized: w.normalized(),
+            });
         }
         for (t, target) in prim.morph_targets().enumerate() {
             let deltas = match target.positions() {
@@ -248,6 +255,7 @@ pub fn collect(
             vertices: base as usize..end,
             triangles: first_triangle..surface.triangles.len(),
             skin_types,
+            options: part_options,
         });
     }
     if surface.parts.is_empty() {

@@ -1,0 +1,101 @@
+//! `bake`: the pipeline that adds an outline hull to every selected triangle primitive of a
+//! document. Per mesh, in parallel: [`surface`](crate::surface) decodes the selected
+//! primitives, then `mesh::build` welds, directs, offsets and cuts the hull into primitives;
+//! `assemble` appends them in mesh order, so the output is the same for any thread count.
+
+mod assemble;
+mod mesh;
+mod place;
+
+use crate::document::Document;
+use crate::error::Result;
+use crate::offset::Placement;
+use crate::scene::Scene;
+use crate::strip::{self, StripReport};
+use crate::surface;
+use rayon::prelude::*;
+
+pub use crate::options::{
+    AUTO_DARKEN, BakeOptions, DEFAULT_STRETCH_EDGES, DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor,
+    Width,
+};
+
+/// What `bake` did.
+#[derive(Debug, Clone, Default)]
+pub struct BakeReport {
+    /// The world-space width used.
+    pub width: f32,
+    /// Hull primitives added.
+    pub hulls: usize,
+    /// Triangles in them.
+    pub hull_triangles: usize,
+    /// Hull vertices in them.
+    pub hull_vertices: usize,
+    /// Meshes that got a hull.
+    pub meshes: usize,
+    /// Outline materials added.
+    pub materials: usize,
+    /// What an earlier bake had added and this one replaced.
+    pub replaced: StripReport,
+    /// Details shown with -v.
+    pub notes: Vec<String>,
+    /// Things the user should know (shown unless -q).
+    pub warnings: Vec<String>,
+}
+
+/// Add an outline hull to every selected triangle primitive of `doc` (replacing earlier hulls).
+pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
+    options.check().map_err(|e| doc.error(e))?;
+    let replaced = strip::strip(doc)?;
+    let typed = doc.typed()?;
+    let scene = Scene::build(doc, &typed)?;
+    let mut report = BakeReport {
+        replaced,
+        ..Default::default()
+    };
+
+    // 1. Gather: decode the selected primitives of every mesh.
+    let mut surfaces = Vec::new();
+    for mesh in typed.meshes() {
+        if let Some(s) = surface::collect(doc, &mesh, options, &mut report.notes)? {
+            surfaces.push(s);
+        }
+    }
+    // 2. Place: how each mesh reaches world space, and the scene's size where a width is a
+    // fraction of it.
+    let placements: Vec<Placement> = surfaces
+        .iter()
+        .map(|s| place::placement(doc, &typed, &scene, s.mesh, &mut report.warnings))
+        .collect::<Result<_>>()?;
+    let fractions = std::iter::once(options.width)
+        .chain(
+            surfaces
+                .iter()
+                .flat_map(|s| s.parts.iter().map(|p| p.options.width)),
+        )
+        .any(|w| matches!(w, Width::Fraction(_)));
+    let diagonal = if fractions {
+        let d = place::scene_bounds(doc, &typed, &scene, &surfaces, &placements)?.diagonal();
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(
+                doc.error("the scene has no extent to take a width fraction of; pass --width")
+            );
+        }
+        d
+    } else {
+        0.0
+    };
+    report.width = options.width.resolve(diagonal);
+
+    // 3. Build every mesh's hulls, in parallel.
+    let width = report.width;
+    let hulls: Vec<mesh::MeshHulls> = surfaces
+        .into_par_iter()
+        .zip(placements.into_par_iter())
+        .map(|(s, p)| mesh::build(s, &p, width, diagonal))
+        .collect();
+
+    // 4. Append them, in mesh order.
+    assemble::append(doc, &typed, hulls, options, &mut report)?;
+    Ok(report)
+}

@@ -1,0 +1,169 @@
+//! Where each mesh is in the world: the node (or skin) that places it, for world-space widths,
+//! and the default scene's bounds, for widths given as a fraction of its diagonal.
+
+use crate::document::{Document, mark_of};
+use crate::error::Result;
+use crate::offset::{self, Placement};
+use crate::scene::{Bounds, Scene};
+use crate::surface::{self, Surface};
+use glam::Mat4;
+use std::collections::BTreeMap;
+
+/// How the first node that shows `mesh` places it in the world; warns about other instances
+/// whose scale differs (the width is right for the first only).
+pub(super) fn placement(
+    doc: &Document,
+    typed: &gltf::Document,
+    scene: &Scene,
+    mesh: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Placement> {
+    let nodes = &scene.instances[mesh];
+    let Some(&first) = nodes.first() else {
+        return Ok(Placement::Rigid(Mat4::IDENTITY));
+    };
+    let node_label = |i: usize| match typed
+        .nodes()
+        .nth(i)
+        .and_then(|n| n.name().map(str::to_string))
+    {
+        Some(name) => format!("nodes[{i}] {name:?}"),
+        None => format!("nodes[{i}]"),
+    };
+    let skin_of = |i: usize| typed.nodes().nth(i).and_then(|n| n.skin());
+    let place = |i: usize| -> Result<Placement> {
+        match skin_of(i) {
+            Some(skin) => {
+                let ibm = match skin.inverse_bind_matrices() {
+                    Some(acc) => crate::accessor::read_mat4(
+                        doc,
+                        &acc,
+                        &format!("skins[{}] inverseBindMatrices", skin.index()),
+                    )?,
+                    None => vec![Mat4::IDENTITY; skin.joints().len()],
+                };
+                if ibm.len() < skin.joints().len() {
+                    return Err(doc.error(format!(
+                        "skins[{}] has fewer inverse bind matrices than joints",
+                        skin.index()
+                    )));
+                }
+                Ok(Placement::Skinned(
+                    skin.joints()
+                        .zip(ibm)
+                        .map(|(j, m)| scene.world[j.index()] * m)
+                        .collect(),
+                ))
+            }
+            None => Ok(Placement::Rigid(scene.world[i])),
+        }
+    };
+    let chosen = place(first)?;
+    let mesh_label = match typed
+        .meshes()
+        .nth(mesh)
+        .and_then(|m| m.name().map(str::to_string))
+    {
+        Some(name) => format!("mesh {name:?}"),
+        None => format!("mesh {mesh}"),
+    };
+    let mut others = Vec::new();
+    for &other in &nodes[1..] {
+        let differs = match (&chosen, place(other)?) {
+            (Placement::Rigid(a), Placement::Rigid(b)) => {
+                (offset::scale_ratio(a, &b) - 1.0).abs() > 1e-3
+            }
+            (Placement::Skinned(a), Placement::Skinned(b)) => a != &b,
+            _ => true,
+        };
+        if differs {
+            others.push(node_label(other));
+        }
+    }
+    if !others.is_empty() {
+        // One line per mesh, however many instances it has.
+        let shown = others.len().min(3);
+        let more = match others.len() - shown {
+            0 => String::new(),
+            n => format!(" and {n} more"),
+        };
+        warnings.push(format!(
+            "{mesh_label} is also shown by {}{more} at another scale or pose; its outline width is right for {} only",
+            others[..shown].join(", "),
+            node_label(first)
+        ));
+    }
+    Ok(chosen)
+}
+
+/// World bounds of everything the default scene shows.
+pub(super) fn scene_bounds(
+    doc: &Document,
+    typed: &gltf::Document,
+    scene: &Scene,
+    surfaces: &[Surface],
+    placements: &[Placement],
+) -> Result<Bounds> {
+    let mut local: Vec<Option<Bounds>> = vec![None; typed.meshes().len()];
+    let mut skinned: BTreeMap<usize, Bounds> = BTreeMap::new();
+    for (s, p) in surfaces.iter().zip(placements) {
+        if let Placement::Skinned(joints) = p {
+            // Bind-pose positions: blend the joint matrices by each vertex's weights.
+            let mut b = Bounds::EMPTY;
+            for (v, pos) in s.positions.iter().enumerate() {
+                let mut m = Mat4::ZERO;
+                for (j, w) in s.joints.iter().zip(&s.weights) {
+                    for k in 0..4 {
+                        if let Some(joint) = joints.get(j[v][k] as usize) {
+                            m += *joint * w[v][k];
+                        }
+                    }
+                }
+                b.add(m.transform_point3(*pos));
+            }
+            skinned.insert(s.mesh, b);
+        }
+    }
+    let mut total = Bounds::EMPTY;
+    for &node in &scene.shown {
+        let Some(mesh) = typed.nodes().nth(node).and_then(|n| n.mesh()) else {
+            continue;
+        };
+        if let Some(b) = skinned.get(&mesh.index()) {
+            total = total.union(b);
+            continue;
+        }
+        let slot = &mut local[mesh.index()];
+        if slot.is_none() {
+            // Decoded positions of the selected primitives are at hand; decode only the rest.
+            let selected = surfaces.iter().find(|s| s.mesh == mesh.index());
+            let skip: Vec<usize> = selected
+                .map(|s| s.parts.iter().map(|p| p.primitive).collect())
+                .unwrap_or_default();
+            let known = selected.map_or(Bounds::EMPTY, |s| Bounds::of(&s.positions));
+            *slot = Some(known.union(&mesh_bounds(doc, &mesh, &skip)?));
+        }
+        if let Some(b) = slot {
+            total = total.union(&b.transformed(&scene.world[node]));
+        }
+    }
+    Ok(total)
+}
+
+/// Local bounds of the primitives of a mesh but `skip` (decoded: accessor min/max may be absent
+/// or wrong).
+fn mesh_bounds(doc: &Document, mesh: &gltf::Mesh, skip: &[usize]) -> Result<Bounds> {
+    let mut b = Bounds::EMPTY;
+    for prim in mesh.primitives().filter(|p| !skip.contains(&p.index())) {
+        let json_prim = &doc.array("meshes")[mesh.index()]["primitives"][prim.index()];
+        if mark_of(json_prim).is_some() || surface::is_draco(json_prim) {
+            continue;
+        }
+        if let Some(acc) = prim.get(&gltf::Semantic::Positions) {
+            b = b.union(&Bounds::of(&crate::accessor::read_vec3(
+                doc, &acc, "POSITION",
+            )?));
+        }
+    }
+    Ok(b)
+}
