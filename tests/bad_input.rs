@@ -295,10 +295,10 @@ fn bad_obj() {
     assert_rejected(
         &write(
             dir.path(),
-            "nomtl.obj",
-            "mtllib missing.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            "badline.obj",
+            "v 0 0 0\nv 1 0 0\n\nv 0 1 zero\nf 1 2 3\n",
         ),
-        &["missing.mtl"],
+        &["line 4", "\"zero\""],
     );
 }
 

@@ -1,7 +1,7 @@
 //! Reading .gltf, .glb and .obj files into a [`Document`], checking everything a later pass
 //! relies on, so that bad input fails here with one clear line instead of panicking later.
 
-use crate::document::{Buffer, Document, ImageSource, Storage};
+use crate::document::{Buffer, Container, Document, ImageSource, Storage};
 use crate::error::{Context, Error, Result};
 use crate::{accessor, glb, meshopt_decode, obj, uri};
 use serde_json::Value;
@@ -17,20 +17,49 @@ pub struct LoadOptions {
 /// Inputs larger than this are refused before reading (GLB's own limit is 4 GiB).
 pub const MAX_FILE_SIZE: u64 = 4 << 30;
 
-/// Read a .gltf, .glb or .obj file.
+/// Read a glTF, GLB (VRM) or OBJ file, recognised by its content (see [`container_of`]).
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Document> {
+    let bytes = read_file(path)?;
+    match container_of(&bytes, path)? {
+        Container::Obj => obj::import(&bytes, path, options),
+        Container::Glb | Container::Gltf => from_vec(bytes, path, options),
+    }
+}
+
+/// What container `bytes` (the start of the file at `path` is enough) are: GLB when they
+/// start with the GLB magic, whatever the name (`.vrm`, `.glb`, a tool's own extension);
+/// glTF when they start like JSON; OBJ when the name ends in `.obj`. Anything else is
+/// refused with the reason.
+pub fn container_of(bytes: &[u8], path: &Path) -> Result<Container> {
+    if glb::is_glb(bytes) {
+        return Ok(Container::Glb);
+    }
     let ext = extension(path);
     if ext == "obj" {
-        return obj::import(path, options);
+        return Ok(Container::Obj);
     }
-    if ext != "gltf" && ext != "glb" {
-        return Err(Error::input(
-            path,
-            "unsupported file type (expected .gltf, .glb or .obj)",
-        ));
+    let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    // A .gltf is read as JSON whatever it starts with, so that its error says what is wrong.
+    if ext == "gltf" || text.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{') {
+        return Ok(Container::Gltf);
     }
-    let bytes = read_file(path)?;
-    from_vec(bytes, path, options)
+    Err(Error::input(
+        path,
+        match ext.as_str() {
+            "glb" | "vrm" => "not a GLB file (it does not start with the glTF magic)",
+            _ => "unsupported file type: not GLB (no glTF magic), not glTF JSON and not named .obj",
+        },
+    ))
+}
+
+/// The container of the file at `path`, from its first bytes (see [`container_of`]).
+pub fn sniff(path: &Path) -> Result<Container> {
+    use std::io::Read;
+    let mut head = Vec::with_capacity(256);
+    std::fs::File::open(path)
+        .and_then(|f| f.take(256).read_to_end(&mut head))
+        .input_err(path, "cannot read")?;
+    container_of(&head, path)
 }
 
 /// The lower-case extension of `path` ("" if none).
@@ -64,7 +93,12 @@ pub fn from_slice(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Do
 /// [`from_slice`], reusing the allocation of `bytes` for a GLB's binary chunk (no copy of the
 /// largest part of the file).
 pub fn from_vec(mut bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Result<Document> {
-    let (json_range, bin_range) = if glb::is_glb(&bytes) {
+    let container = if glb::is_glb(&bytes) {
+        Container::Glb
+    } else {
+        Container::Gltf
+    };
+    let (json_range, bin_range) = if container == Container::Glb {
         let chunks = glb::parse(&bytes).map_err(|e| Error::input(path, e))?;
         let at = |s: &[u8]| s.as_ptr() as usize - bytes.as_ptr() as usize;
         let json = at(chunks.json)..at(chunks.json) + chunks.json.len();
@@ -84,6 +118,8 @@ pub fn from_vec(mut bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Resul
         images: Vec::new(),
         path: path.to_path_buf(),
         base_dir,
+        container,
+        warnings: Vec::new(),
     };
     let typed = doc.typed()?;
     let bin = bin_range.map(|r| {

@@ -176,9 +176,10 @@ fn output_path(input: &Path, output: &Output) -> Result<PathBuf, Failure> {
     } else {
         output.output.clone().unwrap_or_default()
     };
-    if celhull::write::Format::of(&path).is_none() {
+    let container = celhull::load::sniff(input)?;
+    if celhull::write::Format::for_output(&path, input, container).is_none() {
         return Err(Failure::Usage(format!(
-            "{}: output must end in .glb or .gltf",
+            "{}: output must end in .glb, .vrm or .gltf",
             path.display()
         )));
     }

@@ -2,7 +2,7 @@
 //! are embedded) or .gltf (with its .bin and images beside it), atomically: every file is
 //! written to a temporary file in its folder, synced, then renamed over the target.
 
-use crate::document::{BakeRecord, Document, ImageSource, MARK, Storage};
+use crate::document::{BakeRecord, Container, Document, ImageSource, MARK, Storage};
 use crate::error::{Context, Error, Result};
 use crate::{glb, load, uri};
 use serde_json::{Map, Value, json};
@@ -27,11 +27,20 @@ pub enum Format {
 }
 
 impl Format {
-    /// The format a path's extension asks for.
-    pub fn of(path: &Path) -> Option<Format> {
-        match load::extension(path).as_str() {
-            "glb" => Some(Format::Glb),
+    /// The format of an output at `path` for the input at `input` (in `container`): what the
+    /// name asks for (`.glb` and `.vrm` are GLB, `.gltf` is JSON), else, when the output has
+    /// the input's own extension (a tool's own name for GLB), the input's container; `None`
+    /// otherwise (`-o x.fbx` is refused, not written as a GLB under another format's name).
+    pub fn for_output(path: &Path, input: &Path, container: Container) -> Option<Format> {
+        let ext = load::extension(path);
+        match ext.as_str() {
+            "glb" | "vrm" => Some(Format::Glb),
             "gltf" => Some(Format::Gltf),
+            _ if !ext.is_empty() && ext == load::extension(input) => match container {
+                Container::Glb => Some(Format::Glb),
+                Container::Gltf => Some(Format::Gltf),
+                Container::Obj => None,
+            },
             _ => None,
         }
     }
@@ -66,8 +75,8 @@ pub fn to_glb(doc: &Document) -> Result<Vec<u8>> {
 
 /// Write `doc` to `path` (.glb or .gltf) and return every file written.
 pub fn save(doc: &Document, path: &Path, options: &SaveOptions) -> Result<Vec<PathBuf>> {
-    let format =
-        Format::of(path).ok_or_else(|| Error::output(path, "output must end in .glb or .gltf"))?;
+    let format = Format::for_output(path, &doc.path, doc.container)
+        .ok_or_else(|| Error::output(path, "output must end in .glb, .vrm or .gltf"))?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),

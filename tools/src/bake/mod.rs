@@ -51,6 +51,8 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     let scene = Scene::build(doc, &typed)?;
     let mut report = BakeReport {
         replaced,
+        // What reading the input noticed (a missing MTL) belongs with the bake's warnings.
+        warnings: std::mem::take(&mut doc.warnings),
         ..Default::default()
     };
 

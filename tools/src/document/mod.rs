@@ -26,6 +26,23 @@ pub struct Document {
     pub path: PathBuf,
     /// The folder relative URIs resolve against.
     pub base_dir: PathBuf,
+    /// The container the input came in, which an output keeps unless its name asks for
+    /// another (`-o x.vrm` of a VRM writes GLB).
+    pub container: Container,
+    /// What reading the input noticed that the user should know (a missing MTL file, say);
+    /// shown unless `-q`.
+    pub warnings: Vec<String>,
+}
+
+/// The container of an input, recognised by content (see `load::sniff`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Container {
+    /// Binary glTF (also VRM, and any file that starts with the GLB magic).
+    Glb,
+    /// glTF JSON.
+    Gltf,
+    /// Wavefront OBJ, imported.
+    Obj,
 }
 
 /// The bytes of one buffer and where they live.
@@ -98,6 +115,8 @@ impl Document {
             images: Vec::new(),
             path: path.to_path_buf(),
             base_dir: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+            container: Container::Glb,
+            warnings: Vec::new(),
         }
     }
 
