@@ -265,13 +265,29 @@ fn every_model_bakes_validates_keeps_its_json_strips_back_and_is_deterministic()
 #[test]
 fn bundled_assets_are_what_the_generator_makes() {
     let tmp = tempfile::tempdir().unwrap();
-    celhull::samples::write_assets(tmp.path()).unwrap();
-    for name in ["knot.glb", "robot.glb", "block.obj", "block.mtl"] {
+    let written = celhull::samples::write_assets(tmp.path()).unwrap();
+    let names = |dir: &Path| -> Vec<String> {
+        let mut n: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(
+        names(&root().join("assets")),
+        names(tmp.path()),
+        "assets/ holds exactly what the generator writes"
+    );
+    for path in written {
+        let name = path.file_name().unwrap();
         let committed = std::fs::read(root().join("assets").join(name)).unwrap();
-        let fresh = std::fs::read(tmp.path().join(name)).unwrap();
+        let fresh = std::fs::read(&path).unwrap();
         assert!(
             committed == fresh,
-            "assets/{name} differs from the generator's output: run `cargo run -p celhull --bin celhull-samples`"
+            "assets/{} differs from the generator's output: run `cargo run -p celhull --bin celhull-samples`",
+            name.to_string_lossy()
         );
     }
     let size: u64 = std::fs::read_dir(root().join("assets"))

@@ -50,7 +50,7 @@ pub fn corpus() -> Option<PathBuf> {
     }
 }
 
-/// Every .gltf, .glb and .obj under `dir`, sorted.
+/// Every .gltf, .glb, .vrm and .obj under `dir`, sorted.
 pub fn models_in(dir: &Path) -> Vec<PathBuf> {
     let mut found = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -59,7 +59,7 @@ pub fn models_in(dir: &Path) -> Vec<PathBuf> {
             let p = entry.path();
             if p.is_dir() {
                 stack.push(p);
-            } else if matches!(ext(&p).as_str(), "gltf" | "glb" | "obj") {
+            } else if matches!(ext(&p).as_str(), "gltf" | "glb" | "vrm" | "obj") {
                 found.push(p);
             }
         }

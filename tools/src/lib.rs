@@ -25,6 +25,7 @@ pub mod scene;
 pub mod strip;
 pub mod surface;
 pub mod uri;
+pub mod vrm;
 pub mod weld;
 pub mod write;
 

@@ -105,6 +105,19 @@ pub enum Weighting {
     Area,
 }
 
+/// What to do with VRM materials whose MToon outline is on (VRM viewers draw that outline).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum VrmOutline {
+    /// No hull for them: two lines would show in VRM viewers.
+    #[default]
+    Skip,
+    /// A hull for them too (for viewers that ignore MToon).
+    Bake,
+}
+
 /// A channel of COLOR_0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -147,6 +160,8 @@ pub struct BakeOptions {
     /// Give BLEND (transparent) materials a hull too; by default they get none, since the hull
     /// would show through them.
     pub include_transparent: bool,
+    /// VRM materials with MToon's own outline on: skipped or baked.
+    pub vrm_outline: VrmOutline,
     /// Skip materials whose name matches one of these.
     pub exclude_materials: Vec<glob::Pattern>,
     /// Skip meshes whose name matches one of these.
@@ -164,6 +179,7 @@ impl Default for BakeOptions {
             stretch_edges: DEFAULT_STRETCH_EDGES,
             width_channel: None,
             include_transparent: false,
+            vrm_outline: VrmOutline::Skip,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
         }
@@ -205,6 +221,10 @@ pub struct OptionSet {
     /// Also give a hull to transparent (BLEND) materials.
     #[arg(long, num_args = 0..=1, default_missing_value = "true", require_equals = true)]
     pub include_transparent: Option<bool>,
+    /// VRM materials whose MToon outline is on (VRM viewers draw it): `skip` gives them no
+    /// hull, `bake` gives them one too.
+    #[arg(long, value_enum)]
+    pub vrm_outline: Option<VrmOutline>,
 }
 
 impl BakeOptions {
@@ -235,6 +255,9 @@ impl BakeOptions {
         }
         if let Some(t) = set.include_transparent {
             self.include_transparent = t;
+        }
+        if let Some(v) = set.vrm_outline {
+            self.vrm_outline = v;
         }
         self
     }
@@ -282,6 +305,7 @@ impl BakeOptions {
             ("weighting", value_name(d.weighting)),
             ("stretch_edges", d.stretch_edges.to_string()),
             ("include_transparent", d.include_transparent.to_string()),
+            ("vrm_outline", value_name(d.vrm_outline)),
         ]
     }
 
@@ -316,6 +340,7 @@ impl BakeOptions {
             color: self.color,
             stretch_edges: self.stretch_edges,
             include_transparent: self.include_transparent,
+            vrm_outline: self.vrm_outline,
         }
     }
 }
@@ -352,6 +377,8 @@ pub struct PartOptions {
     pub stretch_edges: f32,
     /// Whether a BLEND material gets a hull.
     pub include_transparent: bool,
+    /// Whether a VRM material with MToon's own outline gets a hull.
+    pub vrm_outline: VrmOutline,
 }
 
 #[cfg(test)]

@@ -1,5 +1,7 @@
-//! Where each kind of object is referred to by index: the core spec's places, and those of the
-//! extensions celhull knows. Used to renumber references when objects are removed or merged.
+//! Where each kind of object is referred to by index: the core spec's places, those of the
+//! extensions celhull knows (VRM 0.x and 1.0, spring bones, node constraints, materials
+//! variants, GPU instancing, meshopt, Draco), and `KHR_animation_pointer`'s JSON pointers.
+//! Used to renumber references when objects are removed or merged.
 
 use serde_json::{Map, Value};
 
@@ -63,9 +65,99 @@ fn each_in_map(value: Option<&mut Value>, f: &mut dyn FnMut(&mut Value)) {
     }
 }
 
+/// Extension properties that hold an index: the kind, and the path from the root (`*` is
+/// every element of an array or every value of an object).
+const EXTENSION_REFS: &[(Kind, &[&str])] = &[
+    // VRM 1.0
+    (Kind::Node, &["extensions", "VRMC_vrm", "humanoid", "humanBones", "*", "node"]),
+    (Kind::Node, &["extensions", "VRMC_vrm", "firstPerson", "meshAnnotations", "*", "node"]),
+    (Kind::Node, &["extensions", "VRMC_vrm", "expressions", "*", "*", "morphTargetBinds", "*", "node"]),
+    (Kind::Material, &["extensions", "VRMC_vrm", "expressions", "*", "*", "materialColorBinds", "*", "material"]),
+    (Kind::Material, &["extensions", "VRMC_vrm", "expressions", "*", "*", "textureTransformBinds", "*", "material"]),
+    (Kind::Node, &["extensions", "VRMC_springBone", "colliders", "*", "node"]),
+    (Kind::Node, &["extensions", "VRMC_springBone", "springs", "*", "joints", "*", "node"]),
+    (Kind::Node, &["extensions", "VRMC_springBone", "springs", "*", "center"]),
+    (Kind::Node, &["nodes", "*", "extensions", "VRMC_node_constraint", "constraint", "*", "source"]),
+    // VRM 0.x
+    (Kind::Node, &["extensions", "VRM", "humanoid", "humanBones", "*", "node"]),
+    (Kind::Node, &["extensions", "VRM", "firstPerson", "firstPersonBone"]),
+    (Kind::Mesh, &["extensions", "VRM", "firstPerson", "meshAnnotations", "*", "mesh"]),
+    (Kind::Mesh, &["extensions", "VRM", "blendShapeMaster", "blendShapeGroups", "*", "binds", "*", "mesh"]),
+    (Kind::Node, &["extensions", "VRM", "secondaryAnimation", "boneGroups", "*", "bones", "*"]),
+    (Kind::Node, &["extensions", "VRM", "secondaryAnimation", "boneGroups", "*", "center"]),
+    (Kind::Node, &["extensions", "VRM", "secondaryAnimation", "colliderGroups", "*", "node"]),
+];
+
+/// Call `f` on every value at `path` below `value` (see [`EXTENSION_REFS`]).
+fn at_path(value: &mut Value, path: &[&str], f: &mut dyn FnMut(&mut Value)) {
+    let Some((first, rest)) = path.split_first() else {
+        return index_slot(value, f);
+    };
+    match (*first, value) {
+        ("*", Value::Array(items)) => items.iter_mut().for_each(|v| at_path(v, rest, f)),
+        ("*", Value::Object(items)) => items.values_mut().for_each(|v| at_path(v, rest, f)),
+        (key, Value::Object(items)) => {
+            if let Some(v) = items.get_mut(key) {
+                at_path(v, rest, f);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The root array a `KHR_animation_pointer` pointer's first step names, for `kind`.
+fn pointer_array(kind: Kind) -> Option<&'static str> {
+    match kind {
+        Kind::Node => Some("nodes"),
+        Kind::Mesh => Some("meshes"),
+        Kind::Material => Some("materials"),
+        _ => None,
+    }
+}
+
+/// Renumber the `KHR_animation_pointer` pointers (`/nodes/3/translation`, ...) into `kind`.
+fn renumber_pointers(
+    json: &mut Map<String, Value>,
+    kind: Kind,
+    remap: &dyn Fn(usize) -> Option<usize>,
+) {
+    let Some(array) = pointer_array(kind) else {
+        return;
+    };
+    for animation in each_object(json, "animations") {
+        for channel in each_object(animation, "channels") {
+            let Some(Value::String(pointer)) =
+                field(channel, &["target", "extensions", "KHR_animation_pointer", "pointer"])
+            else {
+                continue;
+            };
+            let mut steps = pointer.splitn(4, '/');
+            let (Some(""), Some(name), Some(index)) = (steps.next(), steps.next(), steps.next())
+            else {
+                continue;
+            };
+            if name != array {
+                continue;
+            }
+            if let Some(new) = index.parse::<usize>().ok().and_then(remap) {
+                let tail = steps.next().map(|t| format!("/{t}")).unwrap_or_default();
+                *pointer = format!("/{name}/{new}{tail}");
+            }
+        }
+    }
+}
+
 /// Call `f` on every JSON value that holds an index of `kind` (core spec and the extensions
-/// celhull knows to refer to these arrays).
+/// celhull knows to refer to these arrays; pointers are strings, see [`renumber`]).
 pub fn visit(json: &mut Map<String, Value>, kind: Kind, f: &mut dyn FnMut(&mut Value)) {
+    for (k, path) in EXTENSION_REFS {
+        if *k == kind
+            && let Some((first, rest)) = path.split_first()
+            && let Some(v) = json.get_mut(*first)
+        {
+            at_path(v, rest, f);
+        }
+    }
     match kind {
         Kind::Node => {
             for node in each_object(json, "nodes") {
@@ -205,11 +297,75 @@ pub fn array_name(kind: Kind) -> &'static str {
     }
 }
 
-/// Renumber every reference of `kind` by `remap` (old index -> new index; `None` leaves it).
+/// Renumber every reference of `kind` by `remap` (old index -> new index; `None` leaves it),
+/// `KHR_animation_pointer` pointers included.
 pub fn renumber(json: &mut Map<String, Value>, kind: Kind, remap: &dyn Fn(usize) -> Option<usize>) {
     visit(json, kind, &mut |v| {
         if let Some(new) = v.as_u64().and_then(|i| remap(i as usize)) {
             *v = Value::from(new);
         }
     });
+    renumber_pointers(json, kind, remap);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn vrm_and_pointer_references_are_renumbered() {
+        let Value::Object(mut json) = json!({
+            "nodes": [{}, {}, {}, {"extensions": {"VRMC_node_constraint": {"constraint": {"roll": {"source": 2}}}}}],
+            "extensions": {
+                "VRMC_vrm": {
+                    "humanoid": {"humanBones": {"hips": {"node": 2}, "head": {"node": 0}}},
+                    "expressions": {"preset": {"aa": {
+                        "morphTargetBinds": [{"node": 3, "index": 0, "weight": 1.0}],
+                        "materialColorBinds": [{"material": 1, "type": "color"}]
+                    }}}
+                },
+                "VRMC_springBone": {"springs": [{"joints": [{"node": 2}, {"node": 3}], "center": 2}]},
+                "VRM": {
+                    "humanoid": {"humanBones": [{"bone": "hips", "node": 2}]},
+                    "blendShapeMaster": {"blendShapeGroups": [{"binds": [{"mesh": 1, "index": 0}]}]},
+                    "secondaryAnimation": {"boneGroups": [{"bones": [2, 3], "center": -1}]}
+                }
+            },
+            "animations": [{"channels": [
+                {"target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/nodes/3/translation"}}}},
+                {"target": {"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": "/materials/1/alphaCutoff"}}}}
+            ]}]
+        }) else {
+            unreachable!()
+        };
+        // Node 1 removed: 2 -> 1, 3 -> 2.
+        let nodes = |i: usize| match i {
+            0 => Some(0),
+            2 => Some(1),
+            3 => Some(2),
+            _ => None,
+        };
+        renumber(&mut json, Kind::Node, &nodes);
+        renumber(&mut json, Kind::Mesh, &|i| Some(i + 10));
+        let v = Value::Object(json);
+        let vrm = &v["extensions"]["VRMC_vrm"];
+        assert_eq!(vrm["humanoid"]["humanBones"]["hips"]["node"], 1);
+        assert_eq!(vrm["humanoid"]["humanBones"]["head"]["node"], 0);
+        assert_eq!(vrm["expressions"]["preset"]["aa"]["morphTargetBinds"][0]["node"], 2);
+        assert_eq!(vrm["expressions"]["preset"]["aa"]["materialColorBinds"][0]["material"], 1);
+        assert_eq!(v["extensions"]["VRMC_springBone"]["springs"][0]["joints"][1]["node"], 2);
+        assert_eq!(v["extensions"]["VRMC_springBone"]["springs"][0]["center"], 1);
+        assert_eq!(v["nodes"][3]["extensions"]["VRMC_node_constraint"]["constraint"]["roll"]["source"], 1);
+        let old = &v["extensions"]["VRM"];
+        assert_eq!(old["humanoid"]["humanBones"][0]["node"], 1);
+        assert_eq!(old["secondaryAnimation"]["boneGroups"][0]["bones"], json!([1, 2]));
+        assert_eq!(old["secondaryAnimation"]["boneGroups"][0]["center"], -1);
+        assert_eq!(old["blendShapeMaster"]["blendShapeGroups"][0]["binds"][0]["mesh"], 11);
+        let pointer = |c: usize| {
+            v["animations"][0]["channels"][c]["target"]["extensions"]["KHR_animation_pointer"]["pointer"].clone()
+        };
+        assert_eq!(pointer(0), "/nodes/2/translation");
+        assert_eq!(pointer(1), "/materials/1/alphaCutoff");
+    }
 }

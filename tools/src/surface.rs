@@ -4,7 +4,7 @@
 use crate::accessor;
 use crate::document::Document;
 use crate::error::Result;
-use crate::options::{BakeOptions, MeshOptions, PartOptions};
+use crate::options::{BakeOptions, MeshOptions, PartOptions, VrmOutline};
 use glam::Vec3;
 use gltf::mesh::Mode;
 use std::ops::Range;
@@ -134,6 +134,15 @@ pub fn collect(
         {
             notes.push(format!(
                 "{label}: material {} is transparent (BLEND), no hull (--include-transparent to add one)",
+                name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
+            ));
+            continue;
+        }
+        if part_options.vrm_outline == VrmOutline::Skip
+            && let Some(why) = material.index().and_then(|m| crate::vrm::own_outline(doc, m))
+        {
+            notes.push(format!(
+                "{label}: material {} has its own MToon outline ({why}), which VRM viewers draw: no hull (--vrm-outline bake to add one)",
                 name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
             ));
             continue;

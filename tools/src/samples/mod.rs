@@ -1,6 +1,12 @@
 //! Sample models celhull makes itself: the bundled assets (a smooth torus knot, a hard-edged
 //! low-poly robot of several materials, a quad-based OBJ) and the benchmark's big meshes.
 
+mod avatar;
+mod legacy;
+
+pub use avatar::avatar_document;
+pub use legacy::legacy_obj;
+
 use crate::document::Document;
 use glam::{DVec3, Vec3};
 use serde_json::{Value, json};
@@ -292,16 +298,21 @@ pub fn quad_obj() -> (String, String) {
     (obj, mtl)
 }
 
-/// Write the bundled samples into `dir`: knot.glb, robot.glb, block.obj + block.mtl.
+/// Write the bundled samples into `dir`: knot.glb, robot.glb, block.obj + block.mtl,
+/// avatar.vrm (a VRM 1.0 avatar), legacy.obj + legacy.mtl (Latin-1, every face form).
 pub fn write_assets(dir: &Path) -> crate::Result<Vec<std::path::PathBuf>> {
     let knot = torus_knot_document(6000, "knot");
     let robot = robot_document();
     let (obj, mtl) = quad_obj();
+    let (legacy, legacy_mtl) = legacy_obj();
     let files = vec![
         (dir.join("knot.glb"), knot.to_glb()?),
         (dir.join("robot.glb"), robot.to_glb()?),
         (dir.join("block.obj"), obj.into_bytes()),
         (dir.join("block.mtl"), mtl.into_bytes()),
+        (dir.join("avatar.vrm"), avatar_document().to_glb()?),
+        (dir.join("legacy.obj"), legacy),
+        (dir.join("legacy.mtl"), legacy_mtl),
     ];
     let mut written = Vec::new();
     for (path, bytes) in files {
