@@ -297,3 +297,50 @@ fn bundled_assets_are_what_the_generator_makes() {
         .sum();
     assert!(size < 1 << 20, "assets/ is {size} bytes, over 1 MiB");
 }
+
+#[test]
+fn every_file_the_validator_accepts_bakes() {
+    let mut models: Vec<PathBuf> = models_in(&root().join("assets"));
+    if let Some(c) = corpus() {
+        models.extend(models_in(&c));
+    }
+    models.retain(|m| ext(m) != "obj"); // the validator reads glTF, GLB and VRM
+    let reports = validate(&models);
+    let tmp = tempfile::tempdir().unwrap();
+    let mut accepted = 0;
+    let mut refused = Vec::new();
+    for (model, report) in models.iter().zip(&reports) {
+        if report.errors > 0 {
+            continue;
+        }
+        accepted += 1;
+        let out = tmp.path().join(format!("{}.glb", label(model)));
+        let result = celhull(&[
+            "bake",
+            model.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        if !result.status.success() {
+            refused.push(format!(
+                "{}: {}",
+                model.display(),
+                String::from_utf8_lossy(&result.stderr).trim()
+            ));
+        }
+    }
+    eprintln!(
+        "{accepted} of {} files are valid glTF; all of them must bake",
+        models.len()
+    );
+    assert!(
+        accepted >= models.len() / 2,
+        "too few valid files: the check would say little"
+    );
+    assert!(
+        refused.is_empty(),
+        "valid glTF refused:\n{}",
+        refused.join("\n")
+    );
+}

@@ -106,9 +106,7 @@ pub enum Weighting {
 }
 
 /// What to do with VRM materials whose MToon outline is on (VRM viewers draw that outline).
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum VrmOutline {
     /// No hull for them: two lines would show in VRM viewers.

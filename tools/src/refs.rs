@@ -69,23 +69,166 @@ fn each_in_map(value: Option<&mut Value>, f: &mut dyn FnMut(&mut Value)) {
 /// every element of an array or every value of an object).
 const EXTENSION_REFS: &[(Kind, &[&str])] = &[
     // VRM 1.0
-    (Kind::Node, &["extensions", "VRMC_vrm", "humanoid", "humanBones", "*", "node"]),
-    (Kind::Node, &["extensions", "VRMC_vrm", "firstPerson", "meshAnnotations", "*", "node"]),
-    (Kind::Node, &["extensions", "VRMC_vrm", "expressions", "*", "*", "morphTargetBinds", "*", "node"]),
-    (Kind::Material, &["extensions", "VRMC_vrm", "expressions", "*", "*", "materialColorBinds", "*", "material"]),
-    (Kind::Material, &["extensions", "VRMC_vrm", "expressions", "*", "*", "textureTransformBinds", "*", "material"]),
-    (Kind::Node, &["extensions", "VRMC_springBone", "colliders", "*", "node"]),
-    (Kind::Node, &["extensions", "VRMC_springBone", "springs", "*", "joints", "*", "node"]),
-    (Kind::Node, &["extensions", "VRMC_springBone", "springs", "*", "center"]),
-    (Kind::Node, &["nodes", "*", "extensions", "VRMC_node_constraint", "constraint", "*", "source"]),
+    (
+        Kind::Node,
+        &[
+            "extensions",
+            "VRMC_vrm",
+            "humanoid",
+            "humanBones",
+            "*",
+            "node",
+        ],
+    ),
+    (
+        Kind::Node,
+        &[
+            "extensions",
+            "VRMC_vrm",
+            "firstPerson",
+            "meshAnnotations",
+            "*",
+            "node",
+        ],
+    ),
+    (
+        Kind::Node,
+        &[
+            "extensions",
+            "VRMC_vrm",
+            "expressions",
+            "*",
+            "*",
+            "morphTargetBinds",
+            "*",
+            "node",
+        ],
+    ),
+    (
+        Kind::Material,
+        &[
+            "extensions",
+            "VRMC_vrm",
+            "expressions",
+            "*",
+            "*",
+            "materialColorBinds",
+            "*",
+            "material",
+        ],
+    ),
+    (
+        Kind::Material,
+        &[
+            "extensions",
+            "VRMC_vrm",
+            "expressions",
+            "*",
+            "*",
+            "textureTransformBinds",
+            "*",
+            "material",
+        ],
+    ),
+    (
+        Kind::Node,
+        &["extensions", "VRMC_springBone", "colliders", "*", "node"],
+    ),
+    (
+        Kind::Node,
+        &[
+            "extensions",
+            "VRMC_springBone",
+            "springs",
+            "*",
+            "joints",
+            "*",
+            "node",
+        ],
+    ),
+    (
+        Kind::Node,
+        &["extensions", "VRMC_springBone", "springs", "*", "center"],
+    ),
+    (
+        Kind::Node,
+        &[
+            "nodes",
+            "*",
+            "extensions",
+            "VRMC_node_constraint",
+            "constraint",
+            "*",
+            "source",
+        ],
+    ),
     // VRM 0.x
-    (Kind::Node, &["extensions", "VRM", "humanoid", "humanBones", "*", "node"]),
-    (Kind::Node, &["extensions", "VRM", "firstPerson", "firstPersonBone"]),
-    (Kind::Mesh, &["extensions", "VRM", "firstPerson", "meshAnnotations", "*", "mesh"]),
-    (Kind::Mesh, &["extensions", "VRM", "blendShapeMaster", "blendShapeGroups", "*", "binds", "*", "mesh"]),
-    (Kind::Node, &["extensions", "VRM", "secondaryAnimation", "boneGroups", "*", "bones", "*"]),
-    (Kind::Node, &["extensions", "VRM", "secondaryAnimation", "boneGroups", "*", "center"]),
-    (Kind::Node, &["extensions", "VRM", "secondaryAnimation", "colliderGroups", "*", "node"]),
+    (
+        Kind::Node,
+        &["extensions", "VRM", "humanoid", "humanBones", "*", "node"],
+    ),
+    (
+        Kind::Node,
+        &["extensions", "VRM", "firstPerson", "firstPersonBone"],
+    ),
+    (
+        Kind::Mesh,
+        &[
+            "extensions",
+            "VRM",
+            "firstPerson",
+            "meshAnnotations",
+            "*",
+            "mesh",
+        ],
+    ),
+    (
+        Kind::Mesh,
+        &[
+            "extensions",
+            "VRM",
+            "blendShapeMaster",
+            "blendShapeGroups",
+            "*",
+            "binds",
+            "*",
+            "mesh",
+        ],
+    ),
+    (
+        Kind::Node,
+        &[
+            "extensions",
+            "VRM",
+            "secondaryAnimation",
+            "boneGroups",
+            "*",
+            "bones",
+            "*",
+        ],
+    ),
+    (
+        Kind::Node,
+        &[
+            "extensions",
+            "VRM",
+            "secondaryAnimation",
+            "boneGroups",
+            "*",
+            "center",
+        ],
+    ),
+    (
+        Kind::Node,
+        &[
+            "extensions",
+            "VRM",
+            "secondaryAnimation",
+            "colliderGroups",
+            "*",
+            "node",
+        ],
+    ),
 ];
 
 /// Call `f` on every value at `path` below `value` (see [`EXTENSION_REFS`]).
@@ -126,9 +269,10 @@ fn renumber_pointers(
     };
     for animation in each_object(json, "animations") {
         for channel in each_object(animation, "channels") {
-            let Some(Value::String(pointer)) =
-                field(channel, &["target", "extensions", "KHR_animation_pointer", "pointer"])
-            else {
+            let Some(Value::String(pointer)) = field(
+                channel,
+                &["target", "extensions", "KHR_animation_pointer", "pointer"],
+            ) else {
                 continue;
             };
             let mut steps = pointer.splitn(4, '/');
@@ -352,16 +496,37 @@ mod tests {
         let vrm = &v["extensions"]["VRMC_vrm"];
         assert_eq!(vrm["humanoid"]["humanBones"]["hips"]["node"], 1);
         assert_eq!(vrm["humanoid"]["humanBones"]["head"]["node"], 0);
-        assert_eq!(vrm["expressions"]["preset"]["aa"]["morphTargetBinds"][0]["node"], 2);
-        assert_eq!(vrm["expressions"]["preset"]["aa"]["materialColorBinds"][0]["material"], 1);
-        assert_eq!(v["extensions"]["VRMC_springBone"]["springs"][0]["joints"][1]["node"], 2);
-        assert_eq!(v["extensions"]["VRMC_springBone"]["springs"][0]["center"], 1);
-        assert_eq!(v["nodes"][3]["extensions"]["VRMC_node_constraint"]["constraint"]["roll"]["source"], 1);
+        assert_eq!(
+            vrm["expressions"]["preset"]["aa"]["morphTargetBinds"][0]["node"],
+            2
+        );
+        assert_eq!(
+            vrm["expressions"]["preset"]["aa"]["materialColorBinds"][0]["material"],
+            1
+        );
+        assert_eq!(
+            v["extensions"]["VRMC_springBone"]["springs"][0]["joints"][1]["node"],
+            2
+        );
+        assert_eq!(
+            v["extensions"]["VRMC_springBone"]["springs"][0]["center"],
+            1
+        );
+        assert_eq!(
+            v["nodes"][3]["extensions"]["VRMC_node_constraint"]["constraint"]["roll"]["source"],
+            1
+        );
         let old = &v["extensions"]["VRM"];
         assert_eq!(old["humanoid"]["humanBones"][0]["node"], 1);
-        assert_eq!(old["secondaryAnimation"]["boneGroups"][0]["bones"], json!([1, 2]));
+        assert_eq!(
+            old["secondaryAnimation"]["boneGroups"][0]["bones"],
+            json!([1, 2])
+        );
         assert_eq!(old["secondaryAnimation"]["boneGroups"][0]["center"], -1);
-        assert_eq!(old["blendShapeMaster"]["blendShapeGroups"][0]["binds"][0]["mesh"], 11);
+        assert_eq!(
+            old["blendShapeMaster"]["blendShapeGroups"][0]["binds"][0]["mesh"],
+            11
+        );
         let pointer = |c: usize| {
             v["animations"][0]["channels"][c]["target"]["extensions"]["KHR_animation_pointer"]["pointer"].clone()
         };

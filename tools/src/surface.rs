@@ -139,7 +139,9 @@ pub fn collect(
             continue;
         }
         if part_options.vrm_outline == VrmOutline::Skip
-            && let Some(why) = material.index().and_then(|m| crate::vrm::own_outline(doc, m))
+            && let Some(why) = material
+                .index()
+                .and_then(|m| crate::vrm::own_outline(doc, m))
         {
             notes.push(format!(
                 "{label}: material {} has its own MToon outline ({why}), which VRM viewers draw: no hull (--vrm-outline bake to add one)",

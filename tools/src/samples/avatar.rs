@@ -60,7 +60,8 @@ impl Part {
     fn vertex(&mut self, p: Vec3, n: Vec3, skin: [(usize, f32); 2]) -> u32 {
         self.positions.push(round(p));
         self.normals.push(n.normalize_or(Vec3::Y).to_array());
-        self.joints.push([skin[0].0 as f32, skin[1].0 as f32, 0.0, 0.0]);
+        self.joints
+            .push([skin[0].0 as f32, skin[1].0 as f32, 0.0, 0.0]);
         self.weights.push([skin[0].1, skin[1].1, 0.0, 0.0]);
         self.positions.len() as u32 - 1
     }
@@ -196,7 +197,10 @@ fn mtoon(name: &str, base: [f32; 3], shade: [f32; 3], outline: bool) -> Value {
 
 fn push_part(doc: &mut Document, part: &Part, material: usize, targets: &[Vec<[f32; 3]>]) -> Value {
     let mut attributes = serde_json::Map::new();
-    attributes.insert("POSITION".into(), json!(doc.push_vec3(&part.positions, None)));
+    attributes.insert(
+        "POSITION".into(),
+        json!(doc.push_vec3(&part.positions, None)),
+    );
     attributes.insert("NORMAL".into(), json!(doc.push_vec3(&part.normals, None)));
     attributes.insert(
         "JOINTS_0".into(),
@@ -234,10 +238,26 @@ pub fn avatar_document() -> Document {
     // skin), and the ponytail.
     let (mut cloth, mut skin, mut hair) = (Part::default(), Part::default(), Part::default());
     let b = |n: &str| Some(bone(n));
-    cloth.tube((at[0] - Vec3::Y * 0.08, 0.13), (at[1], 0.12), [None, b("hips"), b("spine")]);
-    cloth.tube((at[1], 0.12), (at[2], 0.13), [b("hips"), b("spine"), b("chest")]);
-    cloth.tube((at[2], 0.14), (at[3], 0.1), [b("spine"), b("chest"), b("neck")]);
-    skin.tube((at[3], 0.04), (at[4], 0.04), [b("chest"), b("neck"), b("head")]);
+    cloth.tube(
+        (at[0] - Vec3::Y * 0.08, 0.13),
+        (at[1], 0.12),
+        [None, b("hips"), b("spine")],
+    );
+    cloth.tube(
+        (at[1], 0.12),
+        (at[2], 0.13),
+        [b("hips"), b("spine"), b("chest")],
+    );
+    cloth.tube(
+        (at[2], 0.14),
+        (at[3], 0.1),
+        [b("spine"), b("chest"), b("neck")],
+    );
+    skin.tube(
+        (at[3], 0.04),
+        (at[4], 0.04),
+        [b("chest"), b("neck"), b("head")],
+    );
     for side in ["left", "right"] {
         let (upper, lower, hand) = (
             bone(&format!("{side}UpperArm")),
@@ -245,20 +265,52 @@ pub fn avatar_document() -> Document {
             bone(&format!("{side}Hand")),
         );
         let dir = (at[hand] - at[lower]).normalize();
-        cloth.tube((at[upper] - dir * 0.04, 0.045), (at[lower], 0.04), [b("chest"), Some(upper), Some(lower)]);
-        skin.tube((at[lower], 0.038), (at[hand], 0.032), [Some(upper), Some(lower), Some(hand)]);
-        skin.tube((at[hand], 0.03), (at[hand] + dir * 0.12, 0.026), [Some(lower), Some(hand), None]);
+        cloth.tube(
+            (at[upper] - dir * 0.04, 0.045),
+            (at[lower], 0.04),
+            [b("chest"), Some(upper), Some(lower)],
+        );
+        skin.tube(
+            (at[lower], 0.038),
+            (at[hand], 0.032),
+            [Some(upper), Some(lower), Some(hand)],
+        );
+        skin.tube(
+            (at[hand], 0.03),
+            (at[hand] + dir * 0.12, 0.026),
+            [Some(lower), Some(hand), None],
+        );
         let (thigh, shin, foot) = (
             bone(&format!("{side}UpperLeg")),
             bone(&format!("{side}LowerLeg")),
             bone(&format!("{side}Foot")),
         );
-        cloth.tube((at[thigh], 0.07), (at[shin], 0.055), [b("hips"), Some(thigh), Some(shin)]);
-        cloth.tube((at[shin], 0.05), (at[foot], 0.04), [Some(thigh), Some(shin), Some(foot)]);
-        cloth.tube((at[foot], 0.04), (at[foot] + Vec3::new(0.0, -0.04, 0.15), 0.035), [Some(shin), Some(foot), None]);
+        cloth.tube(
+            (at[thigh], 0.07),
+            (at[shin], 0.055),
+            [b("hips"), Some(thigh), Some(shin)],
+        );
+        cloth.tube(
+            (at[shin], 0.05),
+            (at[foot], 0.04),
+            [Some(thigh), Some(shin), Some(foot)],
+        );
+        cloth.tube(
+            (at[foot], 0.04),
+            (at[foot] + Vec3::new(0.0, -0.04, 0.15), 0.035),
+            [Some(shin), Some(foot), None],
+        );
     }
-    hair.tube((at[17], 0.035), (at[18], 0.02), [b("head"), b("hair1"), b("hair2")]);
-    hair.tube((at[18], 0.02), (at[18] + Vec3::new(0.0, -0.1, -0.03), 0.01), [b("hair1"), b("hair2"), None]);
+    hair.tube(
+        (at[17], 0.035),
+        (at[18], 0.02),
+        [b("head"), b("hair1"), b("hair2")],
+    );
+    hair.tube(
+        (at[18], 0.02),
+        (at[18] + Vec3::new(0.0, -0.1, -0.03), 0.01),
+        [b("hair1"), b("hair2"), None],
+    );
 
     // The face: a head and two eyes; `aa` opens the mouth region, `blink` closes the eyes.
     let head_centre = at[4] + Vec3::new(0.0, 0.1, 0.0);
@@ -275,7 +327,11 @@ pub fn avatar_document() -> Document {
     };
     let blink = |p: &[f32; 3]| {
         let q = Vec3::from_array(*p);
-        let centre = if q.x > head_centre.x { eye_at[0] } else { eye_at[1] };
+        let centre = if q.x > head_centre.x {
+            eye_at[0]
+        } else {
+            eye_at[1]
+        };
         round(Vec3::new(0.0, (centre.y - q.y) * 0.9, 0.0))
     };
     let zero = |part: &Part| vec![[0.0f32; 3]; part.positions.len()];
@@ -300,7 +356,9 @@ pub fn avatar_document() -> Document {
 
     // Nodes: the bones (in order, so that node i is bone i), then the two mesh nodes.
     for (i, &(name, _, offset)) in BONES.iter().enumerate() {
-        let children: Vec<usize> = (0..BONES.len()).filter(|&c| BONES[c].1 == Some(i)).collect();
+        let children: Vec<usize> = (0..BONES.len())
+            .filter(|&c| BONES[c].1 == Some(i))
+            .collect();
         let mut node = json!({"name": name, "translation": offset});
         if !children.is_empty() {
             node["children"] = json!(children);
@@ -329,7 +387,10 @@ pub fn avatar_document() -> Document {
     );
     let body = doc.push("nodes", json!({"name": "Body", "mesh": 0, "skin": 0}));
     let face = doc.push("nodes", json!({"name": "Face", "mesh": 1, "skin": 0}));
-    doc.push("scenes", json!({"name": "avatar", "nodes": [0, body, face]}));
+    doc.push(
+        "scenes",
+        json!({"name": "avatar", "nodes": [0, body, face]}),
+    );
     doc.json.insert("scene".into(), json!(0));
 
     // A wave: the right arm up and down, the mouth open and shut.
