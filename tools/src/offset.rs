@@ -130,6 +130,17 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
     } = *setup;
     let factor = |v: usize| factors.map_or(1.0, |f| f[v]);
     let wants_back = back_for.iter().any(|&b| b);
+    // A node that scales to nothing (or a matrix that is not a transform) has no inverse to
+    // map world offsets back with: offset in the mesh's own units, as if it were not there.
+    let singular = |m: &Mat4| {
+        let d = Mat3::from_mat4(*m).determinant();
+        !(d.is_finite() && d.abs() > f32::MIN_POSITIVE)
+    };
+    let identity = Placement::Rigid(Mat4::IDENTITY);
+    let placement = match placement {
+        Placement::Rigid(m) if singular(m) => &identity,
+        other => other,
+    };
     if let Placement::Rigid(m) = placement {
         let a = Mat3::from_mat4(*m);
         if let Some(scale) = similarity_scale(&a) {
@@ -155,7 +166,7 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
             } else {
                 (Vec::new(), Vec::new())
             };
-            return Offsets {
+            return finite(Offsets {
                 offsets: PerKind {
                     front: offsets,
                     back,
@@ -163,7 +174,7 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
                     outer: rim,
                 },
                 directions: dirs,
-            };
+            });
         }
     }
     let mut maps = linear_maps(placement, positions.len(), skin);
@@ -209,7 +220,7 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
     } else {
         (Vec::new(), Vec::new())
     };
-    Offsets {
+    finite(Offsets {
         offsets: PerKind {
             front: offsets,
             back,
@@ -217,7 +228,22 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
             outer: rim,
         },
         directions: dirs,
+    })
+}
+
+/// Offsets that overflowed (a joint matrix close to singular, extreme coordinates) become
+/// zero: the vertex stays on the surface, and no NaN reaches the file.
+fn finite(mut o: Offsets) -> Offsets {
+    for list in [
+        &mut o.offsets.front,
+        &mut o.offsets.back,
+        &mut o.offsets.outer,
+    ] {
+        for v in list.iter_mut().filter(|v| !v.is_finite()) {
+            *v = Vec3::ZERO;
+        }
     }
+    o
 }
 
 /// How much an instance at `other` would scale a width baked for `first` (1 = same), taken as

@@ -20,7 +20,10 @@ pub enum Target {
 
 /// Whether `uri` is a data: URI.
 pub fn is_data(uri: &str) -> bool {
-    uri.len() >= 5 && uri[..5].eq_ignore_ascii_case("data:")
+    // Bytes, not a str slice: byte 5 may fall inside a character.
+    uri.as_bytes()
+        .get(..5)
+        .is_some_and(|p| p.eq_ignore_ascii_case(b"data:"))
 }
 
 /// Resolve `uri` against `base_dir`.
@@ -101,7 +104,10 @@ pub fn leaves_folder(path: &Path) -> bool {
 
 /// Decode a base64 data: URI into its media type and bytes.
 pub fn decode_data(uri: &str) -> Result<(String, Vec<u8>), String> {
-    let rest = &uri[5..];
+    let rest = uri
+        .get(5..)
+        .filter(|_| is_data(uri))
+        .ok_or("not a data: URI")?;
     let comma = rest.find(',').ok_or("data: URI has no comma")?;
     let (meta, payload) = (&rest[..comma], &rest[comma + 1..]);
     let Some(mime) = meta.strip_suffix(";base64") else {

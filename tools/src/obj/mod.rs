@@ -16,8 +16,36 @@ use serde_json::{Map, Value, json};
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
+/// Where an import finds its materials.
+enum Materials<'a> {
+    /// The files its `mtllib` statements name, beside the OBJ.
+    Files,
+    /// These MTL bytes, whatever the OBJ names.
+    Given(&'a [u8]),
+}
+
 /// Import OBJ `bytes` read from `path` (its MTL files and textures are read beside it).
 pub fn import(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Document> {
+    import_with(bytes, path, options, Materials::Files)
+}
+
+/// Import OBJ `bytes` with its materials from `mtl` (bytes held in memory, as an asset
+/// processor or a fuzzer has them); textures are still read beside `path`.
+pub fn import_with_mtl(
+    bytes: &[u8],
+    mtl: &[u8],
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<Document> {
+    import_with(bytes, path, options, Materials::Given(mtl))
+}
+
+fn import_with(
+    bytes: &[u8],
+    path: &Path,
+    options: &LoadOptions,
+    materials: Materials,
+) -> Result<Document> {
     let obj = parse::parse(bytes).map_err(|e| Error::input(path, format!("bad OBJ: {e}")))?;
     if obj.groups.is_empty() {
         return Err(Error::input(path, "OBJ has no faces"));
@@ -36,7 +64,12 @@ pub fn import(bytes: &[u8], path: &Path, options: &LoadOptions) -> Result<Docume
         changed: true,
     });
 
-    let materials = read_materials(&mut doc, &obj.mtllibs, options)?;
+    let materials = match materials {
+        Materials::Files => read_materials(&mut doc, &obj.mtllibs, options)?,
+        Materials::Given(mtl) => {
+            mtl::parse(mtl).map_err(|e| Error::input(path, format!("bad MTL: {e}")))?
+        }
+    };
     let mut images: BTreeMap<PathBuf, usize> = BTreeMap::new();
     for material in &materials {
         let texture = match &material.diffuse_map {
