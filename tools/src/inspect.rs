@@ -94,7 +94,22 @@ pub fn inspect(doc: &Document) -> Result<Value> {
         },
         "width": bake.as_ref().map(|b| b.width),
         "baked_by": bake.as_ref().map(|b| b.version.clone()),
+        "vrm": vrm_summary(doc),
     }))
+}
+
+/// For a VRM avatar: its version and the materials that draw their own MToon outline.
+fn vrm_summary(doc: &Document) -> Value {
+    let version = match doc.json.get("extensions") {
+        Some(e) if e.get("VRMC_vrm").is_some() => "1.0",
+        Some(e) if e.get("VRM").is_some() => "0.x",
+        _ => return Value::Null,
+    };
+    let own: Vec<Value> = (0..doc.array("materials").len())
+        .filter(|&m| crate::vrm::own_outline(doc, m).is_some())
+        .map(|m| json!(m))
+        .collect();
+    json!({"version": version, "mtoon_outline_materials": own})
 }
 
 /// The same summary as readable text.
@@ -127,6 +142,18 @@ pub fn to_text(summary: &Value) -> String {
         None => {
             let _ = writeln!(out, "  hulls: {}", t["hulls"]);
         }
+    }
+    if let Some(version) = summary["vrm"]["version"].as_str() {
+        let own = &summary["vrm"]["mtoon_outline_materials"];
+        let _ = writeln!(
+            out,
+            "  VRM {version} avatar; materials with their own MToon outline (no hull unless --vrm-outline bake): {}",
+            if own.as_array().is_some_and(|a| !a.is_empty()) {
+                own.to_string()
+            } else {
+                "none".into()
+            }
+        );
     }
     for mesh in summary["meshes"].as_array().into_iter().flatten() {
         let name = mesh["name"]
