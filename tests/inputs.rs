@@ -336,6 +336,13 @@ fn mtoon_outlines_are_left_to_vrm_viewers_unless_asked() {
             0,
             "VRM {made}: no hull on the skin"
         );
+        let summary = celhull(&["inspect", model.to_str().unwrap(), "--json"]);
+        let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
+        assert_eq!(
+            summary["vrm"]["mtoon_outline_materials"],
+            json!([0]),
+            "VRM {made}: inspect names the skin as drawing its own outline"
+        );
         let out = dir.path().join(format!("bake-{made}.vrm"));
         celhull_ok(&[
             "bake",
