@@ -10,11 +10,12 @@ pub struct Error {
     pub file: PathBuf,
     /// One line, no trailing period, that names the problem.
     pub message: String,
-    /// Whether this is the user's input (exit 1) or a failure of ours or of the system.
+    /// Whether the input was at fault or writing the output failed.
     pub kind: ErrorKind,
 }
 
-/// Broad class of an error, which decides the exit code.
+/// Broad class of an error: whose fault it is (both exit 1 on the command line; usage errors,
+/// exit 2, never reach the library).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ErrorKind {
     /// The input is malformed, unsupported or missing.

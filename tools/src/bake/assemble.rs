@@ -54,6 +54,17 @@ pub(super) fn append(
         report.meshes += 1;
         let mut prims = Vec::with_capacity(mesh_hulls.parts.len());
         for part in &mut mesh_hulls.parts {
+            // Coordinates near the f32 limit can overflow when pushed out: refuse them rather
+            // than write a position glTF cannot hold.
+            let finite = |list: &[[f32; 3]]| list.iter().flatten().all(|c| c.is_finite());
+            if !finite(&part.hull.positions)
+                || !part.hull.targets.iter().flatten().all(|t| finite(t))
+            {
+                return Err(doc.error(format!(
+                    "mesh {} primitive {}: the outline's positions overflow (coordinates too close to the 32-bit float limit)",
+                    mesh_hulls.mesh, part.hull.body_primitive
+                )));
+            }
             let color = outline_color(typed, part.body_material, part.color);
             let key = color.map(f32::to_bits);
             part.hull.material = match materials.get(&key) {
