@@ -299,6 +299,20 @@ fn plain<'a>(doc: &'a Document, acc: &gltf::Accessor) -> Option<(&'a [u8], usize
     Some((bytes, view.stride().unwrap_or(elem)))
 }
 
+/// Decode a VEC2 accessor (texture coordinates; normalization applied), refusing NaN and
+/// infinities.
+pub fn read_vec2(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec<[f32; 2]>> {
+    expect_dims(doc, acc, what, &[Dimensions::Vec2])?;
+    let values = read_floats::<2>(doc, acc)?;
+    if let Some(bad) = values.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
+        return Err(doc.error(format!(
+            "{what}: accessors[{}] element {bad} is not finite",
+            acc.index()
+        )));
+    }
+    Ok(values)
+}
+
 /// Decode a VEC3 or VEC4 accessor as four floats (a missing fourth component reads as 1).
 pub fn read_vec4(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec<[f32; 4]>> {
     expect_dims(doc, acc, what, &[Dimensions::Vec3, Dimensions::Vec4])?;

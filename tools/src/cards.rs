@@ -5,72 +5,90 @@
 //! winding kept (hidden by the card from the front, culled from behind), with a rim along its
 //! open edges in its own plane, facing like it, which shows from the front at any angle.
 
-use glam::Vec3;
+use crate::parts::Components;
+use glam::{DMat3, DVec3, Vec3};
 
-/// A component is a card when the length of its summed vector area is more than this share
-/// of its area (a closed solid sums to 0, a flat card to 1, a box without a lid to 0.2).
+/// A component is a card only when the length of its summed vector area (the mean cosine of
+/// its face normals to their mean) is more than this share of its area (a closed solid sums
+/// to 0, a flat card to 1, a box without a lid to 0.2).
 pub const CARD_RATIO: f32 = 0.5;
 
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
-    while parent[x as usize] != x {
-        let up = parent[parent[x as usize] as usize];
-        parent[x as usize] = up;
-        x = up;
+/// ... and when its normals spread less than this around their mean in every direction: the
+/// smaller eigenvalue of the area-weighted mean of (n . t)^2 over tangent directions t of the
+/// mean normal (0 for a flat or singly curved sheet, such as a quad, a leaf folded along its
+/// vein or a bent hair card; 1/3 for a hemisphere; 0.16 for a spherical cap 50 degrees
+/// across). A doubly curved open shell (a dome, a lid with its knob) is the outside of a
+/// solid, not a card. 0.1 is an RMS spread of about 18 degrees in the flatter direction.
+pub const CARD_SPREAD: f64 = 0.1;
+
+/// The smaller spread of area-weighted unit normals around their mean direction: the smaller
+/// eigenvalue of the 2x2 block of `second` (the sum of a n n^T) in the plane normal to `mean`,
+/// divided by `area`.
+fn spread(mean: DVec3, second: DMat3, area: f64) -> f64 {
+    let n = mean.normalize_or_zero();
+    if n == DVec3::ZERO || !(area > 0.0) {
+        return 0.0;
     }
-    x
+    let t1 = n.any_orthonormal_vector();
+    let t2 = n.cross(t1);
+    let q = |a: DVec3, b: DVec3| a.dot(second * b) / area;
+    let (a, b, c) = (q(t1, t1), q(t1, t2), q(t2, t2));
+    let half = (a + c) / 2.0;
+    half - (((a - c) / 2.0).powi(2) + b * b).sqrt()
 }
 
 /// For each welded vertex, whether it belongs to a card component of `triangles`. Only
 /// components with a vertex in `open` (vertices on a boundary) can be cards. An open component
-/// is a card when its summed vector area is long (a sheet), or when it encloses negative
-/// volume (faces turned inward), measured from the centre of its boundary, where the surface
-/// that would close it lies.
+/// is a card when it is a nearly flat sheet (its summed vector area is long and its normals
+/// spread little in at least one direction, see [`CARD_RATIO`] and [`CARD_SPREAD`]), or when
+/// it encloses negative volume (faces turned inward, a room), measured from the centre of its
+/// boundary, where the surface that would close it lies.
 ///
-/// Cost: one union-find pass over the triangles (near-linear), one over the vertices.
-pub fn card_vertices(positions: &[Vec3], triangles: &[[u32; 3]], open: &[u32]) -> Vec<bool> {
-    let n = positions.len();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    for t in triangles {
-        for &other in &t[1..] {
-            let (a, b) = (find(&mut parent, t[0]), find(&mut parent, other));
-            if a != b {
-                // The lower root wins: the result does not depend on the order of unions.
-                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                parent[hi as usize] = lo;
-            }
-        }
-    }
+/// Cost: one pass over the triangles, one over the vertices.
+pub fn card_vertices(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    open: &[u32],
+    parts: &Components,
+) -> Vec<bool> {
+    let n = parts.count;
     // The centre of each component's boundary (f64: sums of many positions).
-    let mut centre = vec![(glam::DVec3::ZERO, 0u32); n];
+    let mut centre = vec![(DVec3::ZERO, 0u32); n];
     for &v in open {
-        let root = find(&mut parent, v) as usize;
-        centre[root].0 += positions[v as usize].as_dvec3();
-        centre[root].1 += 1;
+        let c = parts.of[v as usize] as usize;
+        centre[c].0 += positions[v as usize].as_dvec3();
+        centre[c].1 += 1;
     }
-    let mut vector_area = vec![Vec3::ZERO; n];
-    let mut area = vec![0.0f32; n];
+    let mut vector_area = vec![DVec3::ZERO; n];
+    let mut second = vec![DMat3::ZERO; n];
+    let mut area = vec![0.0f64; n];
     let mut volume = vec![0.0f64; n];
     for t in triangles {
-        let root = find(&mut parent, t[0]) as usize;
-        if centre[root].1 == 0 {
+        let c = parts.of[t[0] as usize] as usize;
+        if centre[c].1 == 0 {
             continue; // closed: a solid
         }
-        let origin = centre[root].0 / centre[root].1 as f64;
-        let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3() - origin);
-        let cross = (b - a).cross(c - a).as_vec3();
-        if cross.is_finite() {
-            vector_area[root] += cross;
-            area[root] += cross.length();
-            volume[root] += a.dot(b.cross(c));
+        let origin = centre[c].0 / centre[c].1 as f64;
+        let [a, b, cc] = t.map(|i| positions[i as usize].as_dvec3() - origin);
+        let cross = (b - a).cross(cc - a);
+        let len = cross.length();
+        if cross.is_finite() && len > 0.0 {
+            vector_area[c] += cross;
+            area[c] += len;
+            let unit = cross / len;
+            second[c] += DMat3::from_cols(unit * unit.x, unit * unit.y, unit * unit.z) * len;
+            volume[c] += a.dot(b.cross(cc));
         }
     }
-    (0..n as u32)
-        .map(|v| {
-            let root = find(&mut parent, v) as usize;
-            area[root] > 0.0
-                && (vector_area[root].length() > CARD_RATIO * area[root] || volume[root] < 0.0)
+    let card: Vec<bool> = (0..n)
+        .map(|c| {
+            area[c] > 0.0
+                && (volume[c] < 0.0
+                    || (vector_area[c].length() > f64::from(CARD_RATIO) * area[c]
+                        && spread(vector_area[c], second[c], area[c]) < CARD_SPREAD))
         })
-        .collect()
+        .collect();
+    parts.of.iter().map(|&c| card[c as usize]).collect()
 }
 
 #[cfg(test)]
@@ -107,12 +125,16 @@ mod tests {
         let open = [4, 5, 6, 7];
         let (p, t) = lidless_box(true);
         assert!(
-            card_vertices(&p, &t, &open).iter().all(|c| !c),
+            card_vertices(&p, &t, &open, &crate::parts::components(p.len(), &t))
+                .iter()
+                .all(|c| !c),
             "box seen from outside"
         );
         let (p, t) = lidless_box(false);
         assert!(
-            card_vertices(&p, &t, &open).iter().all(|&c| c),
+            card_vertices(&p, &t, &open, &crate::parts::components(p.len(), &t))
+                .iter()
+                .all(|&c| c),
             "room seen from inside"
         );
     }
@@ -138,7 +160,7 @@ mod tests {
             [5, 6, 7],
             [4, 7, 6],
         ];
-        let cards = card_vertices(&p, &t, &[0, 1, 2, 3]);
+        let cards = card_vertices(&p, &t, &[0, 1, 2, 3], &crate::parts::components(8, &t));
         assert_eq!(
             cards,
             vec![true, true, true, true, false, false, false, false]

@@ -33,10 +33,14 @@ pub struct HullPrimitive {
     pub skin: Vec<SkinSet>,
     /// POSITION delta per morph target (`None`: this target moves nothing here).
     pub targets: Vec<Option<Vec<[f32; 3]>>>,
+    /// TEXCOORD_n per set (a cutout hull carries the body's, for its mask).
+    pub uvs: Vec<Vec<[f32; 2]>>,
     /// Outline material index.
     pub material: usize,
     /// World-space width it was baked with.
     pub width: f32,
+    /// The smallest and largest width its vertices got (width factors, small parts).
+    pub width_range: [f32; 2],
 }
 
 /// Append `hull` and return the primitive's JSON.
@@ -58,6 +62,12 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
         );
         attributes.insert(format!("JOINTS_{set}"), json!(joints));
         attributes.insert(format!("WEIGHTS_{set}"), json!(weights));
+    }
+    for (set, uv) in hull.uvs.iter().enumerate() {
+        attributes.insert(
+            format!("TEXCOORD_{set}"),
+            json!(doc.push_floats(uv, extras.clone())),
+        );
     }
     let indices = doc.push_indices(&hull.indices, count, extras.clone());
     let mut p = Map::new();
@@ -85,6 +95,15 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
     }
     let mut fields = Map::new();
     fields.insert("width".into(), json!(f64::from(hull.width)));
+    if hull.width_range != [hull.width; 2] {
+        fields.insert(
+            "widthRange".into(),
+            json!([
+                f64::from(hull.width_range[0]),
+                f64::from(hull.width_range[1])
+            ]),
+        );
+    }
     fields.insert("body".into(), json!(hull.body_primitive));
     p.insert("extras".into(), mark(Role::Hull, fields));
     Value::Object(p)
@@ -174,6 +193,17 @@ pub struct HullVertex {
     pub vertex: u32,
     /// Which copy.
     pub kind: VertexKind,
+    /// The body vertex whose texture coordinates it carries (`u32::MAX`: none).
+    pub source: u32,
+}
+
+/// Hull vertices split by texture coordinates: a hull vertex is a (welded vertex, kind, UV)
+/// triple, while its offset stays that of the welded vertex (so the split opens no crack).
+pub struct Split<'a> {
+    /// The triangles in body vertex ids, parallel to the welded triangles.
+    pub corners: &'a [[u32; 3]],
+    /// Per body vertex, the representative body vertex of its (welded vertex, UV) class.
+    pub classes: &'a [u32],
 }
 
 /// One value for each kind of hull vertex (offsets, morph deltas).
@@ -218,59 +248,74 @@ impl PerKind<Vec<Vec3>> {
 /// renumbered compactly in order of first use. Triangles with two equal vertices are dropped, as
 /// are those `keep` rejects. When `triangles` are the whole surface (one part, no cards) the
 /// welded numbering already is compact and is kept, unless a triangle is dropped.
+#[allow(clippy::too_many_arguments)]
 pub fn compact(
     triangles: &[[u32; 3]],
     welded_count: usize,
     whole_surface: bool,
+    split: Option<&Split>,
     keep: impl Fn(&[u32; 3]) -> bool,
     layers: impl Fn(&[u32; 3]) -> Layers,
     boundary: impl Fn(u32, u32) -> bool,
 ) -> (Vec<HullVertex>, Vec<u32>) {
     let usable = |t: &[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && keep(t);
-    if whole_surface && triangles.iter().all(usable) {
+    if whole_surface && split.is_none() && triangles.iter().all(usable) {
         let indices = triangles.iter().flat_map(|t| [t[0], t[2], t[1]]).collect();
         let used = (0..welded_count as u32)
             .map(|vertex| HullVertex {
                 vertex,
                 kind: VertexKind::Front,
+                source: u32::MAX,
             })
             .collect();
         return (used, indices);
     }
+    // Slots are per welded vertex, or per UV class (a body vertex id) when splitting.
+    let slot_count = split.map_or(welded_count, |s| s.classes.len());
     let mut slots: [Vec<u32>; 4] = [
-        vec![u32::MAX; welded_count],
+        vec![u32::MAX; slot_count],
         Vec::new(),
         Vec::new(),
         Vec::new(),
     ];
     let mut used = Vec::new();
     let mut indices = Vec::with_capacity(triangles.len() * 3);
-    let mut push = |w: u32, kind: VertexKind, indices: &mut Vec<u32>| {
+    // `w` a welded vertex, `class` its UV class (or u32::MAX when not splitting).
+    let mut push = |w: u32, class: u32, kind: VertexKind, indices: &mut Vec<u32>| {
         let table = &mut slots[kind as usize];
         if table.is_empty() {
-            *table = vec![u32::MAX; welded_count];
+            *table = vec![u32::MAX; slot_count];
         }
-        let slot = &mut table[w as usize];
+        let key = if class == u32::MAX { w } else { class };
+        let slot = &mut table[key as usize];
         if *slot == u32::MAX {
             *slot = used.len() as u32;
-            used.push(HullVertex { vertex: w, kind });
+            used.push(HullVertex {
+                vertex: w,
+                kind,
+                source: class,
+            });
         }
         indices.push(*slot);
     };
-    for t in triangles.iter().filter(|t| usable(t)) {
+    let class_of = |i: usize, corner: usize| -> u32 {
+        split.map_or(u32::MAX, |s| s.classes[s.corners[i][corner] as usize])
+    };
+    for (i, t) in triangles.iter().enumerate().filter(|(_, t)| usable(t)) {
+        let c = [class_of(i, 0), class_of(i, 1), class_of(i, 2)];
         match layers(t) {
             Layers::Front => {
-                for w in [t[0], t[2], t[1]] {
-                    push(w, VertexKind::Front, &mut indices);
+                for k in [0, 2, 1] {
+                    push(t[k], c[k], VertexKind::Front, &mut indices);
                 }
             }
             Layers::Card { two_sided } => {
-                for w in *t {
-                    push(w, VertexKind::Back, &mut indices);
+                for k in [0, 1, 2] {
+                    push(t[k], c[k], VertexKind::Back, &mut indices);
                 }
                 if two_sided {
-                    for w in [t[0], t[2], t[1]] {
-                        push(w, VertexKind::Front, &mut indices);
+                    for k in [0, 2, 1] {
+                        push(t[k], c[k], VertexKind::Front, &mut indices);
                     }
                 }
                 for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
@@ -297,7 +342,7 @@ pub fn compact(
                         ]);
                     }
                     for (w, kind) in quad {
-                        push(w, kind, &mut indices);
+                        push(w, u32::MAX, kind, &mut indices);
                     }
                 }
             }

@@ -13,6 +13,8 @@ pub const DEFAULT_WIDTH_FRACTION: f32 = 0.005;
 pub const DEFAULT_STRETCH_EDGES: f32 = 1.0;
 /// How much `--color auto` darkens a base colour (linear factor; about a third in sRGB).
 pub const AUTO_DARKEN: f32 = 0.1;
+/// Default limit of the line on a connected part: this fraction of the part's thickness.
+pub const DEFAULT_MAX_WIDTH_FRAC_OF_PART: f32 = 0.25;
 
 /// Outline width.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,6 +128,18 @@ impl Channel {
     }
 }
 
+/// What the hull of an alpha-cutout (alphaMode MASK) material does with the cutout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AlphaCutout {
+    /// The hull is cut away where the body is (a MASK outline material with the body's alpha),
+    /// and a card's line follows the alpha contour (its mask grown by the width).
+    #[default]
+    Follow,
+    /// The hull ignores the cutout and is opaque (the whole quad of a leaf card gets a line).
+    Ignore,
+}
+
 /// Everything `bake` can be asked to do, with its defaults (`BakeOptions::default()`).
 #[derive(Debug, Clone)]
 pub struct BakeOptions {
@@ -144,9 +158,15 @@ pub struct BakeOptions {
     pub stretch_edges: f32,
     /// Read this COLOR_0 channel as a per-vertex width factor (0 = no line there).
     pub width_channel: Option<Channel>,
-    /// Give BLEND (transparent) materials a hull too; by default they get none, since the hull
-    /// would show through them.
+    /// Give transparent materials (BLEND, and glass: KHR_materials_transmission, _volume,
+    /// _diffuse_transmission) a hull too; by default they get none, since the hull would show
+    /// through them.
     pub include_transparent: bool,
+    /// What hulls of alpha-cutout (MASK) materials do with the cutout.
+    pub alpha_cutout: AlphaCutout,
+    /// The line on a connected part is at most this fraction of the part's thickness (0: no
+    /// limit).
+    pub max_width_frac_of_part: f32,
     /// Skip materials whose name matches one of these.
     pub exclude_materials: Vec<glob::Pattern>,
     /// Skip meshes whose name matches one of these.
@@ -164,6 +184,8 @@ impl Default for BakeOptions {
             stretch_edges: DEFAULT_STRETCH_EDGES,
             width_channel: None,
             include_transparent: false,
+            alpha_cutout: AlphaCutout::Follow,
+            max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
         }
@@ -202,9 +224,18 @@ pub struct OptionSet {
     /// Scale the width per vertex by this COLOR_0 channel (0 = no outline there).
     #[arg(long, value_enum)]
     pub width_channel: Option<Channel>,
-    /// Also give a hull to transparent (BLEND) materials.
+    /// Also give a hull to transparent materials: BLEND, and glass (KHR_materials_transmission,
+    /// _volume, _diffuse_transmission).
     #[arg(long, num_args = 0..=1, default_missing_value = "true", require_equals = true)]
     pub include_transparent: Option<bool>,
+    /// Alpha cutouts (alphaMode MASK): `follow` cuts the hull where the body is cut and draws a
+    /// card's line along its alpha contour; `ignore` gives an opaque hull.
+    #[arg(long, value_enum)]
+    pub alpha_cutout: Option<AlphaCutout>,
+    /// Thin the line on small parts: on each connected part it is at most this fraction of the
+    /// part's thickness (0 = no limit).
+    #[arg(long, value_name = "F")]
+    pub max_width_frac_of_part: Option<f32>,
 }
 
 impl BakeOptions {
@@ -236,6 +267,12 @@ impl BakeOptions {
         if let Some(t) = set.include_transparent {
             self.include_transparent = t;
         }
+        if let Some(a) = set.alpha_cutout {
+            self.alpha_cutout = a;
+        }
+        if let Some(f) = set.max_width_frac_of_part {
+            self.max_width_frac_of_part = f;
+        }
         self
     }
 
@@ -264,6 +301,12 @@ impl BakeOptions {
                 self.stretch_edges
             ));
         }
+        let f = self.max_width_frac_of_part;
+        if !(f.is_finite() && f >= 0.0) {
+            return Err(format!(
+                "--max-width-frac-of-part {f}: must be 0 (no limit) or more"
+            ));
+        }
         Ok(())
     }
 
@@ -282,6 +325,11 @@ impl BakeOptions {
             ("weighting", value_name(d.weighting)),
             ("stretch_edges", d.stretch_edges.to_string()),
             ("include_transparent", d.include_transparent.to_string()),
+            ("alpha_cutout", value_name(d.alpha_cutout)),
+            (
+                "max_width_frac_of_part",
+                d.max_width_frac_of_part.to_string(),
+            ),
         ]
     }
 
@@ -316,6 +364,8 @@ impl BakeOptions {
             color: self.color,
             stretch_edges: self.stretch_edges,
             include_transparent: self.include_transparent,
+            alpha_cutout: self.alpha_cutout,
+            max_width_frac_of_part: self.max_width_frac_of_part,
         }
     }
 }
@@ -350,8 +400,13 @@ pub struct PartOptions {
     pub color: OutlineColor,
     /// Lines at its open edges (0: none).
     pub stretch_edges: f32,
-    /// Whether a BLEND material gets a hull.
+    /// Whether a transparent (BLEND or glass) material gets a hull.
     pub include_transparent: bool,
+    /// What its hull does with an alpha cutout.
+    pub alpha_cutout: AlphaCutout,
+    /// The line on each connected part is at most this fraction of the part's thickness (0:
+    /// no limit).
+    pub max_width_frac_of_part: f32,
 }
 
 #[cfg(test)]

@@ -18,6 +18,10 @@ pub enum Kind {
     BufferView,
     /// `buffers`
     Buffer,
+    /// `textures`
+    Texture,
+    /// `images`
+    Image,
 }
 
 fn index_slot(value: &mut Value, f: &mut dyn FnMut(&mut Value)) {
@@ -60,6 +64,30 @@ fn each_in_map(value: Option<&mut Value>, f: &mut dyn FnMut(&mut Value)) {
         for item in items.values_mut() {
             index_slot(item, f);
         }
+    }
+}
+
+/// Texture references inside a material (or an extension of one): the `index` of every
+/// object under a key ending in `Texture` (baseColorTexture, normalTexture, the KHR_materials_*
+/// textures, MToon's), at any depth.
+fn texture_infos(value: &mut Value, f: &mut dyn FnMut(&mut Value)) {
+    match value {
+        Value::Object(o) => {
+            for (k, v) in o.iter_mut() {
+                if k.ends_with("Texture")
+                    && let Some(i) = v.get_mut("index")
+                {
+                    index_slot(i, f);
+                }
+                texture_infos(v, f);
+            }
+        }
+        Value::Array(items) => {
+            for v in items {
+                texture_infos(v, f);
+            }
+        }
+        _ => {}
     }
 }
 
@@ -180,6 +208,30 @@ pub fn visit(json: &mut Map<String, Value>, kind: Kind, f: &mut dyn FnMut(&mut V
                 }
             }
         }
+        Kind::Texture => {
+            for material in json
+                .get_mut("materials")
+                .and_then(Value::as_array_mut)
+                .into_iter()
+                .flatten()
+            {
+                texture_infos(material, f);
+            }
+        }
+        Kind::Image => {
+            for texture in each_object(json, "textures") {
+                if let Some(v) = texture.get_mut("source") {
+                    index_slot(v, f);
+                }
+                if let Some(Value::Object(ext)) = texture.get_mut("extensions") {
+                    for e in ext.values_mut() {
+                        if let Some(v) = e.get_mut("source") {
+                            index_slot(v, f);
+                        }
+                    }
+                }
+            }
+        }
         Kind::Buffer => {
             for view in each_object(json, "bufferViews") {
                 if let Some(v) = view.get_mut("buffer") {
@@ -202,6 +254,8 @@ pub fn array_name(kind: Kind) -> &'static str {
         Kind::Accessor => "accessors",
         Kind::BufferView => "bufferViews",
         Kind::Buffer => "buffers",
+        Kind::Texture => "textures",
+        Kind::Image => "images",
     }
 }
 

@@ -21,6 +21,8 @@ pub struct StripReport {
     pub materials: usize,
     /// Accessors removed.
     pub accessors: usize,
+    /// Derived cutout images (and their textures) removed.
+    pub images: usize,
     /// Bytes of buffer data removed.
     pub bytes: usize,
 }
@@ -73,6 +75,14 @@ fn remove(doc: &mut Document, kind: Kind, remove: &BTreeSet<usize>) {
             keep
         });
     }
+    if kind == Kind::Image {
+        let mut i = 0;
+        doc.images.retain(|_| {
+            let keep = !remove.contains(&i);
+            i += 1;
+            keep
+        });
+    }
 }
 
 /// Remove everything celhull added to `doc`.
@@ -120,9 +130,12 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
     }
 
     // Then each kind of added object that nothing kept still refers to.
+    let mut textures = 0;
     for (kind, role, count) in [
         (Kind::Mesh, Role::Hull, &mut report.meshes as &mut usize),
         (Kind::Material, Role::Outline, &mut report.materials),
+        (Kind::Texture, Role::CutoutTexture, &mut textures),
+        (Kind::Image, Role::CutoutImage, &mut report.images),
         (Kind::Accessor, Role::HullData, &mut report.accessors),
     ] {
         let used = referenced(&mut doc.json, kind);

@@ -2,12 +2,14 @@
 //! mesh (positions, triangles, skin weights, morph deltas, width factors), concatenated per mesh.
 
 use crate::accessor;
+use crate::cutout::{Cutout, Cutouts, Verdict};
 use crate::document::Document;
 use crate::error::Result;
 use crate::options::{BakeOptions, MeshOptions, PartOptions};
 use glam::Vec3;
 use gltf::mesh::Mode;
 use std::ops::Range;
+use std::sync::Arc;
 
 /// The accessor types of one JOINTS_n / WEIGHTS_n set, which the hull's copy keeps.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,6 +39,8 @@ pub struct Part {
     pub skin_types: Vec<SkinTypes>,
     /// The settings that apply to it.
     pub options: PartOptions,
+    /// The alpha cutout its hull follows (a MASK material that cuts something), if any.
+    pub cutout: Option<Arc<Cutout>>,
 }
 
 /// The hull-relevant geometry of one mesh: all selected primitives, concatenated.
@@ -60,6 +64,9 @@ pub struct Surface {
     pub weights: Vec<Vec<[f32; 4]>>,
     /// POSITION deltas per morph target, per vertex (zero where a target moves nothing).
     pub targets: Vec<Vec<Vec3>>,
+    /// TEXCOORD_n per set, per vertex, for the sets that cutout parts' hulls carry (zero in
+    /// other parts; empty when no part has a cutout).
+    pub uvs: Vec<Vec<[f32; 2]>>,
 }
 
 fn name_or_index(name: Option<&str>, kind: &str, index: usize) -> String {
@@ -75,6 +82,7 @@ pub fn collect(
     doc: &Document,
     mesh: &gltf::Mesh,
     options: &BakeOptions,
+    cutouts: &Cutouts,
     notes: &mut Vec<String>,
 ) -> Result<Option<Surface>> {
     let mesh_label = name_or_index(mesh.name(), "mesh", mesh.index());
@@ -93,6 +101,7 @@ pub fn collect(
         joints: Vec::new(),
         weights: Vec::new(),
         targets: Vec::new(),
+        uvs: Vec::new(),
     };
     let target_count = mesh
         .primitives()
@@ -129,15 +138,36 @@ pub fn collect(
             ));
             continue;
         }
+        let material_label = name_or_index(material.name(), "", material.index().unwrap_or(0));
+        let material_label = material_label.trim();
         if material.alpha_mode() == gltf::material::AlphaMode::Blend
             && !part_options.include_transparent
         {
             notes.push(format!(
-                "{label}: material {} is transparent (BLEND), no hull (--include-transparent to add one)",
-                name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
+                "{label}: material {material_label} is transparent (BLEND), no hull (--include-transparent to add one)"
             ));
             continue;
         }
+        if let Some(glass) = crate::cutout::glass_of(doc, material.index())
+            && !part_options.include_transparent
+        {
+            notes.push(format!(
+                "{label}: material {material_label} is see-through glass ({glass}), no hull (--include-transparent to add one)"
+            ));
+            continue;
+        }
+        let cutout = match (part_options.alpha_cutout, cutouts.of(material.index())) {
+            (crate::options::AlphaCutout::Ignore, _) | (_, Verdict::Opaque(None)) => None,
+            (_, Verdict::Opaque(Some(why))) => {
+                notes.push(format!("{label}: {why}"));
+                None
+            }
+            (_, Verdict::Invisible(why)) => {
+                notes.push(format!("{label}: {why}"));
+                continue;
+            }
+            (_, Verdict::Cut(c)) => Some(c.clone()),
+        };
         let Some(position) = prim.get(&gltf::Semantic::Positions) else {
             notes.push(format!("{label}: no POSITION, no hull"));
             continue;
@@ -234,8 +264,45 @@ pub fn collect(
             slot.resize(base as usize, Vec3::ZERO);
             slot.extend(deltas);
         }
+        let mut cutout = cutout;
+        if let Some(c) = &cutout {
+            let mut sets = Vec::with_capacity(c.sets);
+            for set in 0..c.sets as u32 {
+                match prim.get(&gltf::Semantic::TexCoords(set)) {
+                    Some(acc) => {
+                        let uv =
+                            accessor::read_vec2(doc, &acc, &format!("{label} TEXCOORD_{set}"))?;
+                        if uv.len() != count {
+                            return Err(doc.error(format!(
+                                "{label}: TEXCOORD_{set} count differs from POSITION"
+                            )));
+                        }
+                        sets.push(uv);
+                    }
+                    None => break,
+                }
+            }
+            if sets.len() < c.sets {
+                notes.push(format!(
+                    "{label}: its MASK texture reads TEXCOORD_{}, which the primitive lacks: an opaque hull",
+                    c.sets - 1
+                ));
+                cutout = None;
+            } else {
+                while surface.uvs.len() < sets.len() {
+                    surface.uvs.push(vec![[0.0; 2]; base as usize]);
+                }
+                for (list, uv) in surface.uvs.iter_mut().zip(sets) {
+                    list.resize(base as usize, [0.0; 2]);
+                    list.extend(uv);
+                }
+            }
+        }
         surface.positions.extend(positions);
         let end = surface.positions.len();
+        for list in surface.uvs.iter_mut() {
+            list.resize(end, [0.0; 2]);
+        }
         for list in surface.joints.iter_mut() {
             list.resize(end, [0; 4]);
         }
@@ -256,6 +323,7 @@ pub fn collect(
             triangles: first_triangle..surface.triangles.len(),
             skin_types,
             options: part_options,
+            cutout,
         });
     }
     if surface.parts.is_empty() {

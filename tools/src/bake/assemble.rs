@@ -2,8 +2,9 @@
 //! decides where), their outline materials, and the bake record that `strip` reads.
 
 use super::BakeReport;
-use super::mesh::MeshHulls;
-use crate::document::{BakeRecord, Document, MARK, Role, mark, mark_of};
+use super::mesh::{MeshHulls, PartCutout};
+use crate::cutout;
+use crate::document::{BakeRecord, Document, ImageSource, MARK, Role, mark, mark_of};
 use crate::emit::{self, Color};
 use crate::error::Result;
 use crate::options::{AUTO_DARKEN, BakeOptions, HullAs, OutlineColor};
@@ -45,7 +46,8 @@ pub(super) fn append(
         .collect();
     let created_extras = !doc.json.contains_key("extras");
     let keys_before: Vec<String> = doc.json.keys().cloned().collect();
-    let mut materials: BTreeMap<[u32; 3], usize> = BTreeMap::new();
+    let mut materials: BTreeMap<MaterialKey, usize> = BTreeMap::new();
+    let mut derived = DerivedImages::default();
     for mut mesh_hulls in hulls {
         report.notes.extend(mesh_hulls.notes.lines());
         if mesh_hulls.parts.is_empty() {
@@ -55,15 +57,28 @@ pub(super) fn append(
         let mut prims = Vec::with_capacity(mesh_hulls.parts.len());
         for part in &mut mesh_hulls.parts {
             let color = outline_color(typed, part.body_material, part.color);
-            let key = color.map(f32::to_bits);
+            let mask = part
+                .cutout
+                .as_ref()
+                .map(|c| derived.mask_for(doc, c, color, &mut report.warnings));
+            let key = MaterialKey {
+                color: color.map(f32::to_bits),
+                mask: mask.as_ref().map(|m| (m.body, m.texture)),
+            };
             part.hull.material = match materials.get(&key) {
                 Some(&m) => m,
                 None => {
-                    let m = emit::outline_material(doc, color);
+                    let m = match &mask {
+                        Some(mask) => cutout_material(doc, color, mask),
+                        None => emit::outline_material(doc, color),
+                    };
                     materials.insert(key, m);
                     m
                 }
             };
+            if part.cutout.is_some() {
+                report.cutout_hulls += 1;
+            }
             report.hulls += 1;
             report.hull_triangles += part.hull.indices.len() / 3;
             report.hull_vertices += part.hull.positions.len();
@@ -83,6 +98,7 @@ pub(super) fn append(
         }
     }
     report.materials = materials.len();
+    report.derived_images = derived.count;
     if report.hulls == 0 {
         report
             .warnings
@@ -200,4 +216,168 @@ fn add_hull_mesh(doc: &mut Document, body: usize, prims: Vec<Value>) {
             channels.extend(copies);
         }
     }
+}
+
+/// What tells outline materials apart: their colour and, for cutouts, the body material and
+/// the derived texture (if any) they take their mask from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+struct MaterialKey {
+    color: [u32; 3],
+    mask: Option<(usize, Option<usize>)>,
+}
+
+/// The mask an outline material of a cutout takes.
+struct Mask {
+    /// The body material (its alphaCutoff, alpha factor and baseColorTexture).
+    body: usize,
+    /// A derived texture replacing the body's texture index (`None`: the body's own).
+    texture: Option<usize>,
+    /// Whether the derived texture is a grown, binary mask (cutoff 0.5, alpha factor 1).
+    grown: bool,
+}
+
+/// The derived images of a bake, one per source image, growth and threshold (white, so one
+/// serves every outline colour).
+#[derive(Default)]
+struct DerivedImages {
+    textures: BTreeMap<(usize, u32, u8, [bool; 2], Option<usize>), usize>,
+    count: usize,
+}
+
+impl DerivedImages {
+    /// The mask for a hull of `part`'s cutout in `color`: the body's own texture for a black
+    /// solid; a white copy with the body's alpha for a coloured one; for a card, a white mask
+    /// grown by the width in texels. Falls back to the body's texture where the image cannot
+    /// be decoded.
+    fn mask_for(
+        &mut self,
+        doc: &mut Document,
+        part: &PartCutout,
+        color: Color,
+        warnings: &mut Vec<String>,
+    ) -> Mask {
+        let c = &part.cutout;
+        let body = Mask {
+            body: c.material,
+            texture: None,
+            grown: false,
+        };
+        let (Some(alpha), Some(image)) = (&c.alpha, c.image) else {
+            return body;
+        };
+        let (radius, threshold) = match part.grow_texels {
+            // Binarized at the body's own cutoff (alpha times factor against the cutoff).
+            Some(r) => {
+                let t = if c.factor_alpha > 0.0 {
+                    (c.cutoff / c.factor_alpha * 255.0).ceil().clamp(0.0, 255.0)
+                } else {
+                    255.0
+                };
+                ((r * 2.0).round().max(0.0) as u32, t as u8)
+            }
+            None if color == [0.0; 3] => return body,
+            None => (0, 0),
+        };
+        let grown = part.grow_texels.is_some();
+        let key = (image, radius, threshold, c.repeat, c.sampler);
+        if let Some(&t) = self.textures.get(&key) {
+            return Mask {
+                body: c.material,
+                texture: Some(t),
+                grown,
+            };
+        }
+        let values = if grown {
+            cutout::grow(alpha, threshold.max(1), radius as f32 / 2.0, c.repeat)
+        } else {
+            alpha.alpha.clone()
+        };
+        let png = match cutout::white_png(alpha.width, alpha.height, &values) {
+            Ok(png) => png,
+            Err(e) => {
+                warnings.push(format!(
+                    "images[{image}]: the derived cutout image could not be encoded ({e}); the body's texture is used"
+                ));
+                return body;
+            }
+        };
+        let view = doc.push_view(&png, None, Some(emit::data_mark()));
+        let name = if grown {
+            format!(
+                "celhull cutout of images[{image}], grown {} texels",
+                radius as f32 / 2.0
+            )
+        } else {
+            format!("celhull cutout of images[{image}]")
+        };
+        let mut fields = Map::new();
+        fields.insert("source".into(), json!(image));
+        if grown {
+            fields.insert("grownTexels".into(), json!(f64::from(radius) / 2.0));
+        }
+        let image_index = doc.push(
+            "images",
+            json!({"name": name, "bufferView": view, "mimeType": "image/png", "extras": mark(Role::CutoutImage, fields)}),
+        );
+        doc.images.push(ImageSource::BufferView);
+        let mut texture = Map::new();
+        if let Some(sampler) = c.sampler {
+            texture.insert("sampler".into(), json!(sampler));
+        }
+        texture.insert("source".into(), json!(image_index));
+        texture.insert("extras".into(), mark(Role::CutoutTexture, Map::new()));
+        let t = doc.push("textures", Value::Object(texture));
+        self.textures.insert(key, t);
+        self.count += 1;
+        Mask {
+            body: c.material,
+            texture: Some(t),
+            grown,
+        }
+    }
+}
+
+/// An outline material that is cut out as the body is: MASK, with the body's
+/// `baseColorTexture` (its JSON as it is, texCoord and KHR_texture_transform included; the
+/// texture index replaced by a derived one where there is one), alpha factor and cutoff.
+fn cutout_material(doc: &mut Document, color: Color, mask: &Mask) -> usize {
+    let m = emit::outline_material(doc, color);
+    let body = doc.array("materials")[mask.body].clone();
+    let mut info = body
+        .pointer("/pbrMetallicRoughness/baseColorTexture")
+        .cloned()
+        .unwrap_or(Value::Null);
+    if let (Some(t), Value::Object(o)) = (mask.texture, &mut info) {
+        o.insert("index".into(), json!(t));
+    }
+    let factor_alpha = body
+        .pointer("/pbrMetallicRoughness/baseColorFactor/3")
+        .cloned()
+        .unwrap_or(json!(1.0));
+    if let Some(Value::Object(material)) = doc.array_mut("materials").get_mut(m) {
+        if let Some(Value::Object(pbr)) = material.get_mut("pbrMetallicRoughness") {
+            if let Some(Value::Array(f)) = pbr.get_mut("baseColorFactor") {
+                f[3] = if mask.grown { json!(1.0) } else { factor_alpha };
+            }
+            pbr.insert("baseColorTexture".into(), info);
+        }
+        material.insert("alphaMode".into(), json!("MASK"));
+        if mask.grown {
+            material.insert("alphaCutoff".into(), json!(0.5));
+        } else if let Some(cutoff) = body.get("alphaCutoff") {
+            material.insert("alphaCutoff".into(), cutoff.clone());
+        }
+        if let Some(name) = material.get("name").and_then(Value::as_str) {
+            let name = format!("{name} cutout of materials[{}]", mask.body);
+            material.insert("name".into(), json!(name));
+        }
+        if let Some(Value::Object(mark)) = material.get_mut("extras").and_then(|e| e.get_mut(MARK))
+        {
+            mark.insert("cutoutOf".into(), json!(mask.body));
+            if mask.grown {
+                mark.insert("grown".into(), json!(true));
+            }
+        }
+    }
+    m
 }

@@ -3,14 +3,17 @@
 //! Each step is a function; [`build`] runs them in order.
 
 use crate::cards;
+use crate::cutout::Cutout;
 use crate::directions::{DirectionOptions, PerVertex};
 use crate::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
 use crate::offset::{self, MeshSetup, Offsets, Placement, SkinWeights};
 use crate::options::OutlineColor;
+use crate::parts::{self, Components, Size};
 use crate::surface::{Part, Surface};
 use crate::weld::{self, Welded};
 use glam::Vec3;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 /// One mesh's hulls, computed in parallel and appended in mesh order.
 pub(super) struct MeshHulls {
@@ -30,6 +33,18 @@ pub(super) struct PartHull {
     pub body_material: Option<usize>,
     /// The outline colour asked for it.
     pub color: OutlineColor,
+    /// The alpha cutout its hull follows, if any.
+    pub cutout: Option<PartCutout>,
+}
+
+/// How the hull of a cutout part follows the cutout.
+pub(super) struct PartCutout {
+    /// The body material's cutout.
+    pub cutout: Arc<Cutout>,
+    /// For a card: the outline width in texels of the cutout's image (the mask is grown by
+    /// it, so that the line follows the alpha contour); `None` for solids, whose hull is cut
+    /// as the body is.
+    pub grow_texels: Option<f32>,
 }
 
 /// What the steps noticed, counted; [`MeshNotes::lines`] says it.
@@ -42,6 +57,9 @@ pub(super) struct MeshNotes {
     open: usize,
     lengthened: usize,
     longest: f32,
+    parts: usize,
+    thinned: usize,
+    thinnest: f32,
     empty_primitives: Vec<usize>,
 }
 
@@ -80,6 +98,12 @@ impl MeshNotes {
                 self.lengthened, self.longest
             ));
         }
+        if self.thinned > 0 {
+            out.push(format!(
+                "mesh {m}: {} of its {} parts are small: their line is thinned to a fraction of their thickness (down to {:.3}x the width)",
+                self.thinned, self.parts, self.thinnest
+            ));
+        }
         for p in &self.empty_primitives {
             out.push(format!("mesh {m} primitive {p}: nothing left to outline"));
         }
@@ -96,10 +120,18 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         mesh: s.mesh,
         ..Default::default()
     };
+    // Cutout parts split hull vertices where the body's UVs split: keep the body's corners.
+    let corners = s
+        .parts
+        .iter()
+        .any(|p| p.cutout.is_some())
+        .then(|| s.triangles.clone());
     // The epsilon is given in scene units; the weld works in the mesh's own.
     let epsilon = s.options.weld_epsilon / placement.mean_scale();
     let welded = weld::weld(&mut s.positions, &mut s.triangles, epsilon);
     notes.skin_conflicts = skin_conflicts(&s, &welded);
+    let components = parts::components(welded.positions.len(), &s.triangles);
+    notes.parts = components.count;
 
     // Per welded vertex: skin, width factor and boundary tilt, from its first body vertex.
     let joints: Vec<Vec<[u16; 4]>> = s.joints.iter().map(|j| gather(&welded, j)).collect();
@@ -110,7 +142,17 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         .map(|p| p.options.width.resolve(diagonal))
         .collect();
     let part_of = part_of_vertex(&s.parts, s.positions.len());
-    let factors = width_factors(&s, &welded, &part_of, &part_widths, width);
+    let mut factors = width_factors(&s, &welded, &part_of, &part_widths, width);
+    limit_to_part_size(
+        &s,
+        &welded,
+        &components,
+        placement,
+        &part_of,
+        width,
+        &mut factors,
+        &mut notes,
+    );
     let stretch = stretch_per_vertex(&s.parts, &welded, &part_of);
     let skin = (!joints.is_empty()).then(|| SkinWeights {
         joints: &joints,
@@ -134,13 +176,22 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         },
     };
 
-    let (base, cards) = base_offsets(&setup, &welded.positions, &mut notes);
+    let (base, cards) = base_offsets(&setup, &welded.positions, &components, &mut notes);
     let deltas = target_deltas(&s, &welded, &setup, &base, &cards);
     let card_edges = card_boundary_edges(&s.triangles, &cards);
+    let uv_classes = corners.as_ref().map(|_| uv_classes(&s, &welded));
 
     let mut parts = Vec::with_capacity(s.parts.len());
     for (p, part) in s.parts.iter().enumerate() {
-        let rims = part.options.stretch_edges > 0.0;
+        // A cutout card's visible edge is its alpha contour, not its geometric edge: no rim.
+        let rims = part.options.stretch_edges > 0.0 && part.cutout.is_none();
+        let split = match (&corners, &uv_classes, &part.cutout) {
+            (Some(c), Some(classes), Some(_)) => Some(UvSplit {
+                corners: &c[part.triangles.clone()],
+                classes,
+            }),
+            _ => None,
+        };
         let hull = part_hull(
             &s,
             part,
@@ -154,14 +205,30 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
                 weights: &weights,
                 deltas: &deltas,
                 width: part_widths[p],
+                file_width: width,
+                split,
             },
         );
         match hull {
-            Some(hull) => parts.push(PartHull {
-                hull,
-                body_material: part.material,
-                color: part.options.color,
-            }),
+            Some(hull) => {
+                let cutout = part.cutout.as_ref().map(|c| PartCutout {
+                    cutout: c.clone(),
+                    grow_texels: is_card_part(&s, part, &cards).then(|| {
+                        let line =
+                            median_width(&s, part, factors.as_deref(), part_widths[p], width);
+                        let body = corners
+                            .as_deref()
+                            .map_or(&[][..], |c| &c[part.triangles.clone()]);
+                        grow_texels(&s, body, c, placement.mean_scale(), line)
+                    }),
+                });
+                parts.push(PartHull {
+                    hull,
+                    body_material: part.material,
+                    color: part.options.color,
+                    cutout,
+                })
+            }
             None => notes.empty_primitives.push(part.primitive),
         }
     }
@@ -170,6 +237,167 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         parts,
         notes,
     }
+}
+
+/// Whether any triangle of `part` lies on a card.
+fn is_card_part(s: &Surface, part: &Part, cards: &[bool]) -> bool {
+    !cards.is_empty()
+        && s.triangles[part.triangles.clone()]
+            .iter()
+            .any(|t| cards[t[0] as usize])
+}
+
+/// Limit the line on each connected part to `--max-width-frac-of-part` of its size (see
+/// `parts`): scale down the factors of the vertices of parts thinner than the line allows.
+#[allow(clippy::too_many_arguments)]
+fn limit_to_part_size(
+    s: &Surface,
+    welded: &Welded,
+    components: &Components,
+    placement: &Placement,
+    part_of: &[u16],
+    width: f32,
+    factors: &mut Option<Vec<f32>>,
+    notes: &mut MeshNotes,
+) {
+    let frac_of = |w: usize| {
+        let v = welded.first_source[w] as usize;
+        s.parts[part_of[v] as usize].options.max_width_frac_of_part
+    };
+    if s.parts
+        .iter()
+        .all(|p| p.options.max_width_frac_of_part <= 0.0)
+        || !(width > 0.0)
+    {
+        return;
+    }
+    // Sizes are measured in world units: positions through the node (or, for skins, their
+    // mean scale).
+    let world: Vec<Vec3> = match placement {
+        Placement::Rigid(m) => welded
+            .positions
+            .iter()
+            .map(|p| m.transform_point3(*p))
+            .collect(),
+        Placement::Skinned(_) => {
+            let k = placement.mean_scale();
+            welded.positions.iter().map(|p| *p * k).collect()
+        }
+    };
+    let factor = |w: usize| factors.as_ref().map_or(1.0, |f| f[w]);
+    // Only parts whose widest line is more than the smallest size that could limit it.
+    let mut widest = vec![0.0f32; components.count];
+    let mut frac = vec![0.0f32; components.count];
+    for w in 0..welded.positions.len() {
+        let c = components.of[w] as usize;
+        widest[c] = widest[c].max(width * factor(w));
+        frac[c] = frac[c].max(frac_of(w));
+    }
+    // A part at least widest / frac thick keeps its line: sizes are measured up to that.
+    let reach: Vec<f32> = (0..components.count)
+        .map(|c| {
+            if frac[c] > 0.0 {
+                widest[c] / frac[c]
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let sizes = parts::sizes(&world, &s.triangles, components, &reach);
+    let limits: Vec<Option<f32>> = sizes
+        .iter()
+        .enumerate()
+        .map(|(c, size)| {
+            let limit = frac[c] * size.map(Size::value)?;
+            (limit < widest[c]).then_some(limit)
+        })
+        .collect();
+    let thinned = limits.iter().filter(|l| l.is_some()).count();
+    if thinned == 0 {
+        return;
+    }
+    notes.thinned = thinned;
+    notes.thinnest = 1.0;
+    let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
+    for (w, factor) in f.iter_mut().enumerate() {
+        let c = components.of[w] as usize;
+        if let Some(limit) = limits[c] {
+            let scaled = (limit / width).min(*factor);
+            *factor = scaled;
+            notes.thinnest = notes.thinnest.min(scaled);
+        }
+    }
+}
+
+/// For each body vertex, the first body vertex at the same welded position with the same
+/// texture coordinates in every carried set (hull vertices of cutout parts are split by it).
+fn uv_classes(s: &Surface, welded: &Welded) -> Vec<u32> {
+    let mut first: HashMap<(u32, Vec<[u32; 2]>), u32> = HashMap::new();
+    (0..s.positions.len() as u32)
+        .map(|v| {
+            let key = (
+                welded.remap[v as usize],
+                s.uvs
+                    .iter()
+                    .map(|set| set[v as usize].map(|c| (c + 0.0).to_bits()))
+                    .collect::<Vec<_>>(),
+            );
+            *first.entry(key).or_insert(v)
+        })
+        .collect()
+}
+
+/// The outline width of a cutout card in texels of its cutout's image: `width` (the part's
+/// line, after the part-size limit) times the median, over the part's body triangles
+/// `corners`, of texels per world unit (each triangle's UV area in texels against its world
+/// area). A median, so that a few stretched or degenerate triangles do not decide it.
+fn grow_texels(s: &Surface, corners: &[[u32; 3]], cutout: &Cutout, scale: f32, width: f32) -> f32 {
+    let (Some(alpha), Some(uv)) = (&cutout.alpha, s.uvs.get(cutout.set)) else {
+        return 0.0;
+    };
+    let texels = f64::from(alpha.width)
+        * f64::from(alpha.height)
+        * f64::from(cutout.uv_scale[0])
+        * f64::from(cutout.uv_scale[1]);
+    let scale = f64::from(scale);
+    let mut density: Vec<f64> = corners
+        .iter()
+        .filter_map(|t| {
+            let [a, b, c] = t.map(|v| s.positions[v as usize].as_dvec3() * scale);
+            let world = (b - a).cross(c - a).length();
+            let [p, q, r] = t.map(|v| glam::DVec2::from(uv[v as usize].map(f64::from)));
+            let area = (q - p).perp_dot(r - p).abs();
+            (world > 0.0 && area > 0.0).then(|| (area * texels / world).sqrt())
+        })
+        .collect();
+    if density.is_empty() {
+        return 0.0;
+    }
+    density.sort_by(f64::total_cmp);
+    (f64::from(width) * density[density.len() / 2]) as f32
+}
+
+/// The median line width over the welded vertices of `part`'s triangles.
+fn median_width(
+    s: &Surface,
+    part: &Part,
+    factors: Option<&[f32]>,
+    part_width: f32,
+    file_width: f32,
+) -> f32 {
+    let Some(f) = factors else {
+        return part_width;
+    };
+    let mut widths: Vec<f32> = s.triangles[part.triangles.clone()]
+        .iter()
+        .flatten()
+        .map(|&w| f[w as usize] * file_width)
+        .collect();
+    if widths.is_empty() {
+        return part_width;
+    }
+    widths.sort_by(f32::total_cmp);
+    widths[widths.len() / 2]
 }
 
 /// `data` (one value per body vertex) for each welded vertex, from the first body vertex
@@ -256,13 +484,19 @@ fn stretch_per_vertex(parts: &[Part], welded: &Welded, part_of: &[u16]) -> Optio
 fn base_offsets(
     setup: &MeshSetup,
     positions: &[Vec3],
+    components: &Components,
     notes: &mut MeshNotes,
 ) -> (Offsets, Vec<bool>) {
     let mut base = offset::offsets(setup, positions, &[]);
     let cards = if base.directions.open.is_empty() {
         Vec::new()
     } else {
-        cards::card_vertices(positions, setup.triangles, &base.directions.open)
+        cards::card_vertices(
+            positions,
+            setup.triangles,
+            &base.directions.open,
+            components,
+        )
     };
     notes.card_vertices = cards.iter().filter(|&&c| c).count();
     if notes.card_vertices > 0 {
@@ -349,6 +583,18 @@ struct HullInputs<'a> {
     weights: &'a [Vec<[f32; 4]>],
     deltas: &'a [Option<PerKind<Vec<Vec3>>>],
     width: f32,
+    /// The file's width (the factors are shares of it).
+    file_width: f32,
+    /// For a cutout part: where its hull vertices split by texture coordinates.
+    split: Option<UvSplit<'a>>,
+}
+
+/// Hull vertices split by texture coordinates (a cutout part's hull carries the body's UVs).
+struct UvSplit<'a> {
+    /// The part's triangles in body vertex ids (before welding).
+    corners: &'a [[u32; 3]],
+    /// Per body vertex, the body vertex whose UVs its hull vertex takes (see `uv_classes`).
+    classes: &'a [u32],
 }
 
 /// The hull primitive of one body primitive (`None` when nothing of it is left to outline).
@@ -375,10 +621,15 @@ fn part_hull(
             .card_edges
             .is_some_and(|e| e.get(&(a.min(b), a.max(b))) == Some(&1))
     };
+    let split = inputs.split.as_ref().map(|u| emit::Split {
+        corners: u.corners,
+        classes: u.classes,
+    });
     let (used, indices) = emit::compact(
         tris,
         welded.positions.len(),
         s.parts.len() == 1 && inputs.cards.is_empty(),
+        split.as_ref(),
         keep,
         layers,
         boundary,
@@ -407,14 +658,31 @@ fn part_hull(
         .iter()
         .map(|d| d.as_ref().and_then(|d| hull_target(&used, d)))
         .collect();
+    let uvs = match &part.cutout {
+        Some(c) => (0..c.sets)
+            .map(|set| used.iter().map(|u| s.uvs[set][u.source as usize]).collect())
+            .collect(),
+        None => Vec::new(),
+    };
+    // The widths its vertices got (rim inner edges stay on the body and have none).
+    let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+    for u in used.iter().filter(|u| u.kind != emit::VertexKind::Inner) {
+        let w = inputs
+            .factors
+            .map_or(inputs.width, |f| f[u.vertex as usize] * inputs.file_width);
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
     Some(HullPrimitive {
         body_primitive: part.primitive,
         positions: emit::displaced(&used, &welded.positions, inputs.offsets),
         indices,
         skin,
         targets,
+        uvs,
         material: 0,
         width: inputs.width,
+        width_range: if lo <= hi { [lo, hi] } else { [0.0, 0.0] },
     })
 }
 
@@ -461,10 +729,12 @@ mod tests {
             HullVertex {
                 vertex: 0,
                 kind: VertexKind::Front,
+                source: u32::MAX,
             },
             HullVertex {
                 vertex: 0,
                 kind: VertexKind::Back,
+                source: u32::MAX,
             },
         ];
         assert_eq!(

@@ -35,6 +35,10 @@ pub struct BakeReport {
     pub meshes: usize,
     /// Outline materials added.
     pub materials: usize,
+    /// Hull primitives that follow an alpha cutout.
+    pub cutout_hulls: usize,
+    /// Derived cutout images added (masks grown for cards, white copies for coloured lines).
+    pub derived_images: usize,
     /// What an earlier bake had added and this one replaced.
     pub replaced: StripReport,
     /// Details shown with -v.
@@ -54,10 +58,17 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
         ..Default::default()
     };
 
-    // 1. Gather: decode the selected primitives of every mesh.
+    // 1. Gather: which materials cut anything out (images decoded once), then decode the
+    // selected primitives of every mesh.
+    let cutouts = if options.alpha_cutout == crate::options::AlphaCutout::Follow {
+        crate::cutout::analyse(doc)
+    } else {
+        crate::cutout::Cutouts::default()
+    };
+    report.warnings.extend(cutouts.warnings.iter().cloned());
     let mut surfaces = Vec::new();
     for mesh in typed.meshes() {
-        if let Some(s) = surface::collect(doc, &mesh, options, &mut report.notes)? {
+        if let Some(s) = surface::collect(doc, &mesh, options, &cutouts, &mut report.notes)? {
             surfaces.push(s);
         }
     }

@@ -22,6 +22,10 @@ pub enum Role {
     HullNode,
     /// An animation channel copied for a hull node.
     HullChannel,
+    /// A texture over a derived cutout image.
+    CutoutTexture,
+    /// A derived cutout image: a body's alpha (grown for cards), in white.
+    CutoutImage,
     /// The bake record in the root `extras`.
     Bake,
 }
@@ -35,6 +39,8 @@ impl Role {
             Role::HullData => "hull-data",
             Role::HullNode => "hull-node",
             Role::HullChannel => "hull-channel",
+            Role::CutoutTexture => "cutout-texture",
+            Role::CutoutImage => "cutout-image",
             Role::Bake => "bake",
         }
     }
@@ -136,6 +142,8 @@ mod tests {
             Role::HullData,
             Role::HullNode,
             Role::HullChannel,
+            Role::CutoutTexture,
+            Role::CutoutImage,
             Role::Bake,
         ] {
             assert_eq!(

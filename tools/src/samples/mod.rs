@@ -1,6 +1,8 @@
 //! Sample models celhull makes itself: the bundled assets (a smooth torus knot, a hard-edged
 //! low-poly robot of several materials, a quad-based OBJ) and the benchmark's big meshes.
 
+pub mod art;
+
 use crate::document::Document;
 use glam::{DVec3, Vec3};
 use serde_json::{Value, json};
@@ -104,7 +106,7 @@ pub fn torus_knot_document(triangles: usize, name: &str) -> Document {
     doc
 }
 
-fn primitive(
+pub(crate) fn primitive(
     doc: &mut Document,
     positions: &[[f32; 3]],
     normals: Option<&[[f32; 3]]>,
@@ -156,7 +158,7 @@ fn flat_box(c: Vec3, h: Vec3) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
     (p, n, idx)
 }
 
-fn boxes(parts: &[(Vec3, Vec3)]) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
+pub(crate) fn boxes(parts: &[(Vec3, Vec3)]) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
     let (mut p, mut n, mut i) = (Vec::new(), Vec::new(), Vec::new());
     for &(c, h) in parts {
         let (bp, bn, bi) = flat_box(c, h);
@@ -292,17 +294,21 @@ pub fn quad_obj() -> (String, String) {
     (obj, mtl)
 }
 
-/// Write the bundled samples into `dir`: knot.glb, robot.glb, block.obj + block.mtl.
+/// Write the bundled samples into `dir`: knot.glb, robot.glb, block.obj + block.mtl, and the
+/// real-art cases of [`art`].
 pub fn write_assets(dir: &Path) -> crate::Result<Vec<std::path::PathBuf>> {
     let knot = torus_knot_document(6000, "knot");
     let robot = robot_document();
     let (obj, mtl) = quad_obj();
-    let files = vec![
+    let mut files = vec![
         (dir.join("knot.glb"), knot.to_glb()?),
         (dir.join("robot.glb"), robot.to_glb()?),
         (dir.join("block.obj"), obj.into_bytes()),
         (dir.join("block.mtl"), mtl.into_bytes()),
     ];
+    for (name, doc) in art::all() {
+        files.push((dir.join(name), doc.to_glb()?));
+    }
     let mut written = Vec::new();
     for (path, bytes) in files {
         crate::write::atomic_write(&path, &bytes)?;

@@ -1,0 +1,473 @@
+//! Alpha cutouts (alphaMode MASK): which materials really cut anything, and the alpha the
+//! hull follows. A hull of a MASK body is MASK too, cut where the body is cut; a card's hull
+//! follows the alpha contour with the body's mask grown by the outline width (see `grow`).
+//! Images are decoded once per file (PNG, JPEG, WebP through the `image` crate); an image
+//! that cannot be decoded (KTX2/basisu) is still followed with the body's own texture.
+
+use crate::document::{Document, ImageSource};
+use crate::uri;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+/// The most texels an image may have to be decoded (larger ones are followed undecoded).
+pub const MAX_DECODED_TEXELS: u64 = 64 << 20;
+
+/// A decoded alpha channel.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AlphaMap {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// One alpha value per texel, rows top first.
+    pub alpha: Vec<u8>,
+}
+
+/// What a material's alpha does to its hull.
+#[derive(Debug, Clone)]
+pub enum Verdict {
+    /// Not MASK, or MASK that cuts nothing (no alpha below the cutoff): an ordinary hull.
+    Opaque(Option<String>),
+    /// MASK whose every texel is cut: the body is invisible, so it gets no hull.
+    Invisible(String),
+    /// A real cutout: the hull follows it.
+    Cut(Arc<Cutout>),
+}
+
+/// A MASK material whose hull follows its cutout.
+#[derive(Debug, Clone)]
+pub struct Cutout {
+    /// The body material.
+    pub material: usize,
+    /// The body's `alphaCutoff` (0.5 when absent).
+    pub cutoff: f32,
+    /// The alpha of its `baseColorFactor`.
+    pub factor_alpha: f32,
+    /// Its `baseColorTexture`, exactly as in the file (texCoord, extensions and all).
+    pub texture_info: Value,
+    /// The texture's image, if any.
+    pub image: Option<usize>,
+    /// The texture's sampler (copied to derived textures).
+    pub sampler: Option<usize>,
+    /// Whether the sampler repeats (so that growing the mask wraps around the edges).
+    pub repeat: [bool; 2],
+    /// Texture coordinate sets the hull must carry (TEXCOORD_0 up to the one the texture
+    /// reads, so that the sets stay contiguous).
+    pub sets: usize,
+    /// The set the texture reads (KHR_texture_transform's `texCoord` wins over the
+    /// textureInfo's).
+    pub set: usize,
+    /// KHR_texture_transform's scale (texels per UV unit are multiplied by it).
+    pub uv_scale: [f32; 2],
+    /// The decoded alpha, when the image could be decoded.
+    pub alpha: Option<Arc<AlphaMap>>,
+}
+
+/// Every material's verdict, and warnings about images that could not be decoded.
+#[derive(Debug, Clone, Default)]
+pub struct Cutouts {
+    /// Per material index.
+    pub materials: Vec<Verdict>,
+    /// Things the user should know.
+    pub warnings: Vec<String>,
+}
+
+impl Cutouts {
+    /// The verdict for material `m` (`None`: the default material, opaque).
+    pub fn of(&self, m: Option<usize>) -> &Verdict {
+        static OPAQUE: Verdict = Verdict::Opaque(None);
+        m.and_then(|m| self.materials.get(m)).unwrap_or(&OPAQUE)
+    }
+}
+
+fn number(v: Option<&Value>, default: f64) -> f32 {
+    v.and_then(Value::as_f64).unwrap_or(default) as f32
+}
+
+/// The texture's image: `source`, or EXT_texture_webp's / KHR_texture_basisu's / MSFT's.
+fn image_of(texture: &Value) -> Option<usize> {
+    if let Some(s) = texture.get("source").and_then(Value::as_u64) {
+        return Some(s as usize);
+    }
+    let ext = texture.get("extensions")?.as_object()?;
+    ["EXT_texture_webp", "EXT_texture_avif", "KHR_texture_basisu"]
+        .iter()
+        .find_map(|k| ext.get(*k)?.get("source")?.as_u64())
+        .map(|s| s as usize)
+}
+
+/// The bytes of image `i`, if they can be read.
+pub fn image_bytes(doc: &Document, i: usize) -> Option<Vec<u8>> {
+    let json = doc.array("images").get(i)?;
+    match doc.images.get(i)? {
+        ImageSource::BufferView => {
+            let view = json.get("bufferView")?.as_u64()? as usize;
+            doc.view_bytes(view).map(<[u8]>::to_vec)
+        }
+        ImageSource::DataUri => uri::decode_data(json.get("uri")?.as_str()?)
+            .ok()
+            .map(|d| d.1),
+        ImageSource::File(path) => std::fs::read(path).ok(),
+        ImageSource::Missing => None,
+    }
+}
+
+/// Decode the alpha of `bytes` (PNG, JPEG or WebP). `Ok(None)`: the image has no alpha
+/// channel; `Err`: it cannot be decoded here.
+pub fn decode_alpha(bytes: &[u8]) -> Result<Option<AlphaMap>, String> {
+    let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?;
+    if reader.format().is_none() {
+        return Err("not a PNG, JPEG or WebP image".into());
+    }
+    let mut reader = reader;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MAX_DECODED_TEXELS * 4);
+    reader.limits(limits);
+    let (w, h) = reader.into_dimensions().map_err(|e| e.to_string())?;
+    if u64::from(w) * u64::from(h) > MAX_DECODED_TEXELS {
+        return Err(format!("{w}x{h} texels is more than celhull decodes"));
+    }
+    let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| e.to_string())?;
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(MAX_DECODED_TEXELS * 16);
+    reader.limits(limits);
+    let img = reader.decode().map_err(|e| e.to_string())?;
+    if !img.color().has_alpha() {
+        return Ok(None);
+    }
+    let rgba = img.to_rgba8();
+    Ok(Some(AlphaMap {
+        width: w,
+        height: h,
+        alpha: rgba.pixels().map(|p| p.0[3]).collect(),
+    }))
+}
+
+/// Decide, for every material of `doc`, what its alpha does to its hull.
+///
+/// Cost: each image a MASK material uses is decoded once.
+pub fn analyse(doc: &Document) -> Cutouts {
+    let mut out = Cutouts::default();
+    let mut decoded: BTreeMap<usize, Result<Option<Arc<AlphaMap>>, String>> = BTreeMap::new();
+    for (m, material) in doc.array("materials").iter().enumerate() {
+        let verdict = verdict(doc, m, material, &mut decoded, &mut out.warnings);
+        out.materials.push(verdict);
+    }
+    out
+}
+
+fn verdict(
+    doc: &Document,
+    m: usize,
+    material: &Value,
+    decoded: &mut BTreeMap<usize, Result<Option<Arc<AlphaMap>>, String>>,
+    warnings: &mut Vec<String>,
+) -> Verdict {
+    if material.get("alphaMode").and_then(Value::as_str) != Some("MASK") {
+        return Verdict::Opaque(None);
+    }
+    let name = match material.get("name").and_then(Value::as_str) {
+        Some(n) => format!("material {n:?}"),
+        None => format!("material {m}"),
+    };
+    let cutoff = number(material.get("alphaCutoff"), 0.5);
+    let pbr = material.get("pbrMetallicRoughness");
+    let factor_alpha = pbr
+        .and_then(|p| p.get("baseColorFactor"))
+        .and_then(|f| f.get(3))
+        .and_then(Value::as_f64)
+        .unwrap_or(1.0) as f32;
+    let Some(info) = pbr.and_then(|p| p.get("baseColorTexture")) else {
+        return if factor_alpha >= cutoff {
+            Verdict::Opaque(Some(format!(
+                "{name} is MASK without a texture and its alpha is above the cutoff: it cuts nothing, an opaque hull"
+            )))
+        } else {
+            Verdict::Invisible(format!(
+                "{name} is MASK and its alpha is below the cutoff everywhere: the body is invisible, no hull"
+            ))
+        };
+    };
+    let texture = info
+        .get("index")
+        .and_then(Value::as_u64)
+        .and_then(|t| doc.array("textures").get(t as usize));
+    let image = texture.and_then(image_of);
+    let sampler = texture
+        .and_then(|t| t.get("sampler"))
+        .and_then(Value::as_u64)
+        .map(|s| s as usize);
+    let wrap = |key: &str| {
+        // REPEAT (10497, the default) and MIRRORED_REPEAT (33648) both tile.
+        sampler
+            .and_then(|s| doc.array("samplers").get(s))
+            .and_then(|s| s.get(key))
+            .and_then(Value::as_u64)
+            .is_none_or(|w| w != 33071)
+    };
+    let transform = info.pointer("/extensions/KHR_texture_transform");
+    let set = transform
+        .and_then(|t| t.get("texCoord"))
+        .or_else(|| info.get("texCoord"))
+        .and_then(Value::as_u64)
+        .unwrap_or(0);
+    let base_set = info.get("texCoord").and_then(Value::as_u64).unwrap_or(0);
+    let scale = transform.and_then(|t| t.get("scale"));
+    let uv_scale = [0, 1].map(|k| number(scale.and_then(|s| s.get(k)), 1.0).abs());
+    let alpha = match image {
+        Some(i) => decoded
+            .entry(i)
+            .or_insert_with(|| match image_bytes(doc, i) {
+                Some(bytes) => decode_alpha(&bytes).map(|a| a.map(Arc::new)),
+                None => Err("its bytes cannot be read".into()),
+            })
+            .clone(),
+        None => Err("the texture has no image celhull can read".into()),
+    };
+    let alpha = match alpha {
+        Ok(None) => {
+            return Verdict::Opaque(Some(format!(
+                "{name} is MASK but its texture has no alpha channel: it cuts nothing, an opaque hull"
+            )));
+        }
+        Ok(Some(a)) => {
+            let lowest = a.alpha.iter().copied().min().unwrap_or(255);
+            if f32::from(lowest) / 255.0 * factor_alpha >= cutoff {
+                return Verdict::Opaque(Some(format!(
+                    "{name} is MASK but no texel is below the cutoff: it cuts nothing, an opaque hull"
+                )));
+            }
+            Some(a)
+        }
+        Err(why) => {
+            warnings.push(format!(
+                "{name}: the cutout's image cannot be decoded ({why}); its hull follows the cutout with the body's own texture, so a card's line does not follow its alpha contour and a coloured outline is tinted by the texture"
+            ));
+            None
+        }
+    };
+    Verdict::Cut(Arc::new(Cutout {
+        material: m,
+        cutoff,
+        factor_alpha,
+        texture_info: info.clone(),
+        image,
+        sampler,
+        repeat: [wrap("wrapS"), wrap("wrapT")],
+        sets: set.max(base_set) as usize + 1,
+        set: set as usize,
+        uv_scale,
+        alpha,
+    }))
+}
+
+/// The glass extensions: a material with one of these is see-through without being BLEND.
+pub const GLASS: &[&str] = &[
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_diffuse_transmission",
+];
+
+/// The glass extension material `m` of `doc` uses, if any.
+pub fn glass_of(doc: &Document, m: Option<usize>) -> Option<&'static str> {
+    let ext = doc.array("materials").get(m?)?.get("extensions")?;
+    GLASS.iter().copied().find(|k| ext.get(*k).is_some())
+}
+
+/// Squared Euclidean distance transform in one dimension (Felzenszwalb and Huttenlocher,
+/// the lower envelope of parabolas): `f` holds 0 at seeds and [`FAR`] elsewhere; on return,
+/// the squared distance to the nearest seed. `v`, `z` and `out` are scratch (`z` one longer).
+fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], out: &mut [f64]) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let meet = |f: &[f64], q: usize, p: usize| {
+        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
+    };
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    for q in 1..n {
+        let mut s = meet(f, q, v[k]);
+        while s <= z[k] {
+            k -= 1;
+            s = meet(f, q, v[k]);
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for (q, o) in out.iter_mut().enumerate() {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let d = q as f64 - v[k] as f64;
+        *o = d * d + f[v[k]];
+    }
+    f.copy_from_slice(out);
+}
+
+/// "No seed here" for [`edt_1d`]: far beyond any squared distance in an image, and small
+/// enough that differences of such values stay exact next to squared texel indices.
+const FAR: f64 = 1e18;
+
+/// The mask of the texels whose alpha is at least `threshold` (0..=255), grown by `radius`
+/// texels (Euclidean): 255 inside, 0 outside. Tiles wrap around where `repeat` says so, and
+/// clamp to the edge otherwise.
+///
+/// Cost: an exact distance transform, O(texels) time, over the image padded by `radius`.
+pub fn grow(map: &AlphaMap, threshold: u8, radius: f32, repeat: [bool; 2]) -> Vec<u8> {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let r = radius.max(0.0).ceil() as usize;
+    // Pad by r on every side (wrapped or clamped), so that growth crosses the edges as the
+    // sampler does; a radius beyond the image size adds nothing more.
+    let (px, py) = (r.min(w), r.min(h));
+    let (pw, ph) = (w + 2 * px, h + 2 * py);
+    let src = |x: isize, y: isize| -> bool {
+        let pick = |c: isize, n: usize, wrap: bool| -> usize {
+            if wrap {
+                c.rem_euclid(n as isize) as usize
+            } else {
+                c.clamp(0, n as isize - 1) as usize
+            }
+        };
+        let xs = pick(x, w, repeat[0]);
+        let ys = pick(y, h, repeat[1]);
+        map.alpha[ys * w + xs] >= threshold
+    };
+    let mut grid = vec![FAR; pw * ph];
+    for y in 0..ph {
+        for x in 0..pw {
+            if src(x as isize - px as isize, y as isize - py as isize) {
+                grid[y * pw + x] = 0.0;
+            }
+        }
+    }
+    let n = pw.max(ph);
+    let (mut f, mut v, mut z, mut out) = (
+        vec![0.0f64; n],
+        vec![0usize; n],
+        vec![0.0f64; n + 1],
+        vec![0.0f64; n],
+    );
+    for x in 0..pw {
+        for y in 0..ph {
+            f[y] = grid[y * pw + x];
+        }
+        edt_1d(&mut f[..ph], &mut v[..ph], &mut z[..=ph], &mut out[..ph]);
+        for y in 0..ph {
+            grid[y * pw + x] = f[y];
+        }
+    }
+    for y in 0..ph {
+        let row = &mut grid[y * pw..(y + 1) * pw];
+        f[..pw].copy_from_slice(row);
+        edt_1d(&mut f[..pw], &mut v[..pw], &mut z[..=pw], &mut out[..pw]);
+        row.copy_from_slice(&f[..pw]);
+    }
+    let r2 = f64::from(radius * radius);
+    let mut mask = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let d = grid[(y + py) * pw + x + px];
+            mask.push(if d <= r2 { 255 } else { 0 });
+        }
+    }
+    mask
+}
+
+/// A grey-and-alpha PNG of white texels with `alpha`: a derived cutout image (white, so that
+/// any outline colour in the material's factor shows as it is).
+pub fn white_png(width: u32, height: u32, alpha: &[u8]) -> Result<Vec<u8>, String> {
+    let mut la = Vec::with_capacity(alpha.len() * 2);
+    for &a in alpha {
+        la.extend([255u8, a]);
+    }
+    let mut out = Vec::new();
+    let encoder = image::codecs::png::PngEncoder::new_with_quality(
+        &mut out,
+        image::codecs::png::CompressionType::Best,
+        image::codecs::png::FilterType::Adaptive,
+    );
+    image::ImageEncoder::write_image(encoder, &la, width, height, image::ExtendedColorType::La8)
+        .map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disk_map(size: u32, r: f32) -> AlphaMap {
+        let c = size as f32 / 2.0;
+        let alpha = (0..size * size)
+            .map(|i| {
+                let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
+                if (x - c).hypot(y - c) <= r { 255 } else { 0 }
+            })
+            .collect();
+        AlphaMap {
+            width: size,
+            height: size,
+            alpha,
+        }
+    }
+
+    #[test]
+    fn growing_a_disk_gives_a_bigger_disk() {
+        let map = disk_map(64, 10.0);
+        let grown = grow(&map, 128, 5.0, [false; 2]);
+        let area = grown.iter().filter(|&&a| a == 255).count() as f32;
+        let expected = std::f32::consts::PI * 15.0 * 15.0;
+        assert!(
+            (area - expected).abs() / expected < 0.06,
+            "{area} vs {expected}"
+        );
+        // Everything of the original is kept.
+        for (g, a) in grown.iter().zip(&map.alpha) {
+            assert!(*a == 0 || *g == 255);
+        }
+    }
+
+    #[test]
+    fn growth_wraps_on_repeating_textures_only() {
+        let mut map = AlphaMap {
+            width: 16,
+            height: 16,
+            alpha: vec![0; 256],
+        };
+        map.alpha[8 * 16] = 255; // x = 0, y = 8
+        let wrapped = grow(&map, 128, 2.0, [true, true]);
+        let clamped = grow(&map, 128, 2.0, [false, false]);
+        assert_eq!(wrapped[8 * 16 + 15], 255, "wraps to the right edge");
+        assert_eq!(clamped[8 * 16 + 15], 0);
+        assert_eq!(clamped[8 * 16 + 2], 255);
+    }
+
+    #[test]
+    fn alpha_decodes_and_opaque_images_have_none() {
+        let png = white_png(2, 1, &[0, 200]).unwrap();
+        let a = decode_alpha(&png).unwrap().unwrap();
+        assert_eq!((a.width, a.height, a.alpha.clone()), (2, 1, vec![0, 200]));
+        let mut rgb = Vec::new();
+        image::ImageEncoder::write_image(
+            image::codecs::png::PngEncoder::new(&mut rgb),
+            &[1, 2, 3],
+            1,
+            1,
+            image::ExtendedColorType::Rgb8,
+        )
+        .unwrap();
+        assert_eq!(decode_alpha(&rgb).unwrap(), None);
+        assert!(decode_alpha(b"\xABKTX 20\xBB\r\n\x1A\n rest").is_err());
+    }
+}
