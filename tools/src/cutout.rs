@@ -282,13 +282,18 @@ pub fn glass_of(doc: &Document, m: Option<usize>) -> Option<&'static str> {
 /// Squared Euclidean distance transform in one dimension (Felzenszwalb and Huttenlocher,
 /// the lower envelope of parabolas): `f` holds 0 at seeds and [`FAR`] elsewhere; on return,
 /// the squared distance to the nearest seed. `v`, `z` and `out` are scratch (`z` one longer).
-fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], out: &mut [f64]) {
+///
+/// Distances along the line are scaled by `scale` (texels of an axis stretched to a common
+/// unit), so that two passes give an elliptical distance.
+fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], out: &mut [f64], scale: f64) {
     let n = f.len();
     if n == 0 {
         return;
     }
+    let s2 = scale * scale;
     let meet = |f: &[f64], q: usize, p: usize| {
-        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * (q as f64 - p as f64))
+        ((f[q] + s2 * (q * q) as f64) - (f[p] + s2 * (p * p) as f64))
+            / (2.0 * s2 * (q as f64 - p as f64))
     };
     let mut k = 0usize;
     v[0] = 0;
@@ -311,7 +316,7 @@ fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], out: &mut [f64]) {
             k += 1;
         }
         let d = q as f64 - v[k] as f64;
-        *o = d * d + f[v[k]];
+        *o = s2 * d * d + f[v[k]];
     }
     f.copy_from_slice(out);
 }
@@ -321,16 +326,16 @@ fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], out: &mut [f64]) {
 const FAR: f64 = 1e18;
 
 /// The mask of the texels whose alpha is at least `threshold` (0..=255), grown by `radius`
-/// texels (Euclidean): 255 inside, 0 outside. Tiles wrap around where `repeat` says so, and
-/// clamp to the edge otherwise.
+/// texels along x and y (an ellipse: texels need not be square on the surface): 255 inside,
+/// 0 outside. Tiles wrap around where `repeat` says so, and clamp to the edge otherwise.
 ///
 /// Cost: an exact distance transform, O(texels) time, over the image padded by `radius`.
-pub fn grow(map: &AlphaMap, threshold: u8, radius: f32, repeat: [bool; 2]) -> Vec<u8> {
+pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) -> Vec<u8> {
     let (w, h) = (map.width as usize, map.height as usize);
-    let r = radius.max(0.0).ceil() as usize;
-    // Pad by r on every side (wrapped or clamped), so that growth crosses the edges as the
-    // sampler does; a radius beyond the image size adds nothing more.
-    let (px, py) = (r.min(w), r.min(h));
+    let [rx, ry] = radius.map(|r| r.max(1e-3));
+    // Pad by the radius on every side (wrapped or clamped), so that growth crosses the edges
+    // as the sampler does; a radius beyond the image size adds nothing more.
+    let (px, py) = ((rx.ceil() as usize).min(w), (ry.ceil() as usize).min(h));
     let (pw, ph) = (w + 2 * px, h + 2 * py);
     let src = |x: isize, y: isize| -> bool {
         let pick = |c: isize, n: usize, wrap: bool| -> usize {
@@ -363,7 +368,13 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: f32, repeat: [bool; 2]) -> Ve
         for y in 0..ph {
             f[y] = grid[y * pw + x];
         }
-        edt_1d(&mut f[..ph], &mut v[..ph], &mut z[..=ph], &mut out[..ph]);
+        edt_1d(
+            &mut f[..ph],
+            &mut v[..ph],
+            &mut z[..=ph],
+            &mut out[..ph],
+            1.0 / f64::from(ry),
+        );
         for y in 0..ph {
             grid[y * pw + x] = f[y];
         }
@@ -371,10 +382,17 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: f32, repeat: [bool; 2]) -> Ve
     for y in 0..ph {
         let row = &mut grid[y * pw..(y + 1) * pw];
         f[..pw].copy_from_slice(row);
-        edt_1d(&mut f[..pw], &mut v[..pw], &mut z[..=pw], &mut out[..pw]);
+        edt_1d(
+            &mut f[..pw],
+            &mut v[..pw],
+            &mut z[..=pw],
+            &mut out[..pw],
+            1.0 / f64::from(rx),
+        );
         row.copy_from_slice(&f[..pw]);
     }
-    let r2 = f64::from(radius * radius);
+    // Distances are in units of the radius: inside the ellipse is within 1.
+    let r2 = 1.0;
     let mut mask = Vec::with_capacity(w * h);
     for y in 0..h {
         for x in 0..w {
@@ -425,7 +443,7 @@ mod tests {
     #[test]
     fn growing_a_disk_gives_a_bigger_disk() {
         let map = disk_map(64, 10.0);
-        let grown = grow(&map, 128, 5.0, [false; 2]);
+        let grown = grow(&map, 128, [5.0; 2], [false; 2]);
         let area = grown.iter().filter(|&&a| a == 255).count() as f32;
         let expected = std::f32::consts::PI * 15.0 * 15.0;
         assert!(
@@ -439,6 +457,21 @@ mod tests {
     }
 
     #[test]
+    fn growth_is_elliptical_for_stretched_texels() {
+        let mut map = AlphaMap {
+            width: 32,
+            height: 32,
+            alpha: vec![0; 1024],
+        };
+        map.alpha[16 * 32 + 16] = 255;
+        let grown = grow(&map, 128, [6.0, 2.0], [false; 2]);
+        assert_eq!(grown[16 * 32 + 22], 255, "6 along x");
+        assert_eq!(grown[16 * 32 + 23], 0);
+        assert_eq!(grown[18 * 32 + 16], 255, "2 along y");
+        assert_eq!(grown[19 * 32 + 16], 0);
+    }
+
+    #[test]
     fn growth_wraps_on_repeating_textures_only() {
         let mut map = AlphaMap {
             width: 16,
@@ -446,8 +479,8 @@ mod tests {
             alpha: vec![0; 256],
         };
         map.alpha[8 * 16] = 255; // x = 0, y = 8
-        let wrapped = grow(&map, 128, 2.0, [true, true]);
-        let clamped = grow(&map, 128, 2.0, [false, false]);
+        let wrapped = grow(&map, 128, [2.0; 2], [true, true]);
+        let clamped = grow(&map, 128, [2.0; 2], [false, false]);
         assert_eq!(wrapped[8 * 16 + 15], 255, "wraps to the right edge");
         assert_eq!(clamped[8 * 16 + 15], 0);
         assert_eq!(clamped[8 * 16 + 2], 255);

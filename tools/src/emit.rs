@@ -165,6 +165,9 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 pub enum Layers {
     /// The inverted hull: pushed out, winding reversed (solids).
     Front,
+    /// The inverted hull and, behind the surface, a layer with the winding kept: a cut-out
+    /// solid, whose holes get their line from the layer behind the near wall.
+    FrontAndBack,
     /// Cards: a hull behind the card (winding kept), a rim along its boundary edges in its
     /// plane facing like it, and, when `two_sided`, the same for the other side.
     Card {
@@ -309,6 +312,14 @@ pub fn compact(
                     push(t[k], c[k], VertexKind::Front, &mut indices);
                 }
             }
+            Layers::FrontAndBack => {
+                for k in [0, 2, 1] {
+                    push(t[k], c[k], VertexKind::Front, &mut indices);
+                }
+                for k in [0, 1, 2] {
+                    push(t[k], c[k], VertexKind::Back, &mut indices);
+                }
+            }
             Layers::Card { two_sided } => {
                 for k in [0, 1, 2] {
                     push(t[k], c[k], VertexKind::Back, &mut indices);
@@ -318,10 +329,14 @@ pub fn compact(
                         push(t[k], c[k], VertexKind::Front, &mut indices);
                     }
                 }
-                for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                for (ka, kb) in [(0, 1), (1, 2), (2, 0)] {
+                    let (a, b) = (t[ka], t[kb]);
                     if !boundary(a, b) || !keep(&[a, b, b]) {
                         continue;
                     }
+                    // A rim carries the UVs of its edge's corners on both its edges (inner and
+                    // outer): a cut-out card's rim shows where the mask at its edge does.
+                    let class = |w: u32| if w == a { c[ka] } else { c[kb] };
                     use VertexKind::{Inner, Outer};
                     let mut quad = vec![
                         (a, Inner),
@@ -342,7 +357,7 @@ pub fn compact(
                         ]);
                     }
                     for (w, kind) in quad {
-                        push(w, u32::MAX, kind, &mut indices);
+                        push(w, class(w), kind, &mut indices);
                     }
                 }
             }

@@ -21,13 +21,27 @@
 //                      of the original (from three.js, same camera). Without one it equals the raw.
 //   rimPx            - mean rim width in pixels: dark pixels outside the mask within RIM_SEARCH px
 //                      of it, divided by the ring length (information, not a pass criterion)
-// Pass: coverage >= 0.95, gaps == 0, interiorChanged <= 0.02.
+//   strayDarkPx      - dark pixels where the original shows nothing (plain background), farther
+//                      from the silhouette than a line can reach (STRAY.reach hull widths on screen,
+//                      at the depth of the nearest silhouette pixel, + STRAY.slackPx): a black card
+//                      around a leaf, the far wall's hull seen through a hole
+// See-through pixels (glass: the background shows through, attenuated) are neither silhouette nor
+// background: they are left out of the ring (celhull gives glass no hull) and of strayDarkPx.
+// Pass: coverage >= 0.95, gaps == 0, interiorChanged <= 0.02, strayDarkPx <= STRAY.maxPx (or
+// STRAY.maxRingFrac of the ring, if more).
 
 export const THRESHOLDS = { coverage: 0.95, gaps: 0, interiorChanged: 0.02, gapRun: 3 };
 export const DARK_LUMA = 64; // 0..255; the outline is unlit black (0), backgrounds are far above
 export const MASK_DELTA = 8; // a pixel that moves by more than this with the background is background
 export const CHANGE_DELTA = 40; // "changed notably"
 const RIM_SEARCH = 12;
+// A pixel that is not silhouette and lets less than this share of the background difference
+// through is seen through a surface (glass), not empty background.
+export const SEE_THROUGH = 0.85;
+// "Nothing dark beyond the line width": a correct hull reaches at most its width beyond the
+// silhouette (card rims, open-edge tilts; folds lengthen offsets inward, not past the contour).
+// Twice the on-screen width, plus rasterization slack, is allowed.
+export const STRAY = { reach: 2, slackPx: 2, maxPx: 12, maxRingFrac: 0.01 };
 
 const luma = (d, i) => 0.2126 * d[i] + 0.7152 * d[i + 1] + 0.0722 * d[i + 2];
 
@@ -38,6 +52,23 @@ export function silhouette(origA, origB, w, h) {
     mask[p] = dd <= MASK_DELTA ? 1 : 0;
   }
   return mask;
+}
+
+/**
+ * Pixels of the original seen through a surface: not silhouette, but the background shows through
+ * them attenuated (less than SEE_THROUGH of the largest background difference in the image).
+ */
+export function seeThroughOf(origA, origB, mask, w, h) {
+  const diff = new Float32Array(w * h);
+  let full = 0;
+  for (let p = 0, i = 0; p < w * h; p++, i += 4) {
+    diff[p] = Math.max(Math.abs(origA[i] - origB[i]), Math.abs(origA[i + 1] - origB[i + 1]), Math.abs(origA[i + 2] - origB[i + 2]));
+    if (diff[p] > full) full = diff[p];
+  }
+  const out = new Uint8Array(w * h);
+  if (!full) return out;
+  for (let p = 0; p < w * h; p++) if (!mask[p] && diff[p] < SEE_THROUGH * full) out[p] = 1;
+  return out;
 }
 
 export function ringOf(mask, w, h) {
@@ -89,6 +120,35 @@ function componentSizes(sel, w, h) {
     sizes.push(n);
   }
   return sizes;
+}
+
+/**
+ * Distance (chessboard, in px) from the mask, up to limit (limit+1 beyond), and for each pixel
+ * reached the index of a nearest mask pixel (-1 where none within limit).
+ */
+function nearestMask(mask, w, h, limit) {
+  const dist = new Uint16Array(w * h).fill(limit + 1);
+  const from = new Int32Array(w * h).fill(-1);
+  let frontier = [];
+  for (let p = 0; p < w * h; p++) if (mask[p]) { dist[p] = 0; from[p] = p; frontier.push(p); }
+  for (let d = 1; d <= limit && frontier.length; d++) {
+    const next = [];
+    for (const p of frontier) {
+      const x = p % w;
+      const y = (p - x) / w;
+      for (let dy = -1; dy <= 1; dy++) {
+        for (let dx = -1; dx <= 1; dx++) {
+          const xx = x + dx;
+          const yy = y + dy;
+          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+          const q = yy * w + xx;
+          if (dist[q] > d) { dist[q] = d; from[q] = from[p]; next.push(q); }
+        }
+      }
+    }
+    frontier = next;
+  }
+  return { dist, from };
 }
 
 /** Distance (chessboard, in px) from the mask, up to limit; limit+1 beyond. */
@@ -213,7 +273,9 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg, jumpFrac = 
  */
 export function detect({ origA, origB, baked, width: w, height: h, depth = null, widthWorld = 0, fovDeg = 30 }) {
   const mask = silhouette(origA, origB, w, h);
+  const seeThrough = seeThroughOf(origA, origB, mask, w, h);
   const ring = ringOf(mask, w, h);
+  for (let p = 0; p < w * h; p++) if (seeThrough[p]) ring[p] = 0;
   const band = depth && widthWorld > 0 ? contourBand(mask, depth, w, h, { widthWorld, fovDeg }) : new Uint8Array(w * h);
   let offCount = 0;
   let offChanged = 0;
@@ -247,11 +309,26 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
   const longestGap = runs.length ? Math.max(...runs) : 0;
   const dist = distanceFromMask(mask, w, h, RIM_SEARCH);
   let rimDark = 0;
-  let strayDark = 0;
   for (let p = 0, i = 0; p < w * h; p++, i += 4) {
     if (mask[p] || luma(baked, i) >= DARK_LUMA) continue;
     if (dist[p] <= RIM_SEARCH) rimDark++;
-    else strayDark++;
+  }
+  // Dark where the original shows nothing, beyond the reach of a line: the reach is the hull's
+  // on-screen width at the depth of the nearest silhouette pixel (RIM_SEARCH px without a depth
+  // map or a width).
+  const kPx = (w / (2 * Math.tan((fovDeg * Math.PI) / 360))) * widthWorld;
+  const reachOf = (q) => (depth && widthWorld > 0 && q >= 0 && Number.isFinite(depth[q]) && depth[q] > 0
+    ? STRAY.reach * (kPx / depth[q]) + STRAY.slackPx
+    : RIM_SEARCH);
+  const near = nearestMask(mask, w, h, 255);
+  const stray = new Uint8Array(w * h);
+  let strayDark = 0;
+  for (let p = 0, i = 0; p < w * h; p++, i += 4) {
+    if (mask[p] || seeThrough[p] || luma(baked, i) >= DARK_LUMA) continue;
+    if (near.from[p] < 0 || near.dist[p] > reachOf(near.from[p])) {
+      stray[p] = 1;
+      strayDark++;
+    }
   }
   const coverage = ringCount ? ringDark / ringCount : 0;
   const interiorChangedRaw = maskCount ? changed / maskCount : 0;
@@ -265,6 +342,8 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
       else c = [baked[i] * 0.6 + 40, baked[i + 1] * 0.6 + 40, baked[i + 2] * 0.6 + 40];
     } else if (ring[p]) {
       c = open[p] ? [255, 0, 0] : [0, 200, 0];
+    } else if (stray[p]) {
+      c = [255, 0, 255];
     } else if (luma(baked, i) < DARK_LUMA) {
       c = [0, 0, 0];
     }
@@ -279,6 +358,8 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
   if (coverage < THRESHOLDS.coverage) reasons.push(`coverage ${coverage.toFixed(3)} < ${THRESHOLDS.coverage}`);
   if (gaps > THRESHOLDS.gaps) reasons.push(`${gaps} gap(s), longest ${longestGap} px`);
   if (interiorChanged > THRESHOLDS.interiorChanged) reasons.push(`interior changed ${(interiorChanged * 100).toFixed(1)}% > ${THRESHOLDS.interiorChanged * 100}%`);
+  const strayLimit = Math.max(STRAY.maxPx, STRAY.maxRingFrac * ringCount);
+  if (strayDark > strayLimit) reasons.push(`${strayDark} dark px beyond the line's reach where the original shows nothing (> ${Math.round(strayLimit)})`);
   return {
     maskPx: maskCount,
     ringPx: ringCount,
@@ -290,6 +371,7 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
     contourBandPx: band.reduce((a, b) => a + b, 0),
     rimPx: ringCount ? rimDark / ringCount : 0,
     strayDarkPx: strayDark,
+    seeThroughPx: seeThrough.reduce((a, b) => a + b, 0),
     pass: reasons.length === 0,
     reasons,
     diag,

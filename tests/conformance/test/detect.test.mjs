@@ -122,3 +122,43 @@ test('inner-contour band: the near part is never set apart, even where it recede
   assert.ok(res.interiorChanged > 0.02, `changed ${res.interiorChanged}`);
   assert.ok(!res.pass);
 });
+
+test('a black card around a leaf fails: dark beyond the line where the original shows nothing', () => {
+  // The leaf is the disk; the baked file draws its outline and a black square card behind it.
+  const res = run((x, y) => (inDisk(x, y) ? BODY : Math.abs(x - 32) <= 28 && Math.abs(y - 32) <= 28 ? [0, 0, 0] : BG_A));
+  assert.equal(res.coverage, 1);
+  assert.ok(res.strayDarkPx > 20, `stray ${res.strayDarkPx}`);
+  assert.ok(!res.pass);
+  assert.ok(res.reasons.some((r) => r.includes('beyond the line')), res.reasons.join());
+});
+
+test('the reach of a line follows the hull width at the depth of the silhouette', () => {
+  // A rim of 3 px passes with a depth map that makes the hull 2 px wide (reach 2 x 2 + 2 = 6 px),
+  // a rim of 9 px does not.
+  const depth = new Float32Array(W * H).fill(10);
+  const fovDeg = 30;
+  const kPx = W / (2 * Math.tan((fovDeg * Math.PI) / 360));
+  const widthWorld = (2 * 10) / kPx;
+  const bake = (rim) => detect({
+    origA: orig(BG_A), origB: orig(BG_B), width: W, height: H, depth, widthWorld, fovDeg,
+    baked: image((x, y) => (inDisk(x, y) ? BODY : r(x, y) <= 20 + rim ? [0, 0, 0] : BG_A)),
+  });
+  assert.equal(bake(3).strayDarkPx, 0);
+  assert.ok(bake(3).pass, bake(3).reasons.join());
+  assert.ok(bake(9).strayDarkPx > 100);
+  assert.ok(!bake(9).pass);
+});
+
+test('pixels seen through glass are not ring and need no line', () => {
+  // A disk with a see-through band around it (the background at half strength): the band needs
+  // no outline; the outline is around the opaque disk where it touches plain background.
+  const glass = (bg) => image((x, y) => (inDisk(x, y) ? BODY : r(x, y) <= 26 && x < 32 ? bg.map((c) => c / 2 + 60) : bg));
+  const res = detect({
+    origA: glass(BG_A), origB: glass(BG_B), width: W, height: H,
+    baked: image((x, y) => (inDisk(x, y) ? BODY : r(x, y) <= 26 && x < 32 ? BG_A.map((c) => c / 2 + 60) : r(x, y) <= 23 ? [0, 0, 0] : BG_A)),
+  });
+  assert.ok(res.seeThroughPx > 100, `see-through ${res.seeThroughPx}`);
+  assert.ok(res.coverage >= 0.95, `coverage ${res.coverage}`);
+  assert.equal(res.gaps, 0);
+  assert.ok(res.pass, res.reasons.join());
+});

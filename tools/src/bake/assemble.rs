@@ -240,7 +240,7 @@ struct Mask {
 /// serves every outline colour).
 #[derive(Default)]
 struct DerivedImages {
-    textures: BTreeMap<(usize, u32, u8, [bool; 2], Option<usize>), usize>,
+    textures: BTreeMap<(usize, [u32; 2], u8, [bool; 2], Option<usize>), usize>,
     count: usize,
 }
 
@@ -273,10 +273,11 @@ impl DerivedImages {
                 } else {
                     255.0
                 };
-                ((r * 2.0).round().max(0.0) as u32, t as u8)
+                // Half-texel steps, so that nearly equal cards share one image.
+                (r.map(|r| (r * 2.0).round().max(0.0) as u32), t as u8)
             }
             None if color == [0.0; 3] => return body,
-            None => (0, 0),
+            None => ([0, 0], 0),
         };
         let grown = part.grow_texels.is_some();
         let key = (image, radius, threshold, c.repeat, c.sampler);
@@ -288,7 +289,12 @@ impl DerivedImages {
             };
         }
         let values = if grown {
-            cutout::grow(alpha, threshold.max(1), radius as f32 / 2.0, c.repeat)
+            cutout::grow(
+                alpha,
+                threshold.max(1),
+                radius.map(|r| r as f32 / 2.0),
+                c.repeat,
+            )
         } else {
             alpha.alpha.clone()
         };
@@ -304,8 +310,9 @@ impl DerivedImages {
         let view = doc.push_view(&png, None, Some(emit::data_mark()));
         let name = if grown {
             format!(
-                "celhull cutout of images[{image}], grown {} texels",
-                radius as f32 / 2.0
+                "celhull cutout of images[{image}], grown {}x{} texels",
+                radius[0] as f32 / 2.0,
+                radius[1] as f32 / 2.0
             )
         } else {
             format!("celhull cutout of images[{image}]")
@@ -313,7 +320,10 @@ impl DerivedImages {
         let mut fields = Map::new();
         fields.insert("source".into(), json!(image));
         if grown {
-            fields.insert("grownTexels".into(), json!(f64::from(radius) / 2.0));
+            fields.insert(
+                "grownTexels".into(),
+                json!(radius.map(|r| f64::from(r) / 2.0)),
+            );
         }
         let image_index = doc.push(
             "images",

@@ -41,10 +41,9 @@ pub(super) struct PartHull {
 pub(super) struct PartCutout {
     /// The body material's cutout.
     pub cutout: Arc<Cutout>,
-    /// For a card: the outline width in texels of the cutout's image (the mask is grown by
-    /// it, so that the line follows the alpha contour); `None` for solids, whose hull is cut
-    /// as the body is.
-    pub grow_texels: Option<f32>,
+    /// The outline width in texels of the cutout's image along x and y: the mask is grown by
+    /// it, so that the line follows the alpha contour (`None`: cut exactly as the body is).
+    pub grow_texels: Option<[f32; 2]>,
 }
 
 /// What the steps noticed, counted; [`MeshNotes::lines`] says it.
@@ -176,15 +175,15 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         },
     };
 
-    let (base, cards) = base_offsets(&setup, &welded.positions, &components, &mut notes);
-    let deltas = target_deltas(&s, &welded, &setup, &base, &cards);
+    let (base, cards, behind) =
+        base_offsets(&s, &setup, &welded.positions, &components, &mut notes);
+    let deltas = target_deltas(&s, &welded, &setup, &base, &behind);
     let card_edges = card_boundary_edges(&s.triangles, &cards);
     let uv_classes = corners.as_ref().map(|_| uv_classes(&s, &welded));
 
     let mut parts = Vec::with_capacity(s.parts.len());
     for (p, part) in s.parts.iter().enumerate() {
-        // A cutout card's visible edge is its alpha contour, not its geometric edge: no rim.
-        let rims = part.options.stretch_edges > 0.0 && part.cutout.is_none();
+        let rims = part.options.stretch_edges > 0.0;
         let split = match (&corners, &uv_classes, &part.cutout) {
             (Some(c), Some(classes), Some(_)) => Some(UvSplit {
                 corners: &c[part.triangles.clone()],
@@ -213,7 +212,7 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
             Some(hull) => {
                 let cutout = part.cutout.as_ref().map(|c| PartCutout {
                     cutout: c.clone(),
-                    grow_texels: is_card_part(&s, part, &cards).then(|| {
+                    grow_texels: Some({
                         let line =
                             median_width(&s, part, factors.as_deref(), part_widths[p], width);
                         let body = corners
@@ -237,14 +236,6 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         parts,
         notes,
     }
-}
-
-/// Whether any triangle of `part` lies on a card.
-fn is_card_part(s: &Surface, part: &Part, cards: &[bool]) -> bool {
-    !cards.is_empty()
-        && s.triangles[part.triangles.clone()]
-            .iter()
-            .any(|t| cards[t[0] as usize])
 }
 
 /// Limit the line on each connected part to `--max-width-frac-of-part` of its size (see
@@ -347,34 +338,52 @@ fn uv_classes(s: &Surface, welded: &Welded) -> Vec<u32> {
         .collect()
 }
 
-/// The outline width of a cutout card in texels of its cutout's image: `width` (the part's
-/// line, after the part-size limit) times the median, over the part's body triangles
-/// `corners`, of texels per world unit (each triangle's UV area in texels against its world
-/// area). A median, so that a few stretched or degenerate triangles do not decide it.
-fn grow_texels(s: &Surface, corners: &[[u32; 3]], cutout: &Cutout, scale: f32, width: f32) -> f32 {
+/// The outline width of a cutout card in texels of its cutout's image, along the image's x and
+/// y: `width` (the part's line, after the part-size limit) times the median, over the part's
+/// body triangles `corners`, of texels per world unit along each axis (from each triangle's
+/// UV-to-world map). A median, so that a few stretched or degenerate triangles do not decide.
+fn grow_texels(
+    s: &Surface,
+    corners: &[[u32; 3]],
+    cutout: &Cutout,
+    scale: f32,
+    width: f32,
+) -> [f32; 2] {
     let (Some(alpha), Some(uv)) = (&cutout.alpha, s.uvs.get(cutout.set)) else {
-        return 0.0;
+        return [0.0; 2];
     };
-    let texels = f64::from(alpha.width)
-        * f64::from(alpha.height)
-        * f64::from(cutout.uv_scale[0])
-        * f64::from(cutout.uv_scale[1]);
+    let size = [
+        f64::from(alpha.width) * f64::from(cutout.uv_scale[0]),
+        f64::from(alpha.height) * f64::from(cutout.uv_scale[1]),
+    ];
     let scale = f64::from(scale);
-    let mut density: Vec<f64> = corners
-        .iter()
-        .filter_map(|t| {
-            let [a, b, c] = t.map(|v| s.positions[v as usize].as_dvec3() * scale);
-            let world = (b - a).cross(c - a).length();
-            let [p, q, r] = t.map(|v| glam::DVec2::from(uv[v as usize].map(f64::from)));
-            let area = (q - p).perp_dot(r - p).abs();
-            (world > 0.0 && area > 0.0).then(|| (area * texels / world).sqrt())
-        })
-        .collect();
-    if density.is_empty() {
-        return 0.0;
+    let mut density: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for t in corners {
+        let [a, b, c] = t.map(|v| s.positions[v as usize].as_dvec3() * scale);
+        let [p, q, r] = t.map(|v| glam::DVec2::from(uv[v as usize].map(f64::from)));
+        // World edges E = J * UV edges: J's columns are world units per unit of u and v.
+        let (d1, d2) = (q - p, r - p);
+        let det = d1.perp_dot(d2);
+        if !(det.abs() > 1e-12) {
+            continue;
+        }
+        let (e1, e2) = (b - a, c - a);
+        let du = (e1 * d2.y - e2 * d1.y) / det;
+        let dv = (e2 * d1.x - e1 * d2.x) / det;
+        for (k, j) in [du, dv].iter().enumerate() {
+            let l = j.length();
+            if l > 0.0 && l.is_finite() {
+                density[k].push(size[k] / l);
+            }
+        }
     }
-    density.sort_by(f64::total_cmp);
-    (f64::from(width) * density[density.len() / 2]) as f32
+    density.map(|mut d| {
+        if d.is_empty() {
+            return 0.0;
+        }
+        d.sort_by(f64::total_cmp);
+        (f64::from(width) * d[d.len() / 2]) as f32
+    })
 }
 
 /// The median line width over the welded vertices of `part`'s triangles.
@@ -480,13 +489,15 @@ fn stretch_per_vertex(parts: &[Part], welded: &Welded, part_of: &[u16]) -> Optio
 }
 
 /// The offsets of the welded surface, and which welded vertices belong to cards (open parts
-/// that are not the outside of a solid: their hull goes behind them, see `cards`).
+/// that are not the outside of a solid: their hull goes behind them, see `cards`); also which
+/// get a layer behind the surface: cards' and cut-out parts'.
 fn base_offsets(
+    s: &Surface,
     setup: &MeshSetup,
     positions: &[Vec3],
     components: &Components,
     notes: &mut MeshNotes,
-) -> (Offsets, Vec<bool>) {
+) -> (Offsets, Vec<bool>, Vec<bool>) {
     let mut base = offset::offsets(setup, positions, &[]);
     let cards = if base.directions.open.is_empty() {
         Vec::new()
@@ -499,8 +510,17 @@ fn base_offsets(
         )
     };
     notes.card_vertices = cards.iter().filter(|&&c| c).count();
-    if notes.card_vertices > 0 {
-        base = offset::offsets(setup, positions, &cards);
+    let mut behind = cards.clone();
+    for part in s.parts.iter().filter(|p| p.cutout.is_some()) {
+        behind.resize(positions.len(), false);
+        for t in &s.triangles[part.triangles.clone()] {
+            for &w in t {
+                behind[w as usize] = true;
+            }
+        }
+    }
+    if behind.iter().any(|&b| b) {
+        base = offset::offsets(setup, positions, &behind);
     }
     notes.no_direction = base.directions.zero;
     notes.open = base.directions.open.len();
@@ -510,7 +530,7 @@ fn base_offsets(
             notes.longest = notes.longest.max(l);
         }
     }
-    (base, cards)
+    (base, cards, behind)
 }
 
 /// Per morph target, the POSITION delta of each kind of hull vertex at each welded vertex:
@@ -521,7 +541,7 @@ fn target_deltas(
     welded: &Welded,
     setup: &MeshSetup,
     base: &Offsets,
-    cards: &[bool],
+    behind: &[bool],
 ) -> Vec<Option<PerKind<Vec<Vec3>>>> {
     s.targets
         .iter()
@@ -536,7 +556,7 @@ fn target_deltas(
                 .zip(&moved)
                 .map(|(p, d)| *p + *d)
                 .collect();
-            let now = offset::offsets(setup, &morphed, cards).offsets;
+            let now = offset::offsets(setup, &morphed, behind).offsets;
             let change = |now: &[Vec3], then: &[Vec3]| -> Vec<Vec3> {
                 if then.is_empty() {
                     return Vec::new(); // no vertex of this kind
@@ -614,6 +634,7 @@ fn part_hull(
         Some(true) => Layers::Card {
             two_sided: part.double_sided,
         },
+        _ if part.cutout.is_some() => Layers::FrontAndBack,
         _ => Layers::Front,
     };
     let boundary = |a: u32, b: u32| {
@@ -653,10 +674,21 @@ fn part_hull(
             types,
         })
         .collect();
+    // A cut-out part's layers behind its surface (and both layers of a cut-out card) sit just
+    // behind it: the line along its cut edges comes from the grown mask, and a layer a whole
+    // width behind would slide to one side of a leaf or a hole seen at an angle.
+    let depth = |u: &HullVertex| -> f32 {
+        let card = inputs.cards.get(u.vertex as usize) == Some(&true);
+        match u.kind {
+            emit::VertexKind::Back if part.cutout.is_some() => CUTOUT_CARD_DEPTH,
+            emit::VertexKind::Front if part.cutout.is_some() && card => CUTOUT_CARD_DEPTH,
+            _ => 1.0,
+        }
+    };
     let targets = inputs
         .deltas
         .iter()
-        .map(|d| d.as_ref().and_then(|d| hull_target(&used, d)))
+        .map(|d| d.as_ref().and_then(|d| hull_target(&used, d, &depth)))
         .collect();
     let uvs = match &part.cutout {
         Some(c) => (0..c.sets)
@@ -675,7 +707,13 @@ fn part_hull(
     }
     Some(HullPrimitive {
         body_primitive: part.primitive,
-        positions: emit::displaced(&used, &welded.positions, inputs.offsets),
+        positions: used
+            .iter()
+            .map(|u| {
+                let p = welded.positions[u.vertex as usize];
+                (p + inputs.offsets.at(u.kind, u.vertex) * depth(u)).to_array()
+            })
+            .collect(),
         indices,
         skin,
         targets,
@@ -686,11 +724,28 @@ fn part_hull(
     })
 }
 
-/// One target's deltas at the hull's vertices (`None` when they are all zero).
-fn hull_target(used: &[HullVertex], deltas: &PerKind<Vec<Vec3>>) -> Option<Vec<[f32; 3]>> {
+/// How far behind a cutout card its hull layers sit, as a share of the width.
+pub const CUTOUT_CARD_DEPTH: f32 = 0.1;
+
+/// One target's deltas at the hull's vertices (`None` when they are all zero); `depth` scales
+/// the change of a vertex's offset (see [`CUTOUT_CARD_DEPTH`]).
+fn hull_target(
+    used: &[HullVertex],
+    deltas: &PerKind<Vec<Vec3>>,
+    depth: &dyn Fn(&HullVertex) -> f32,
+) -> Option<Vec<[f32; 3]>> {
     let out: Vec<[f32; 3]> = used
         .iter()
-        .map(|u| deltas.at(u.kind, u.vertex).to_array())
+        .map(|u| {
+            let d = deltas.at(u.kind, u.vertex);
+            let k = depth(u);
+            if k == 1.0 {
+                return d.to_array();
+            }
+            // The body's own delta plus k times the change of the offset.
+            let moved = deltas.at(emit::VertexKind::Inner, u.vertex);
+            (moved + (d - moved) * k).to_array()
+        })
         .collect();
     out.iter().any(|d| *d != [0.0; 3]).then_some(out)
 }
@@ -738,7 +793,7 @@ mod tests {
             },
         ];
         assert_eq!(
-            hull_target(&used, &d),
+            hull_target(&used, &d, &|_| 1.0),
             Some(vec![[1.0, 0.0, 0.0], [0.0; 3]])
         );
     }
