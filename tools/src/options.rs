@@ -14,7 +14,7 @@ pub const DEFAULT_STRETCH_EDGES: f32 = 1.0;
 /// How much `--color auto` darkens a base colour (linear factor; about a third in sRGB).
 pub const AUTO_DARKEN: f32 = 0.1;
 /// Default limit of the line on a connected part: this fraction of the part's thickness.
-pub const DEFAULT_MAX_WIDTH_FRAC_OF_PART: f32 = 0.25;
+pub const DEFAULT_MAX_WIDTH_FRAC_OF_PART: f32 = 0.5;
 
 /// Outline width.
 #[derive(Debug, Clone, Copy, PartialEq)]

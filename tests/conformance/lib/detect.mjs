@@ -38,6 +38,7 @@ const RIM_SEARCH = 12;
 // A pixel that is not silhouette and lets less than this share of the background difference
 // through is seen through a surface (glass), not empty background.
 export const SEE_THROUGH = 0.85;
+const GLASS_EDGE = 3;
 // "Nothing dark beyond the line width": a correct hull reaches at most its width beyond the
 // silhouette (card rims, open-edge tilts; folds lengthen offsets inward, not past the contour).
 // Twice the on-screen width, plus rasterization slack, is allowed.
@@ -275,7 +276,27 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
   const mask = silhouette(origA, origB, w, h);
   const seeThrough = seeThroughOf(origA, origB, mask, w, h);
   const ring = ringOf(mask, w, h);
-  for (let p = 0; p < w * h; p++) if (seeThrough[p]) ring[p] = 0;
+  // The contour of a see-through surface (a glass's rim, which a viewer may render opaque where
+  // it reflects at a grazing angle): silhouette pixels within GLASS_EDGE px of see-through pixels.
+  // A ring pixel all of whose silhouette neighbours are such is the glass's own contour: no line.
+  const nearGlass = distanceFromMask(seeThrough, w, h, GLASS_EDGE);
+  for (let p = 0; p < w * h; p++) {
+    if (!ring[p]) continue;
+    if (seeThrough[p]) { ring[p] = 0; continue; }
+    const x = p % w;
+    const y = (p - x) / w;
+    let solid = false;
+    for (let dy = -1; dy <= 1 && !solid; dy++) {
+      for (let dx = -1; dx <= 1; dx++) {
+        const xx = x + dx;
+        const yy = y + dy;
+        if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+        const q = yy * w + xx;
+        if (mask[q] && nearGlass[q] > GLASS_EDGE) { solid = true; break; }
+      }
+    }
+    if (!solid) ring[p] = 0;
+  }
   const band = depth && widthWorld > 0 ? contourBand(mask, depth, w, h, { widthWorld, fovDeg }) : new Uint8Array(w * h);
   let offCount = 0;
   let offChanged = 0;
