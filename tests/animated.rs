@@ -231,6 +231,8 @@ struct Stats {
     worst: f32,
     checked: usize,
     within: usize,
+    /// Vertices not held to the bound: the pose turns faces around them over.
+    folded: usize,
     inside: usize,
 }
 
@@ -245,6 +247,7 @@ impl Stats {
         self.worst = self.worst.max(o.worst);
         self.checked += o.checked;
         self.within += o.within;
+        self.folded += o.folded;
         self.inside += o.inside;
     }
 }
@@ -271,6 +274,16 @@ fn check_pose(g: &Gltf, pose: &Pose, width: f32) -> PoseCheck {
         {
             continue;
         }
+        // celhull bakes the width for the first node that shows the mesh (and warns about
+        // others at another scale): another instance shows it scaled by its scale against the
+        // first's (AnimationPointerCutout shows "Target A" at 0.66 of its first instance's).
+        let width = match first_node_of(json, m) {
+            Some(first) if first != node && n.get("skin").is_none() => {
+                let det = |i: usize| rest_worlds[i].determinant().abs().cbrt();
+                width * det(node) / det(first)
+            }
+            _ => width,
+        };
         // The body surface around each distinct bind position: all triangles of all body
         // primitives of the mesh that touch it.
         let prims = json["meshes"][m]["primitives"].as_array().unwrap();
@@ -327,11 +340,22 @@ fn check_pose(g: &Gltf, pose: &Pose, width: f32) -> PoseCheck {
                 let body_posed = posed_all[first_of[source]];
                 let mut nearest = f32::INFINITY;
                 let mut normal = Vec3::ZERO;
+                let mut turned_over = false;
                 for &ti in faces {
                     let [a, b, c] = tris[ti].map(|v| posed_all[v as usize]);
                     nearest =
                         nearest.min((closest_on_triangle(*hposed, a, b, c) - *hposed).length());
                     normal += (b - a).cross(c - a);
+                    let [ra, rb, rc] = tris[ti].map(|v| rest_all[v as usize]);
+                    turned_over |= (rb - ra).cross(rc - ra).dot((b - a).cross(c - a)) < 0.0;
+                }
+                // Where the pose turns faces around the vertex over (a crumpling morph target:
+                // AnimationPointerCutout's BlendCube target 1 turns 617 of its 3072 triangles
+                // over), the surface folds through itself: it has no outer side and no width
+                // from it to keep.
+                if turned_over {
+                    hull.folded += 1;
+                    continue;
                 }
                 let mirrored =
                     json["nodes"][node].get("skin").is_none() && worlds[node].determinant() < 0.0;
@@ -405,12 +429,19 @@ fn hulls_follow_skins_and_morph_targets() {
         }
         models_checked += 1;
         let out = dir.path().join(format!("{}.glb", label(&model)));
+        // One width everywhere: this test holds every hull vertex to the file's width through
+        // poses. Thinner lines on small parts and the cut-out layers just behind MASK cards are
+        // features of their own, tested in cli.rs and geometry.rs.
         celhull_ok(&[
             "bake",
             model.to_str().unwrap(),
             "-o",
             out.to_str().unwrap(),
             "-q",
+            "--max-width-frac-of-part",
+            "0",
+            "--alpha-cutout",
+            "ignore",
         ]);
         let g = read_gltf(&out);
         let width = g
@@ -497,7 +528,9 @@ fn hulls_follow_skins_and_morph_targets() {
             // linear-blend skinning bends the faces around a vertex at sharp creases near joints,
             // where no offset fixed in the bind pose keeps the width (see the README); there
             // the totals are checked below.
-            if skinned && animation {
+            // Poses that crumple the surface (faces turned over, see check_pose) bend the faces
+            // next to the turned-over ones too: those are held to the same totals.
+            if (skinned && animation) || c.hull.folded > 0 {
                 skinned_hull.merge(&c.hull);
             } else if c.hull.worst > 0.25 || c.hull.inside > 0 {
                 failures.push(format!(

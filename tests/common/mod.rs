@@ -469,7 +469,8 @@ fn is_celhull(v: &Value) -> bool {
 /// Differences by which `output` fails to keep `input` (both [`normalized`]): every key of
 /// every input object with an equal value, every input array element in place. Additions are
 /// allowed only where celhull makes them: marked objects appended to the arrays it appends
-/// to, `KHR_materials_unlit` in `extensionsUsed`, `extras.celhull` at the root, child links
+/// to (derived cutout textures and images among them), `KHR_materials_unlit` in
+/// `extensionsUsed`, `extras.celhull` at the root, child links
 /// to hull nodes, and image-storage views.
 pub fn lost(input: &Value, output: &Value) -> Vec<String> {
     let mut errors = Vec::new();
@@ -510,7 +511,7 @@ fn compare(input: &Value, output: &Value, path: &str, root: &Value, errors: &mut
                         c.as_u64()
                             .is_some_and(|c| is_celhull(&root["nodes"][c as usize]))
                     }),
-                    "/accessors" | "/bufferViews" | "/materials" => true,
+                    "/accessors" | "/bufferViews" | "/materials" | "/textures" | "/images" => true,
                     _ => false,
                 };
                 if !ok {
@@ -536,6 +537,8 @@ fn compare(input: &Value, output: &Value, path: &str, root: &Value, errors: &mut
                         .is_some_and(|c| is_celhull(&root["nodes"][c as usize])),
                     "/meshes/*/primitives"
                     | "/materials"
+                    | "/textures"
+                    | "/images"
                     | "/accessors"
                     | "/meshes"
                     | "/nodes"

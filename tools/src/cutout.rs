@@ -392,7 +392,7 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
         row.copy_from_slice(&f[..pw]);
     }
     // Distances are in units of the radius: inside the ellipse is within 1.
-    let r2 = 1.0;
+    let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
     let mut mask = Vec::with_capacity(w * h);
     for y in 0..h {
         for x in 0..w {

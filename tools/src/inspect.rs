@@ -43,13 +43,23 @@ pub fn inspect(doc: &Document) -> Result<Value> {
             } else {
                 tris_total += t;
             }
+            let mark = mark_of(json_prim);
+            let cutout_of = prim
+                .material()
+                .index()
+                .and_then(|m| doc.array("materials").get(m))
+                .and_then(mark_of)
+                .and_then(|m| m.get("cutoutOf"))
+                .cloned();
             prims.push(json!({
                 "mode": format!("{:?}", prim.mode()),
                 "triangles": t,
                 "vertices": vertices,
                 "material": prim.material().index(),
                 "hull": is_hull,
-                "width": mark_of(json_prim).and_then(|m| m.get("width")).cloned(),
+                "width": mark.and_then(|m| m.get("width")).cloned(),
+                "width_range": mark.and_then(|m| m.get("widthRange")).cloned(),
+                "cutout_of": cutout_of,
                 "targets": prim.morph_targets().len(),
                 "skinned": prim.get(&gltf::Semantic::Joints(0)).is_some(),
             }));
@@ -154,6 +164,17 @@ pub fn to_text(summary: &Value) -> String {
                 extra.push_str(" HULL");
                 if let Some(w) = p["width"].as_f64() {
                     let _ = write!(extra, " width {w:.6}");
+                }
+                if let (Some(lo), Some(hi)) =
+                    (p["width_range"][0].as_f64(), p["width_range"][1].as_f64())
+                {
+                    let _ = write!(
+                        extra,
+                        " (from {lo:.6} to {hi:.6}: small parts or width factors)"
+                    );
+                }
+                if let Some(m) = p["cutout_of"].as_u64() {
+                    let _ = write!(extra, "; follows the alpha cutout of material {m}");
                 }
             }
             if p["targets"].as_u64().unwrap_or(0) > 0 {
