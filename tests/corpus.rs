@@ -265,13 +265,29 @@ fn every_model_bakes_validates_keeps_its_json_strips_back_and_is_deterministic()
 #[test]
 fn bundled_assets_are_what_the_generator_makes() {
     let tmp = tempfile::tempdir().unwrap();
-    celhull::samples::write_assets(tmp.path()).unwrap();
-    for name in ["knot.glb", "robot.glb", "block.obj", "block.mtl"] {
+    let written = celhull::samples::write_assets(tmp.path()).unwrap();
+    let names = |dir: &Path| -> Vec<String> {
+        let mut n: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(
+        names(&root().join("assets")),
+        names(tmp.path()),
+        "assets/ holds exactly what the generator writes"
+    );
+    for path in written {
+        let name = path.file_name().unwrap();
         let committed = std::fs::read(root().join("assets").join(name)).unwrap();
-        let fresh = std::fs::read(tmp.path().join(name)).unwrap();
+        let fresh = std::fs::read(&path).unwrap();
         assert!(
             committed == fresh,
-            "assets/{name} differs from the generator's output: run `cargo run -p celhull --bin celhull-samples`"
+            "assets/{} differs from the generator's output: run `cargo run -p celhull --bin celhull-samples`",
+            name.to_string_lossy()
         );
     }
     let size: u64 = std::fs::read_dir(root().join("assets"))
@@ -280,4 +296,51 @@ fn bundled_assets_are_what_the_generator_makes() {
         .map(|e| e.metadata().unwrap().len())
         .sum();
     assert!(size < 1 << 20, "assets/ is {size} bytes, over 1 MiB");
+}
+
+#[test]
+fn every_file_the_validator_accepts_bakes() {
+    let mut models: Vec<PathBuf> = models_in(&root().join("assets"));
+    if let Some(c) = corpus() {
+        models.extend(models_in(&c));
+    }
+    models.retain(|m| ext(m) != "obj"); // the validator reads glTF, GLB and VRM
+    let reports = validate(&models);
+    let tmp = tempfile::tempdir().unwrap();
+    let mut accepted = 0;
+    let mut refused = Vec::new();
+    for (model, report) in models.iter().zip(&reports) {
+        if report.errors > 0 {
+            continue;
+        }
+        accepted += 1;
+        let out = tmp.path().join(format!("{}.glb", label(model)));
+        let result = celhull(&[
+            "bake",
+            model.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        if !result.status.success() {
+            refused.push(format!(
+                "{}: {}",
+                model.display(),
+                String::from_utf8_lossy(&result.stderr).trim()
+            ));
+        }
+    }
+    eprintln!(
+        "{accepted} of {} files are valid glTF; all of them must bake",
+        models.len()
+    );
+    assert!(
+        accepted >= models.len() / 2,
+        "too few valid files: the check would say little"
+    );
+    assert!(
+        refused.is_empty(),
+        "valid glTF refused:\n{}",
+        refused.join("\n")
+    );
 }

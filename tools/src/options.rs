@@ -107,6 +107,17 @@ pub enum Weighting {
     Area,
 }
 
+/// What to do with VRM materials whose MToon outline is on (VRM viewers draw that outline).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VrmOutline {
+    /// No hull for them: two lines would show in VRM viewers.
+    #[default]
+    Skip,
+    /// A hull for them too (for viewers that ignore MToon).
+    Bake,
+}
+
 /// A channel of COLOR_0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -167,6 +178,8 @@ pub struct BakeOptions {
     /// The line on a connected part is at most this fraction of the part's thickness (0: no
     /// limit).
     pub max_width_frac_of_part: f32,
+    /// VRM materials with MToon's own outline on: skipped or baked.
+    pub vrm_outline: VrmOutline,
     /// Skip materials whose name matches one of these.
     pub exclude_materials: Vec<glob::Pattern>,
     /// Skip meshes whose name matches one of these.
@@ -186,6 +199,7 @@ impl Default for BakeOptions {
             include_transparent: false,
             alpha_cutout: AlphaCutout::Follow,
             max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
+            vrm_outline: VrmOutline::Skip,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
         }
@@ -236,6 +250,10 @@ pub struct OptionSet {
     /// part's thickness (0 = no limit).
     #[arg(long, value_name = "F")]
     pub max_width_frac_of_part: Option<f32>,
+    /// VRM materials whose MToon outline is on (VRM viewers draw it): `skip` gives them no
+    /// hull, `bake` gives them one too.
+    #[arg(long, value_enum)]
+    pub vrm_outline: Option<VrmOutline>,
 }
 
 impl BakeOptions {
@@ -272,6 +290,9 @@ impl BakeOptions {
         }
         if let Some(f) = set.max_width_frac_of_part {
             self.max_width_frac_of_part = f;
+        }
+        if let Some(v) = set.vrm_outline {
+            self.vrm_outline = v;
         }
         self
     }
@@ -330,6 +351,7 @@ impl BakeOptions {
                 "max_width_frac_of_part",
                 d.max_width_frac_of_part.to_string(),
             ),
+            ("vrm_outline", value_name(d.vrm_outline)),
         ]
     }
 
@@ -366,6 +388,7 @@ impl BakeOptions {
             include_transparent: self.include_transparent,
             alpha_cutout: self.alpha_cutout,
             max_width_frac_of_part: self.max_width_frac_of_part,
+            vrm_outline: self.vrm_outline,
         }
     }
 }
@@ -407,6 +430,8 @@ pub struct PartOptions {
     /// The line on each connected part is at most this fraction of the part's thickness (0:
     /// no limit).
     pub max_width_frac_of_part: f32,
+    /// Whether a VRM material with MToon's own outline gets a hull.
+    pub vrm_outline: VrmOutline,
 }
 
 #[cfg(test)]
