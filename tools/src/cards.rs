@@ -26,7 +26,7 @@ pub const CARD_SPREAD: f64 = 0.1;
 /// divided by `area`.
 fn spread(mean: DVec3, second: DMat3, area: f64) -> f64 {
     let n = mean.normalize_or_zero();
-    if n == DVec3::ZERO || !(area > 0.0) {
+    if n == DVec3::ZERO || area.is_nan() || area <= 0.0 {
         return 0.0;
     }
     let t1 = n.any_orthonormal_vector();
@@ -165,5 +165,82 @@ mod tests {
             cards,
             vec![true, true, true, true, false, false, false, false]
         );
+    }
+
+    /// An open lathe surface about +z from `profile` (radius, height), `n` segments round.
+    fn lathe(profile: &[(f32, f32)], n: usize) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut p = Vec::new();
+        for &(r, z) in profile {
+            for j in 0..n {
+                let a = std::f32::consts::TAU * j as f32 / n as f32;
+                p.push(Vec3::new(r * a.cos(), r * a.sin(), z));
+            }
+        }
+        let mut t = Vec::new();
+        for i in 0..profile.len() as u32 - 1 {
+            for j in 0..n as u32 {
+                let (a, b) = (i * n as u32 + j, i * n as u32 + (j + 1) % n as u32);
+                // Outward (counter-clockwise seen from outside) for a profile going up.
+                t.push([a, b, b + n as u32]);
+                t.push([a, b + n as u32, a + n as u32]);
+            }
+        }
+        (p, t)
+    }
+
+    fn is_card(p: &[Vec3], t: &[[u32; 3]]) -> bool {
+        let parts = crate::parts::components(p.len(), t);
+        let d = crate::directions::directions(p, t, &Default::default(), &[]);
+        card_vertices(p, t, &d.open, &parts).iter().all(|&c| c)
+    }
+
+    #[test]
+    fn a_lid_with_a_knob_is_a_solid() {
+        // A dome 50 degrees across, open at its rim, with a knob on top (from the rim up).
+        let mut profile: Vec<(f32, f32)> = (0..=10)
+            .map(|k| {
+                let a = 50f32.to_radians() * (1.0 - k as f32 / 10.0) + 0.05;
+                (a.sin(), a.cos())
+            })
+            .collect();
+        profile.extend([(0.09, 1.02), (0.1, 1.08), (0.06, 1.12), (0.0, 1.13)]);
+        let (p, t) = lathe(&profile, 24);
+        assert!(!is_card(&p, &t));
+        // The same lid without its knob but shallower (20 degrees across) is nearly flat: a
+        // card (the criterion's known limit, see CARD_SPREAD).
+        let shallow: Vec<(f32, f32)> = (0..=10)
+            .map(|k| {
+                let a = 20f32.to_radians() * (1.0 - k as f32 / 10.0) + 0.01;
+                (a.sin(), a.cos())
+            })
+            .collect();
+        let (p, t) = lathe(&shallow, 24);
+        assert!(is_card(&p, &t));
+    }
+
+    #[test]
+    fn a_bent_strip_and_a_folded_leaf_are_cards() {
+        // A strip 0.3 wide bent through 90 degrees along its length.
+        let mut p = Vec::new();
+        for i in 0..=8 {
+            let a = std::f32::consts::FRAC_PI_2 * i as f32 / 8.0;
+            for x in [-0.15, 0.15] {
+                p.push(Vec3::new(x, a.sin(), 1.0 - a.cos()));
+            }
+        }
+        let t: Vec<[u32; 3]> = (0..8u32)
+            .flat_map(|i| [[2 * i, 2 * i + 1, 2 * i + 3], [2 * i, 2 * i + 3, 2 * i + 2]])
+            .collect();
+        assert!(is_card(&p, &t));
+        // A leaf folded 30 degrees up on each side of its vein.
+        let (s, c) = 30f32.to_radians().sin_cos();
+        let p = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(0.3 * c, 0.5, 0.3 * s),
+            Vec3::new(-0.3 * c, 0.5, 0.3 * s),
+        ];
+        let t = [[0, 2, 1], [0, 1, 3]];
+        assert!(is_card(&p, &t));
     }
 }

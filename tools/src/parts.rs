@@ -51,13 +51,13 @@ pub fn components(vertex_count: usize, triangles: &[[u32; 3]]) -> Components {
     let mut dense = vec![u32::MAX; vertex_count];
     let mut count = 0u32;
     let mut of = vec![0u32; vertex_count];
-    for v in 0..vertex_count {
+    for (v, slot) in of.iter_mut().enumerate() {
         let root = find(&mut parent, v as u32) as usize;
         if dense[root] == u32::MAX {
             dense[root] = count;
             count += 1;
         }
-        of[v] = dense[root];
+        *slot = dense[root];
     }
     Components {
         of,
@@ -144,7 +144,7 @@ pub fn sizes(
         .into_par_iter()
         .map(|c| {
             let cap = limit.get(c).copied().unwrap_or(0.0);
-            if !(cap > 0.0) {
+            if cap.is_nan() || cap <= 0.0 {
                 return None;
             }
             let tris: Vec<[Vec3; 3]> = order[start[c]..start[c + 1]]
@@ -249,7 +249,7 @@ fn part_size(tris: &[[Vec3; 3]], cap: f32) -> Option<Size> {
         samples.push((through, through.max(across), area));
     }
     let total: f32 = samples.iter().map(|s| s.2).sum();
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return None;
     }
     let median = |key: fn(&(f32, f32, f32)) -> f32, samples: &mut Vec<(f32, f32, f32)>| {
@@ -263,7 +263,6 @@ fn part_size(tris: &[[Vec3; 3]], cap: f32) -> Option<Size> {
             })
             .map_or(cap, key)
     };
-    let mut samples = samples;
     if median(|s| s.0, &mut samples) >= cap {
         // Most rays leave the part (or it is thick): measured by its box.
         return Some(Size::Extent(middle));

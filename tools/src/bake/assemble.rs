@@ -236,11 +236,15 @@ struct Mask {
     grown: bool,
 }
 
+/// What tells derived images apart: source image, growth (half texels, x and y), threshold,
+/// wrapping and sampler.
+type DerivedKey = (usize, [u32; 2], u8, [bool; 2], Option<usize>);
+
 /// The derived images of a bake, one per source image, growth and threshold (white, so one
 /// serves every outline colour).
 #[derive(Default)]
 struct DerivedImages {
-    textures: BTreeMap<(usize, [u32; 2], u8, [bool; 2], Option<usize>), usize>,
+    textures: BTreeMap<DerivedKey, usize>,
     count: usize,
 }
 

@@ -258,7 +258,8 @@ fn limit_to_part_size(
     if s.parts
         .iter()
         .all(|p| p.options.max_width_frac_of_part <= 0.0)
-        || !(width > 0.0)
+        || width.is_nan()
+        || width <= 0.0
     {
         return;
     }
@@ -364,7 +365,7 @@ fn grow_texels(
         // World edges E = J * UV edges: J's columns are world units per unit of u and v.
         let (d1, d2) = (q - p, r - p);
         let det = d1.perp_dot(d2);
-        if !(det.abs() > 1e-12) {
+        if det.is_nan() || det.abs() <= 1e-12 {
             continue;
         }
         let (e1, e2) = (b - a, c - a);
