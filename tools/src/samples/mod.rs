@@ -1,6 +1,7 @@
 //! Sample models celhull makes itself: the bundled assets (a smooth torus knot, a hard-edged
 //! low-poly robot of several materials, a quad-based OBJ) and the benchmark's big meshes.
 
+pub mod art;
 mod avatar;
 mod legacy;
 
@@ -110,7 +111,7 @@ pub fn torus_knot_document(triangles: usize, name: &str) -> Document {
     doc
 }
 
-fn primitive(
+pub(crate) fn primitive(
     doc: &mut Document,
     positions: &[[f32; 3]],
     normals: Option<&[[f32; 3]]>,
@@ -162,7 +163,7 @@ fn flat_box(c: Vec3, h: Vec3) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
     (p, n, idx)
 }
 
-fn boxes(parts: &[(Vec3, Vec3)]) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
+pub(crate) fn boxes(parts: &[(Vec3, Vec3)]) -> (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<u32>) {
     let (mut p, mut n, mut i) = (Vec::new(), Vec::new(), Vec::new());
     for &(c, h) in parts {
         let (bp, bn, bi) = flat_box(c, h);
@@ -299,13 +300,14 @@ pub fn quad_obj() -> (String, String) {
 }
 
 /// Write the bundled samples into `dir`: knot.glb, robot.glb, block.obj + block.mtl,
-/// avatar.vrm (a VRM 1.0 avatar), legacy.obj + legacy.mtl (Latin-1, every face form).
+/// avatar.vrm (a VRM 1.0 avatar), legacy.obj + legacy.mtl (Latin-1, every face form), and the
+/// real-art cases of [`art`].
 pub fn write_assets(dir: &Path) -> crate::Result<Vec<std::path::PathBuf>> {
     let knot = torus_knot_document(6000, "knot");
     let robot = robot_document();
     let (obj, mtl) = quad_obj();
     let (legacy, legacy_mtl) = legacy_obj();
-    let files = vec![
+    let mut files = vec![
         (dir.join("knot.glb"), knot.to_glb()?),
         (dir.join("robot.glb"), robot.to_glb()?),
         (dir.join("block.obj"), obj.into_bytes()),
@@ -314,6 +316,9 @@ pub fn write_assets(dir: &Path) -> crate::Result<Vec<std::path::PathBuf>> {
         (dir.join("legacy.obj"), legacy),
         (dir.join("legacy.mtl"), legacy_mtl),
     ];
+    for (name, doc) in art::all() {
+        files.push((dir.join(name), doc.to_glb()?));
+    }
     let mut written = Vec::new();
     for (path, bytes) in files {
         crate::write::atomic_write(&path, &bytes)?;
