@@ -14,6 +14,7 @@
 
 use glam::Vec3;
 use rayon::prelude::*;
+use std::collections::HashMap;
 
 /// The connected components of a welded surface (vertices joined by triangles).
 #[derive(Debug, Clone)]
@@ -115,10 +116,11 @@ fn hit(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], min_t: f32) -> Option<f32>
 /// that thick reads as that thick: only thinner ones matter); `None` for components with no
 /// area, and for those whose limit is not positive.
 ///
-/// Cost: per part, up to [`THICKNESS_SAMPLES`] rays along the normal and, for the samples
-/// thinner than the limit, six more in the surface's plane, each tested against every
-/// triangle of its part (a bounding-sphere test first): O(samples x triangles) in all,
-/// parallel over parts.
+/// Cost: per part, a grid of its triangles in cells about `limit[c]` wide (O(triangles)
+/// time, 4 bytes per triangle and cell it touches), then up to [`THICKNESS_SAMPLES`] rays
+/// along the normal and, for the samples thinner than the limit, six more in the surface's
+/// plane, each no longer than the limit, so that each tests only the triangles of the few
+/// cells its segment touches: O(triangles) in all, parallel over parts.
 pub fn sizes(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
@@ -147,54 +149,113 @@ pub fn sizes(
             if cap.is_nan() || cap <= 0.0 {
                 return None;
             }
-            let tris: Vec<[Vec3; 3]> = order[start[c]..start[c + 1]]
-                .iter()
-                .map(|&i| triangles[i as usize].map(|v| positions[v as usize]))
-                .collect();
-            part_size(&tris, cap)
+            let ids = &order[start[c]..start[c + 1]];
+            let corner = |i: usize| triangles[ids[i] as usize].map(|v| positions[v as usize]);
+            part_size(&corner, ids.len(), cap)
         })
         .collect()
 }
 
-/// A part's triangles with their bounding spheres, for rays of bounded length.
-struct Soup<'a> {
-    tris: &'a [[Vec3; 3]],
-    spheres: Vec<(Vec3, f32)>,
+/// Cells per axis beyond which a part's grid uses coarser cells (rays then look at more
+/// triangles per cell, never at fewer than they need).
+const MAX_CELLS_PER_AXIS: f32 = 256.0;
+/// A triangle that spans more cells than this goes to a list every ray tests.
+const MAX_CELLS_PER_TRIANGLE: u64 = 64;
+
+/// A part's triangles binned in a uniform grid, for rays no longer than about a cell: a ray
+/// tests only the triangles of the cells its segment's box touches.
+struct Grid<'a> {
+    corner: &'a dyn Fn(usize) -> [Vec3; 3],
+    origin: Vec3,
+    cell: f32,
+    cells: HashMap<[i32; 3], Vec<u32>>,
+    big: Vec<u32>,
 }
 
-impl Soup<'_> {
+impl<'a> Grid<'a> {
+    fn new(
+        corner: &'a dyn Fn(usize) -> [Vec3; 3],
+        count: usize,
+        lo: Vec3,
+        hi: Vec3,
+        reach: f32,
+    ) -> Self {
+        let cell = reach
+            .max((hi - lo).max_element() / MAX_CELLS_PER_AXIS)
+            .max(f32::MIN_POSITIVE);
+        let mut grid = Grid {
+            corner,
+            origin: lo,
+            cell,
+            cells: HashMap::new(),
+            big: Vec::new(),
+        };
+        for i in 0..count {
+            let t = corner(i);
+            let (a, b) = (
+                grid.key(t[0].min(t[1]).min(t[2])),
+                grid.key(t[0].max(t[1]).max(t[2])),
+            );
+            let span: u64 = (0..3).map(|k| (b[k] - a[k] + 1) as u64).product();
+            if span > MAX_CELLS_PER_TRIANGLE {
+                grid.big.push(i as u32);
+                continue;
+            }
+            for x in a[0]..=b[0] {
+                for y in a[1]..=b[1] {
+                    for z in a[2]..=b[2] {
+                        grid.cells.entry([x, y, z]).or_default().push(i as u32);
+                    }
+                }
+            }
+        }
+        grid
+    }
+
+    fn key(&self, p: Vec3) -> [i32; 3] {
+        ((p - self.origin) / self.cell)
+            .floor()
+            .clamp(Vec3::splat(-1e6), Vec3::splat(1e6))
+            .as_ivec3()
+            .to_array()
+    }
+
     /// The nearest hit along `dir` from `origin` within `reach` (ignoring triangle `skip`),
     /// or `reach` when there is none that near.
     fn cast(&self, origin: Vec3, dir: Vec3, reach: f32, skip: usize, eps: f32) -> f32 {
         let mut best = reach;
-        for (j, (t, (centre, radius))) in self.tris.iter().zip(&self.spheres).enumerate() {
-            if j == skip {
-                continue;
-            }
-            // The triangle lies within its sphere: skip it when the sphere is out of reach.
-            let to = *centre - origin;
-            let r = radius + best;
-            if to.length_squared() > r * r {
-                continue;
-            }
-            if let Some(d) = hit(origin, dir, *t, eps)
+        let mut test = |i: u32| {
+            if i as usize != skip
+                && let Some(d) = hit(origin, dir, (self.corner)(i as usize), eps)
                 && d < best
             {
                 best = d;
+            }
+        };
+        self.big.iter().copied().for_each(&mut test);
+        let end = origin + dir * reach;
+        let (a, b) = (self.key(origin.min(end)), self.key(origin.max(end)));
+        for x in a[0]..=b[0] {
+            for y in a[1]..=b[1] {
+                for z in a[2]..=b[2] {
+                    if let Some(list) = self.cells.get(&[x, y, z]) {
+                        list.iter().copied().for_each(&mut test);
+                    }
+                }
             }
         }
         best
     }
 }
 
-/// The size of one part (its triangles, world space), measured up to `cap`; see the module
-/// doc.
-fn part_size(tris: &[[Vec3; 3]], cap: f32) -> Option<Size> {
+/// The size of one part (`count` triangles, `corner(i)` the world positions of triangle i),
+/// measured up to `cap`; see the module doc.
+fn part_size(corner: &dyn Fn(usize) -> [Vec3; 3], count: usize, cap: f32) -> Option<Size> {
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for t in tris {
-        for p in t {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
+    for i in 0..count {
+        for p in corner(i) {
+            lo = lo.min(p);
+            hi = hi.max(p);
         }
     }
     let extent = hi - lo;
@@ -205,21 +266,12 @@ fn part_size(tris: &[[Vec3; 3]], cap: f32) -> Option<Size> {
     axes.sort_by(f32::total_cmp);
     let middle = axes[1];
     let eps = extent.length() * 1e-5;
-    let soup = Soup {
-        tris,
-        spheres: tris
-            .iter()
-            .map(|t| {
-                let c = (t[0] + t[1] + t[2]) / 3.0;
-                let r = t.iter().map(|p| p.distance(c)).fold(0.0, f32::max);
-                (c, r)
-            })
-            .collect(),
-    };
-    let step = tris.len().div_ceil(THICKNESS_SAMPLES).max(1);
+    let grid = Grid::new(corner, count, lo, hi, cap);
+    let step = count.div_ceil(THICKNESS_SAMPLES).max(1);
     // (normal thickness, thickness across, weight) per sampled triangle; `cap` = not thinner.
     let mut samples: Vec<(f32, f32, f32)> = Vec::with_capacity(THICKNESS_SAMPLES);
-    for (i, t) in tris.iter().enumerate().step_by(step) {
+    for i in (0..count).step_by(step) {
+        let t = corner(i);
         let n = (t[1] - t[0]).cross(t[2] - t[0]);
         let area = n.length();
         if !(area > 0.0 && area.is_finite()) {
@@ -227,7 +279,7 @@ fn part_size(tris: &[[Vec3; 3]], cap: f32) -> Option<Size> {
         }
         let inward = -n / area;
         let origin = (t[0] + t[1] + t[2]) / 3.0;
-        let through = soup.cast(origin, inward, cap, i, eps);
+        let through = grid.cast(origin, inward, cap, i, eps);
         let across = if through < cap {
             // From the middle of the span, the narrowest of three chords in the plane.
             let mid = origin + inward * (through / 2.0);
@@ -238,8 +290,8 @@ fn part_size(tris: &[[Vec3; 3]], cap: f32) -> Option<Size> {
                 .map(|deg| {
                     let (s, c) = deg.to_radians().sin_cos();
                     let d = t1 * c + t2 * s;
-                    (soup.cast(mid, d, cap, usize::MAX, eps)
-                        + soup.cast(mid, -d, cap, usize::MAX, eps))
+                    (grid.cast(mid, d, cap, usize::MAX, eps)
+                        + grid.cast(mid, -d, cap, usize::MAX, eps))
                     .min(cap)
                 })
                 .fold(cap, f32::min)
@@ -306,7 +358,7 @@ mod tests {
     fn a_rail_is_as_thick_as_its_section() {
         // 10 long, 0.2 by 0.1 across: the long faces hold nearly all the area.
         let rail = cuboid(Vec3::ZERO, Vec3::new(5.0, 0.1, 0.05));
-        match part_size(&rail, 1.0) {
+        match part_size(&|i| rail[i], rail.len(), 1.0) {
             Some(Size::Thickness(t)) => assert!((t - 0.2).abs() < 1e-3, "{t}"),
             other => panic!("{other:?}"),
         }
@@ -316,16 +368,22 @@ mod tests {
     fn a_thin_wall_is_not_a_thin_part() {
         // A slab 4 x 4 across and 0.1 deep: thin through, but wide across.
         let slab = cuboid(Vec3::ZERO, Vec3::new(2.0, 2.0, 0.05));
-        assert_eq!(part_size(&slab, 1.0), Some(Size::Thickness(1.0)));
+        assert_eq!(
+            part_size(&|i| slab[i], slab.len(), 1.0),
+            Some(Size::Thickness(1.0))
+        );
     }
 
     #[test]
     fn a_sheet_is_measured_by_its_box() {
-        let quad = vec![
+        let quad = [
             [Vec3::ZERO, Vec3::X * 4.0, Vec3::new(4.0, 1.0, 0.0)],
             [Vec3::ZERO, Vec3::new(4.0, 1.0, 0.0), Vec3::Y],
         ];
-        assert_eq!(part_size(&quad, 2.0), Some(Size::Extent(1.0)));
+        assert_eq!(
+            part_size(&|i| quad[i], quad.len(), 2.0),
+            Some(Size::Extent(1.0))
+        );
     }
 
     #[test]
