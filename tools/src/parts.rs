@@ -14,7 +14,6 @@
 
 use glam::Vec3;
 use rayon::prelude::*;
-use std::collections::HashMap;
 
 /// The connected components of a welded surface (vertices joined by triangles).
 #[derive(Debug, Clone)]
@@ -116,8 +115,9 @@ fn hit(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], min_t: f32) -> Option<f32>
 /// that thick reads as that thick: only thinner ones matter); `None` for components with no
 /// area, and for those whose limit is not positive.
 ///
-/// Cost: per part, a grid of its triangles in cells about `limit[c]` wide (O(triangles)
-/// time, 4 bytes per triangle and cell it touches), then up to [`THICKNESS_SAMPLES`] rays
+/// Cost: per part, a grid of its triangles, about a cell per triangle and none narrower than
+/// `limit[c]` (two passes over the triangles; 4 bytes per cell and per triangle and cell it
+/// touches), then up to [`THICKNESS_SAMPLES`] rays
 /// along the normal and, for the samples thinner than the limit, six more in the surface's
 /// plane, each no longer than the limit, so that each tests only the triangles of the few
 /// cells its segment touches: O(triangles) in all, parallel over parts.
@@ -156,19 +156,24 @@ pub fn sizes(
         .collect()
 }
 
-/// Cells per axis beyond which a part's grid uses coarser cells (rays then look at more
-/// triangles per cell, never at fewer than they need).
-const MAX_CELLS_PER_AXIS: f32 = 256.0;
+/// Cells per axis at most (a part's grid uses coarser cells beyond: rays then test more
+/// triangles per cell, never fewer than they need).
+const MAX_CELLS_PER_AXIS: usize = 256;
 /// A triangle that spans more cells than this goes to a list every ray tests.
-const MAX_CELLS_PER_TRIANGLE: u64 = 64;
+const MAX_CELLS_PER_TRIANGLE: usize = 27;
 
-/// A part's triangles binned in a uniform grid, for rays no longer than about a cell: a ray
-/// tests only the triangles of the cells its segment's box touches.
+/// A part's triangles binned in a dense uniform grid (cell lists in one array, no hashing):
+/// about one cell per triangle and no cell narrower than a ray is long, so that building it
+/// is two cheap passes over the triangles and a ray tests the few triangles of the cells its
+/// segment's box touches.
 struct Grid<'a> {
     corner: &'a dyn Fn(usize) -> [Vec3; 3],
     origin: Vec3,
     cell: f32,
-    cells: HashMap<[i32; 3], Vec<u32>>,
+    dims: [usize; 3],
+    /// `start[c]..start[c + 1]` indexes cell c's triangles in `entries`.
+    start: Vec<u32>,
+    entries: Vec<u32>,
     big: Vec<u32>,
 }
 
@@ -180,44 +185,80 @@ impl<'a> Grid<'a> {
         hi: Vec3,
         reach: f32,
     ) -> Self {
-        let cell = reach
-            .max((hi - lo).max_element() / MAX_CELLS_PER_AXIS)
-            .max(f32::MIN_POSITIVE);
+        let extent = hi - lo;
+        let longest = extent.max_element().max(f32::MIN_POSITIVE);
+        // The cell whose volume is the box's share per triangle (a flat part's box is thickened
+        // to a 256th of its size, so that a sheet does not ask for tiny cells).
+        let floor = longest / MAX_CELLS_PER_AXIS as f32;
+        let volume = extent.max(Vec3::splat(floor));
+        let per_triangle = (volume.x * volume.y * volume.z / count.max(1) as f32).cbrt();
+        let cell = reach.max(per_triangle).max(floor);
+        let dims = (extent / cell)
+            .floor()
+            .to_array()
+            .map(|d| (d as usize + 1).min(MAX_CELLS_PER_AXIS + 1));
         let mut grid = Grid {
             corner,
             origin: lo,
             cell,
-            cells: HashMap::new(),
+            dims,
+            start: Vec::new(),
+            entries: Vec::new(),
             big: Vec::new(),
         };
-        for i in 0..count {
+        // Two passes: count each cell's triangles, then fill the lists in triangle order (the
+        // cell range of a triangle is worked out again rather than kept: 48 bytes a triangle).
+        let cells = dims[0] * dims[1] * dims[2];
+        let range = |grid: &Grid, i: usize| -> Option<([usize; 3], [usize; 3])> {
             let t = corner(i);
             let (a, b) = (
                 grid.key(t[0].min(t[1]).min(t[2])),
                 grid.key(t[0].max(t[1]).max(t[2])),
             );
-            let span: u64 = (0..3).map(|k| (b[k] - a[k] + 1) as u64).product();
-            if span > MAX_CELLS_PER_TRIANGLE {
-                grid.big.push(i as u32);
-                continue;
-            }
-            for x in a[0]..=b[0] {
-                for y in a[1]..=b[1] {
-                    for z in a[2]..=b[2] {
-                        grid.cells.entry([x, y, z]).or_default().push(i as u32);
-                    }
-                }
+            let span: usize = (0..3).map(|k| b[k] - a[k] + 1).product();
+            (span <= MAX_CELLS_PER_TRIANGLE).then_some((a, b))
+        };
+        let mut start = vec![0u32; cells + 1];
+        let mut big = Vec::new();
+        for i in 0..count {
+            match range(&grid, i) {
+                Some((a, b)) => grid.each_cell(a, b, |c| start[c + 1] += 1),
+                None => big.push(i as u32),
             }
         }
+        for c in 0..cells {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut entries = vec![0u32; start[cells] as usize];
+        for i in 0..count {
+            if let Some((a, b)) = range(&grid, i) {
+                grid.each_cell(a, b, |c| {
+                    entries[fill[c] as usize] = i as u32;
+                    fill[c] += 1;
+                });
+            }
+        }
+        grid.big = big;
+        grid.start = start;
+        grid.entries = entries;
         grid
     }
 
-    fn key(&self, p: Vec3) -> [i32; 3] {
-        ((p - self.origin) / self.cell)
-            .floor()
-            .clamp(Vec3::splat(-1e6), Vec3::splat(1e6))
-            .as_ivec3()
-            .to_array()
+    /// The cell of `p`, clamped to the grid.
+    fn key(&self, p: Vec3) -> [usize; 3] {
+        let k = ((p - self.origin) / self.cell).floor().to_array();
+        [0, 1, 2].map(|a| (k[a].max(0.0) as usize).min(self.dims[a] - 1))
+    }
+
+    fn each_cell(&self, a: [usize; 3], b: [usize; 3], mut f: impl FnMut(usize)) {
+        for z in a[2]..=b[2] {
+            for y in a[1]..=b[1] {
+                for x in a[0]..=b[0] {
+                    f((z * self.dims[1] + y) * self.dims[0] + x);
+                }
+            }
+        }
     }
 
     /// The nearest hit along `dir` from `origin` within `reach` (ignoring triangle `skip`),
@@ -235,15 +276,10 @@ impl<'a> Grid<'a> {
         self.big.iter().copied().for_each(&mut test);
         let end = origin + dir * reach;
         let (a, b) = (self.key(origin.min(end)), self.key(origin.max(end)));
-        for x in a[0]..=b[0] {
-            for y in a[1]..=b[1] {
-                for z in a[2]..=b[2] {
-                    if let Some(list) = self.cells.get(&[x, y, z]) {
-                        list.iter().copied().for_each(&mut test);
-                    }
-                }
-            }
-        }
+        self.each_cell(a, b, |c| {
+            let range = self.start[c] as usize..self.start[c + 1] as usize;
+            self.entries[range].iter().copied().for_each(&mut test);
+        });
         best
     }
 }
