@@ -2,12 +2,13 @@
 // celhull real-viewer conformance suite.
 //
 //   node tests/conformance/run.mjs [--celhull PATH] [--out DIR] [--models DIR ...] [--only SUBSTR]
-//                                  [--viewers three,khronos,blender] [--size PX] [--width-frac F]
+//                                  [--viewers three,khronos,babylon,blender] [--size PX] [--width-frac F]
 //
 // For every model in assets/ and $CELHULL_MODELS it bakes an outline with celhull, renders the
 // original and the baked file from the same cameras in real third-party viewers (three.js,
-// the Khronos glTF Sample Renderer, and Blender Eevee when Blender is installed) and checks the
-// outline with the detector in lib/detect.mjs. Control models built by the suite itself (a correct
+// the Khronos glTF Sample Renderer, Babylon.js, and when Blender is installed Blender Eevee on
+// a plain import and Solid, Eevee and Cycles with the celhull add-on) and checks the outline
+// with the detector in lib/detect.mjs. Control models built by the suite itself (a correct
 // hull, and three classic hull bugs) check that the detector can tell them apart.
 // Exits 0 only when every model passes (or is an explained exclusion), every positive control passes
 // and every negative control is rejected in every viewer.
@@ -69,7 +70,9 @@ function parseArgs(argv) {
 
 function usage(err) {
   const text = `usage: node tests/conformance/run.mjs [--celhull PATH] [--out DIR] [--models DIR ...]
-       [--only SUBSTR] [--viewers three,khronos,blender] [--size PX] [--width-frac F] [--no-install]
+       [--only SUBSTR] [--viewers three,khronos,babylon,blender] [--size PX] [--width-frac F] [--no-install]
+  --viewers: any of three, khronos, babylon, blender (all of Blender's: blender-plain,
+             blender-solid, blender-eevee, blender-cycles), or one of Blender's
   defaults: --celhull ${path.join(REPO, 'target/release/celhull')}
             --out ${path.join(REPO, 'target/conformance')}
             --models ${path.join(REPO, 'assets')} and $CELHULL_MODELS (else ../shared/models)
@@ -184,6 +187,8 @@ const VIEWS = [
   { name: 'back-left-high', az: -140, el: 35 },
 ];
 const FOV = 30;
+/** The viewers that run in the browser page (page/renderers.mjs). */
+const WEB_VIEWERS = ['three', 'khronos', 'babylon'];
 
 function cameras(box, views = VIEWS) {
   const c = [0, 1, 2].map((k) => (box.min[k] + box.max[k]) / 2);
@@ -225,19 +230,24 @@ async function main() {
 
   const failures = [];
   const notes = [];
+  const timing = {};
   rmSync(opts.out, { recursive: true, force: true });
   const work = path.join(opts.out, 'work');
   const sheets = path.join(opts.out, 'sheets');
   mkdirSync(work, { recursive: true });
   mkdirSync(sheets, { recursive: true });
 
-  // viewers
-  let viewers = opts.viewers || ['three', 'khronos', 'blender'];
+  // viewers: `blender` stands for all of Blender's (a plain import in Eevee, and the add-on in
+  // Solid, Eevee and Cycles); each can also be named on its own
+  const blenderNames = blender.CONFIGS.map((c) => c.name);
+  const known = [...WEB_VIEWERS, 'blender', ...blenderNames];
+  for (const v of opts.viewers || []) if (!known.includes(v)) usage(`unknown viewer ${v} (known: ${known.join(', ')})`);
+  let viewers = [...new Set((opts.viewers || [...WEB_VIEWERS, 'blender']).flatMap((v) => (v === 'blender' ? blenderNames : [v])))];
   const blenderBin = blender.findBlender();
-  if (viewers.includes('blender') && !blenderBin) {
-    notes.push('Blender is not installed: the Eevee check was skipped (it runs when `blender` is on PATH).');
-    say('blender not found: skipping the Eevee viewer');
-    viewers = viewers.filter((v) => v !== 'blender');
+  if (viewers.some((v) => blenderNames.includes(v)) && !blenderBin) {
+    notes.push('Blender is not installed: its checks (plain Eevee; Solid, Eevee and Cycles with the add-on) were skipped (they run when `blender` is on PATH).');
+    say('blender not found: skipping the Blender viewers');
+    viewers = viewers.filter((v) => !blenderNames.includes(v));
   }
 
   // models
@@ -276,6 +286,7 @@ async function main() {
   for (const c of cases) if (c.dir) mkdirSync(c.dir, { recursive: true });
 
   // bake
+  const tBake = Date.now();
   const celhullOk = existsSync(opts.celhull);
   if (!celhullOk && models.length) {
     loud(`celhull binary not found at ${opts.celhull} (build it: cargo build --release -p celhull).\n!! Real models cannot be baked; only the controls are checked.`);
@@ -305,6 +316,7 @@ async function main() {
   }
   say(`baked ${cases.filter((m) => m.kind === 'model' && m.baked).length}/${cases.filter((m) => m.kind === 'model').length} models`);
 
+  timing.bake = (Date.now() - tBake) / 1000;
   // render
   const server = await startServer();
   server.mount(path.join(HERE, 'node_modules'), 'nm');
@@ -328,7 +340,9 @@ async function main() {
     sheenLut: server.urlOf(lutPath),
   });
   say(`browser ready (three r${info.three}; ${info.log.join('; ')})`);
-  const webViewers = viewers.filter((v) => v === 'three' || v === 'khronos');
+  const webViewers = viewers.filter((v) => WEB_VIEWERS.includes(v));
+  info.blenderConfigs = blender.CONFIGS;
+  const tWeb = Date.now();
   const decode = (img) => ({ rgba: new Uint8Array(Buffer.from(img.rgba, 'base64')), width: img.width, height: img.height });
 
   const results = []; // one per case x viewer x view
@@ -393,18 +407,32 @@ async function main() {
         }
       }
       m.ms = (m.ms || 0) + (Date.now() - t);
+      timing[viewer] = (timing[viewer] || 0) + (Date.now() - t) / 1000;
+      if (process.env.CONFORMANCE_DEBUG) say(`${m.name} ${viewer}: ${Date.now() - t} ms`, (await page.evaluate(() => window.conformance.log())).join('; '));
     }
-    if (viewers.includes('blender')) blenderJobs.push(m);
+    if (viewers.some((v) => blenderNames.includes(v))) blenderJobs.push(m);
     m.renders = renders;
   }
+  timing.web = (Date.now() - tWeb) / 1000;
+  say(`browser viewers done (${timing.web.toFixed(0)} s: ${webViewers.map((v) => `${v} ${(timing[v] || 0).toFixed(0)} s`).join(', ')}, the rest framing and depth maps)`);
   if (blenderJobs.length) {
-    say(`rendering ${blenderJobs.length} models in Blender Eevee (${blenderBin})`);
-    const r = blender.renderAll(blenderBin, blenderJobs, path.join(work, 'blender'), opts.size, [BG_A, BG_B]);
+    const names = viewers.filter((v) => blenderNames.includes(v));
+    say(`rendering ${blenderJobs.length} models in Blender (${names.join(', ')}; ${blenderBin})`);
+    const t = Date.now();
+    const r = blender.renderAll(blenderBin, blenderJobs, path.join(work, 'blender'), opts.size, [BG_A, BG_B], names);
+    timing.blender = (Date.now() - t) / 1000;
+    timing.blenderParts = r.seconds || {};
+    info.blender = r.blender;
     if (r.error) notes.push(`Blender: ${r.error}`);
-    for (const m of blenderJobs) m.renders.blender = r.byModel.get(m) || { error: r.error || 'not rendered' };
+    for (const m of blenderJobs) {
+      const got = r.byModel.get(m) || {};
+      for (const v of names) m.renders[v] = got[v] || { error: r.error || 'not rendered' };
+    }
+    say(`Blender done (${timing.blender.toFixed(0)} s: ${Object.entries(timing.blenderParts).map(([k, v]) => `${k} ${v.toFixed(0)} s`).join(', ')})`);
   }
 
   // detect
+  const tDetect = Date.now();
   for (const m of cases) {
     if (m.error) continue;
     for (const viewer of viewers) {
@@ -499,9 +527,10 @@ async function main() {
   const passed = counted.filter((r) => r.status === 'pass' || r.status === 'rejected').length;
   const failed = counted.filter((r) => r.status === 'fail').length;
   const skipped = counted.filter((r) => r.status === 'excluded' || r.status === 'xpass').length;
-  const md = summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info });
+  timing.detect = (Date.now() - tDetect) / 1000;
+  const md = summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing });
   writeFileSync(path.join(opts.out, 'summary.md'), md);
-  writeFileSync(path.join(opts.out, 'results.json'), JSON.stringify({ options: { size: opts.size, widthFrac: opts.widthFrac, views: VIEWS, fov: FOV }, seconds, results, failures, notes }, null, 1));
+  writeFileSync(path.join(opts.out, 'results.json'), JSON.stringify({ options: { size: opts.size, widthFrac: opts.widthFrac, views: VIEWS, fov: FOV }, seconds, timing, versions: { three: info.three, babylon: info.babylon, blender: info.blender }, results, failures, notes }, null, 1));
   say(`summary: ${path.join(opts.out, 'summary.md')}; contact sheets: ${sheets}`);
   for (const n of notes) say(`note: ${n}`);
   if (failures.length) {
@@ -566,7 +595,9 @@ function bakeFlags(m, opts) {
 
 function matchEx(e, model, viewer, view) {
   const g = (pat, s) => pat === undefined || pat === '*' || pat === s || (pat.endsWith('*') && s.startsWith(pat.slice(0, -1)));
-  return g(e.model, model) && g(e.viewer, viewer) && g(e.view, view);
+  // `blender` names every Blender viewer (they share the importer); `blender-cycles` one of them
+  const v = e.viewer === 'blender' ? 'blender*' : e.viewer;
+  return g(e.model, model) && g(v, viewer) && g(e.view, view);
 }
 
 function countHulls(json) {
@@ -585,13 +616,22 @@ function allTransparent(json) {
   return prims.length > 0 && prims.every((p) => p.material !== undefined && mats[p.material] && mats[p.material].alphaMode === 'BLEND');
 }
 
-function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info }) {
+function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing }) {
   const f3 = (x) => (x === undefined ? '' : x.toFixed(3));
   const pc = (x) => (x === undefined ? '' : `${(x * 100).toFixed(2)}%`);
   const lines = [];
   lines.push('# celhull real-viewer conformance');
   lines.push('');
-  lines.push(`Run on ${new Date().toISOString()} in ${seconds.toFixed(0)} s (${os.cpus().length} cores). Viewers: ${viewers.join(', ')} (three.js r${info.three}; Khronos glTF Sample Renderer 1.1.0; headless Chromium with SwiftShader WebGL2).`);
+  const versions = {
+    three: `three.js r${info.three}`,
+    khronos: 'Khronos glTF Sample Renderer 1.1.0',
+    babylon: `Babylon.js ${info.babylon}`,
+    ...Object.fromEntries((info.blenderConfigs || []).map((c) => [c.name, `Blender ${info.blender || '?'}: ${c.what}`])),
+  };
+  lines.push(`Run on ${new Date().toISOString()} in ${seconds.toFixed(0)} s (${os.cpus().length} cores). Viewers: ${viewers.map((v) => `${v} (${versions[v] || v})`).join('; ')}. The browser viewers run in headless Chromium with SwiftShader WebGL2.`);
+  const t = (x) => `${(x || 0).toFixed(0)} s`;
+  const tb = timing.blenderParts || {};
+  lines.push(`Time: baking ${t(timing.bake)}; browser viewers ${t(timing.web)} (${viewers.filter((v) => WEB_VIEWERS.includes(v)).map((v) => `${v} ${t(timing[v])}`).join(', ')}; the rest framing and depth maps in three.js)${timing.blender !== undefined ? `; Blender ${t(timing.blender)} (one process: ${Object.entries(tb).map(([k, v]) => `${k} ${t(v)}`).join(', ')})` : ''}; detection and contact sheets ${t(timing.detect)}.`);
   lines.push(`Renders ${opts.size}x${opts.size} px, perspective ${FOV}° framed on the original's bounding box, views ${VIEWS.map((v) => `${v.name} (azimuth ${v.az}°, elevation ${v.el}°)`).join(' and ')}; bake \`--width-frac ${opts.widthFrac}\` (a rim of 2-3 px), except for the models of *Per-model options* below.`);
   lines.push(`Pass: coverage >= ${THRESHOLDS.coverage}, no gap (run of ${THRESHOLDS.gapRun}+ non-dark ring pixels), interior changed <= ${THRESHOLDS.interiorChanged * 100}%. Negative controls must be *rejected*.`);
   lines.push('');
@@ -599,6 +639,25 @@ function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, TH
   lines.push('');
   if (notes.length) { for (const n of notes) lines.push(`- ${n}`); lines.push(''); }
   if (failures.length) { lines.push('## Failures', ''); for (const f of failures) lines.push(`- ${f}`); lines.push(''); }
+  lines.push('## By viewer', '');
+  lines.push('Each cell: the model\'s views in that viewer (P pass, F fail, E excluded, X passes although excluded, R rejected negative control, - not rendered). The rows below give every figure.', '');
+  lines.push(`| model | ${viewers.join(' | ')} |`);
+  lines.push(`|---|${viewers.map(() => ':-:').join('|')}|`);
+  const letter = { pass: 'P', fail: 'F', excluded: 'E', xpass: 'X', rejected: 'R' };
+  for (const c of cases) {
+    const cellsOf = viewers.map((v) => {
+      const rs = results.filter((r) => r.model === c.name && r.viewer === v);
+      if (!rs.length) return '';
+      const txt = rs.map((r) => (r.view === '-' ? `${letter[r.status]}-` : letter[r.status])).join('');
+      return rs.some((r) => r.status === 'fail' && r.kind !== 'negative') ? `**${txt}**` : txt;
+    });
+    lines.push(`| ${c.name} | ${cellsOf.join(' | ')} |`);
+  }
+  const count = (v, st) => results.filter((r) => r.viewer === v && st.includes(r.status)).length;
+  lines.push(`| **passed** | ${viewers.map((v) => count(v, ['pass', 'rejected'])).join(' | ')} |`);
+  lines.push(`| **failed** | ${viewers.map((v) => count(v, ['fail'])).join(' | ')} |`);
+  lines.push(`| **excluded** | ${viewers.map((v) => count(v, ['excluded', 'xpass'])).join(' | ')} |`);
+  lines.push('');
   lines.push('## Results', '');
   lines.push('| model | viewer | view | bake options | coverage | gaps | interior changed | raw interior changed (contour band) | rim px | result | note |');
   lines.push('|---|---|---|---|---:|---:|---:|---:|---:|---|---|');

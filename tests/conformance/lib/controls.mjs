@@ -15,7 +15,7 @@ const outlineMaterial = (doubleSided) => ({
   pbrMetallicRoughness: { baseColorFactor: [0, 0, 0, 1], metallicFactor: 0, roughnessFactor: 1 },
   doubleSided,
   extensions: { KHR_materials_unlit: {} },
-  extras: { celhull: { outline: true } },
+  extras: { celhull: { role: 'outline', color: '#000000' } },
 });
 
 /** A cube of side 2 centred on the origin with split (per-face) vertices: hard edges everywhere. */
@@ -180,7 +180,7 @@ function bodyOnly(body, name) {
 
 function withHull(body, h, name, doubleSided) {
   return buildGlb({
-    meshes: [{ name, primitives: [{ ...body, material: 0 }, { positions: h.positions, indices: h.indices, material: 1, extras: { celhull: { hull: true } } }] }],
+    meshes: [{ name, primitives: [{ ...body, material: 0 }, { positions: h.positions, indices: h.indices, material: 1, extras: { celhull: { role: 'hull' } } }] }],
     materials: [BODY_MATERIAL, outlineMaterial(doubleSided)],
     extensionsUsed: ['KHR_materials_unlit'],
   });

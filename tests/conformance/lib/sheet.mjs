@@ -1,6 +1,7 @@
 // Contact sheets: one PNG per model, laid out as HTML and screenshotted by the same browser.
-// Rows: viewer x view. Columns: original, baked, detector overlay (ring green = outline present,
-// red = missing; yellow = interior pixels the bake changed), and the numbers.
+// Columns: the viewers. Rows, for each view: original, baked, detector overlay (ring green =
+// outline present, red = missing; yellow = interior pixels the bake changed, blue inside the
+// contour band), and the verdict with its figures.
 import { PNG } from 'pngjs';
 
 export function pngBuffer(rgba, width, height) {
@@ -18,28 +19,37 @@ const esc = (s) => String(s).replace(/[&<>"]/g, (c) => ({ '&': '&amp;', '<': '&l
 const pct = (x) => `${(x * 100).toFixed(1)}%`;
 
 /**
+ * One contact sheet: a column per viewer, and for each view three rows of images (the original,
+ * the baked file, the detector's overlay) with the verdict and figures under them.
  * rows: [{ viewer, view, original: pngBuf, baked: pngBuf, diag: pngBuf, result, status, note }]
+ * (view '-' for a viewer that rendered nothing: its note says why).
  */
 export function sheetHtml(title, subtitle, rows) {
-  const img = (buf) => (buf ? `<img src="data:image/png;base64,${buf.toString('base64')}">` : '<div class="none">not rendered</div>');
-  const body = rows.map((r) => {
+  const img = (buf) => (buf ? `<img src="data:image/png;base64,${buf.toString('base64')}">` : '');
+  const viewers = [...new Set(rows.map((r) => r.viewer))];
+  const views = [...new Set(rows.filter((r) => r.view !== '-').map((r) => r.view))];
+  const find = (viewer, view) => rows.find((r) => r.viewer === viewer && r.view === view) || rows.find((r) => r.viewer === viewer && r.view === '-');
+  const nums = (r) => {
     const m = r.result;
-    const nums = m
-      ? `coverage ${m.coverage.toFixed(3)}<br>gaps ${m.gaps}${m.gaps ? ` (longest ${m.longestGap} px)` : ''}<br>interior changed ${pct(m.interiorChanged)}<br>rim ${m.rimPx.toFixed(1)} px`
+    const figures = m
+      ? `coverage ${m.coverage.toFixed(3)} · gaps ${m.gaps}${m.gaps ? ` (longest ${m.longestGap} px)` : ''}<br>interior changed ${pct(m.interiorChanged)} · rim ${m.rimPx.toFixed(1)} px`
       : '';
-    return `<tr class="${esc(r.status)}"><th>${esc(r.viewer)}<br><small>${esc(r.view)}</small></th>
-      <td>${img(r.original)}</td><td>${img(r.baked)}</td><td>${img(r.diag)}</td>
-      <td class="nums"><b>${esc(r.status.toUpperCase())}</b><br>${nums}${r.note ? `<br><i>${esc(r.note)}</i>` : ''}</td></tr>`;
+    return `<b>${esc(r.status.toUpperCase())}</b> ${figures}${r.note ? `<br><i>${esc(r.note)}</i>` : ''}`;
+  };
+  const head = `<tr><th></th>${viewers.map((v) => `<th class="viewer">${esc(v)}</th>`).join('')}</tr>`;
+  const body = (views.length ? views : ['-']).map((view) => {
+    const cells = viewers.map((v) => find(v, view));
+    const imageRow = (kind, label) => `<tr><th>${esc(view)}<br><small>${label}</small></th>${cells.map((r) => `<td>${r && r.view !== '-' ? img(r[kind]) : ''}</td>`).join('')}</tr>`;
+    const verdicts = `<tr><th></th>${cells.map((r) => `<td class="nums ${r ? esc(r.status) : ''}">${r ? nums(r) : ''}</td>`).join('')}</tr>`;
+    return imageRow('original', 'original') + imageRow('baked', 'baked') + imageRow('diag', 'detector') + verdicts;
   }).join('\n');
   return `<!doctype html><html><head><meta charset="utf-8"><style>
-    body { font: 13px 'DejaVu Sans', sans-serif; margin: 8px; background: #fff; color: #111; width: max-content; }
-    h1 { font-size: 16px; margin: 0 0 2px; } p { margin: 0 0 6px; color: #444; max-width: 1060px; }
-    table { border-collapse: collapse; } td, th { border: 1px solid #ccc; padding: 3px; vertical-align: middle; }
-    th { text-align: left; width: 90px; } .nums { width: 190px; } img { display: block; image-rendering: pixelated; }
-    .none { width: 128px; text-align: center; color: #888; }
-    tr.pass .nums b { color: #080; } tr.fail .nums b { color: #c00; } tr.rejected .nums b { color: #080; }
-    tr.excluded .nums b, tr.xpass .nums b { color: #a60; }
-    thead th { text-align: center; width: auto; }
+    body { font: 12px 'DejaVu Sans', sans-serif; margin: 8px; background: #fff; color: #111; width: max-content; }
+    h1 { font-size: 16px; margin: 0 0 2px; } p { margin: 0 0 6px; color: #444; max-width: 1400px; }
+    table { border-collapse: collapse; } td, th { border: 1px solid #ccc; padding: 2px; vertical-align: top; }
+    th { text-align: left; width: 84px; } th.viewer { text-align: center; width: auto; }
+    td.nums { max-width: 256px; font-size: 11px; } img { display: block; image-rendering: pixelated; max-width: 384px; }
+    td.pass b, td.rejected b { color: #080; } td.fail b { color: #c00; } td.excluded b, td.xpass b { color: #a60; }
   </style></head><body><h1>${esc(title)}</h1><p>${esc(subtitle)}</p>
-  <table><thead><tr><th></th><th>original</th><th>baked</th><th>detector</th><th></th></tr></thead>${body}</table></body></html>`;
+  <table>${head}${body}</table></body></html>`;
 }
