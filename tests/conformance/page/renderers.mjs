@@ -1,8 +1,10 @@
-// In-browser side of the conformance suite: two real, unmodified third-party glTF renderers, each
-// on its own canvas of one page, driven from Node through window.conformance.
+// In-browser side of the conformance suite: three real, unmodified third-party glTF renderers,
+// each on its own canvas of one page, driven from Node through window.conformance.
 //  - three.js GLTFLoader + WebGLRenderer (what three.js apps and model-viewer use)
 //  - the Khronos glTF Sample Renderer (@khronosgroup/gltf-viewer)
-// Neither is told about outlines: they render the files as any user's viewer would.
+//  - Babylon.js (the `babylonjs` and `babylonjs-loaders` bundles, loaded by index.html as the
+//    global BABYLON, as a page that uses them from a CDN would)
+// None is told about outlines: they render the files as any user's viewer would.
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
@@ -263,19 +265,101 @@ async function renderKhronos(url, cameras, backgrounds, hide = []) {
   return out;
 }
 
+// ---------------------------------------------------------------- Babylon.js
+/* global BABYLON */
+const bjs = {};
+
+async function initBabylon() {
+  const canvas = makeCanvas();
+  const gl = canvas.getContext('webgl2', { antialias: false, preserveDrawingBuffer: true, alpha: false, stencil: true });
+  if (!gl) throw new Error('no WebGL2 context for Babylon.js');
+  const engine = new BABYLON.Engine(gl, false, { preserveDrawingBuffer: true, doNotHandleContextLost: true, audioEngine: false }, false);
+  engine.setHardwareScalingLevel(1);
+  // A scene of its own for the environment light, shared by every model's scene: the same small
+  // sky as the Khronos renderer's, prefiltered once.
+  const hdr = URL.createObjectURL(new Blob([skyHdr()]));
+  const t0 = performance.now();
+  const holder = new BABYLON.Scene(engine);
+  const env = await new Promise((resolve, reject) => {
+    const tex = new BABYLON.HDRCubeTexture(hdr, holder, 32, false, true, false, true, () => resolve(tex), (m, e) => reject(new Error(`Babylon.js environment: ${m || e}`)));
+  });
+  note(`babylon: environment ready in ${Math.round(performance.now() - t0)} ms`);
+  Object.assign(bjs, { canvas, gl, engine, env, holder });
+}
+
+/**
+ * A glTF position as Babylon sees it: its glTF loader keeps Babylon's default left-handed system
+ * and puts the file under a root node turned 180 degrees about Y and mirrored in Z, which maps
+ * glTF (x, y, z) to (-x, y, z).
+ */
+const toBabylon = (v) => new BABYLON.Vector3(-v[0], v[1], v[2]);
+
+async function loadBabylon(url, hide) {
+  const { engine } = bjs;
+  const scene = new BABYLON.Scene(engine);
+  scene.environmentTexture = bjs.env;
+  scene.environmentIntensity = 0.7;
+  const hemi = new BABYLON.HemisphericLight('hemi', new BABYLON.Vector3(0, 1, 0), scene);
+  hemi.intensity = 0.5;
+  hemi.groundColor = new BABYLON.Color3(0.54, 0.54, 0.54);
+  const sun = new BABYLON.DirectionalLight('sun', new BABYLON.Vector3(-0.5, -1, 0.8), scene);
+  sun.intensity = 1.0;
+  const container = await BABYLON.LoadAssetContainerAsync(url, scene, {
+    pluginExtension: url.toLowerCase().includes('.gltf') ? '.gltf' : '.glb',
+    // the rest pose, as in the other viewers: no animation plays
+    pluginOptions: { gltf: { animationStartMode: 0 } },
+  });
+  container.addAllToScene();
+  for (const g of scene.animationGroups) g.stop();
+  if (hide.length) {
+    for (const n of scene.getNodes().filter((x) => hide.includes(x.name))) n.dispose(false, false);
+  }
+  const cam = new BABYLON.FreeCamera('cam', new BABYLON.Vector3(0, 0, -1), scene);
+  cam.fovMode = BABYLON.Camera.FOVMODE_VERTICAL_FIXED;
+  scene.activeCamera = cam;
+  await scene.whenReadyAsync();
+  return { scene, cam };
+}
+
+async function renderBabylon(url, cameras, backgrounds, hide = []) {
+  const { engine, gl } = bjs;
+  engine.setSize(SIZE, SIZE);
+  const { scene, cam } = await loadBabylon(url, hide);
+  try {
+    return cameras.map((c) => {
+      cam.position = toBabylon(c.position);
+      cam.setTarget(toBabylon(c.target));
+      cam.fov = (c.fov * Math.PI) / 180;
+      cam.minZ = c.near;
+      cam.maxZ = c.far;
+      return backgrounds.map((bg) => {
+        scene.clearColor = new BABYLON.Color4(bg[0] / 255, bg[1] / 255, bg[2] / 255, 1);
+        scene.render();
+        return readCanvas(gl);
+      });
+    });
+  } finally {
+    scene.dispose();
+  }
+}
+
 window.conformance = {
   async init(opts) {
     SIZE = opts.size;
     await initThree();
     await initKhronos(opts);
-    return { log, three: THREE.REVISION };
+    // (waits for the Khronos renderer's light prefiltering, still running on SwiftShader)
+    const t = performance.now();
+    await initBabylon();
+    note(`babylon: ready in ${Math.round(performance.now() - t)} ms`);
+    return { log, three: THREE.REVISION, babylon: BABYLON.Engine.Version };
   },
   frame,
   /** Renders at size x size px from now on (a model's own render size; see model-options.json). */
   setSize(size) {
     if (size === SIZE) return SIZE;
     SIZE = size;
-    for (const c of [three.canvas, khr.canvas]) {
+    for (const c of [three.canvas, khr.canvas, bjs.canvas]) {
       if (!c) continue;
       c.width = SIZE;
       c.height = SIZE;
@@ -293,6 +377,7 @@ window.conformance = {
   render(viewer, url, cameras, backgrounds, hide) {
     if (viewer === 'three') return renderThree(url, cameras, backgrounds, false, hide);
     if (viewer === 'khronos') return renderKhronos(url, cameras, backgrounds, hide);
+    if (viewer === 'babylon') return renderBabylon(url, cameras, backgrounds, hide);
     throw new Error(`unknown viewer ${viewer}`);
   },
   log: () => log.splice(0),
