@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Every test of celhull, from a fresh Debian machine with Rust: installs what it needs (a C++
-# compiler, Mesa's software Vulkan, Xvfb, Node.js, Chromium come from apt; the pinned npm
-# packages are installed by the suites themselves), then runs formatting and lint checks, the Rust tests of both crates
-# (the player's render on lavapipe), the window check under Xvfb and the real-viewer
-# conformance suite. Exits non-zero on the first failure.
+# compiler, Mesa's software Vulkan, Xvfb, Node.js, Chromium, Blender with python3-numpy come
+# from apt; the pinned npm packages are installed by the suites themselves), then runs
+# formatting and lint checks, the Rust tests of both crates (the player's render on lavapipe),
+# the window check under Xvfb, the Blender add-on's tests and the real-viewer conformance suite
+# (three.js, the Khronos renderer, Babylon.js, Blender). Exits non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -27,6 +28,9 @@ done
 command -v c++ >/dev/null || need+=(g++)   # meshopt builds meshoptimizer's C++
 command -v node >/dev/null || need+=(nodejs npm)
 command -v chromium >/dev/null || need+=(chromium)
+# Blender's glTF importer needs numpy, which Debian's blender package does not pull in
+command -v blender >/dev/null || need+=(blender)
+dpkg -s python3-numpy >/dev/null 2>&1 || need+=(python3-numpy)
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing: ${need[*]}"
   as_root apt-get update -qq
@@ -70,8 +74,15 @@ spread=$(convert "$shot" -crop 800x600+0+0 -colorspace gray -format '%[fx:standa
 awk -v s="$spread" 'BEGIN { exit !(s > 0.02) }' || { echo "the window screenshot is blank (spread $spread)"; exit 1; }
 echo "window ok: $(tail -n 1 "$log"); screenshot $shot (spread $spread)"
 
-say "real viewers: three.js and the Khronos Sample Renderer (and Blender if installed)"
+say "Blender add-on (headless, Blender $(blender --version 2>/dev/null | head -n 1 | cut -d' ' -f2))"
+t0=$SECONDS
+tools/blender/tests/run.sh "$bin/celhull" "$work/blender-addon"
+echo "add-on tests: $((SECONDS - t0)) s"
+
+say "real viewers: three.js, the Khronos Sample Renderer, Babylon.js and Blender (plain Eevee; Solid, Eevee, Cycles with the add-on)"
 node --test tests/conformance/test/
+t0=$SECONDS
 node tests/conformance/run.mjs --celhull "$bin/celhull"
+echo "conformance suite: $((SECONDS - t0)) s (per viewer: ${CARGO_TARGET_DIR:-target}/conformance/summary.md)"
 
 say "all tests passed"
