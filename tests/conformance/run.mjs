@@ -507,6 +507,8 @@ async function main() {
   }
 
   // contact sheets
+  timing.detect = (Date.now() - tDetect) / 1000;
+  const tSheets = Date.now();
   const sheetPage = await browser.newPage();
   for (const m of cases) {
     const sub = m.kind === 'model'
@@ -527,7 +529,7 @@ async function main() {
   const passed = counted.filter((r) => r.status === 'pass' || r.status === 'rejected').length;
   const failed = counted.filter((r) => r.status === 'fail').length;
   const skipped = counted.filter((r) => r.status === 'excluded' || r.status === 'xpass').length;
-  timing.detect = (Date.now() - tDetect) / 1000;
+  timing.sheets = (Date.now() - tSheets) / 1000;
   const md = summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing });
   writeFileSync(path.join(opts.out, 'summary.md'), md);
   writeFileSync(path.join(opts.out, 'results.json'), JSON.stringify({ options: { size: opts.size, widthFrac: opts.widthFrac, views: VIEWS, fov: FOV }, seconds, timing, versions: { three: info.three, babylon: info.babylon, blender: info.blender }, results, failures, notes }, null, 1));
@@ -631,7 +633,7 @@ function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, TH
   lines.push(`Run on ${new Date().toISOString()} in ${seconds.toFixed(0)} s (${os.cpus().length} cores). Viewers: ${viewers.map((v) => `${v} (${versions[v] || v})`).join('; ')}. The browser viewers run in headless Chromium with SwiftShader WebGL2.`);
   const t = (x) => `${(x || 0).toFixed(0)} s`;
   const tb = timing.blenderParts || {};
-  lines.push(`Time: baking ${t(timing.bake)}; browser viewers ${t(timing.web)} (${viewers.filter((v) => WEB_VIEWERS.includes(v)).map((v) => `${v} ${t(timing[v])}`).join(', ')}; the rest framing and depth maps in three.js)${timing.blender !== undefined ? `; Blender ${t(timing.blender)} (one process: ${Object.entries(tb).map(([k, v]) => `${k} ${t(v)}`).join(', ')})` : ''}; detection and contact sheets ${t(timing.detect)}.`);
+  lines.push(`Time: baking ${t(timing.bake)}; browser viewers ${t(timing.web)} (${viewers.filter((v) => WEB_VIEWERS.includes(v)).map((v) => `${v} ${t(timing[v])}`).join(', ')}; the rest framing and depth maps in three.js)${timing.blender !== undefined ? `; Blender ${t(timing.blender)} (one process: ${Object.entries(tb).map(([k, v]) => `${k} ${t(v)}`).join(', ')})` : ''}; detection ${t(timing.detect)}; contact sheets ${t(timing.sheets)}.`);
   lines.push(`Renders ${opts.size}x${opts.size} px, perspective ${FOV}° framed on the original's bounding box, views ${VIEWS.map((v) => `${v.name} (azimuth ${v.az}°, elevation ${v.el}°)`).join(' and ')}; bake \`--width-frac ${opts.widthFrac}\` (a rim of 2-3 px), except for the models of *Per-model options* below.`);
   lines.push(`Pass: coverage >= ${THRESHOLDS.coverage}, no gap (run of ${THRESHOLDS.gapRun}+ non-dark ring pixels), interior changed <= ${THRESHOLDS.interiorChanged * 100}%. Negative controls must be *rejected*.`);
   lines.push('');

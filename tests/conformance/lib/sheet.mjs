@@ -7,7 +7,8 @@ import { PNG } from 'pngjs';
 export function pngBuffer(rgba, width, height) {
   const png = new PNG({ width, height });
   Buffer.from(rgba.buffer, rgba.byteOffset, rgba.byteLength).copy(png.data);
-  return PNG.sync.write(png);
+  // the fastest deflate: three PNGs per view and viewer, and lossless at any level
+  return PNG.sync.write(png, { deflateLevel: 1 });
 }
 
 export function readPng(buf) {
