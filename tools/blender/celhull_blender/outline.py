@@ -263,14 +263,6 @@ def is_single_sided(mat):
     return bool(ours.get("single_sided", True)) if ours is not None else mat.use_backface_culling
 
 
-def set_color(mat, linear):
-    """Gives an outline material (and its twin) a new linear RGB colour."""
-    ours = mat.get(PROP)
-    cast = bool(ours.get("cast_shadows", False)) if ours is not None else False
-    mat[PROP] = {**(ours.to_dict() if ours is not None else {}), "color": list(linear[:3])}
-    setup_material(mat, cast)
-
-
 # ------------------------------------------------------------------ geometry nodes
 def _group():
     group = bpy.data.node_groups.get(GROUP_NAME)
@@ -518,7 +510,3 @@ def set_cast_shadows(objects, cast):
     setup(objs, bpy.context.scene, None)
     return len(mats)
 
-
-def hulls_in(objects):
-    """The objects among objects that carry a hull: hull objects, and bodies with hull faces."""
-    return outlined_objects(objects)

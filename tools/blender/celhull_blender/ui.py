@@ -107,7 +107,7 @@ class CELHULL_OT_select_hulls(bpy.types.Operator):
     extend: BoolProperty(name="Extend", description="Keep the current selection", default=False)
 
     def execute(self, context):
-        hulls = [o for o in outline.hulls_in(context.view_layer.objects) if o.visible_get()]
+        hulls = [o for o in outline.outlined_objects(context.view_layer.objects) if o.visible_get()]
         if not self.extend:
             for o in context.view_layer.objects:
                 o.select_set(False)
@@ -164,7 +164,7 @@ class CELHULL_PT_sidebar(bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.celhull
-        hulls = outline.hulls_in(context.scene.objects)
+        hulls = outline.outlined_objects(context.scene.objects)
         layout.label(text=f"{len(hulls)} object(s) with outlines")
         col = layout.column(align=True)
         col.prop(settings, "show")
