@@ -12,7 +12,6 @@ bl_info = {
     "blender": (3, 4, 0),
     "location": "File > Import > glTF 2.0; View3D > Sidebar > celhull",
     "description": "Baked celhull outlines in Solid, Eevee and Cycles; re-bake with the celhull tool",
-    "doc_url": "https://example.invalid/celhull#blender",
     "category": "Import-Export",
 }
 
