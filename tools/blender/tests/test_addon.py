@@ -626,10 +626,12 @@ def main():
     assert "FINISHED" in bpy.ops.preferences.addon_install(filepath=ARGS.zip, overwrite=True)
     assert "FINISHED" in bpy.ops.preferences.addon_enable(module=ADDON)
     failed = []
+    ran = 0
     t_all = time.time()
     for t in TESTS:
         if ARGS.only and ARGS.only not in t.__name__:
             continue
+        ran += 1
         t0 = time.time()
         try:
             t()
@@ -638,7 +640,7 @@ def main():
             failed.append(t.__name__)
             print(f"FAIL {t.__name__} ({time.time() - t0:.1f} s)")
             traceback.print_exc()
-    print(f"\nblender add-on tests: {'FAILED' if failed else 'PASSED'}: {len(TESTS) - len(failed)} passed, {len(failed)} failed "
+    print(f"\nblender add-on tests: {'FAILED' if failed else 'PASSED'}: {ran - len(failed)} passed, {len(failed)} failed "
           f"in {time.time() - t_all:.0f} s (Blender {bpy.app.version_string})")
     if failed:
         for n in failed:
