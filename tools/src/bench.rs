@@ -53,6 +53,12 @@ unsafe impl GlobalAlloc for CountingAlloc {
     }
 }
 
+/// The peak heap of the process so far (or since the last measurement), in bytes; 0 when the
+/// counting allocator is not installed.
+pub fn peak_heap() -> usize {
+    PEAK.load(Ordering::Relaxed)
+}
+
 /// Run `f` and return its result, wall time in seconds and peak heap growth in bytes (0 when
 /// the counting allocator is not installed).
 fn measure<T>(f: impl FnOnce() -> Result<T>) -> Result<(T, f64, usize)> {

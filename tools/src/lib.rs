@@ -6,8 +6,10 @@
 
 pub mod accessor;
 pub mod bake;
+pub mod batch;
 pub mod bench;
 pub mod cards;
+pub mod config;
 pub mod directions;
 pub mod document;
 pub mod emit;

@@ -1,7 +1,11 @@
 //! The `celhull` command line: a thin layer over the library.
 
+use celhull::batch::console::{Console, Verbosity};
+use celhull::batch::{self, Freshness, Job, Settings};
+use celhull::config::{self, Config};
 use celhull::{BakeOptions, ErrorKind, LoadOptions, OptionSet, SaveOptions, load};
-use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -14,6 +18,9 @@ Examples:
   celhull bake scene.gltf -o out/scene.gltf --width 0.01 --color '#1a1020'
   celhull bake character.glb -o c.glb --width-channel a --exclude-material 'Eye*'
   celhull bake model.obj -o model.glb --color auto
+  celhull bake assets/ 'props/**/*.gltf' --out-dir build/ --suffix .outlined --report r.json
+  celhull check assets/ --out-dir build/        # exit 1 when an output is missing or stale
+  celhull bake assets/ --out-dir build/ --dry-run -v   # the options per mesh and material
   celhull strip model.outlined.glb -o model.glb
   celhull inspect model.outlined.glb --json
   celhull bench --triangles 100000,1000000
@@ -36,8 +43,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Add an outline hull to every triangle primitive (replacing earlier hulls).
+    /// Add an outline hull to every triangle primitive (replacing earlier hulls), for one file or
+    /// many (files, folders, globs), with a celhull.toml's options.
     Bake(BakeArgs),
+    /// Exit 0 when every output of the same `bake` call exists and is current, 1 listing the
+    /// missing and stale ones (a CI gate).
+    Check(CheckArgs),
     /// Remove everything celhull added.
     Strip(StripArgs),
     /// Show meshes, primitives, triangles, materials, hulls and width.
@@ -59,12 +70,35 @@ struct Output {
     allow_external: bool,
 }
 
+/// What `bake` and `check` take: the inputs, where their outputs go, and the options.
 #[derive(Args)]
-struct BakeArgs {
-    /// Input .gltf, .glb or .obj.
-    input: PathBuf,
-    #[command(flatten)]
-    output: Output,
+struct Targets {
+    /// Inputs: .gltf, .glb, .obj or .vrm files, folders (read recursively) and globs (expanded
+    /// by celhull: quote them).
+    #[arg(required = true, value_name = "INPUT")]
+    inputs: Vec<String>,
+    /// Output file (.glb, or .gltf with its .bin and images beside it), for a single input.
+    #[arg(short, long, conflicts_with_all = ["in_place", "out_dir"])]
+    output: Option<PathBuf>,
+    /// Write the outputs under DIR, mirroring the input tree (a folder's or a glob's files keep
+    /// their paths below it).
+    #[arg(long, value_name = "DIR", conflicts_with = "in_place")]
+    out_dir: Option<PathBuf>,
+    /// With --out-dir: insert S before each output's extension (e.g. `.outlined`).
+    #[arg(long, value_name = "S", requires = "out_dir", default_value = "")]
+    suffix: String,
+    /// Replace each input itself (atomically; never skipped as up to date).
+    #[arg(long)]
+    in_place: bool,
+    /// Allow buffer and image URIs outside the input's folder (absolute paths, `..`).
+    #[arg(long)]
+    allow_external: bool,
+    /// Options from this config file [default: celhull.toml in the working folder or a parent].
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    /// Read no config file.
+    #[arg(long, conflicts_with = "config")]
+    no_config: bool,
     #[command(flatten)]
     options: OptionSet,
     /// Give no hull to materials whose name matches (repeatable; * and ? wildcards).
@@ -73,9 +107,44 @@ struct BakeArgs {
     /// Give no hull to meshes whose name matches (repeatable).
     #[arg(long, value_name = "GLOB")]
     exclude_mesh: Vec<String>,
-    /// Worker threads (default: all cores); the output is the same for any count.
+    /// Worker threads, and files baked at once (default: all cores); the outputs are the same
+    /// for any count.
     #[arg(long)]
     threads: Option<usize>,
+}
+
+#[derive(Args)]
+struct BakeArgs {
+    #[command(flatten)]
+    targets: Targets,
+    /// Bake even the outputs that are up to date.
+    #[arg(long)]
+    force: bool,
+    /// Bake nothing: say what would be baked (with -v, the options of every mesh and material
+    /// and what set each).
+    #[arg(long)]
+    dry_run: bool,
+    /// Write a report of the batch to FILE.
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+    /// The report's format.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Json, requires = "report")]
+    report_format: ReportFormat,
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    #[command(flatten)]
+    targets: Targets,
+}
+
+/// Formats of `--report`.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ReportFormat {
+    /// JSON (schema in the README).
+    Json,
+    /// A Markdown table.
+    Md,
 }
 
 #[derive(Args)]
@@ -114,15 +183,18 @@ struct BenchArgs {
 /// The command line, with each bake setting's default (from `BakeOptions::default()`, the one
 /// place defaults live) shown in `bake --help`.
 fn command() -> clap::Command {
-    Cli::command().mut_subcommand("bake", |mut bake| {
+    let with_defaults = |mut sub: clap::Command| {
         for (id, default) in BakeOptions::defaults_for_help() {
-            bake = bake.mut_arg(id, |arg| {
+            sub = sub.mut_arg(id, |arg| {
                 let help = arg.get_help().map(|h| h.to_string()).unwrap_or_default();
                 arg.help(format!("{help} [default: {default}]"))
             });
         }
-        bake
-    })
+        sub
+    };
+    Cli::command()
+        .mut_subcommand("bake", with_defaults)
+        .mut_subcommand("check", with_defaults)
 }
 
 fn main() -> ExitCode {
@@ -137,14 +209,21 @@ fn main() -> ExitCode {
     } else {
         1
     };
+    let level = match verbosity {
+        0 => Verbosity::Quiet,
+        1 => Verbosity::Normal,
+        _ => Verbosity::Verbose,
+    };
     let result = match cli.command {
-        Command::Bake(args) => bake(args, verbosity),
+        Command::Bake(args) => bake(args, level),
+        Command::Check(args) => check(args, level),
         Command::Strip(args) => strip(args, verbosity),
         Command::Inspect(args) => inspect(args),
         Command::Bench(args) => bench(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Reported) => ExitCode::from(1),
         Err(Failure::Usage(message)) => {
             eprintln!("celhull: error: {message}");
             ExitCode::from(2)
@@ -161,6 +240,8 @@ fn main() -> ExitCode {
 enum Failure {
     Usage(String),
     Run(celhull::Error),
+    /// Some files failed; they were listed.
+    Reported,
 }
 
 impl From<celhull::Error> for Failure {
@@ -199,58 +280,279 @@ fn globs(patterns: &[String], flag: &str) -> Result<Vec<glob::Pattern>, Failure>
         .collect()
 }
 
-fn bake(args: BakeArgs, verbosity: u8) -> Result<(), Failure> {
-    let out = output_path(&args.input, &args.output)?;
-    if let Some(n) = args.threads {
+/// The jobs of a `bake` or `check` call: inputs expanded, outputs named, options for each file
+/// (the config's layers for it, then the command line).
+fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
+    if let Some(n) = t.threads {
+        if n == 0 {
+            return Err(Failure::Usage("--threads 0: give at least 1".into()));
+        }
         rayon::ThreadPoolBuilder::new()
             .num_threads(n)
             .build_global()
             .map_err(|e| Failure::Usage(format!("--threads {n}: {e}")))?;
     }
-    let options = BakeOptions {
-        exclude_materials: globs(&args.exclude_material, "--exclude-material")?,
-        exclude_meshes: globs(&args.exclude_mesh, "--exclude-mesh")?,
-        ..BakeOptions::default().apply(&args.options)
+    let config_path = match (&t.config, t.no_config) {
+        (Some(path), _) => Some(path.clone()),
+        (None, true) => None,
+        (None, false) => std::env::current_dir().ok().and_then(|d| Config::find(&d)),
     };
-    options.check().map_err(Failure::Usage)?;
-    let mut doc = load::load(
-        &args.input,
-        &LoadOptions {
-            allow_external: args.output.allow_external,
-        },
-    )?;
-    let report = celhull::bake(&mut doc, &options)?;
-    doc.save(
-        &out,
-        &SaveOptions {
-            in_place: args.output.in_place,
-        },
-    )?;
-    if verbosity >= 2 {
-        for note in &report.notes {
-            eprintln!("note: {note}");
+    let config = config_path
+        .map(|p| Config::load(&p))
+        .transpose()
+        .map_err(|e| Failure::Usage(e.to_string()))?;
+    let base = BakeOptions {
+        exclude_materials: globs(&t.exclude_material, "--exclude-material")?,
+        exclude_meshes: globs(&t.exclude_mesh, "--exclude-mesh")?,
+        ..BakeOptions::default()
+    };
+    // The command line's settings are checked once, before any file is read.
+    config::options_for(None, Path::new(""), &base, &t.options)
+        .check()
+        .map_err(Failure::Usage)?;
+    let found = batch::expand(&t.inputs, t.out_dir.as_deref()).map_err(|e| {
+        Failure::Run(celhull::Error::input(
+            t.inputs.first().map(String::as_str).unwrap_or(""),
+            e,
+        ))
+    })?;
+    let single = found.len() == 1 && t.inputs.len() == 1;
+    let mut jobs = Vec::new();
+    for f in &found {
+        let output = if t.in_place {
+            f.path.clone()
+        } else if let Some(dir) = &t.out_dir {
+            batch::output_path(f, dir, &t.suffix)
+        } else if let Some(o) = &t.output {
+            if !single {
+                return Err(Failure::Usage(
+                    "-o takes a single input; use --out-dir DIR for many".into(),
+                ));
+            }
+            o.clone()
+        } else {
+            return Err(Failure::Usage(
+                "give -o FILE (one input), --out-dir DIR or --in-place".into(),
+            ));
+        };
+        if celhull::write::Format::of(&output).is_none() {
+            return Err(Failure::Usage(format!(
+                "{}: output must end in .glb or .gltf",
+                output.display()
+            )));
         }
-        if !report.replaced.is_empty() {
+        let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
+        if !t.in_place && same(&f.path, &output) {
+            return Err(Failure::Usage(format!(
+                "{}: the output is the input; pass --in-place to replace it{}",
+                output.display(),
+                if t.out_dir.is_some() {
+                    ", or give another --out-dir or a --suffix"
+                } else {
+                    ""
+                }
+            )));
+        }
+        let options = config::options_for(config.as_ref(), &f.path, &base, &t.options);
+        jobs.push(Job {
+            input: f.path.clone(),
+            output,
+            options,
+        });
+    }
+    let mut outputs = std::collections::BTreeMap::new();
+    for j in &jobs {
+        if let Some(other) = outputs.insert(j.output.clone(), j.input.clone()) {
+            return Err(Failure::Usage(format!(
+                "{} and {} would both write {}",
+                other.display(),
+                j.input.display(),
+                j.output.display()
+            )));
+        }
+    }
+    let settings = Settings {
+        load: LoadOptions {
+            allow_external: t.allow_external,
+        },
+        in_place: t.in_place,
+        force: false,
+        workers: t.threads.unwrap_or(0),
+    };
+    Ok((jobs, settings))
+}
+
+fn bake(args: BakeArgs, verbosity: Verbosity) -> Result<(), Failure> {
+    let (jobs, mut settings) = jobs(&args.targets)?;
+    settings.force = args.force;
+    if args.dry_run {
+        return dry_run(&jobs, &settings, verbosity);
+    }
+    let console = Console::new(jobs.len(), verbosity, std::io::stderr().is_terminal());
+    let mut report = batch::run(&jobs, &settings, &console);
+    report.summary.peak_heap_bytes = Some(celhull::bench::peak_heap() as u64);
+    console.finish(&report);
+    if let Some(path) = &args.report {
+        let text = match args.report_format {
+            ReportFormat::Json => report.to_json(),
+            ReportFormat::Md => report.to_markdown(),
+        };
+        celhull::write::atomic_write(path, text.as_bytes())?;
+    }
+    if report.summary.failed > 0 {
+        return Err(Failure::Reported);
+    }
+    Ok(())
+}
+
+/// `--dry-run`: what each job would do, and with -v the options of every mesh and material.
+fn dry_run(jobs: &[Job], settings: &Settings, verbosity: Verbosity) -> Result<(), Failure> {
+    let mut failed = 0;
+    for job in jobs {
+        let fresh = batch::cache_key(&job.input, &job.options, &settings.load)
+            .map(|key| batch::freshness(&job.output, &key));
+        let what = match &fresh {
+            Err(e) => {
+                failed += 1;
+                eprintln!("celhull: error: {e}");
+                continue;
+            }
+            Ok(Freshness::Current) if !settings.force && !settings.in_place => {
+                "up to date".to_string()
+            }
+            Ok(Freshness::Current) => "would bake (forced)".to_string(),
+            Ok(Freshness::Missing(why) | Freshness::Stale(why)) => format!("would bake ({why})"),
+        };
+        println!(
+            "{} -> {}: {what}",
+            job.input.display(),
+            job.output.display()
+        );
+        if verbosity < Verbosity::Verbose {
+            continue;
+        }
+        let doc = match load::load(&job.input, &settings.load) {
+            Ok(d) => d,
+            Err(e) => {
+                failed += 1;
+                eprintln!("celhull: error: {e}");
+                continue;
+            }
+        };
+        let typed = match doc.typed() {
+            Ok(t) => t,
+            Err(e) => {
+                failed += 1;
+                eprintln!("celhull: error: {e}");
+                continue;
+            }
+        };
+        print!("{}", explain_file(&job.options, &typed));
+    }
+    if failed > 0 {
+        return Err(Failure::Reported);
+    }
+    Ok(())
+}
+
+/// The effective options of a file, its meshes and their materials, each with what set it.
+fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let settings = |out: &mut String, indent: &str, list: Vec<(String, String, String)>| {
+        for (key, value, source) in list {
+            let _ = writeln!(out, "{indent}{key} = {value}  [{source}]");
+        }
+    };
+    let file = options.for_file();
+    let file_keys: Vec<&str> = celhull::options::FILE_KEYS
+        .iter()
+        .copied()
+        .chain(["width"])
+        .collect();
+    let all = celhull::options::explain(&file, &options.file_set_by());
+    let _ = writeln!(out, "  file");
+    settings(
+        &mut out,
+        "    ",
+        all.into_iter()
+            .filter(|(k, _, _)| file_keys.contains(&k.as_str()))
+            .collect(),
+    );
+    let quoted = |name: Option<&str>, index: usize| match name {
+        Some(n) => format!("{n:?}"),
+        None => format!("#{index} (no name)"),
+    };
+    for mesh in typed.meshes() {
+        let m = options.for_mesh(mesh.name());
+        let _ = writeln!(out, "  mesh {}", quoted(mesh.name(), mesh.index()));
+        if let Some(why) = &m.excluded {
+            let _ = writeln!(out, "    no hull: {why}");
+            continue;
+        }
+        settings(&mut out, "    ", celhull::options::explain(&m, &m.set_by));
+        let mut seen = std::collections::BTreeSet::new();
+        for prim in mesh.primitives() {
+            let material = prim.material();
+            if !seen.insert(material.index()) {
+                continue;
+            }
+            let label = match material.index() {
+                Some(i) => quoted(material.name(), i),
+                None => "(default material)".to_string(),
+            };
+            let p = options.for_part(mesh.name(), material.name());
+            let _ = writeln!(out, "    material {label}");
+            match &p.excluded {
+                Some(why) => {
+                    let _ = writeln!(out, "      no hull: {why}");
+                }
+                None => settings(&mut out, "      ", celhull::options::explain(&p, &p.set_by)),
+            }
+        }
+    }
+    out
+}
+
+/// `celhull check`: every output present and current, or a list of what is not.
+fn check(args: CheckArgs, verbosity: Verbosity) -> Result<(), Failure> {
+    let (jobs, settings) = jobs(&args.targets)?;
+    let answers = batch::check(&jobs, &settings);
+    let mut bad = 0;
+    for (job, answer) in jobs.iter().zip(&answers) {
+        let out = job.output.display();
+        match answer {
+            Ok(Freshness::Current) => {
+                if verbosity >= Verbosity::Verbose {
+                    println!("current: {out}");
+                }
+            }
+            Ok(Freshness::Missing(why)) => {
+                bad += 1;
+                println!("missing: {out} ({why})");
+            }
+            Ok(Freshness::Stale(why)) => {
+                bad += 1;
+                println!("stale: {out} ({why})");
+            }
+            Err(e) => {
+                bad += 1;
+                println!("failed: {out} ({e})");
+            }
+        }
+    }
+    if verbosity >= Verbosity::Normal {
+        if bad == 0 {
+            eprintln!("celhull: {} outputs current", jobs.len());
+        } else {
             eprintln!(
-                "note: replaced {} earlier hull primitives",
-                report.replaced.primitives + report.replaced.meshes
+                "celhull: {bad} of {} outputs missing, stale or failed",
+                jobs.len()
             );
         }
     }
-    if verbosity >= 1 {
-        for warning in &report.warnings {
-            eprintln!("warning: {}: {warning}", args.input.display());
-        }
-        eprintln!(
-            "{} -> {}: {} hulls on {} meshes ({} triangles, {} vertices), width {:.6}",
-            args.input.display(),
-            out.display(),
-            report.hulls,
-            report.meshes,
-            report.hull_triangles,
-            report.hull_vertices,
-            report.width
-        );
+    if bad > 0 {
+        return Err(Failure::Reported);
     }
     Ok(())
 }

@@ -1,10 +1,21 @@
 //! Bake options: the default and the check of every setting, in one place. The command line
-//! fills an [`OptionSet`] (every field optional) and merges it over [`BakeOptions::default`];
-//! the bake asks [`BakeOptions::for_mesh`] and [`BakeOptions::for_part`] what applies where.
+//! and a `celhull.toml` fill [`OptionSet`]s (every field optional); each is a [`Layer`] laid over
+//! the base values of [`BakeOptions`] (its defaults, or what code set) where it matches, the
+//! later one winning. The bake asks [`BakeOptions::for_file`], [`BakeOptions::for_mesh`] and
+//! [`BakeOptions::for_part`] what applies where, and each answer says which layer set what.
+//!
+//! Adding a setting: a field in [`OptionSet`] (the flag and the config key), one in
+//! [`BakeOptions`] with its default, its line in [`BakeOptions::apply`] and, where it is read,
+//! in [`MeshOptions`] or [`PartOptions`]. Config rules, provenance, the options digest and
+//! `--dry-run` pick it up from there. A setting that applies to whole meshes or files (not to
+//! one material) is also named in [`MESH_KEYS`] or [`FILE_KEYS`].
 
 use crate::emit::Color;
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde_json::Value;
+use std::collections::BTreeMap;
 use std::fmt;
+use std::path::PathBuf;
 use std::str::FromStr;
 
 /// Default outline width: this fraction of the scene's bounding-box diagonal.
@@ -15,7 +26,8 @@ pub const DEFAULT_STRETCH_EDGES: f32 = 1.0;
 pub const AUTO_DARKEN: f32 = 0.1;
 
 /// Outline width.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Width {
     /// In scene units (metres), in world space.
     Absolute(f32),
@@ -69,6 +81,12 @@ impl fmt::Display for OutlineColor {
             OutlineColor::Auto => f.write_str("auto"),
             OutlineColor::Fixed(c) => f.write_str(&crate::emit::hex_color(*c)),
         }
+    }
+}
+
+impl Serialize for OutlineColor {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
     }
 }
 
@@ -127,7 +145,13 @@ impl Channel {
 }
 
 /// Everything `bake` can be asked to do, with its defaults (`BakeOptions::default()`).
-#[derive(Debug, Clone)]
+///
+/// The plain fields are the base values; [`layers`](BakeOptions::layers) are laid over them,
+/// in order, for the meshes and materials each one matches (a `celhull.toml`'s defaults and
+/// rules, then the command line). Serialized, it is what the options digest of the cache key
+/// hashes (the layers without their sources).
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub struct BakeOptions {
     /// Outline width.
     pub width: Width,
@@ -148,10 +172,125 @@ pub struct BakeOptions {
     /// would show through them.
     pub include_transparent: bool,
     /// Skip materials whose name matches one of these.
+    #[serde(serialize_with = "patterns")]
     pub exclude_materials: Vec<glob::Pattern>,
     /// Skip meshes whose name matches one of these.
+    #[serde(serialize_with = "patterns")]
     pub exclude_meshes: Vec<glob::Pattern>,
+    /// Settings laid over these values where they match, later ones winning.
+    pub layers: Vec<Layer>,
 }
+
+fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(list.iter().map(glob::Pattern::as_str))
+}
+
+/// Settings that apply to a whole mesh (the weld and the directions see all of its primitives
+/// together): a rule that matches materials cannot set them.
+pub const MESH_KEYS: &[&str] = &["weld-epsilon", "weighting", "width-channel"];
+/// Settings that apply to a whole file: a rule that matches meshes or materials cannot set them.
+pub const FILE_KEYS: &[&str] = &["hull-as"];
+
+/// Where a setting's value came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Source {
+    /// [`BakeOptions`]' own value (its default, or what code set).
+    Default,
+    /// The top-level settings of a config file, at this line.
+    ConfigDefaults {
+        /// The config file.
+        file: PathBuf,
+        /// Its line (1-based) of the first setting.
+        line: usize,
+    },
+    /// The `[[rule]]` number `index` (1-based) of a config file, at this line.
+    Rule {
+        /// The config file.
+        file: PathBuf,
+        /// Which rule (1-based, in file order).
+        index: usize,
+        /// The line of its `[[rule]]` header.
+        line: usize,
+    },
+    /// A command-line flag.
+    CommandLine,
+}
+
+impl fmt::Display for Source {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Source::Default => f.write_str("default"),
+            Source::ConfigDefaults { file, line } => {
+                write!(f, "{}:{line} (defaults)", file.display())
+            }
+            Source::Rule { file, index, line } => {
+                write!(f, "{}:{line} (rule {index})", file.display())
+            }
+            Source::CommandLine => f.write_str("command line"),
+        }
+    }
+}
+
+/// A set of settings laid over [`BakeOptions`]' base values for the meshes and materials it
+/// matches (a config file's defaults, one of its rules, or the command line). Which files it
+/// applies to was decided when the options for a file were put together.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub struct Layer {
+    /// Where it comes from (not part of the options digest: moving a rule changes no output).
+    #[serde(skip)]
+    pub source: Source,
+    /// Only meshes whose name matches one of these (any mesh when empty).
+    #[serde(serialize_with = "patterns")]
+    pub meshes: Vec<glob::Pattern>,
+    /// Only primitives whose material's name matches one of these (any when empty).
+    #[serde(serialize_with = "patterns")]
+    pub materials: Vec<glob::Pattern>,
+    /// `Some(true)`: what it matches gets no hull; `Some(false)` undoes an earlier exclusion.
+    pub exclude: Option<bool>,
+    /// The settings it gives.
+    pub set: OptionSet,
+}
+
+impl Layer {
+    /// A layer that applies everywhere.
+    pub fn everywhere(source: Source, set: OptionSet) -> Layer {
+        Layer {
+            source,
+            meshes: Vec::new(),
+            materials: Vec::new(),
+            exclude: None,
+            set,
+        }
+    }
+
+    /// Whether the layer applies at `at`.
+    fn matches(&self, at: &Level) -> bool {
+        let name_matches = |patterns: &[glob::Pattern], name: Option<Option<&str>>| match name {
+            _ if patterns.is_empty() => true,
+            // A selector never matches at a level above the one it selects.
+            None => false,
+            Some(n) => n.is_some_and(|n| patterns.iter().any(|p| p.matches(n))),
+        };
+        let (mesh, material) = match *at {
+            Level::File => (None, None),
+            Level::Mesh(m) => (Some(m), None),
+            Level::Part(m, p) => (Some(m), Some(p)),
+        };
+        name_matches(&self.meshes, mesh) && name_matches(&self.materials, material)
+    }
+}
+
+/// Where options are asked for.
+#[derive(Debug, Clone, Copy)]
+enum Level<'a> {
+    File,
+    Mesh(Option<&'a str>),
+    Part(Option<&'a str>, Option<&'a str>),
+}
+
+/// Which source set each setting, by config key (settings not named: [`Source::Default`]).
+pub type SetBy = BTreeMap<String, Source>;
 
 impl Default for BakeOptions {
     fn default() -> Self {
@@ -166,6 +305,7 @@ impl Default for BakeOptions {
             include_transparent: false,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
+            layers: Vec::new(),
         }
     }
 }
@@ -173,7 +313,7 @@ impl Default for BakeOptions {
 /// Settings given one by one, any of them absent: what the command line sets. Merged over
 /// [`BakeOptions`] by [`BakeOptions::apply`]; the field names are the flags' (and, in
 /// kebab-case, the config keys').
-#[derive(Debug, Clone, Default, PartialEq, clap::Args, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct OptionSet {
     /// Outline width in scene units (metres), in world space.
@@ -205,6 +345,44 @@ pub struct OptionSet {
     /// Also give a hull to transparent (BLEND) materials.
     #[arg(long, num_args = 0..=1, default_missing_value = "true", require_equals = true)]
     pub include_transparent: Option<bool>,
+}
+
+impl OptionSet {
+    /// The config keys this set gives, in declaration order.
+    pub fn keys(&self) -> Vec<String> {
+        match serde_json::to_value(self) {
+            Ok(Value::Object(map)) => map
+                .into_iter()
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, _)| k)
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// A set with only `key` of this one (empty if it does not give it).
+    pub fn only(&self, key: &str) -> OptionSet {
+        let Ok(Value::Object(map)) = serde_json::to_value(self) else {
+            return OptionSet::default();
+        };
+        let one: serde_json::Map<String, Value> =
+            map.into_iter().filter(|(k, _)| k == key).collect();
+        serde_json::from_value(Value::Object(one)).unwrap_or_default()
+    }
+
+    /// Whether it gives no setting at all.
+    pub fn is_empty(&self) -> bool {
+        self.keys().is_empty()
+    }
+}
+
+/// The setting of [`MeshOptions`] or [`PartOptions`] a config key sets (`width-frac` sets the
+/// width).
+fn target_key(key: &str) -> &str {
+    match key {
+        "width-frac" => "width",
+        other => other,
+    }
 }
 
 impl BakeOptions {
@@ -264,7 +442,48 @@ impl BakeOptions {
                 self.stretch_edges
             ));
         }
+        for layer in &self.layers {
+            if layer.set.width.is_some() && layer.set.width_frac.is_some() {
+                return Err(format!(
+                    "{}: width and width-frac both given; give one",
+                    layer.source
+                ));
+            }
+            BakeOptions::default().apply(&layer.set).check()?;
+        }
         Ok(())
+    }
+
+    /// These values with the layers that apply at `at` laid over them, which source set each
+    /// setting, and the exclusion that applies, if any.
+    fn resolve(&self, at: Level) -> (BakeOptions, SetBy, Option<String>) {
+        let mut values = BakeOptions {
+            layers: Vec::new(),
+            ..self.clone()
+        };
+        let mut set_by = SetBy::new();
+        let mut excluded = None;
+        for layer in self.layers.iter().filter(|l| l.matches(&at)) {
+            values = values.apply(&layer.set);
+            for key in layer.set.keys() {
+                set_by.insert(target_key(&key).to_string(), layer.source.clone());
+            }
+            if let Some(exclude) = layer.exclude {
+                excluded = exclude.then(|| format!("excluded by {}", layer.source));
+            }
+        }
+        (values, set_by, excluded)
+    }
+
+    /// The options that apply to the whole file (the hull placement, the width that the report
+    /// gives): the base values with the layers that match every mesh and material, no layers.
+    pub fn for_file(&self) -> BakeOptions {
+        self.resolve(Level::File).0
+    }
+
+    /// Which source set each file-wide setting.
+    pub fn file_set_by(&self) -> SetBy {
+        self.resolve(Level::File).1
     }
 
     /// The default of each setting, as the command line spells it (for help texts).
@@ -288,35 +507,50 @@ impl BakeOptions {
     /// What applies to the whole of mesh `mesh` (named `name`): the weld and the directions
     /// see all of its primitives together.
     pub fn for_mesh(&self, name: Option<&str>) -> MeshOptions {
-        let excluded = name.and_then(|n| {
-            self.exclude_meshes
-                .iter()
-                .find(|p| p.matches(n))
-                .map(|p| format!("excluded by --exclude-mesh {:?}", p.as_str()))
-        });
+        let (values, set_by, by_layer) = self.resolve(Level::Mesh(name));
+        let excluded = name
+            .and_then(|n| {
+                self.exclude_meshes
+                    .iter()
+                    .find(|p| p.matches(n))
+                    .map(|p| format!("excluded by --exclude-mesh {:?}", p.as_str()))
+            })
+            .or(by_layer);
         MeshOptions {
             excluded,
-            weld_epsilon: self.weld_epsilon,
-            weighting: self.weighting,
-            width_channel: self.width_channel,
+            weld_epsilon: values.weld_epsilon,
+            weighting: values.weighting,
+            width_channel: values.width_channel,
+            set_by,
         }
     }
 
     /// What applies to a primitive of mesh `mesh` whose material is named `material`.
-    pub fn for_part(&self, _mesh: Option<&str>, material: Option<&str>) -> PartOptions {
-        let excluded = material.and_then(|n| {
-            self.exclude_materials
-                .iter()
-                .find(|p| p.matches(n))
-                .map(|p| format!("excluded by --exclude-material {:?}", p.as_str()))
-        });
+    pub fn for_part(&self, mesh: Option<&str>, material: Option<&str>) -> PartOptions {
+        let (values, set_by, by_layer) = self.resolve(Level::Part(mesh, material));
+        let excluded = material
+            .and_then(|n| {
+                self.exclude_materials
+                    .iter()
+                    .find(|p| p.matches(n))
+                    .map(|p| format!("excluded by --exclude-material {:?}", p.as_str()))
+            })
+            .or(by_layer);
         PartOptions {
             excluded,
-            width: self.width,
-            color: self.color,
-            stretch_edges: self.stretch_edges,
-            include_transparent: self.include_transparent,
+            width: values.width,
+            color: values.color,
+            stretch_edges: values.stretch_edges,
+            include_transparent: values.include_transparent,
+            set_by,
         }
+    }
+
+    /// A digest of everything these options ask for (base values and layers, not where they
+    /// came from): part of the cache key.
+    pub fn digest(&self) -> String {
+        let json = serde_json::to_vec(self).unwrap_or_default();
+        blake3::hash(&json).to_hex()[..32].to_string()
     }
 }
 
@@ -327,7 +561,8 @@ fn value_name(v: impl clap::ValueEnum) -> String {
 }
 
 /// The settings of one mesh (see [`BakeOptions::for_mesh`]).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub struct MeshOptions {
     /// Why the mesh gets no hull, if it gets none.
     pub excluded: Option<String>,
@@ -337,10 +572,14 @@ pub struct MeshOptions {
     pub weighting: Weighting,
     /// The COLOR_0 channel read as a width factor.
     pub width_channel: Option<Channel>,
+    /// Which source set each of these settings (by config key).
+    #[serde(skip)]
+    pub set_by: SetBy,
 }
 
 /// The settings of one primitive (see [`BakeOptions::for_part`]).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
 pub struct PartOptions {
     /// Why the primitive gets no hull, if it gets none.
     pub excluded: Option<String>,
@@ -352,6 +591,32 @@ pub struct PartOptions {
     pub stretch_edges: f32,
     /// Whether a BLEND material gets a hull.
     pub include_transparent: bool,
+    /// Which source set each of these settings (by config key).
+    #[serde(skip)]
+    pub set_by: SetBy,
+}
+
+/// Each setting of `options` (a [`MeshOptions`] or [`PartOptions`]) with its value as text and
+/// the source that set it, for `--dry-run -v`.
+pub fn explain(options: &impl Serialize, set_by: &SetBy) -> Vec<(String, String, String)> {
+    let Ok(Value::Object(map)) = serde_json::to_value(options) else {
+        return Vec::new();
+    };
+    map.into_iter()
+        .filter(|(k, _)| k != "excluded")
+        .map(|(k, v)| {
+            let text = match &v {
+                Value::Null => "none".to_string(),
+                Value::String(s) => s.clone(),
+                Value::Object(o) if o.len() == 1 => {
+                    o.iter().map(|(kind, x)| format!("{x} ({kind})")).collect()
+                }
+                other => other.to_string(),
+            };
+            let source = set_by.get(&k).cloned().unwrap_or(Source::Default);
+            (k, text, source.to_string())
+        })
+        .collect()
 }
 
 #[cfg(test)]

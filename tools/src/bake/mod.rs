@@ -25,6 +25,8 @@ pub use crate::options::{
 pub struct BakeReport {
     /// The world-space width used.
     pub width: f32,
+    /// Triangles of the body primitives that were outlined.
+    pub triangles: usize,
     /// Hull primitives added.
     pub hulls: usize,
     /// Triangles in them.
@@ -46,6 +48,8 @@ pub struct BakeReport {
 /// Add an outline hull to every selected triangle primitive of `doc` (replacing earlier hulls).
 pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     options.check().map_err(|e| doc.error(e))?;
+    // What applies to the whole file: the width the report gives and where hulls go.
+    let file_options = options.for_file();
     let replaced = strip::strip(doc)?;
     let typed = doc.typed()?;
     let scene = Scene::build(doc, &typed)?;
@@ -61,13 +65,14 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
             surfaces.push(s);
         }
     }
+    report.triangles = surfaces.iter().map(|s| s.triangles.len()).sum();
     // 2. Place: how each mesh reaches world space, and the scene's size where a width is a
     // fraction of it.
     let placements: Vec<Placement> = surfaces
         .iter()
         .map(|s| place::placement(doc, &typed, &scene, s.mesh, &mut report.warnings))
         .collect::<Result<_>>()?;
-    let fractions = std::iter::once(options.width)
+    let fractions = std::iter::once(file_options.width)
         .chain(
             surfaces
                 .iter()
@@ -85,7 +90,7 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     } else {
         0.0
     };
-    report.width = options.width.resolve(diagonal);
+    report.width = file_options.width.resolve(diagonal);
 
     // 3. Build every mesh's hulls, in parallel.
     let width = report.width;
@@ -96,6 +101,6 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
         .collect();
 
     // 4. Append them, in mesh order.
-    assemble::append(doc, &typed, hulls, options, &mut report)?;
+    assemble::append(doc, &typed, hulls, &file_options, &mut report)?;
     Ok(report)
 }

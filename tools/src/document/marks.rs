@@ -84,6 +84,38 @@ pub struct BakeRecord {
     /// when empty again.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub created_properties: Vec<String>,
+    /// The digest of the effective options (see [`BakeOptions::digest`](crate::BakeOptions::digest)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub options_digest: Option<String>,
+    /// The cache key: a hash of the input's bytes and of the files it refers to, the options
+    /// digest and the celhull version (see [`batch::cache_key`](crate::batch::cache_key)). A
+    /// batch skips an output whose key matches.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cache_key: Option<String>,
+}
+
+/// Write `cache_key` and `options_digest` into the bake record of `json`, creating a record
+/// (that `strip` removes like any) when the bake added nothing.
+pub fn stamp(json: &mut Map<String, Value>, cache_key: &str, options_digest: &str) {
+    let created_extras = !json.contains_key("extras");
+    let extras = json.entry("extras").or_insert_with(|| json!({}));
+    let Value::Object(extras) = extras else {
+        return; // a non-object `extras` cannot hold a record (the bake warned)
+    };
+    if !matches!(extras.get(MARK), Some(Value::Object(_))) {
+        let record = BakeRecord {
+            version: env!("CARGO_PKG_VERSION").into(),
+            created_extras,
+            ..Default::default()
+        };
+        if let Some(m) = record.to_mark().get(MARK) {
+            extras.insert(MARK.into(), m.clone());
+        }
+    }
+    if let Some(Value::Object(record)) = extras.get_mut(MARK) {
+        record.insert("optionsDigest".into(), json!(options_digest));
+        record.insert("cacheKey".into(), json!(cache_key));
+    }
 }
 
 impl BakeRecord {
@@ -118,6 +150,8 @@ mod tests {
             created_buffers: vec![3],
             created_extras: true,
             created_properties: vec!["materials".into()],
+            options_digest: Some("0123".into()),
+            cache_key: Some("abcd".into()),
         };
         let json: Map<String, Value> = [("extras".to_string(), record.to_mark())]
             .into_iter()

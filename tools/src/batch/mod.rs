@@ -1,0 +1,232 @@
+//! Batches: many files, one set of options per file (from code, or from a `celhull.toml` with
+//! [`config::options_for`](crate::config::options_for)), baked in parallel, each skipped when
+//! its output is current, with a [`Report`] returned.
+//!
+//! Each output is a pure function of its input's bytes (and the files it refers to) and its
+//! options, and is byte-identical to a single-file bake of the same file with the same
+//! options, whatever the order of the files or the number of workers.
+//!
+//! Parallelism: a fixed set of worker threads take the next file from a shared counter, so at
+//! most one file per worker is in memory; inside a file the meshes are built on rayon's pool as
+//! in a single bake. (Files on rayon's pool would be simpler, but a worker waiting for its
+//! meshes steals other files' jobs and starts a second file, so memory would not be bounded.)
+
+mod cache;
+pub mod console;
+mod inputs;
+mod report;
+
+pub use cache::{Freshness, Key, cache_key, freshness, output_record, referenced_files};
+pub use inputs::{Found, MODEL_EXTENSIONS, expand, is_model, output_path};
+pub use report::{FileReport, Report, SCHEMA, SCHEMA_VERSION, Status, Summary};
+
+use crate::error::{Error, Result};
+use crate::{BakeOptions, LoadOptions, SaveOptions, document, load};
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// One file to bake: where it is read, where it goes, and with what.
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// The input (.gltf, .glb, .obj, .vrm).
+    pub input: PathBuf,
+    /// The output (.glb or .gltf).
+    pub output: PathBuf,
+    /// Its options (with the config's layers for this file, if any).
+    pub options: BakeOptions,
+}
+
+/// How a batch runs.
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// How inputs are read.
+    pub load: LoadOptions,
+    /// Outputs replace their inputs (no up-to-date skipping then: the input is the output).
+    pub in_place: bool,
+    /// Bake even when the output is current.
+    pub force: bool,
+    /// Files baked at once (0: one per core).
+    pub workers: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            load: LoadOptions::default(),
+            in_place: false,
+            force: false,
+            workers: 0,
+        }
+    }
+}
+
+impl Settings {
+    /// The number of workers for `files` files.
+    pub fn workers_for(&self, files: usize) -> usize {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let wanted = if self.workers == 0 {
+            cores
+        } else {
+            self.workers
+        };
+        wanted.clamp(1, files.max(1))
+    }
+}
+
+/// Told about each file as a batch goes (from the worker threads).
+pub trait Progress: Sync {
+    /// A worker starts on `job`.
+    fn started(&self, _job: &Job) {}
+    /// A file is done.
+    fn finished(&self, _job: &Job, _report: &FileReport) {}
+}
+
+/// A [`Progress`] that shows nothing.
+pub struct Quiet;
+
+impl Progress for Quiet {}
+
+/// Bake one file: skip it when its output is current (unless forced or in place), else load,
+/// bake, record the cache key and save atomically. Never panics on bad input; a failure is in
+/// the report.
+pub fn bake_file(job: &Job, settings: &Settings) -> FileReport {
+    let start = Instant::now();
+    let mut report = FileReport::new(&job.input, &job.output);
+    if let Err(e) = bake_into(job, settings, &mut report) {
+        report.status = Status::Failed;
+        report.error = Some(e.to_string());
+    }
+    report.ms = start.elapsed().as_secs_f64() * 1e3;
+    report
+}
+
+fn bake_into(job: &Job, settings: &Settings, report: &mut FileReport) -> Result<()> {
+    job.options
+        .check()
+        .map_err(|e| Error::input(&job.input, e))?;
+    let key = cache_key(&job.input, &job.options, &settings.load)?;
+    report.bytes_in = key.bytes_in;
+    report.options_digest = Some(key.options_digest.clone());
+    report.cache_key = Some(key.cache_key.clone());
+    if !settings.force && !settings.in_place && freshness(&job.output, &key) == Freshness::Current {
+        report.status = Status::UpToDate;
+        report.width = output_record(&job.output).map(|(r, _)| r.width);
+        return Ok(());
+    }
+    let mut doc = load::load(&job.input, &settings.load)?;
+    let baked = crate::bake(&mut doc, &job.options)?;
+    document::stamp(&mut doc.json, &key.cache_key, &key.options_digest);
+    let written = doc.save(
+        &job.output,
+        &SaveOptions {
+            in_place: settings.in_place,
+        },
+    )?;
+    report.status = Status::Baked;
+    report.meshes = Some(baked.meshes);
+    report.hulls = Some(baked.hulls);
+    report.triangles_in = Some(baked.triangles);
+    report.triangles_added = Some(baked.hull_triangles);
+    report.vertices_added = Some(baked.hull_vertices);
+    report.width = Some(f64::from(baked.width));
+    report.bytes_out = written
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    report.warnings = baked.warnings;
+    report.notes = baked.notes;
+    if !baked.replaced.is_empty() {
+        report.notes.push(format!(
+            "replaced {} earlier hull primitives",
+            baked.replaced.primitives + baked.replaced.meshes
+        ));
+    }
+    Ok(())
+}
+
+/// Bake every job, `settings.workers` at a time, and report on each (in job order). A failed
+/// file never stops the others.
+pub fn run(jobs: &[Job], settings: &Settings, progress: &dyn Progress) -> Report {
+    let start = Instant::now();
+    let workers = settings.workers_for(jobs.len());
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<FileReport>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    progress.started(job);
+                    // A panic is a bug of ours, but it must not take the other files down.
+                    let report = std::panic::catch_unwind(|| bake_file(job, settings))
+                        .unwrap_or_else(|_| {
+                            let mut r = FileReport::new(&job.input, &job.output);
+                            r.error = Some(format!(
+                                "{}: internal error (a bug in celhull; please report it)",
+                                job.input.display()
+                            ));
+                            r
+                        });
+                    progress.finished(job, &report);
+                    if let Ok(mut slot) = slots[i].lock() {
+                        *slot = Some(report);
+                    }
+                }
+            });
+        }
+    });
+    let files = slots
+        .into_iter()
+        .zip(jobs)
+        .map(|(slot, job)| {
+            slot.into_inner().ok().flatten().unwrap_or_else(|| {
+                let mut r = FileReport::new(&job.input, &job.output);
+                r.error = Some(format!("{}: not baked", job.input.display()));
+                r
+            })
+        })
+        .collect();
+    Report::new(files, start.elapsed().as_secs_f64() * 1e3, workers)
+}
+
+/// Whether each job's output is current, without baking anything (`celhull check`). Jobs are
+/// checked on `settings.workers` threads; the answers are in job order.
+pub fn check(jobs: &[Job], settings: &Settings) -> Vec<Result<Freshness>> {
+    let workers = settings.workers_for(jobs.len());
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<Freshness>>>> =
+        jobs.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(job) = jobs.get(i) else { break };
+                    let answer = job
+                        .options
+                        .check()
+                        .map_err(|e| Error::input(&job.input, e))
+                        .and_then(|()| cache_key(&job.input, &job.options, &settings.load))
+                        .map(|key| freshness(&job.output, &key));
+                    if let Ok(mut slot) = slots[i].lock() {
+                        *slot = Some(answer);
+                    }
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .zip(jobs)
+        .map(|(slot, job)| {
+            slot.into_inner()
+                .ok()
+                .flatten()
+                .unwrap_or_else(|| Err(Error::input(&job.input, "not checked")))
+        })
+        .collect()
+}
