@@ -178,6 +178,19 @@ struct BenchArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Measure a build pipeline instead: a batch call, a shell loop of single bakes and a
+    /// no-change batch over generated GLBs in nested folders.
+    #[arg(long)]
+    batch: bool,
+    /// With --batch: how many files.
+    #[arg(long, default_value_t = 1000, requires = "batch")]
+    files: usize,
+    /// With --batch: triangles per file (about).
+    #[arg(long, default_value_t = 10_000, requires = "batch")]
+    file_triangles: usize,
+    /// With --batch: files baked at once (default: all cores).
+    #[arg(long, requires = "batch")]
+    threads: Option<usize>,
 }
 
 /// The command line, with each bake setting's default (from `BakeOptions::default()`, the one
@@ -606,6 +619,19 @@ fn inspect(args: InspectArgs) -> Result<(), Failure> {
 }
 
 fn bench(args: BenchArgs) -> Result<(), Failure> {
+    if args.batch {
+        if args.files == 0 || args.file_triangles < 8 {
+            return Err(Failure::Usage(
+                "--files must be at least 1 and --file-triangles at least 8".into(),
+            ));
+        }
+        let exe = std::env::current_exe()
+            .map_err(|e| Failure::Usage(format!("cannot find the celhull binary: {e}")))?;
+        let result =
+            celhull::bench::batch::run(&exe, args.files, args.file_triangles, args.threads)?;
+        print!("{}", celhull::bench::batch::to_table(&result));
+        return Ok(());
+    }
     if args.runs == 0 || args.triangles.iter().any(|&t| t < 8) {
         return Err(Failure::Usage(
             "--runs must be at least 1 and --triangles at least 8".into(),

@@ -599,7 +599,9 @@ pub struct PartOptions {
 /// Each setting of `options` (a [`MeshOptions`] or [`PartOptions`]) with its value as text and
 /// the source that set it, for `--dry-run -v`.
 pub fn explain(options: &impl Serialize, set_by: &SetBy) -> Vec<(String, String, String)> {
-    let Ok(Value::Object(map)) = serde_json::to_value(options) else {
+    // Through text, so that an f32 prints as written (0.004, not its f64 widening).
+    let text = serde_json::to_string(options).unwrap_or_default();
+    let Ok(Value::Object(map)) = serde_json::from_str(&text) else {
         return Vec::new();
     };
     map.into_iter()

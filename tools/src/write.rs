@@ -66,59 +66,7 @@ pub fn to_glb(doc: &Document) -> Result<Vec<u8>> {
 
 /// Write `doc` to `path` (.glb or .gltf) and return every file written.
 pub fn save(doc: &Document, path: &Path, options: &SaveOptions) -> Result<Vec<PathBuf>> {
-    let format =
-        Format::of(path).ok_or_else(|| Error::output(path, "output must end in .glb or .gltf"))?;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).output_err(&dir, "cannot create folder")?;
-    let mut outputs = Vec::new();
-    match format {
-        Format::Glb => {
-            // Everything is inside the GLB: no file beside it to copy.
-            let mut json = doc.json.clone();
-            let bin = glb_layout(doc, &mut json)?;
-            let text = serde_json::to_vec(&json).output_err(path, "cannot serialize JSON")?;
-            outputs.push(Output::Glb {
-                path: path.to_path_buf(),
-                json: text,
-                bin,
-            });
-        }
-        Format::Gltf => {
-            let mut json = doc.json.clone();
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "model".into());
-            let mut first = true;
-            for (i, buffer) in doc.buffers.iter().enumerate() {
-                let needs_file = matches!(buffer.storage, Storage::GlbChunk | Storage::New)
-                    || (buffer.changed
-                        && matches!(buffer.storage, Storage::File(_) | Storage::DataUri));
-                if !needs_file {
-                    continue;
-                }
-                let name = if first {
-                    format!("{stem}.bin")
-                } else {
-                    format!("{stem}_{i}.bin")
-                };
-                first = false;
-                if let Some(Value::Object(b)) = json.get_mut("buffers").and_then(|b| b.get_mut(i)) {
-                    b.insert("uri".into(), json!(uri::encode_path(&name)));
-                }
-                outputs.push(Output::Bytes(dir.join(&name), buffer.data.clone()));
-            }
-            external_files(doc, &json, &dir, &mut outputs)?;
-            let mut text =
-                serde_json::to_vec_pretty(&json).output_err(path, "cannot serialize JSON")?;
-            text.push(b'\n');
-            outputs.push(Output::Bytes(path.to_path_buf(), text));
-        }
-    }
-    commit(doc, outputs, options)
+    stage(doc, path, options)?.commit()
 }
 
 /// The BIN chunk of a GLB, as parts at byte offsets.
@@ -432,7 +380,99 @@ fn input_files(doc: &Document) -> Vec<PathBuf> {
         .collect()
 }
 
-fn commit(doc: &Document, outputs: Vec<Output>, options: &SaveOptions) -> Result<Vec<PathBuf>> {
+/// Write `doc` to `path` like [`save`], but only into temporary files beside the targets:
+/// [`Staged::commit`] syncs them and renames them into place. A batch stages a file on a worker
+/// and commits it on another thread, so that the workers do not wait for the disk.
+pub fn stage(doc: &Document, path: &Path, options: &SaveOptions) -> Result<Staged> {
+    let outputs = plan(doc, path)?;
+    prepare(doc, outputs, options)
+}
+
+fn plan<'a>(doc: &'a Document, path: &Path) -> Result<Vec<Output<'a>>> {
+    let format =
+        Format::of(path).ok_or_else(|| Error::output(path, "output must end in .glb or .gltf"))?;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).output_err(&dir, "cannot create folder")?;
+    let mut outputs = Vec::new();
+    match format {
+        Format::Glb => {
+            // Everything is inside the GLB: no file beside it to copy.
+            let mut json = doc.json.clone();
+            let bin = glb_layout(doc, &mut json)?;
+            let text = serde_json::to_vec(&json).output_err(path, "cannot serialize JSON")?;
+            outputs.push(Output::Glb {
+                path: path.to_path_buf(),
+                json: text,
+                bin,
+            });
+        }
+        Format::Gltf => {
+            let mut json = doc.json.clone();
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "model".into());
+            let mut first = true;
+            for (i, buffer) in doc.buffers.iter().enumerate() {
+                let needs_file = matches!(buffer.storage, Storage::GlbChunk | Storage::New)
+                    || (buffer.changed
+                        && matches!(buffer.storage, Storage::File(_) | Storage::DataUri));
+                if !needs_file {
+                    continue;
+                }
+                let name = if first {
+                    format!("{stem}.bin")
+                } else {
+                    format!("{stem}_{i}.bin")
+                };
+                first = false;
+                if let Some(Value::Object(b)) = json.get_mut("buffers").and_then(|b| b.get_mut(i)) {
+                    b.insert("uri".into(), json!(uri::encode_path(&name)));
+                }
+                outputs.push(Output::Bytes(dir.join(&name), buffer.data.clone()));
+            }
+            external_files(doc, &json, &dir, &mut outputs)?;
+            let mut text =
+                serde_json::to_vec_pretty(&json).output_err(path, "cannot serialize JSON")?;
+            text.push(b'\n');
+            outputs.push(Output::Bytes(path.to_path_buf(), text));
+        }
+    }
+    Ok(outputs)
+}
+
+/// Files written to temporary files beside their targets, in order (a .gltf's `.bin` and
+/// images before the .gltf itself), not yet synced or in place.
+#[derive(Debug)]
+pub struct Staged {
+    files: Vec<(tempfile::NamedTempFile, PathBuf)>,
+    written: Vec<PathBuf>,
+}
+
+impl Staged {
+    /// The bytes staged.
+    pub fn bytes(&self) -> u64 {
+        self.files
+            .iter()
+            .filter_map(|(t, _)| t.as_file().metadata().ok())
+            .map(|m| m.len())
+            .sum()
+    }
+
+    /// Sync every file and rename it over its target, in order; returns the files written
+    /// (unchanged copies included). Dropped uncommitted, the temporary files are removed.
+    pub fn commit(self) -> Result<Vec<PathBuf>> {
+        for (tmp, path) in self.files {
+            persist(tmp, &path)?;
+        }
+        Ok(self.written)
+    }
+}
+
+fn prepare(doc: &Document, outputs: Vec<Output>, options: &SaveOptions) -> Result<Staged> {
     let inputs: BTreeSet<PathBuf> = input_files(doc).into_iter().collect();
     let mut targets = BTreeSet::new();
     for out in &outputs {
@@ -460,28 +500,38 @@ fn commit(doc: &Document, outputs: Vec<Output>, options: &SaveOptions) -> Result
             ));
         }
     }
-    let mut written = Vec::new();
+    let mut staged = Staged {
+        files: Vec::new(),
+        written: Vec::new(),
+    };
     for out in outputs {
         match out {
             Output::Bytes(path, bytes) => {
-                atomic_write(&path, &bytes)?;
-                written.push(path);
+                staged
+                    .files
+                    .push((stage_with(&path, |w| w.write_all(&bytes))?, path.clone()));
+                staged.written.push(path);
             }
             Output::Glb { path, json, bin } => {
                 let parts = bin.as_ref().map(Bin::slices).unwrap_or_default();
-                atomic_write_with(&path, |w| glb::write(w, &json, &parts))?;
-                written.push(path);
+                staged.files.push((
+                    stage_with(&path, |w| glb::write(w, &json, &parts))?,
+                    path.clone(),
+                ));
+                staged.written.push(path);
             }
             Output::Copy { from, to } => {
                 let bytes = std::fs::read(&from).input_err(&from, "cannot read")?;
                 if !std::fs::read(&to).is_ok_and(|old| old == bytes) {
-                    atomic_write(&to, &bytes)?;
+                    staged
+                        .files
+                        .push((stage_with(&to, |w| w.write_all(&bytes))?, to.clone()));
                 }
-                written.push(to);
+                staged.written.push(to);
             }
         }
     }
-    Ok(written)
+    Ok(staged)
 }
 
 /// Write `bytes` to `path` through a synced temporary file in the same folder and a rename, so
@@ -495,6 +545,15 @@ pub fn atomic_write_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
+    persist(stage_with(path, fill)?, path)
+}
+
+/// A temporary file in `path`'s folder holding what `fill` writes, with `path`'s permissions
+/// (or the default ones for a new file).
+fn stage_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<tempfile::NamedTempFile> {
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -505,7 +564,8 @@ pub fn atomic_write_with(
         .tempfile_in(dir)
         .output_err(path, "cannot create temporary file")?;
     {
-        let mut writer = std::io::BufWriter::with_capacity(1 << 20, tmp.as_file_mut());
+        // Large parts (a GLB's buffers) go straight through; the buffer only gathers small ones.
+        let mut writer = std::io::BufWriter::with_capacity(64 << 10, tmp.as_file_mut());
         fill(&mut writer).output_err(path, "cannot write")?;
         writer.flush().output_err(path, "cannot write")?;
     }
@@ -518,6 +578,11 @@ pub fn atomic_write_with(
             .set_permissions(mode)
             .output_err(path, "cannot set permissions")?;
     }
+    Ok(tmp)
+}
+
+/// Sync `tmp` and rename it over `path`.
+fn persist(tmp: tempfile::NamedTempFile, path: &Path) -> Result<()> {
     tmp.as_file().sync_all().output_err(path, "cannot sync")?;
     tmp.persist(path)
         .map_err(|e| Error::output(path, format!("cannot rename into place: {}", e.error)))?;

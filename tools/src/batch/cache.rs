@@ -4,7 +4,7 @@
 //! whose key matches is current.
 
 use crate::document::{BakeRecord, MARK};
-use crate::error::Result;
+use crate::error::{Context, Error, Result};
 use crate::load::{self, LoadOptions};
 use crate::{BakeOptions, glb, uri};
 use serde::Deserialize;
@@ -30,27 +30,38 @@ pub struct Key {
 ///
 /// Cost: one read and one BLAKE3 pass (about 1 GB/s per core) over the input and its files.
 pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Result<Key> {
-    let bytes = load::read_file(input)?;
+    let (length, head) = read_head(input)?;
     let options_digest = options.digest();
     let mut hasher = blake3::Hasher::new();
-    let mut put = |part: &[u8]| {
+    let put = |hasher: &mut blake3::Hasher, part: &[u8]| {
         hasher.update(&(part.len() as u64).to_le_bytes());
         hasher.update(part);
     };
-    put(b"celhull cache key 1");
-    put(env!("CARGO_PKG_VERSION").as_bytes());
-    put(options_digest.as_bytes());
-    put(&bytes);
-    let mut bytes_in = bytes.len() as u64;
-    for (name, file) in referenced_files(input, &bytes, load) {
-        put(name.as_bytes());
+    put(&mut hasher, b"celhull cache key 1");
+    put(&mut hasher, env!("CARGO_PKG_VERSION").as_bytes());
+    put(&mut hasher, options_digest.as_bytes());
+    hasher.update(&length.to_le_bytes());
+    if head.len() as u64 == length {
+        hasher.update(&head);
+    } else {
+        // A GLB's binary chunk is streamed through the hash, never held in memory.
+        let file = std::fs::File::open(input).input_err(input, "cannot read")?;
+        let read = std::io::copy(&mut file.take(length), &mut HashWriter(&mut hasher))
+            .input_err(input, "cannot read")?;
+        if read != length {
+            return Err(Error::input(input, "the file changed while it was read"));
+        }
+    }
+    let mut bytes_in = length;
+    for (name, file) in referenced_files(input, &head, load) {
+        put(&mut hasher, name.as_bytes());
         match load::read_file(&file) {
             Ok(content) => {
                 bytes_in += content.len() as u64;
-                put(&content);
+                put(&mut hasher, &content);
             }
             // The bake will fail and say why; the key only has to differ from a present file's.
-            Err(_) => put(b"\0missing"),
+            Err(_) => put(&mut hasher, b"\0missing"),
         }
     }
     Ok(Key {
@@ -58,6 +69,42 @@ pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Res
         options_digest,
         bytes_in,
     })
+}
+
+/// `io::Write` into a hasher.
+struct HashWriter<'a>(&'a mut blake3::Hasher);
+
+impl std::io::Write for HashWriter<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.update(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The file's length and what the scan for referenced files needs: a GLB's header and JSON
+/// chunk, any other file whole.
+fn read_head(input: &Path) -> Result<(u64, Vec<u8>)> {
+    let meta = std::fs::metadata(input).input_err(input, "cannot read")?;
+    if meta.is_dir() || meta.len() > load::MAX_FILE_SIZE {
+        // The same refusal as a load, with the same words.
+        load::read_file(input)?;
+    }
+    let mut file = std::fs::File::open(input).input_err(input, "cannot read")?;
+    let mut header = [0u8; 20];
+    if meta.len() >= 20 && file.read_exact(&mut header).is_ok() && glb::is_glb(&header) {
+        let json_len = u32::from_le_bytes([header[12], header[13], header[14], header[15]]) as u64;
+        if 20 + json_len <= meta.len() && json_len <= MAX_JSON {
+            let mut head = header.to_vec();
+            head.resize(20 + json_len as usize, 0);
+            file.read_exact(&mut head[20..])
+                .input_err(input, "cannot read")?;
+            return Ok((meta.len(), head));
+        }
+    }
+    Ok((meta.len(), load::read_file(input)?))
 }
 
 #[derive(Deserialize)]
@@ -79,10 +126,12 @@ fn head(json: &[u8]) -> Option<Head> {
     serde_json::from_slice(json).ok()
 }
 
-/// The JSON of a .gltf, or the JSON chunk of a GLB.
+/// The JSON of a .gltf, or the JSON chunk of a GLB (whose binary chunk may be cut off).
 fn json_of<'a>(bytes: &'a [u8], path: &Path) -> Option<&'a [u8]> {
     if glb::is_glb(bytes) {
-        glb::parse(bytes).ok().map(|c| c.json)
+        let len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
+        (bytes.get(16..20)? == b"JSON").then_some(())?;
+        bytes.get(20..20usize.checked_add(len)?)
     } else if load::extension(path) == "gltf" {
         Some(bytes)
     } else {

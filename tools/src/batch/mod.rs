@@ -21,7 +21,7 @@ pub use inputs::{Found, MODEL_EXTENSIONS, expand, is_model, output_path};
 pub use report::{FileReport, Report, SCHEMA, SCHEMA_VERSION, Status, Summary};
 
 use crate::error::{Error, Result};
-use crate::{BakeOptions, LoadOptions, SaveOptions, document, load};
+use crate::{BakeOptions, LoadOptions, SaveOptions, document, load, write};
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -88,21 +88,56 @@ pub struct Quiet;
 
 impl Progress for Quiet {}
 
+/// Threads that sync and rename finished files into place. Syncing is waiting for the disk, and
+/// concurrent syncs share the file system's journal commits (16 at once cost about what one
+/// does), so the workers hand it off and go on with the next file.
+const COMMITTERS: usize = 16;
+
 /// Bake one file: skip it when its output is current (unless forced or in place), else load,
 /// bake, record the cache key and save atomically. Never panics on bad input; a failure is in
 /// the report.
 pub fn bake_file(job: &Job, settings: &Settings) -> FileReport {
     let start = Instant::now();
-    let mut report = FileReport::new(&job.input, &job.output);
-    if let Err(e) = bake_into(job, settings, &mut report) {
-        report.status = Status::Failed;
-        report.error = Some(e.to_string());
+    let (mut report, staged) = prepare(job, settings);
+    if let Some(staged) = staged {
+        commit(&mut report, staged);
     }
     report.ms = start.elapsed().as_secs_f64() * 1e3;
     report
 }
 
-fn bake_into(job: &Job, settings: &Settings, report: &mut FileReport) -> Result<()> {
+/// Everything of [`bake_file`] but the sync and rename of its outputs.
+fn prepare(job: &Job, settings: &Settings) -> (FileReport, Option<write::Staged>) {
+    let mut report = FileReport::new(&job.input, &job.output);
+    match bake_into(job, settings, &mut report) {
+        Ok(staged) => (report, staged),
+        Err(e) => {
+            report.status = Status::Failed;
+            report.error = Some(e.to_string());
+            (report, None)
+        }
+    }
+}
+
+fn commit(report: &mut FileReport, staged: write::Staged) {
+    let bytes = staged.bytes();
+    match staged.commit() {
+        Ok(_) => {
+            report.status = Status::Baked;
+            report.bytes_out = bytes;
+        }
+        Err(e) => {
+            report.status = Status::Failed;
+            report.error = Some(e.to_string());
+        }
+    }
+}
+
+fn bake_into(
+    job: &Job,
+    settings: &Settings,
+    report: &mut FileReport,
+) -> Result<Option<write::Staged>> {
     job.options
         .check()
         .map_err(|e| Error::input(&job.input, e))?;
@@ -113,29 +148,24 @@ fn bake_into(job: &Job, settings: &Settings, report: &mut FileReport) -> Result<
     if !settings.force && !settings.in_place && freshness(&job.output, &key) == Freshness::Current {
         report.status = Status::UpToDate;
         report.width = output_record(&job.output).map(|(r, _)| r.width);
-        return Ok(());
+        return Ok(None);
     }
     let mut doc = load::load(&job.input, &settings.load)?;
     let baked = crate::bake(&mut doc, &job.options)?;
     document::stamp(&mut doc.json, &key.cache_key, &key.options_digest);
-    let written = doc.save(
+    let staged = write::stage(
+        &doc,
         &job.output,
         &SaveOptions {
             in_place: settings.in_place,
         },
     )?;
-    report.status = Status::Baked;
     report.meshes = Some(baked.meshes);
     report.hulls = Some(baked.hulls);
     report.triangles_in = Some(baked.triangles);
     report.triangles_added = Some(baked.hull_triangles);
     report.vertices_added = Some(baked.hull_vertices);
     report.width = Some(f64::from(baked.width));
-    report.bytes_out = written
-        .iter()
-        .filter_map(|f| std::fs::metadata(f).ok())
-        .map(|m| m.len())
-        .sum();
     report.warnings = baked.warnings;
     report.notes = baked.notes;
     if !baked.replaced.is_empty() {
@@ -144,7 +174,7 @@ fn bake_into(job: &Job, settings: &Settings, report: &mut FileReport) -> Result<
             baked.replaced.primitives + baked.replaced.meshes
         ));
     }
-    Ok(())
+    Ok(Some(staged))
 }
 
 /// Bake every job, `settings.workers` at a time, and report on each (in job order). A failed
@@ -154,29 +184,70 @@ pub fn run(jobs: &[Job], settings: &Settings, progress: &dyn Progress) -> Report
     let workers = settings.workers_for(jobs.len());
     let next = AtomicUsize::new(0);
     let slots: Vec<Mutex<Option<FileReport>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    let finish = |i: usize, mut report: FileReport, began: Instant| {
+        report.ms = began.elapsed().as_secs_f64() * 1e3;
+        progress.finished(&jobs[i], &report);
+        if let Ok(mut slot) = slots[i].lock() {
+            *slot = Some(report);
+        }
+    };
+    // Staged files waiting for a committer: a few per committer, so that a slow disk holds
+    // the workers back instead of piling up open files.
+    let (send, receive) =
+        std::sync::mpsc::sync_channel::<(usize, FileReport, write::Staged, Instant)>(
+            COMMITTERS * 2,
+        );
+    let receive = Mutex::new(receive);
     std::thread::scope(|scope| {
-        for _ in 0..workers {
+        for _ in 0..COMMITTERS.min(jobs.len()) {
             scope.spawn(|| {
                 loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(job) = jobs.get(i) else { break };
-                    progress.started(job);
-                    // A panic is a bug of ours, but it must not take the other files down.
-                    let report = std::panic::catch_unwind(|| bake_file(job, settings))
-                        .unwrap_or_else(|_| {
-                            let mut r = FileReport::new(&job.input, &job.output);
-                            r.error = Some(format!(
-                                "{}: internal error (a bug in celhull; please report it)",
-                                job.input.display()
-                            ));
-                            r
-                        });
-                    progress.finished(job, &report);
-                    if let Ok(mut slot) = slots[i].lock() {
-                        *slot = Some(report);
-                    }
+                    let next = receive.lock().ok().and_then(|r| r.recv().ok());
+                    let Some((i, mut report, staged, began)) = next else {
+                        break;
+                    };
+                    commit(&mut report, staged);
+                    finish(i, report, began);
                 }
             });
+        }
+        let workers: Vec<_> = (0..workers)
+            .map(|_| {
+                let send = send.clone();
+                let (next, finish) = (&next, &finish);
+                scope.spawn(move || {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(job) = jobs.get(i) else { break };
+                        progress.started(job);
+                        let began = Instant::now();
+                        // A panic is a bug of ours, but it must not take the other files down.
+                        let prepared = std::panic::catch_unwind(|| prepare(job, settings))
+                            .unwrap_or_else(|_| {
+                                let mut r = FileReport::new(&job.input, &job.output);
+                                r.error = Some(format!(
+                                    "{}: internal error (a bug in celhull; please report it)",
+                                    job.input.display()
+                                ));
+                                (r, None)
+                            });
+                        match prepared {
+                            (report, Some(staged)) => {
+                                if let Err(back) = send.send((i, report, staged, began)) {
+                                    let (i, mut report, staged, began) = back.0;
+                                    commit(&mut report, staged);
+                                    finish(i, report, began);
+                                }
+                            }
+                            (report, None) => finish(i, report, began),
+                        }
+                    }
+                })
+            })
+            .collect();
+        drop(send);
+        for w in workers {
+            let _ = w.join();
         }
     });
     let files = slots

@@ -1,6 +1,8 @@
 //! `celhull bench`: bake time, triangles per second and peak memory on generated meshes,
 //! against a plain load + save of the same file by the same code, in the same run.
 
+pub mod batch;
+
 use crate::error::{Context, Result};
 use crate::{Document, SaveOptions};
 use serde_json::{Value, json};
