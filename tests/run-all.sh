@@ -27,6 +27,8 @@ done
 command -v c++ >/dev/null || need+=(g++)   # meshopt builds meshoptimizer's C++
 command -v node >/dev/null || need+=(nodejs npm)
 command -v chromium >/dev/null || need+=(chromium)
+command -v make >/dev/null || need+=(make)       # the Makefile recipe of tests/batch.rs
+command -v script >/dev/null || need+=(bsdutils) # a pseudo-terminal for the progress bar test
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing: ${need[*]}"
   as_root apt-get update -qq

@@ -237,6 +237,10 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Reported) => ExitCode::from(1),
+        Err(Failure::Input(message)) => {
+            eprintln!("celhull: error: {message}");
+            ExitCode::from(1)
+        }
         Err(Failure::Usage(message)) => {
             eprintln!("celhull: error: {message}");
             ExitCode::from(2)
@@ -253,6 +257,8 @@ fn main() -> ExitCode {
 enum Failure {
     Usage(String),
     Run(celhull::Error),
+    /// An input that names nothing to bake (exit 1).
+    Input(String),
     /// Some files failed; they were listed.
     Reported,
 }

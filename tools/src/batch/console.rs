@@ -78,8 +78,8 @@ impl Console {
     /// totals. Errors are printed even with `-q`.
     pub fn finish(&self, report: &Report) {
         if let Some(bar) = &self.bar {
-            self.message();
-            bar.finish();
+            // The totals below say what the bar said; a finished bar would share their line.
+            bar.finish_and_clear();
         }
         for f in report.failures() {
             eprintln!("celhull: error: {}", f.error.as_deref().unwrap_or("failed"));

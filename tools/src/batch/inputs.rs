@@ -120,7 +120,9 @@ fn walk(dir: &Path, base: &Path, skip: Option<&Path>, out: &mut Vec<Found>) {
     let mut stack = vec![dir.to_path_buf()];
     let mut files = Vec::new();
     while let Some(d) = stack.pop() {
-        if skip.is_some_and(|s| d.canonicalize().is_ok_and(|c| c == s)) {
+        // The output folder inside an input folder (not the input folder itself: outputs
+        // there are refused as overwriting their inputs).
+        if d != dir && skip.is_some_and(|s| d.canonicalize().is_ok_and(|c| c == s)) {
             continue;
         }
         for entry in std::fs::read_dir(&d).into_iter().flatten().flatten() {
