@@ -276,9 +276,10 @@ fn output_path(input: &Path, output: &Output) -> Result<PathBuf, Failure> {
     } else {
         output.output.clone().unwrap_or_default()
     };
-    if celhull::write::Format::of(&path).is_none() {
+    let container = celhull::load::sniff(input)?;
+    if celhull::write::Format::for_output(&path, input, container).is_none() {
         return Err(Failure::Usage(format!(
-            "{}: output must end in .glb or .gltf",
+            "{}: output must end in .glb, .vrm or .gltf",
             path.display()
         )));
     }
@@ -329,12 +330,7 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
     config::options_for(None, Path::new(""), &base, &t.options)
         .check()
         .map_err(Failure::Usage)?;
-    let found = batch::expand(&t.inputs, t.out_dir.as_deref()).map_err(|e| {
-        Failure::Run(celhull::Error::input(
-            t.inputs.first().map(String::as_str).unwrap_or(""),
-            e,
-        ))
-    })?;
+    let found = batch::expand(&t.inputs, t.out_dir.as_deref()).map_err(Failure::Input)?;
     let single = found.len() == 1 && t.inputs.len() == 1;
     let mut jobs = Vec::new();
     for f in &found {
@@ -354,9 +350,13 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
                 "give -o FILE (one input), --out-dir DIR or --in-place".into(),
             ));
         };
-        if celhull::write::Format::of(&output).is_none() {
+        // The input's container decides what its own extension means (a missing or unreadable
+        // input fails when it is baked, with the reason).
+        if let Ok(container) = load::sniff(&f.path)
+            && celhull::write::Format::for_output(&output, &f.path, container).is_none()
+        {
             return Err(Failure::Usage(format!(
-                "{}: output must end in .glb or .gltf",
+                "{}: output must end in .glb, .vrm or .gltf",
                 output.display()
             )));
         }

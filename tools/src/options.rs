@@ -123,6 +123,17 @@ pub enum Weighting {
     Area,
 }
 
+/// What to do with VRM materials whose MToon outline is on (VRM viewers draw that outline).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VrmOutline {
+    /// No hull for them: two lines would show in VRM viewers.
+    #[default]
+    Skip,
+    /// A hull for them too (for viewers that ignore MToon).
+    Bake,
+}
+
 /// A channel of COLOR_0.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -171,6 +182,8 @@ pub struct BakeOptions {
     /// Give BLEND (transparent) materials a hull too; by default they get none, since the hull
     /// would show through them.
     pub include_transparent: bool,
+    /// VRM materials with MToon's own outline on: skipped or baked.
+    pub vrm_outline: VrmOutline,
     /// Skip materials whose name matches one of these.
     #[serde(serialize_with = "patterns")]
     pub exclude_materials: Vec<glob::Pattern>,
@@ -303,6 +316,7 @@ impl Default for BakeOptions {
             stretch_edges: DEFAULT_STRETCH_EDGES,
             width_channel: None,
             include_transparent: false,
+            vrm_outline: VrmOutline::Skip,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
             layers: Vec::new(),
@@ -345,6 +359,10 @@ pub struct OptionSet {
     /// Also give a hull to transparent (BLEND) materials.
     #[arg(long, num_args = 0..=1, default_missing_value = "true", require_equals = true)]
     pub include_transparent: Option<bool>,
+    /// VRM materials whose MToon outline is on (VRM viewers draw it): `skip` gives them no
+    /// hull, `bake` gives them one too.
+    #[arg(long, value_enum)]
+    pub vrm_outline: Option<VrmOutline>,
 }
 
 impl OptionSet {
@@ -413,6 +431,9 @@ impl BakeOptions {
         }
         if let Some(t) = set.include_transparent {
             self.include_transparent = t;
+        }
+        if let Some(v) = set.vrm_outline {
+            self.vrm_outline = v;
         }
         self
     }
@@ -501,6 +522,7 @@ impl BakeOptions {
             ("weighting", value_name(d.weighting)),
             ("stretch_edges", d.stretch_edges.to_string()),
             ("include_transparent", d.include_transparent.to_string()),
+            ("vrm_outline", value_name(d.vrm_outline)),
         ]
     }
 
@@ -542,6 +564,7 @@ impl BakeOptions {
             color: values.color,
             stretch_edges: values.stretch_edges,
             include_transparent: values.include_transparent,
+            vrm_outline: values.vrm_outline,
             set_by,
         }
     }
@@ -591,6 +614,8 @@ pub struct PartOptions {
     pub stretch_edges: f32,
     /// Whether a BLEND material gets a hull.
     pub include_transparent: bool,
+    /// Whether a VRM material with MToon's own outline gets a hull.
+    pub vrm_outline: VrmOutline,
     /// Which source set each of these settings (by config key).
     #[serde(skip)]
     pub set_by: SetBy,

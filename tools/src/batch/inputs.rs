@@ -148,7 +148,8 @@ fn walk(dir: &Path, base: &Path, skip: Option<&Path>, out: &mut Vec<Found>) {
 /// and `.glb` for inputs celhull cannot write back in their own format (OBJ).
 pub fn output_path(found: &Found, out_dir: &Path, suffix: &str) -> PathBuf {
     let ext = crate::load::extension(&found.path);
-    let ext = if crate::write::Format::of(&found.path).is_some() {
+    let container = crate::load::sniff(&found.path).unwrap_or(crate::document::Container::Glb);
+    let ext = if crate::write::Format::for_output(&found.path, &found.path, container).is_some() {
         ext
     } else {
         "glb".to_string()
