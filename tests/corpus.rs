@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 struct Outcome {
@@ -115,8 +116,16 @@ fn check_model(model: &Path, tmp: &Path) -> (Outcome, Vec<PathBuf>) {
     let baked = read_gltf(&out2);
     // Baking the baked file replaces its hulls: the same content, and from then on the very
     // same bytes (the first bake of a .gltf lists the images it embeds after the hull views).
-    if normalized(&read_gltf(&again)) != normalized(&baked) {
-        let diffs = lost(&normalized(&baked), &normalized(&read_gltf(&again)));
+    // Apart from the cache key, which names the input's bytes: a baked file is another input.
+    let keyless = |g: &Gltf| {
+        let mut v = normalized(g);
+        if let Some(Value::Object(record)) = v.pointer_mut("/extras/celhull") {
+            record.remove("cacheKey");
+        }
+        v
+    };
+    if keyless(&read_gltf(&again)) != keyless(&baked) {
+        let diffs = lost(&keyless(&baked), &keyless(&read_gltf(&again)));
         failures.push(format!(
             "baking the baked file does not give the same file: {diffs:?}"
         ));
@@ -132,7 +141,7 @@ fn check_model(model: &Path, tmp: &Path) -> (Outcome, Vec<PathBuf>) {
         ],
         &mut failures,
     );
-    if read(&again2) != read(&again) {
+    if without_cache_key(read(&again2)) != without_cache_key(read(&again)) {
         failures.push("re-baking a baked file does not reproduce its bytes".into());
     }
     let hulls: usize = baked.json["meshes"]
@@ -343,4 +352,15 @@ fn every_file_the_validator_accepts_bakes() {
         "valid glTF refused:\n{}",
         refused.join("\n")
     );
+}
+
+/// `bytes` with the hex digits of the bake record's cache key zeroed (same length).
+fn without_cache_key(mut bytes: Vec<u8>) -> Vec<u8> {
+    let tag = b"\"cacheKey\":\"";
+    if let Some(at) = bytes.windows(tag.len()).position(|w| w == tag) {
+        let start = at + tag.len();
+        let end = (start + 64).min(bytes.len());
+        bytes[start..end].fill(b'0');
+    }
+    bytes
 }

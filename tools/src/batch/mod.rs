@@ -88,6 +88,47 @@ pub struct Quiet;
 
 impl Progress for Quiet {}
 
+/// The jobs of a batch into `out_dir`: `inputs` (files, folders, globs) expanded, each output
+/// at the input's path below its folder or glob with `suffix` before the extension, and each
+/// file's options: `base`, the `config`'s layers for it, then `command_line`. Errors: inputs
+/// that name no model, and outputs that would overwrite an input or each other.
+pub fn jobs(
+    inputs: &[String],
+    out_dir: &std::path::Path,
+    suffix: &str,
+    config: Option<&crate::config::Config>,
+    base: &BakeOptions,
+    command_line: &crate::OptionSet,
+) -> std::result::Result<Vec<Job>, String> {
+    let found = expand(inputs, Some(out_dir))?;
+    let mut outputs = std::collections::BTreeMap::new();
+    let mut jobs = Vec::new();
+    for f in found {
+        let output = output_path(&f, out_dir, suffix);
+        if matches!((f.path.canonicalize(), output.canonicalize()), (Ok(a), Ok(b)) if a == b) {
+            return Err(format!(
+                "{}: the output is the input; give another folder or a suffix",
+                output.display()
+            ));
+        }
+        if let Some(other) = outputs.insert(output.clone(), f.path.clone()) {
+            return Err(format!(
+                "{} and {} would both write {}",
+                other.display(),
+                f.path.display(),
+                output.display()
+            ));
+        }
+        let options = crate::config::options_for(config, &f.path, base, command_line);
+        jobs.push(Job {
+            input: f.path,
+            output,
+            options,
+        });
+    }
+    Ok(jobs)
+}
+
 /// Threads that sync and rename finished files into place. Syncing is waiting for the disk, and
 /// concurrent syncs share the file system's journal commits (16 at once cost about what one
 /// does), so the workers hand it off and go on with the next file.
