@@ -1,8 +1,8 @@
 //! celhull: bake inverted-hull cel outlines into glTF assets, losslessly.
 //!
 //! The bake is a short pipeline of passes over a lossless [`Document`]: [`load`], then per
-//! mesh [`surface`] (decode), [`weld`], [`directions`], [`offset`], then [`emit`] and [`write`].
-//! [`strip`] undoes it; [`inspect`] reports.
+//! mesh [`surface`] (decode), [`weld`], [`directions`], [`offset`], then [`emit`] and [`write`](mod@write).
+//! [`strip`](mod@strip) undoes it; [`inspect`] reports.
 //!
 //! # From Rust: a build script, an asset processor, a game's tools
 //!

@@ -1,5 +1,5 @@
 //! `bake`: the pipeline that adds an outline hull to every selected triangle primitive of a
-//! document. Per mesh, in parallel: [`surface`](crate::surface) decodes the selected
+//! document. Per mesh, in parallel: [`surface`](mod@crate::surface) decodes the selected
 //! primitives, then `mesh::build` welds, directs, offsets and cuts the hull into primitives;
 //! `assemble` appends them in mesh order, so the output is the same for any thread count.
 

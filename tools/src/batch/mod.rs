@@ -39,7 +39,7 @@ pub struct Job {
 }
 
 /// How a batch runs.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Settings {
     /// How inputs are read.
     pub load: LoadOptions,
@@ -49,17 +49,6 @@ pub struct Settings {
     pub force: bool,
     /// Files baked at once (0: one per core).
     pub workers: usize,
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings {
-            load: LoadOptions::default(),
-            in_place: false,
-            force: false,
-            workers: 0,
-        }
-    }
 }
 
 impl Settings {
