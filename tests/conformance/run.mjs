@@ -21,6 +21,8 @@ import { fileURLToPath, pathToFileURL } from 'node:url';
 
 const HERE = path.dirname(fileURLToPath(import.meta.url));
 const REPO = path.resolve(HERE, '..', '..');
+// The bake options of the models that need their own (celhull's config rules, by file).
+const CONFIG = path.join(HERE, 'celhull.toml');
 const T0 = Date.now();
 const elapsed = () => `${((Date.now() - T0) / 1000).toFixed(1)}s`;
 const say = (...a) => console.log(`[conformance ${elapsed()}]`, ...a);
@@ -254,7 +256,6 @@ async function main() {
   for (const m of models) {
     m.bake = modelOptions.find((b) => b.model === m.name) || null;
     m.widthFrac = m.bake && m.bake.widthFrac !== undefined ? m.bake.widthFrac : opts.widthFrac;
-    m.bakeArgs = m.bake && m.bake.bakeArgs ? m.bake.bakeArgs : [];
     m.size = m.bake && m.bake.size ? m.bake.size : opts.size;
     const extra = (framing.views || []).filter((v) => v.model === m.name);
     m.views = [...VIEWS, ...extra.flatMap((v) => v.views.map((x) => ({ ...x, why: v.why })))];
@@ -288,7 +289,9 @@ async function main() {
     m.dir = dir;
     if (!celhullOk) { m.error = 'celhull binary missing'; continue; }
     const baked = path.join(dir, 'baked.glb');
-    const r = celhullRun(opts.celhull, ['bake', m.file, '-o', baked, '--width-frac', String(m.widthFrac), ...m.bakeArgs, '-q']);
+    m.configOptions = configOptions(opts.celhull, m.file);
+    if (m.configOptions && !m.bake) m.bake = { model: m.name, reason: `set in ${path.relative(REPO, CONFIG)}, whose comments give the reason` };
+    const r = celhullRun(opts.celhull, ['bake', m.file, '-o', baked, '--width-frac', String(m.widthFrac), '--config', CONFIG, '-q']);
     if (!r.ok) { m.error = `celhull bake exited ${r.status}: ${r.msg.split('\n')[0]}`; continue; }
     linkResources(baked, path.dirname(m.file), readGltf);
     m.baked = baked;
@@ -353,7 +356,7 @@ async function main() {
     if (m.hide) {
       // A part on its own: baked again with the same fraction of the part's own diagonal, as an
       // absolute --width (the scene's --width-frac would follow the whole scene's extent).
-      const rb = celhullRun(opts.celhull, ['bake', m.file, '-o', m.baked, '--width', String(m.widthWorld), ...m.bakeArgs, '-q']);
+      const rb = celhullRun(opts.celhull, ['bake', m.file, '-o', m.baked, '--width', String(m.widthWorld), '--config', CONFIG, '-q']);
       if (!rb.ok) {
         m.error = `celhull bake --width exited ${rb.status}: ${rb.msg.split('\n')[0]}`;
         for (const viewer of viewers) results.push({ model: m.name, kind: m.kind, viewer, view: '-', status: 'fail', note: m.error });
@@ -530,38 +533,51 @@ function khronosIblTuning(src) {
 }
 
 /**
- * Per-model options: what a user would do for that model, each with its reason.
- * { model, bakeArgs?: [celhull bake arguments], widthFrac?: number, size?: render px, reason }.
- * The width is only given as widthFrac (so that the detector knows it); the output and the width
- * flags cannot be set in bakeArgs.
+ * Per-model render options: what a user would do for that model, each with its reason.
+ * { model, widthFrac?: number, size?: render px, reason }. The width is given here (so that the
+ * detector knows it, and the suite passes it on the command line); every other bake option of a
+ * model is a rule of celhull.toml.
  */
 function loadModelOptions(file) {
   if (!existsSync(file)) return [];
   const entries = JSON.parse(readFileSync(file, 'utf8')).models || [];
-  const known = new Set(['model', 'bakeArgs', 'widthFrac', 'size', 'reason']);
+  const known = new Set(['model', 'widthFrac', 'size', 'reason']);
   for (const e of entries) {
     const where = `model-options.json entry ${JSON.stringify(e.model)}`;
     if (typeof e.model !== 'string' || !e.model) throw new Error(`${where}: needs a model name`);
     const unknown = Object.keys(e).filter((k) => !known.has(k));
-    if (unknown.length) throw new Error(`${where}: unknown field(s) ${unknown.join(', ')}`);
+    if (unknown.length) throw new Error(`${where}: unknown field(s) ${unknown.join(', ')}${unknown.includes('bakeArgs') ? ' (bake options are rules of celhull.toml)' : ''}`);
     if (typeof e.reason !== 'string' || e.reason.trim().length < 20) throw new Error(`${where}: needs a reason`);
-    if (e.bakeArgs !== undefined && !(Array.isArray(e.bakeArgs) && e.bakeArgs.every((a) => typeof a === 'string'))) throw new Error(`${where}: bakeArgs must be a list of strings`);
-    const banned = (e.bakeArgs || []).filter((a) => /^(-o|--output|--in-place|--width|--width-frac|-q|--quiet)(=|$)/.test(a));
-    if (banned.length) throw new Error(`${where}: ${banned.join(', ')} cannot be set in bakeArgs (give the width as widthFrac)`);
     if (e.widthFrac !== undefined && !(e.widthFrac > 0 && e.widthFrac < 0.2)) throw new Error(`${where}: widthFrac must be in (0, 0.2)`);
     if (e.size !== undefined && !(Number.isInteger(e.size) && e.size >= 64 && e.size <= 1024)) throw new Error(`${where}: size must be an integer in 64..1024`);
-    if (!e.bakeArgs?.length && e.widthFrac === undefined && e.size === undefined) throw new Error(`${where}: gives no option`);
+    if (e.widthFrac === undefined && e.size === undefined) throw new Error(`${where}: gives no option`);
   }
   return entries;
 }
 
-/** The bake options of a model as a user would type them (after the input and -o). */
+/** The bake options of a model: the width flag the suite gives, and what celhull.toml sets. */
 function bakeFlags(m, opts) {
   if (!m || m.kind !== 'model') return '';
   const wf = m.widthFrac ?? opts.widthFrac;
   const width = m.hide ? `--width ${Number(m.widthWorld ?? 0).toPrecision(4)} (${wf} of the part)` : `--width-frac ${wf}`;
-  const flags = [width, ...(m.bakeArgs || []).map((a) => (/[\s*?'"]/.test(a) ? `'${a}'` : a))].join(' ');
+  const flags = [width, m.configOptions ? `+ celhull.toml: ${m.configOptions}` : ''].filter(Boolean).join(' ');
   return m.size && m.size !== opts.size ? `${flags}; rendered at ${m.size} px` : flags;
+}
+
+/** What celhull.toml sets for `file`, from `celhull bake --dry-run -v` (e.g. "stretch-edges = 0.0"). */
+function configOptions(bin, file) {
+  const r = spawnSync(bin, ['bake', file, '-o', path.join(os.tmpdir(), 'celhull-dry-run.glb'), '--config', CONFIG, '--dry-run', '-v'], { encoding: 'utf8', timeout: 120000 });
+  const set = new Set();
+  let material = '';
+  for (const line of (r.stdout || '').split('\n')) {
+    const m = line.match(/^\s*material (.*)$/);
+    if (m) material = m[1];
+    if (!line.includes(`${path.basename(CONFIG)}:`)) continue;
+    const setting = line.match(/^\s*(\S+) = (.*?)\s+\[/);
+    if (setting) set.add(`${setting[1]} = ${setting[2]}`);
+    else if (/no hull: excluded by/.test(line)) set.add(`no hull for material ${material}`);
+  }
+  return [...set].join(', ');
 }
 
 function matchEx(e, model, viewer, view) {
@@ -611,7 +627,7 @@ function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, TH
   const withOpts = cases.filter((c) => c.bake);
   if (withOpts.length) {
     lines.push('## Per-model options', '');
-    lines.push('Models baked (and rendered) with options of their own (`model-options.json`), as a user would for that model; every other model gets the defaults above.', '');
+    lines.push('Models baked (and rendered) with options of their own (`model-options.json` and the rules of `celhull.toml`), as a user would for that model; every other model gets the defaults above.', '');
     lines.push('| model | options | reason |', '|---|---|---|');
     for (const c of withOpts) lines.push(`| ${c.name} | \`${cell(bakeFlags(c, opts))}\` | ${cell(c.bake.reason)} |`);
     lines.push('');
