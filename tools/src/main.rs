@@ -283,8 +283,7 @@ fn output_path(input: &Path, output: &Output) -> Result<PathBuf, Failure> {
             path.display()
         )));
     }
-    let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
-    if !output.in_place && same(input, &path) {
+    if !output.in_place && batch::same_file(input, &path) {
         return Err(Failure::Usage(format!(
             "{}: the output is the input; pass --in-place to replace it",
             path.display()
@@ -350,9 +349,11 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
                 "give -o FILE (one input), --out-dir DIR or --in-place".into(),
             ));
         };
-        // The input's container decides what its own extension means (a missing or unreadable
-        // input fails when it is baked, with the reason).
-        if let Ok(container) = load::sniff(&f.path)
+        // The input's container decides what another extension means (a missing or
+        // unreadable input fails when it is baked, with the reason).
+        let plain = matches!(load::extension(&output).as_str(), "glb" | "gltf" | "vrm");
+        if !plain
+            && let Ok(container) = load::sniff(&f.path)
             && celhull::write::Format::for_output(&output, &f.path, container).is_none()
         {
             return Err(Failure::Usage(format!(
@@ -360,8 +361,7 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
                 output.display()
             )));
         }
-        let same = |a: &Path, b: &Path| matches!((a.canonicalize(), b.canonicalize()), (Ok(a), Ok(b)) if a == b);
-        if !t.in_place && same(&f.path, &output) {
+        if !t.in_place && batch::same_file(&f.path, &output) {
             return Err(Failure::Usage(format!(
                 "{}: the output is the input; pass --in-place to replace it{}",
                 output.display(),

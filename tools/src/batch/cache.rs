@@ -30,7 +30,6 @@ pub struct Key {
 ///
 /// Cost: one read and one BLAKE3 pass (about 1 GB/s per core) over the input and its files.
 pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Result<Key> {
-    let (length, head) = read_head(input)?;
     let options_digest = options.digest();
     let mut hasher = blake3::Hasher::new();
     let put = |hasher: &mut blake3::Hasher, part: &[u8]| {
@@ -40,18 +39,7 @@ pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Res
     put(&mut hasher, b"celhull cache key 1");
     put(&mut hasher, env!("CARGO_PKG_VERSION").as_bytes());
     put(&mut hasher, options_digest.as_bytes());
-    hasher.update(&length.to_le_bytes());
-    if head.len() as u64 == length {
-        hasher.update(&head);
-    } else {
-        // A GLB's binary chunk is streamed through the hash, never held in memory.
-        let file = std::fs::File::open(input).input_err(input, "cannot read")?;
-        let read = std::io::copy(&mut file.take(length), &mut HashWriter(&mut hasher))
-            .input_err(input, "cannot read")?;
-        if read != length {
-            return Err(Error::input(input, "the file changed while it was read"));
-        }
-    }
+    let (length, head) = hash_input(input, &mut hasher)?;
     let mut bytes_in = length;
     for (name, file) in referenced_files(input, &head, load) {
         put(&mut hasher, name.as_bytes());
@@ -71,40 +59,72 @@ pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Res
     })
 }
 
-/// `io::Write` into a hasher.
-struct HashWriter<'a>(&'a mut blake3::Hasher);
-
-impl std::io::Write for HashWriter<'_> {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.update(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
-/// The file's length and what the scan for referenced files needs: a GLB's header and JSON
-/// chunk, any other file whole.
-fn read_head(input: &Path) -> Result<(u64, Vec<u8>)> {
+/// Hash the input's length and bytes into `hasher`, in one pass over one open file, and
+/// return the length and what the scan for referenced files needs: a GLB's header and JSON
+/// chunk (its binary chunk is streamed through the hash, never held), any other file whole.
+fn hash_input(input: &Path, hasher: &mut blake3::Hasher) -> Result<(u64, Vec<u8>)> {
     let meta = std::fs::metadata(input).input_err(input, "cannot read")?;
     if meta.is_dir() || meta.len() > load::MAX_FILE_SIZE {
-        // The same refusal as a load, with the same words.
+        // The same refusal as a load, in the same words.
         load::read_file(input)?;
     }
+    let length = meta.len();
+    hasher.update(&length.to_le_bytes());
     let mut file = std::fs::File::open(input).input_err(input, "cannot read")?;
     let mut header = [0u8; 20];
-    if meta.len() >= 20 && file.read_exact(&mut header).is_ok() && glb::is_glb(&header) {
+    let glb_json = if length >= 20 {
+        file.read_exact(&mut header)
+            .input_err(input, "cannot read")?;
         let json_len = u32::from_le_bytes([header[12], header[13], header[14], header[15]]) as u64;
-        if 20 + json_len <= meta.len() && json_len <= MAX_JSON {
-            let mut head = header.to_vec();
+        (glb::is_glb(&header) && 20 + json_len <= length && json_len <= MAX_JSON)
+            .then_some(json_len)
+    } else {
+        None
+    };
+    let mut head = if length >= 20 {
+        header.to_vec()
+    } else {
+        Vec::new()
+    };
+    let rest = match glb_json {
+        Some(json_len) => {
             head.resize(20 + json_len as usize, 0);
             file.read_exact(&mut head[20..])
                 .input_err(input, "cannot read")?;
-            return Ok((meta.len(), head));
+            length - head.len() as u64
         }
+        None => {
+            file.read_to_end(&mut head)
+                .input_err(input, "cannot read")?;
+            0
+        }
+    };
+    hasher.update(&head);
+    let mut counted = Counted {
+        inner: file.take(rest),
+        bytes: 0,
+    };
+    hasher
+        .update_reader(&mut counted)
+        .input_err(input, "cannot read")?;
+    if head.len() as u64 + counted.bytes != length {
+        return Err(Error::input(input, "the file changed while it was read"));
     }
-    Ok((meta.len(), load::read_file(input)?))
+    Ok((length, head))
+}
+
+/// A reader that counts what it reads.
+struct Counted<R> {
+    inner: R,
+    bytes: u64,
+}
+
+impl<R: Read> Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.bytes += n as u64;
+        Ok(n)
+    }
 }
 
 #[derive(Deserialize)]

@@ -71,7 +71,9 @@ pub fn expand(args: &[String], skip: Option<&Path>) -> Result<Vec<Found>, String
             });
         }
         for f in here {
-            let id = f.path.canonicalize().unwrap_or_else(|_| f.path.clone());
+            // By absolute path, not canonical: no system calls per file (a file reached twice
+            // through a symlink is baked twice, or refused if both would write one output).
+            let id = std::path::absolute(&f.path).unwrap_or_else(|_| f.path.clone());
             if seen.insert(id) {
                 found.push(f);
             }
@@ -144,16 +146,31 @@ fn walk(dir: &Path, base: &Path, skip: Option<&Path>, out: &mut Vec<Found>) {
     }));
 }
 
+/// Whether `a` and `b` are the same existing file (the same device and inode on Unix).
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        matches!((std::fs::metadata(a), std::fs::metadata(b)), (Ok(x), Ok(y)) if x.dev() == y.dev() && x.ino() == y.ino())
+    }
+    #[cfg(not(unix))]
+    {
+        matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+    }
+}
+
 /// Where `found` goes under `out_dir`: the same relative path, `suffix` before the extension,
 /// and `.glb` for inputs celhull cannot write back in their own format (OBJ).
 pub fn output_path(found: &Found, out_dir: &Path, suffix: &str) -> PathBuf {
     let ext = crate::load::extension(&found.path);
-    let container = crate::load::sniff(&found.path).unwrap_or(crate::document::Container::Glb);
-    let ext = if crate::write::Format::for_output(&found.path, &found.path, container).is_some() {
-        ext
-    } else {
-        "glb".to_string()
+    let keeps_name = match ext.as_str() {
+        "glb" | "gltf" | "vrm" => true,
+        "obj" => false,
+        // A tool's own name for GLB or glTF: kept when the content says which.
+        _ => crate::load::sniff(&found.path)
+            .is_ok_and(|c| crate::write::Format::for_output(&found.path, &found.path, c).is_some()),
     };
+    let ext = if keeps_name { ext } else { "glb".to_string() };
     let stem = found
         .relative
         .file_stem()

@@ -17,7 +17,7 @@ mod inputs;
 mod report;
 
 pub use cache::{Freshness, Key, cache_key, freshness, output_record, referenced_files};
-pub use inputs::{Found, MODEL_EXTENSIONS, expand, is_model, output_path};
+pub use inputs::{Found, MODEL_EXTENSIONS, expand, is_model, output_path, same_file};
 pub use report::{FileReport, Report, SCHEMA, SCHEMA_VERSION, Status, Summary};
 
 use crate::error::{Error, Result};
@@ -68,7 +68,8 @@ impl Settings {
 pub trait Progress: Sync {
     /// A worker starts on `job`.
     fn started(&self, _job: &Job) {}
-    /// A file is done.
+    /// A file is done (its report's `notes` are handed over here only: the batch's report
+    /// does not keep them).
     fn finished(&self, _job: &Job, _report: &FileReport) {}
 }
 
@@ -94,7 +95,7 @@ pub fn jobs(
     let mut jobs = Vec::new();
     for f in found {
         let output = output_path(&f, out_dir, suffix);
-        if matches!((f.path.canonicalize(), output.canonicalize()), (Ok(a), Ok(b)) if a == b) {
+        if same_file(&f.path, &output) {
             return Err(format!(
                 "{}: the output is the input; give another folder or a suffix",
                 output.display()
@@ -217,6 +218,9 @@ pub fn run(jobs: &[Job], settings: &Settings, progress: &dyn Progress) -> Report
     let finish = |i: usize, mut report: FileReport, began: Instant| {
         report.ms = began.elapsed().as_secs_f64() * 1e3;
         progress.finished(&jobs[i], &report);
+        // The notes are for `progress` (-v); kept for every file they would grow the batch's
+        // memory with the number of files.
+        report.notes = Vec::new();
         if let Ok(mut slot) = slots[i].lock() {
             *slot = Some(report);
         }

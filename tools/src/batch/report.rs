@@ -67,7 +67,7 @@ pub struct FileReport {
     pub options_digest: Option<String>,
     /// The cache key recorded in the output.
     pub cache_key: Option<String>,
-    /// Details shown with -v (not in the report).
+    /// Details shown with -v (not in the report; a batch hands them to its progress only).
     #[serde(skip)]
     pub notes: Vec<String>,
 }
