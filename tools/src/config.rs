@@ -94,9 +94,19 @@ const PATH_MATCH: glob::MatchOptions = glob::MatchOptions {
 };
 
 impl Config {
-    /// The `celhull.toml` in `start` or the nearest parent that has one.
+    /// The `celhull.toml` in `start` or the nearest parent that has one (named relative to
+    /// `start` when it is there, so that messages stay short).
     pub fn find(start: &Path) -> Option<PathBuf> {
-        let start = std::path::absolute(start).ok()?;
+        let here = start.join(FILE_NAME);
+        if here.is_file() {
+            return Some(here);
+        }
+        let start = std::path::absolute(if start.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            start
+        })
+        .ok()?;
         start
             .ancestors()
             .map(|d| d.join(FILE_NAME))

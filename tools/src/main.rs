@@ -314,7 +314,7 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
     let config_path = match (&t.config, t.no_config) {
         (Some(path), _) => Some(path.clone()),
         (None, true) => None,
-        (None, false) => std::env::current_dir().ok().and_then(|d| Config::find(&d)),
+        (None, false) => Config::find(Path::new("")),
     };
     let config = config_path
         .map(|p| Config::load(&p))
