@@ -37,6 +37,10 @@ pub struct BakeReport {
     pub meshes: usize,
     /// Outline materials added.
     pub materials: usize,
+    /// Hull primitives that follow an alpha cutout.
+    pub cutout_hulls: usize,
+    /// Derived cutout images added (masks grown for cards, white copies for coloured lines).
+    pub derived_images: usize,
     /// What an earlier bake had added and this one replaced.
     pub replaced: StripReport,
     /// Details shown with -v.
@@ -60,10 +64,24 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
         ..Default::default()
     };
 
-    // 1. Gather: decode the selected primitives of every mesh.
+    // 1. Gather: which materials cut anything out (images decoded once), then decode the
+    // selected primitives of every mesh.
+    // (Decoded when any part may follow its cutout: the file's setting, or a config rule's.)
+    let follow = |a: crate::options::AlphaCutout| a == crate::options::AlphaCutout::Follow;
+    let cutouts = if follow(file_options.alpha_cutout)
+        || options
+            .layers
+            .iter()
+            .any(|l| l.set.alpha_cutout.is_some_and(follow))
+    {
+        crate::cutout::analyse(doc)
+    } else {
+        crate::cutout::Cutouts::default()
+    };
+    report.warnings.extend(cutouts.warnings.iter().cloned());
     let mut surfaces = Vec::new();
     for mesh in typed.meshes() {
-        if let Some(s) = surface::collect(doc, &mesh, options, &mut report.notes)? {
+        if let Some(s) = surface::collect(doc, &mesh, options, &cutouts, &mut report.notes)? {
             surfaces.push(s);
         }
     }
