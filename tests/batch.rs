@@ -844,6 +844,13 @@ fn progress_bar_on_a_terminal_plain_lines_off_it_and_quiet() {
     if !tool_present("script") {
         return;
     }
+    // A file with a warning (its MTL is missing): the warning goes above the bar.
+    std::fs::create_dir_all(d.join("tree/a")).unwrap();
+    std::fs::write(
+        d.join("tree/a/warn.obj"),
+        "mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
     let exe = env!("CARGO_BIN_EXE_celhull");
     let command = format!("'{exe}' bake tree --out-dir bar --no-config");
     let out = Command::new("script")
@@ -854,17 +861,26 @@ fn progress_bar_on_a_terminal_plain_lines_off_it_and_quiet() {
         .unwrap();
     let screen = text(&out.stdout);
     assert!(out.status.success(), "{screen}");
-    assert!(screen.contains("4/4 files"), "{screen:?}");
+    assert!(screen.contains("5/5 files"), "{screen:?}");
+    let warning = screen
+        .find("warning: tree/a/warn.obj: mtllib nothere.mtl")
+        .unwrap_or_else(|| panic!("no warning: {screen:?}"));
+    assert!(
+        screen[..warning].ends_with("\x1b[1A") || screen[..warning].ends_with("\x1b[2K"),
+        "the warning does not start where the bar was cleared: {:?}",
+        &screen[warning.saturating_sub(40)..warning + 10]
+    );
+
     assert!(
         screen.contains("triangles/s") && screen.contains("ETA"),
         "{screen:?}"
     );
-    assert!(screen.contains("celhull: 4 files: 4 baked"), "{screen:?}");
+    assert!(screen.contains("celhull: 5 files: 5 baked"), "{screen:?}");
     assert!(
         !screen.contains("-> bar/props/robot.glb: 4 hulls"),
         "per-file lines give way to the bar: {screen:?}"
     );
-    assert_eq!(files_under(&d.join("bar")).len(), 5);
+    assert_eq!(files_under(&d.join("bar")).len(), 6);
 }
 
 /// Whether `tool` is on the PATH: under CI its absence fails (run-all.sh installs it), else a
