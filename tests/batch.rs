@@ -249,6 +249,9 @@ fn usage_errors_of_batches() {
         1,
     );
     assert!(e.contains("matches no"), "{e}");
+    // check compares outputs with inputs: not the same files.
+    let (_, e) = expect(d, &["check", "tree", "--in-place", "--no-config"], 2);
+    assert!(e.contains("--in-place"), "{e}");
 }
 
 const RULES: &str = r#"# defaults for every file

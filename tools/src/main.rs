@@ -535,6 +535,12 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
 
 /// `celhull check`: every output present and current, or a list of what is not.
 fn check(args: CheckArgs, verbosity: Verbosity) -> Result<(), Failure> {
+    if args.targets.in_place {
+        return Err(Failure::Usage(
+            "check compares outputs with their inputs; with --in-place they are the same files"
+                .into(),
+        ));
+    }
     let (jobs, settings) = jobs(&args.targets)?;
     let answers = batch::check(&jobs, &settings);
     let mut bad = 0;
