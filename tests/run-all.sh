@@ -31,6 +31,8 @@ command -v chromium >/dev/null || need+=(chromium)
 # Blender's glTF importer needs numpy, which Debian's blender package does not pull in
 command -v blender >/dev/null || need+=(blender)
 dpkg -s python3-numpy >/dev/null 2>&1 || need+=(python3-numpy)
+command -v make >/dev/null || need+=(make)       # the Makefile recipe of tests/batch.rs
+command -v script >/dev/null || need+=(bsdutils) # a pseudo-terminal for the progress bar test
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing: ${need[*]}"
   as_root apt-get update -qq
