@@ -145,7 +145,7 @@ function findModels(folder) {
     for (const e of readdirSync(d, { withFileTypes: true }).sort((a, b) => a.name.localeCompare(b.name))) {
       const p = path.join(d, e.name);
       if (e.isDirectory() && depth < 3 && e.name !== 'node_modules' && !e.name.startsWith('.')) walk(p, depth + 1);
-      else if (e.isFile() && /\.(gltf|glb|obj)$/i.test(e.name) && !/\.(outlined|baked)\.(gltf|glb)$/i.test(e.name)) out.push(p);
+      else if (e.isFile() && /\.(gltf|glb|vrm|obj)$/i.test(e.name) && !/\.(outlined|baked)\.(gltf|glb|vrm)$/i.test(e.name)) out.push(p);
     }
   };
   walk(folder.dir, 0);
@@ -213,13 +213,27 @@ function cameras(box, views = VIEWS) {
 }
 
 // ------------------------------------------------------------------ main
+// set in main, after the installs (lib/skips.mjs, lib/glb.mjs)
+let writeWithout = null;
+let byDesign = {};
 const BG_A = [232, 200, 232]; // light pink: the render the detector reads
 const BG_B = [176, 226, 188]; // light green: only to find the silhouette exactly
 
 async function main() {
   const opts = parseArgs(process.argv.slice(2));
   ensureInstalled(opts);
-  const { readGltf } = await import('./lib/glb.mjs');
+  const { readGltf, encodeGlb } = await import('./lib/glb.mjs');
+  const { skipsOf, checkSkip, withoutPrimitives, BY_DESIGN } = await import('./lib/skips.mjs');
+  writeWithout = (file, drop, out, read) => {
+    const { json, bin } = read(file);
+    const cut = withoutPrimitives(json, drop);
+    if (out.endsWith('.gltf')) {
+      writeFileSync(out, JSON.stringify(cut));
+      linkResources(out, path.dirname(file), read);
+    } else writeFileSync(out, encodeGlb(cut, bin));
+    return out;
+  };
+  byDesign = BY_DESIGN;
   const { writeControls } = await import('./lib/controls.mjs');
   const { detect, THRESHOLDS } = await import('./lib/detect.mjs');
   const { pngBuffer, readPng, sheetHtml } = await import('./lib/sheet.mjs');
@@ -300,7 +314,8 @@ async function main() {
     m.dir = dir;
     if (!celhullOk) { m.error = 'celhull binary missing'; continue; }
     const baked = path.join(dir, 'baked.glb');
-    m.configOptions = configOptions(opts.celhull, m.file);
+    const config = configOptions(opts.celhull, m.file);
+    m.configOptions = config.text;
     if (m.configOptions && !m.bake) m.bake = { model: m.name, reason: `set in ${path.relative(REPO, CONFIG)}, whose comments give the reason` };
     const r = celhullRun(opts.celhull, ['bake', m.file, '-o', baked, '--width-frac', String(m.widthFrac), '--config', CONFIG, '-q']);
     if (!r.ok) { m.error = `celhull bake exited ${r.status}: ${r.msg.split('\n')[0]}`; continue; }
@@ -313,9 +328,24 @@ async function main() {
       if (!s.ok) { m.error = `celhull strip exited ${s.status}: ${s.msg.split('\n')[0]}`; continue; }
       linkResources(plain, path.dirname(m.file), readGltf);
       m.original = plain;
+    } else if (/\.vrm$/i.test(m.file)) {
+      // A VRM is a GLB; the Khronos renderer tells GLB from glTF by the name, so the original is
+      // shown through a .glb link to it.
+      m.original = path.join(dir, 'original.glb');
+      symlinkSync(m.file, m.original);
     } else m.original = m.file;
-    m.hulls = countHulls(readGltf(baked).json);
-    m.transparentOnly = allTransparent(readGltf(m.original).json);
+    // What got no hull by design (celhull's record, through inspect), each reason checked
+    // against the original; the original without those primitives is rendered too.
+    const ins = spawnSync(opts.celhull, ['inspect', baked, '--json'], { encoding: 'utf8', timeout: 120000 });
+    let inspect = null;
+    try { inspect = JSON.parse(ins.stdout); } catch { m.error = `celhull inspect --json failed: ${(ins.stderr || '').split('\n')[0]}`; continue; }
+    const { skipped, hulls } = skipsOf(inspect);
+    m.hulls = hulls;
+    const origJson = readGltf(m.original).json;
+    const wrong = skipped.map((k) => ({ k, why: checkSkip(origJson, k, config.excluded) })).filter((x) => x.why);
+    for (const { k, why } of wrong) failures.push(`${m.name}: celhull gave mesh ${k.mesh} primitive ${k.primitive} no hull as \`${k.why}\`, but ${why}`);
+    m.skipped = skipped.filter((k) => !wrong.some((x) => x.k === k));
+    if (m.skipped.length) m.hulled = writeWithout(m.original, m.skipped, path.join(dir, `hulled${path.extname(m.original).toLowerCase() === '.gltf' ? '.gltf' : '.glb'}`), readGltf);
   }
   say(`baked ${cases.filter((m) => m.kind === 'model' && m.baked).length}/${cases.filter((m) => m.kind === 'model').length} models`);
 
@@ -403,7 +433,12 @@ async function main() {
       if (orig) {
         try {
           const baked = await page.evaluate(([v, u, c, b, h]) => window.conformance.render(v, u, c, b, h), [viewer, server.urlOf(m.baked), m.cams, [BG_A], m.hide || []]);
-          renders[viewer] = m.cams.map((_, i) => ({ origA: decode(orig[i][0]), origB: decode(orig[i][1]), baked: decode(baked[i][0]) }));
+          // the original without what gets no hull by design: its silhouette is what must be outlined
+          const hulled = m.hulled ? await page.evaluate(([v, u, c, b, h]) => window.conformance.render(v, u, c, b, h), [viewer, server.urlOf(m.hulled), m.cams, [BG_A, BG_B], m.hide || []]) : null;
+          renders[viewer] = m.cams.map((_, i) => ({
+            origA: decode(orig[i][0]), origB: decode(orig[i][1]), baked: decode(baked[i][0]),
+            ...(hulled ? { hulledA: decode(hulled[i][0]), hulledB: decode(hulled[i][1]) } : {}),
+          }));
           if (pageErrors.length) renders[viewer].warn = pageErrors.slice(0, 3).join(' | ');
         } catch (e) {
           renders[viewer] = { error: `the baked file fails to render although the original renders: ${e.message.split('\n')[0].replace(/^page\.evaluate: /, '')}` };
@@ -455,13 +490,27 @@ async function main() {
         const res = detect({
           origA: r.origA.rgba, origB: r.origB.rgba, baked: r.baked.rgba, width: r.origA.width, height: r.origA.height,
           depth: m.depth ? m.depth[i] : null, widthWorld: m.widthWorld, fovDeg: cam.fov,
+          hulledA: r.hulledA ? r.hulledA.rgba : null, hulledB: r.hulledB ? r.hulledB.rgba : null,
         });
         const ex = exclusions.find((e) => matchEx(e, m.name, viewer, cam.name));
         let status;
         let note = res.reasons.join('; ');
-        if (m.kind === 'model' && m.hulls === 0 && m.transparentOnly) {
-          status = 'excluded';
-          note = 'expected exclusion: every material is transparent (alphaMode BLEND), which celhull gives no hull by default (--include-transparent)';
+        const changedPx = () => {
+          let n = 0;
+          for (let k = 0; k < r.baked.rgba.length; k += 4) {
+            if (Math.max(Math.abs(r.baked.rgba[k] - r.origA.rgba[k]), Math.abs(r.baked.rgba[k + 1] - r.origA.rgba[k + 1]), Math.abs(r.baked.rgba[k + 2] - r.origA.rgba[k + 2])) > 24) n++;
+          }
+          return n;
+        };
+        if (res.maskPx > 0 && res.hulledPx === 0 && m.kind !== 'negative') {
+          // Nothing seen here gets a hull by design (BLEND, glass, points...): the bake must not
+          // change the picture either.
+          const drawn = changedPx();
+          const why = [...new Set((m.skipped || []).map((k) => k.why))].join(', ');
+          status = drawn > 8 ? 'fail' : 'excluded';
+          note = drawn > 8
+            ? `nothing seen here gets a hull by design (${why}), but the baked file changes ${drawn} px`
+            : `expected exclusion: nothing seen from this view gets a hull by design (${why}), and the baked file changes nothing`;
         } else if (res.maskPx === 0 && m.kind === 'model') {
           // Nothing to outline: e.g. the back of a single-sided surface. The bake must not draw
           // anything there either.
@@ -595,20 +644,31 @@ function bakeFlags(m, opts) {
   return m.size && m.size !== opts.size ? `${flags}; rendered at ${m.size} px` : flags;
 }
 
-/** What celhull.toml sets for `file`, from `celhull bake --dry-run -v` (e.g. "stretch-edges = 0.0"). */
+/**
+ * What celhull.toml sets for `file`, from `celhull bake --dry-run -v` (e.g. "stretch-edges = 0.0"),
+ * and the materials and meshes it excludes (`material:NAME`, `mesh:NAME`).
+ */
 function configOptions(bin, file) {
   const r = spawnSync(bin, ['bake', file, '-o', path.join(os.tmpdir(), 'celhull-dry-run.glb'), '--config', CONFIG, '--dry-run', '-v'], { encoding: 'utf8', timeout: 120000 });
   const set = new Set();
+  const excluded = new Set();
   let material = '';
+  let mesh = '';
+  const unquote = (x) => { try { return JSON.parse(x); } catch { return x; } };
   for (const line of (r.stdout || '').split('\n')) {
+    const me = line.match(/^\s{2}mesh (.*)$/);
+    if (me) { mesh = me[1]; material = ''; }
     const m = line.match(/^\s*material (.*)$/);
     if (m) material = m[1];
     if (!line.includes(`${path.basename(CONFIG)}:`)) continue;
     const setting = line.match(/^\s*(\S+) = (.*?)\s+\[/);
     if (setting) set.add(`${setting[1]} = ${setting[2]}`);
-    else if (/no hull: excluded by/.test(line)) set.add(`no hull for material ${material}`);
+    else if (/no hull: excluded by/.test(line)) {
+      if (material) { set.add(`no hull for material ${material}`); excluded.add(`material:${unquote(material)}`); }
+      else { set.add(`no hull for mesh ${mesh}`); excluded.add(`mesh:${unquote(mesh)}`); }
+    }
   }
-  return [...set].join(', ');
+  return { text: [...set].join(', '), excluded };
 }
 
 function matchEx(e, model, viewer, view) {
@@ -616,22 +676,6 @@ function matchEx(e, model, viewer, view) {
   // `blender` names every Blender viewer (they share the importer); `blender-cycles` one of them
   const v = e.viewer === 'blender' ? 'blender*' : e.viewer;
   return g(e.model, model) && g(v, viewer) && g(e.view, view);
-}
-
-function countHulls(json) {
-  const outlineMats = new Set();
-  (json.materials || []).forEach((m, i) => {
-    if (m.extensions && m.extensions.KHR_materials_unlit && JSON.stringify(m.extras || {}).includes('celhull')) outlineMats.add(i);
-  });
-  let n = 0;
-  for (const mesh of json.meshes || []) for (const p of mesh.primitives || []) if (outlineMats.has(p.material)) n++;
-  return n;
-}
-
-function allTransparent(json) {
-  const mats = json.materials || [];
-  const prims = (json.meshes || []).flatMap((m) => m.primitives || []);
-  return prims.length > 0 && prims.every((p) => p.material !== undefined && mats[p.material] && mats[p.material].alphaMode === 'BLEND');
 }
 
 function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing }) {

@@ -23,6 +23,16 @@ fn triangles(prim: &gltf::Primitive) -> usize {
 /// A summary of `doc` as JSON (the `--json` output).
 pub fn inspect(doc: &Document) -> Result<Value> {
     let typed = doc.typed()?;
+    let bake = BakeRecord::of(&doc.json);
+    let skipped = |mesh: usize, primitive: usize| {
+        bake.as_ref()
+            .and_then(|b| {
+                b.skipped
+                    .iter()
+                    .find(|s| s.mesh == mesh && s.primitive == primitive)
+            })
+            .map(|s| s.why.as_str())
+    };
     let mut meshes = Vec::new();
     let (mut prims_total, mut tris_total, mut hulls, mut hull_tris) = (0, 0, 0, 0);
     for mesh in typed.meshes() {
@@ -57,6 +67,10 @@ pub fn inspect(doc: &Document) -> Result<Value> {
                 "vertices": vertices,
                 "material": prim.material().index(),
                 "hull": is_hull,
+                // a hull: the body primitive it outlines (in this mesh, or in the mesh of the
+                // node's parent for a hull mesh); a body: why it got no hull, if it got none
+                "body": if is_hull { mark.and_then(|m| m.get("body")).cloned() } else { None },
+                "no_hull": if is_hull { None } else { skipped(mesh.index(), prim.index()) },
                 "width": mark.and_then(|m| m.get("width")).cloned(),
                 "width_range": mark.and_then(|m| m.get("widthRange")).cloned(),
                 "cutout_of": cutout_of,
@@ -84,7 +98,6 @@ pub fn inspect(doc: &Document) -> Result<Value> {
         })
         .collect();
     let outline_materials = materials.iter().filter(|m| m["outline"] == true).count();
-    let bake = BakeRecord::of(&doc.json);
     Ok(json!({
         "file": doc.path.display().to_string(),
         "meshes": meshes,
@@ -203,6 +216,9 @@ pub fn to_text(summary: &Value) -> String {
                 if let Some(m) = p["cutout_of"].as_u64() {
                     let _ = write!(extra, "; follows the alpha cutout of material {m}");
                 }
+            }
+            if let Some(why) = p["no_hull"].as_str() {
+                let _ = write!(extra, " (no hull: {why})");
             }
             if p["targets"].as_u64().unwrap_or(0) > 0 {
                 let _ = write!(extra, " {} targets", p["targets"]);

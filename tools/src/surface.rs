@@ -3,7 +3,7 @@
 
 use crate::accessor;
 use crate::cutout::{Cutout, Cutouts, Verdict};
-use crate::document::Document;
+use crate::document::{Document, SkipReason, Skipped};
 use crate::error::Result;
 use crate::options::{BakeOptions, MeshOptions, PartOptions, VrmOutline};
 use glam::Vec3;
@@ -77,18 +77,33 @@ fn name_or_index(name: Option<&str>, kind: &str, index: usize) -> String {
 }
 
 /// Decode the selected primitives of `mesh`. Returns `None` when the mesh is excluded or has no
-/// triangle primitive to outline (with the reason in `notes`).
+/// triangle primitive to outline (with the reason in `notes`). Every body primitive left
+/// without a hull is added to `skipped`.
 pub fn collect(
     doc: &Document,
     mesh: &gltf::Mesh,
     options: &BakeOptions,
     cutouts: &Cutouts,
     notes: &mut Vec<String>,
+    skipped: &mut Vec<Skipped>,
 ) -> Result<Option<Surface>> {
     let mesh_label = name_or_index(mesh.name(), "mesh", mesh.index());
     let mesh_options = options.for_mesh(mesh.name());
+    let json_mesh = &doc.array("meshes")[mesh.index()];
+    let mut skip = |primitive: usize, why: SkipReason| {
+        skipped.push(Skipped {
+            mesh: mesh.index(),
+            primitive,
+            why,
+        })
+    };
     if let Some(why) = &mesh_options.excluded {
         notes.push(format!("{mesh_label}: {why}"));
+        for prim in mesh.primitives() {
+            if crate::document::mark_of(&json_mesh["primitives"][prim.index()]).is_none() {
+                skip(prim.index(), SkipReason::Excluded);
+            }
+        }
         return Ok(None);
     }
     let mut surface = Surface {
@@ -111,7 +126,7 @@ pub fn collect(
     surface.targets = vec![Vec::new(); target_count];
     for prim in mesh.primitives() {
         let label = format!("{mesh_label} primitive {}", prim.index());
-        let json_prim = &doc.array("meshes")[mesh.index()]["primitives"][prim.index()];
+        let json_prim = &json_mesh["primitives"][prim.index()];
         if crate::document::mark_of(json_prim).is_some() {
             continue; // a hull of an earlier bake (strip removes these first)
         }
@@ -126,6 +141,7 @@ pub fn collect(
             Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
             other => {
                 notes.push(format!("{label}: mode {other:?} has no surface, no hull"));
+                skip(prim.index(), SkipReason::Mode);
                 continue;
             }
         }
@@ -136,6 +152,7 @@ pub fn collect(
                 "{label}: material {} {why}",
                 name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
             ));
+            skip(prim.index(), SkipReason::Excluded);
             continue;
         }
         let material_label = name_or_index(material.name(), "", material.index().unwrap_or(0));
@@ -146,6 +163,7 @@ pub fn collect(
             notes.push(format!(
                 "{label}: material {material_label} is transparent (BLEND), no hull (--include-transparent to add one)"
             ));
+            skip(prim.index(), SkipReason::Transparent);
             continue;
         }
         if part_options.vrm_outline == VrmOutline::Skip
@@ -157,6 +175,7 @@ pub fn collect(
                 "{label}: material {} has its own MToon outline ({why}), which VRM viewers draw: no hull (--vrm-outline bake to add one)",
                 name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
             ));
+            skip(prim.index(), SkipReason::VrmOutline);
             continue;
         }
         if let Some(glass) = crate::cutout::glass_of(doc, material.index())
@@ -165,6 +184,7 @@ pub fn collect(
             notes.push(format!(
                 "{label}: material {material_label} is see-through glass ({glass}), no hull (--include-transparent to add one)"
             ));
+            skip(prim.index(), SkipReason::Glass);
             continue;
         }
         let cutout = match (part_options.alpha_cutout, cutouts.of(material.index())) {
@@ -175,12 +195,14 @@ pub fn collect(
             }
             (_, Verdict::Invisible(why)) => {
                 notes.push(format!("{label}: {why}"));
+                skip(prim.index(), SkipReason::Invisible);
                 continue;
             }
             (_, Verdict::Cut(c)) => Some(c.clone()),
         };
         let Some(position) = prim.get(&gltf::Semantic::Positions) else {
             notes.push(format!("{label}: no POSITION, no hull"));
+            skip(prim.index(), SkipReason::Empty);
             continue;
         };
         let positions = accessor::read_vec3(doc, &position, &format!("{label} POSITION"))?;
@@ -210,6 +232,7 @@ pub fn collect(
         }
         if surface.triangles.len() == before {
             notes.push(format!("{label}: no triangles"));
+            skip(prim.index(), SkipReason::Empty);
             continue;
         }
         // Width factors, skins and morph deltas, aligned with the positions.

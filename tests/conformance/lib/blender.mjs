@@ -46,7 +46,8 @@ export const CONFIGS = [
 export const ADDON_DIR = path.join(HERE, '..', '..', '..', 'tools', 'blender');
 
 /**
- * Renders the original and baked file of every model with every camera, in each of the named
+ * Renders the original and baked file of every model (and the original without its unhulled
+ * primitives, m.hulled, when it has some) with every camera, in each of the named
  * configs (CONFIGS; a model's own list in m.blenderConfigs, when it has one).
  * Returns { byModel: Map(model -> { config: [{origA, origB, baked}] | {error} }), seconds, error? }.
  */
@@ -58,7 +59,7 @@ export function renderAll(bin, models, dir, size, [bgA, bgB], configNames) {
   models.forEach((m, i) => {
     const mine = configs.filter((c) => !m.blenderConfigs || m.blenderConfigs.includes(c.name)).map((c) => c.name);
     if (!mine.length) return;
-    for (const which of ['original', 'baked']) {
+    for (const which of ['original', 'baked', ...(m.hulled ? ['hulled'] : [])]) {
       jobs.push({ file: m[which], out: path.join(dir, `${i}-${which}`), cams: m.cams, hide: m.hide || [], size: m.size || size, model: i, which, configs: mine });
     }
   });
@@ -94,10 +95,13 @@ export function renderAll(bin, models, dir, size, [bgA, bgB], configNames) {
         continue;
       }
       try {
+        const h = m.hulled ? jr('hulled') : null;
+        if (m.hulled && (!h || !h.ok)) throw new Error(`the original without its unhulled primitives failed: ${(h && h.error) || 'no result'}`);
         out[c.name] = m.cams.map((_, k) => {
           const orig = readPng(readFileSync(path.join(dir, `${i}-original-${c.name}-${k}.png`)));
           const baked = readPng(readFileSync(path.join(dir, `${i}-baked-${c.name}-${k}.png`)));
-          return { origA: over(orig, bgA), origB: over(orig, bgB), baked: over(baked, bgA) };
+          const hulled = m.hulled ? readPng(readFileSync(path.join(dir, `${i}-hulled-${c.name}-${k}.png`))) : null;
+          return { origA: over(orig, bgA), origB: over(orig, bgB), baked: over(baked, bgA), ...(hulled ? { hulledA: over(hulled, bgA), hulledB: over(hulled, bgB) } : {}) };
         });
       } catch (e) {
         out[c.name] = { error: `reading Blender's renders: ${e.message}` };

@@ -26,7 +26,14 @@
 //                      at the depth of the nearest silhouette pixel, + STRAY.slackPx): a black card
 //                      around a leaf, the far wall's hull seen through a hole
 // See-through pixels (glass: the background shows through, attenuated) are neither silhouette nor
-// background: they are left out of the ring (celhull gives glass no hull) and of strayDarkPx.
+// background: they are left out of the ring (celhull gives glass no hull), but a dark one beyond
+// the line's reach is stray (a hull drawn on glass shows through it).
+// What gets no hull by design (see skips.mjs): with hulledA/hulledB, the original rendered
+// without those primitives, the *hulled* silhouette is known. Then the ring is only the ring
+// pixels next to a hulled silhouette pixel, silhouette pixels of unhulled surfaces within the
+// line's reach of a hulled one are not counted as changed (the line of a part next to glass or
+// a point cloud, seen through or beside it), and the reach of strayDarkPx is measured from the
+// hulled silhouette.
 // Pass: coverage >= 0.95, gaps == 0, interiorChanged <= 0.02, strayDarkPx <= STRAY.maxPx (or
 // STRAY.maxRingFrac of the ring, if more).
 
@@ -210,9 +217,11 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg, jumpFrac = 
     if (!(dq - dp > jumpFrac * widthWorld)) return false;
     const before = Math.abs(dp - D(x - dx, y - dy));
     const after = Math.abs(D(x + 2 * dx, y + 2 * dy) - dq);
-    // next to the silhouette (a side missing) the slope is unknown: not counted
-    if (Number.isNaN(before) || Number.isNaN(after)) return false;
-    return dq - dp > steep * Math.max(before, after);
+    // Next to the silhouette one side's slope is unknown: the other decides (a far surface one
+    // pixel wide, such as the back lip of a window frame's glass groove seen past the front
+    // lip, is still a far surface). With neither side known it is not counted.
+    if (Number.isNaN(before) && Number.isNaN(after)) return false;
+    return dq - dp > steep * Math.max(Number.isNaN(before) ? 0 : before, Number.isNaN(after) ? 0 : after);
   };
   // A contour-sized step either way between neighbours a and a + e (for the flood below; a side
   // whose slope is unknown counts as flat, so that more steps block).
@@ -272,10 +281,30 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg, jumpFrac = 
  * the baked render, dimmed, with ring pixels green where dark (outline present) and red where not,
  * and changed interior pixels yellow (blue where they lie in the inner-contour band).
  */
-export function detect({ origA, origB, baked, width: w, height: h, depth = null, widthWorld = 0, fovDeg = 30 }) {
+export function detect({ origA, origB, baked, width: w, height: h, depth = null, widthWorld = 0, fovDeg = 30, hulledA = null, hulledB = null }) {
   const mask = silhouette(origA, origB, w, h);
+  // the silhouette of what has a hull (all of it, unless told otherwise)
+  const hulled = hulledA && hulledB ? silhouette(hulledA, hulledB, w, h).map((v, p) => v & mask[p]) : mask;
   const seeThrough = seeThroughOf(origA, origB, mask, w, h);
   const ring = ringOf(mask, w, h);
+  let unhulledRing = 0;
+  if (hulled !== mask) {
+    // only ring pixels next to a surface that has a hull must carry a line
+    for (let p = 0; p < w * h; p++) {
+      if (!ring[p]) continue;
+      const x = p % w;
+      const y = (p - x) / w;
+      let near = false;
+      for (let dy = -1; dy <= 1 && !near; dy++) {
+        for (let dx = -1; dx <= 1; dx++) {
+          const xx = x + dx;
+          const yy = y + dy;
+          if (xx >= 0 && yy >= 0 && xx < w && yy < h && hulled[yy * w + xx]) { near = true; break; }
+        }
+      }
+      if (!near) { ring[p] = 0; unhulledRing++; }
+    }
+  }
   // The contour of a see-through surface (a glass's rim, which a viewer may render opaque where
   // it reflects at a grazing angle): silhouette pixels within GLASS_EDGE px of see-through pixels.
   // A ring pixel all of whose silhouette neighbours are such is the glass's own contour: no line.
@@ -298,6 +327,18 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
     if (!solid) ring[p] = 0;
   }
   const band = depth && widthWorld > 0 ? contourBand(mask, depth, w, h, { widthWorld, fovDeg }) : new Uint8Array(w * h);
+  // The reach of a line: the hull's on-screen width at the depth of the nearest hulled
+  // silhouette pixel (RIM_SEARCH px without a depth map or a width).
+  const kPx = (w / (2 * Math.tan((fovDeg * Math.PI) / 360))) * widthWorld;
+  const reachOf = (q) => (depth && widthWorld > 0 && q >= 0 && Number.isFinite(depth[q]) && depth[q] > 0
+    ? STRAY.reach * (kPx / depth[q]) + STRAY.slackPx
+    : RIM_SEARCH);
+  const near = nearestMask(hulled, w, h, 255);
+  const inReach = (p) => near.from[p] >= 0 && near.dist[p] <= reachOf(near.from[p]);
+  // Surfaces without a hull by design, within a line's reach of one with a hull: the line of
+  // that part shows through them or beside them; a correct bake changes nothing else there.
+  const excused = new Uint8Array(w * h);
+  if (hulled !== mask) for (let p = 0; p < w * h; p++) if (mask[p] && !hulled[p] && inReach(p)) excused[p] = 1;
   let offCount = 0;
   let offChanged = 0;
   let maskCount = 0;
@@ -314,7 +355,7 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
       if (x === 0 || y === 0 || x === w - 1 || y === h - 1) touchesBorder = true;
       const dd = Math.max(Math.abs(origA[i] - baked[i]), Math.abs(origA[i + 1] - baked[i + 1]), Math.abs(origA[i + 2] - baked[i + 2]));
       if (dd > CHANGE_DELTA) changed++;
-      if (!band[p]) {
+      if (!band[p] && !excused[p]) {
         offCount++;
         if (dd > CHANGE_DELTA) offChanged++;
       }
@@ -334,19 +375,13 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
     if (mask[p] || luma(baked, i) >= DARK_LUMA) continue;
     if (dist[p] <= RIM_SEARCH) rimDark++;
   }
-  // Dark where the original shows nothing, beyond the reach of a line: the reach is the hull's
-  // on-screen width at the depth of the nearest silhouette pixel (RIM_SEARCH px without a depth
-  // map or a width).
-  const kPx = (w / (2 * Math.tan((fovDeg * Math.PI) / 360))) * widthWorld;
-  const reachOf = (q) => (depth && widthWorld > 0 && q >= 0 && Number.isFinite(depth[q]) && depth[q] > 0
-    ? STRAY.reach * (kPx / depth[q]) + STRAY.slackPx
-    : RIM_SEARCH);
-  const near = nearestMask(mask, w, h, 255);
+  // Dark where the original shows nothing (or glass), beyond the reach of a line of a surface
+  // that has a hull.
   const stray = new Uint8Array(w * h);
   let strayDark = 0;
   for (let p = 0, i = 0; p < w * h; p++, i += 4) {
-    if (mask[p] || seeThrough[p] || luma(baked, i) >= DARK_LUMA) continue;
-    if (near.from[p] < 0 || near.dist[p] > reachOf(near.from[p])) {
+    if (mask[p] || luma(baked, i) >= DARK_LUMA) continue;
+    if (!inReach(p)) {
       stray[p] = 1;
       strayDark++;
     }
@@ -359,7 +394,8 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
     let c = [baked[i] * 0.45 + 140 * 0.55, baked[i + 1] * 0.45 + 140 * 0.55, baked[i + 2] * 0.45 + 140 * 0.55];
     if (mask[p]) {
       const dd = Math.max(Math.abs(origA[i] - baked[i]), Math.abs(origA[i + 1] - baked[i + 1]), Math.abs(origA[i + 2] - baked[i + 2]));
-      if (dd > CHANGE_DELTA) c = band[p] ? [60, 120, 255] : [255, 220, 0];
+      if (dd > CHANGE_DELTA) c = band[p] || excused[p] ? [60, 120, 255] : [255, 220, 0];
+      else if (hulled !== mask && !hulled[p]) c = [baked[i] * 0.3 + 150, baked[i + 1] * 0.3 + 150, baked[i + 2] * 0.3 + 170];
       else c = [baked[i] * 0.6 + 40, baked[i + 1] * 0.6 + 40, baked[i + 2] * 0.6 + 40];
     } else if (ring[p]) {
       c = open[p] ? [255, 0, 0] : [0, 200, 0];
@@ -373,6 +409,7 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
     diag[i + 2] = c[2];
     diag[i + 3] = 255;
   }
+  const hulledPx = hulled === mask ? maskCount : hulled.reduce((a, b) => a + b, 0);
   const reasons = [];
   if (!maskCount) reasons.push('the original renders nothing');
   if (touchesBorder) reasons.push('silhouette touches the frame');
@@ -393,6 +430,9 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
     rimPx: ringCount ? rimDark / ringCount : 0,
     strayDarkPx: strayDark,
     seeThroughPx: seeThrough.reduce((a, b) => a + b, 0),
+    hulledPx,
+    unhulledRingPx: unhulledRing,
+    excusedPx: excused.reduce((a, b) => a + b, 0),
     pass: reasons.length === 0,
     reasons,
     diag,

@@ -104,9 +104,10 @@ async function frame(url, hide) {
 /**
  * Distance from the camera plane (view-space depth, scene units) of every pixel, Infinity where
  * nothing is drawn, top row first; rendered by three.js with each mesh's own culling side, alpha
- * test, skinning and morphs (MeshDepthMaterial), into a float target. Transparent (alphaMode BLEND)
- * surfaces are left out: they hide nothing, so the depth is that of what is seen through them (a
- * goggle's lens does not hide the inner contours behind it).
+ * test, skinning and morphs (MeshDepthMaterial), into a float target. See-through surfaces
+ * (alphaMode BLEND, and glass: KHR_materials_transmission) are left out: they hide nothing, so
+ * the depth is that of what is seen through them (a goggle's lens does not hide the inner
+ * contours behind it, nor a window pane the frame's inner edge).
  */
 function renderDepth(root, c, cam) {
   if (!three.depthTarget) {
@@ -116,7 +117,7 @@ function renderDepth(root, c, cam) {
   const hidden = [];
   root.traverse((o) => {
     if (!o.isMesh) return;
-    if (o.visible && [].concat(o.material).every((m) => m.transparent)) {
+    if (o.visible && [].concat(o.material).every((m) => m.transparent || m.transmission > 0)) {
       o.visible = false;
       hidden.push(o);
       return;

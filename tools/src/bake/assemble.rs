@@ -4,7 +4,9 @@
 use super::BakeReport;
 use super::mesh::{MeshHulls, PartCutout};
 use crate::cutout;
-use crate::document::{BakeRecord, Document, ImageSource, MARK, Role, mark, mark_of};
+use crate::document::{
+    BakeRecord, Document, ImageSource, MARK, Role, SkipReason, Skipped, mark, mark_of,
+};
 use crate::emit::{self, Color};
 use crate::error::Result;
 use crate::options::{AUTO_DARKEN, BakeOptions, HullAs, OutlineColor};
@@ -50,6 +52,13 @@ pub(super) fn append(
     let mut derived = DerivedImages::default();
     for mut mesh_hulls in hulls {
         report.notes.extend(mesh_hulls.notes.lines());
+        report
+            .skipped
+            .extend(mesh_hulls.notes.empty_primitives.iter().map(|&p| Skipped {
+                mesh: mesh_hulls.mesh,
+                primitive: p,
+                why: SkipReason::Empty,
+            }));
         if mesh_hulls.parts.is_empty() {
             continue;
         }
@@ -110,10 +119,25 @@ pub(super) fn append(
     }
     report.materials = materials.len();
     report.derived_images = derived.count;
+    report.skipped.sort_by_key(|s| (s.mesh, s.primitive));
     if report.hulls == 0 {
         report
             .warnings
             .push("no triangle primitive to outline: output has no hull".into());
+        if !report.skipped.is_empty() {
+            // What was skipped is recorded even when nothing got a hull (the record `stamp`
+            // would write otherwise, plus the list).
+            write_record(
+                doc,
+                &BakeRecord {
+                    version: env!("CARGO_PKG_VERSION").into(),
+                    created_extras,
+                    skipped: report.skipped.clone(),
+                    ..Default::default()
+                },
+                report,
+            );
+        }
         return Ok(());
     }
     let mut record = BakeRecord {
@@ -122,6 +146,7 @@ pub(super) fn append(
         buffer_byte_lengths: lengths,
         created_buffers: (buffers_before..doc.buffers.len()).collect(),
         created_extras,
+        skipped: report.skipped.clone(),
         ..Default::default()
     };
     if doc.use_extension("KHR_materials_unlit", false) {
@@ -135,6 +160,12 @@ pub(super) fn append(
         .filter(|k| !keys_before.contains(k) && *k != "extras")
         .cloned()
         .collect();
+    write_record(doc, &record, report);
+    Ok(())
+}
+
+/// Put the bake record into the root `extras`.
+fn write_record(doc: &mut Document, record: &BakeRecord, report: &mut BakeReport) {
     let marker = record.to_mark();
     match doc.json.entry("extras").or_insert_with(|| json!({})) {
         Value::Object(extras) => {
@@ -146,7 +177,6 @@ pub(super) fn append(
             .warnings
             .push("the root `extras` is not an object; `strip` will not know which extensions celhull listed".into()),
     }
-    Ok(())
 }
 
 /// `--hull-as mesh`: a hull mesh, and a child node showing it under every node that shows the

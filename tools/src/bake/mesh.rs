@@ -59,7 +59,8 @@ pub(super) struct MeshNotes {
     parts: usize,
     thinned: usize,
     thinnest: f32,
-    empty_primitives: Vec<usize>,
+    /// Body primitives with nothing left to outline (every triangle's width factor is 0).
+    pub empty_primitives: Vec<usize>,
 }
 
 impl MeshNotes {

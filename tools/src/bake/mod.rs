@@ -43,6 +43,8 @@ pub struct BakeReport {
     pub derived_images: usize,
     /// What an earlier bake had added and this one replaced.
     pub replaced: StripReport,
+    /// The body primitives that got no hull, and why (recorded in the output's bake record).
+    pub skipped: Vec<crate::document::Skipped>,
     /// Details shown with -v.
     pub notes: Vec<String>,
     /// Things the user should know (shown unless -q).
@@ -81,7 +83,14 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     report.warnings.extend(cutouts.warnings.iter().cloned());
     let mut surfaces = Vec::new();
     for mesh in typed.meshes() {
-        if let Some(s) = surface::collect(doc, &mesh, options, &cutouts, &mut report.notes)? {
+        if let Some(s) = surface::collect(
+            doc,
+            &mesh,
+            options,
+            &cutouts,
+            &mut report.notes,
+            &mut report.skipped,
+        )? {
             surfaces.push(s);
         }
     }

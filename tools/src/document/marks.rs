@@ -98,6 +98,56 @@ pub struct BakeRecord {
     /// batch skips an output whose key matches.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cache_key: Option<String>,
+    /// The body primitives that got no hull, and why (in mesh and primitive order).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub skipped: Vec<Skipped>,
+}
+
+/// A body primitive a bake gave no hull, and why: what `inspect` and the conformance suite
+/// read (`-v` says the same in words).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Skipped {
+    /// Its mesh.
+    pub mesh: usize,
+    /// Its index in the mesh.
+    pub primitive: usize,
+    /// Why it has no hull.
+    pub why: SkipReason,
+}
+
+/// Why a body primitive got no hull.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SkipReason {
+    /// Its material is alphaMode BLEND (see-through).
+    Transparent,
+    /// Its material is glass (`KHR_materials_transmission`, `_volume`, `_diffuse_transmission`).
+    Glass,
+    /// Its material draws its own MToon outline in VRM viewers.
+    VrmOutline,
+    /// Its material or mesh was excluded (`--exclude-material`, `--exclude-mesh`, a rule).
+    Excluded,
+    /// Points or lines: no surface.
+    Mode,
+    /// A MASK material that cuts every texel away: nothing of it is visible.
+    Invisible,
+    /// No POSITION, no triangles, or every triangle's width factor is 0.
+    Empty,
+}
+
+impl SkipReason {
+    /// The reason's name as written in the file.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SkipReason::Transparent => "transparent",
+            SkipReason::Glass => "glass",
+            SkipReason::VrmOutline => "vrm-outline",
+            SkipReason::Excluded => "excluded",
+            SkipReason::Mode => "mode",
+            SkipReason::Invisible => "invisible",
+            SkipReason::Empty => "empty",
+        }
+    }
 }
 
 /// Write `cache_key` and `options_digest` into the bake record of `json`, creating a record
@@ -158,6 +208,11 @@ mod tests {
             created_properties: vec!["materials".into()],
             options_digest: Some("0123".into()),
             cache_key: Some("abcd".into()),
+            skipped: vec![Skipped {
+                mesh: 1,
+                primitive: 2,
+                why: SkipReason::Glass,
+            }],
         };
         let json: Map<String, Value> = [("extras".to_string(), record.to_mark())]
             .into_iter()
@@ -166,6 +221,10 @@ mod tests {
         let keys: Vec<&String> = json["extras"][MARK].as_object().unwrap().keys().collect();
         assert_eq!(keys[0], "role");
         assert_eq!(json["extras"][MARK]["bufferByteLengths"]["2"], 64);
+        assert_eq!(
+            json["extras"][MARK]["skipped"],
+            json!([{"mesh": 1, "primitive": 2, "why": "glass"}])
+        );
     }
 
     #[test]

@@ -7,7 +7,7 @@ mod append;
 mod marks;
 mod typed;
 
-pub use marks::{BakeRecord, MARK, Role, mark, mark_of, role_of, stamp};
+pub use marks::{BakeRecord, MARK, Role, SkipReason, Skipped, mark, mark_of, role_of, stamp};
 
 use crate::error::Error;
 use serde_json::{Map, Value, json};
