@@ -60,6 +60,11 @@ pub struct Cutout {
     pub set: usize,
     /// KHR_texture_transform's scale (texels per UV unit are multiplied by it).
     pub uv_scale: [f32; 2],
+    /// KHR_texture_transform's offset and rotation (radians), with the scale above: where a
+    /// UV lands in the image.
+    pub uv_offset: [f32; 2],
+    /// See `uv_offset`.
+    pub uv_rotation: f32,
     /// The decoded alpha, when the image could be decoded.
     pub alpha: Option<Arc<AlphaMap>>,
 }
@@ -219,6 +224,9 @@ fn verdict(
     let base_set = info.get("texCoord").and_then(Value::as_u64).unwrap_or(0);
     let scale = transform.and_then(|t| t.get("scale"));
     let uv_scale = [0, 1].map(|k| number(scale.and_then(|s| s.get(k)), 1.0).abs());
+    let offset = transform.and_then(|t| t.get("offset"));
+    let uv_offset = [0, 1].map(|k| number(offset.and_then(|o| o.get(k)), 0.0));
+    let uv_rotation = number(transform.and_then(|t| t.get("rotation")), 0.0);
     let alpha = match image {
         Some(i) => decoded
             .entry(i)
@@ -262,8 +270,128 @@ fn verdict(
         sets: set.max(base_set) as usize + 1,
         set: set as usize,
         uv_scale,
+        uv_offset,
+        uv_rotation,
         alpha,
     }))
+}
+
+impl Cutout {
+    /// Where texture coordinates `uv` land in the cutout's image, in texels (x right, y down),
+    /// through KHR_texture_transform (offset, rotation, scale), before any wrapping.
+    pub fn texel_of(&self, uv: [f32; 2], size: [u32; 2]) -> [f64; 2] {
+        let [u, v] = uv.map(f64::from);
+        let [su, sv] = self.uv_scale.map(f64::from);
+        let (sin, cos) = f64::from(self.uv_rotation).sin_cos();
+        let x = cos * su * u + sin * sv * v + f64::from(self.uv_offset[0]);
+        let y = -sin * su * u + cos * sv * v + f64::from(self.uv_offset[1]);
+        [x * f64::from(size[0]), y * f64::from(size[1])]
+    }
+
+    /// The alpha threshold of the body, as a texel value: texels at or above it are kept.
+    pub fn threshold(&self) -> u8 {
+        if self.factor_alpha <= 0.0 {
+            return 255;
+        }
+        (self.cutoff / self.factor_alpha * 255.0).ceil().clamp(0.0, 255.0) as u8
+    }
+}
+
+/// Texels sampled at most when measuring one part's visible shape (a larger part is sampled
+/// on a coarser grid).
+pub const MAX_SHAPE_SAMPLES: u64 = 1 << 20;
+
+/// The visible thickness of a cut-out part, in world units: twice the area of what its
+/// triangles show of the cutout (texels at or above the threshold) over that shape's
+/// perimeter, the alpha contour. That is the width of a strip (a hair strand, a grass blade, a
+/// chain-link wire), the radius of a disc, half the side of a square: the size of what the
+/// line is drawn around, as a part's thickness is for the part-size limit.
+///
+/// `triangles` are the part's triangles in texture coordinates (before the texture
+/// transform); `texel_world` is the world size of one texel along x and y. `None` when the
+/// part shows no contour (nothing cut inside it, or nothing kept).
+///
+/// Cost: one test per texel its triangles cover (at most [`MAX_SHAPE_SAMPLES`], on a coarser
+/// grid beyond), four neighbour reads per kept texel; `seen` (one slot per texel, reused
+/// across parts with a new `stamp`) keeps overlapping triangles from counting twice.
+pub fn visible_thickness(
+    cutout: &Cutout,
+    triangles: &[[[f32; 2]; 3]],
+    texel_world: [f64; 2],
+    seen: &mut Vec<u32>,
+    stamp: u32,
+) -> Option<f32> {
+    let alpha = cutout.alpha.as_ref()?;
+    let (w, h) = (alpha.width as i64, alpha.height as i64);
+    if w == 0 || h == 0 || !(texel_world[0] > 0.0 && texel_world[1] > 0.0) {
+        return None;
+    }
+    seen.resize((w * h) as usize, 0);
+    let threshold = cutout.threshold();
+    let wrap = |c: i64, n: i64, repeat: bool| -> Option<i64> {
+        if repeat {
+            Some(c.rem_euclid(n))
+        } else {
+            (0..n).contains(&c).then_some(c)
+        }
+    };
+    let at = |x: i64, y: i64| -> Option<usize> {
+        Some((wrap(y, h, cutout.repeat[1])? * w + wrap(x, w, cutout.repeat[0])?) as usize)
+    };
+    let kept = |i: usize| alpha.alpha[i] >= threshold;
+    let tris: Vec<[[f64; 2]; 3]> = triangles
+        .iter()
+        .map(|t| t.map(|uv| cutout.texel_of(uv, [alpha.width, alpha.height])))
+        .filter(|t| t.iter().flatten().all(|c| c.is_finite() && c.abs() < 1e7))
+        .collect();
+    // The grid step: one texel, or coarser for parts covering more than the samples allowed.
+    let covered: f64 = tris
+        .iter()
+        .map(|[a, b, c]| ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs() / 2.0)
+        .sum();
+    let step = ((covered / MAX_SHAPE_SAMPLES as f64).sqrt().ceil() as i64).max(1);
+    let (mut area, mut perimeter) = (0.0f64, 0.0f64);
+    for [a, b, c] in &tris {
+        let d = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
+        if d.abs() < 1e-12 {
+            continue;
+        }
+        let lo = |k: usize| ((a[k].min(b[k]).min(c[k]) / step as f64).floor() as i64) * step;
+        let hi = |k: usize| a[k].max(b[k]).max(c[k]).ceil() as i64;
+        let mut y = lo(1);
+        while y < hi(1) {
+            let mut x = lo(0);
+            while x < hi(0) {
+                let p = [x as f64 + 0.5, y as f64 + 0.5];
+                let edge = |q: &[f64; 2], r: &[f64; 2]| {
+                    ((r[0] - q[0]) * (p[1] - q[1]) - (p[0] - q[0]) * (r[1] - q[1])) * d.signum()
+                };
+                if edge(a, b) >= 0.0 && edge(b, c) >= 0.0 && edge(c, a) >= 0.0 {
+                    if let Some(i) = at(x, y).filter(|&i| seen[i] != stamp) {
+                        seen[i] = stamp;
+                        if kept(i) {
+                            area += texel_world[0] * texel_world[1];
+                            // An edge to a cut-away neighbour is the alpha contour (one
+                            // beyond a clamped image's border is not).
+                            for (dx, dy, length) in [
+                                (1, 0, texel_world[1]),
+                                (-1, 0, texel_world[1]),
+                                (0, 1, texel_world[0]),
+                                (0, -1, texel_world[0]),
+                            ] {
+                                if at(x + dx, y + dy).is_some_and(|j| !kept(j)) {
+                                    perimeter += length;
+                                }
+                            }
+                        }
+                    }
+                }
+                x += step;
+            }
+            y += step;
+        }
+    }
+    (area > 0.0 && perimeter > 0.0).then(|| (2.0 * area / perimeter) as f32)
 }
 
 /// The glass extensions: a material with one of these is see-through without being BLEND.
@@ -331,7 +459,131 @@ const FAR: f64 = 1e18;
 ///
 /// Cost: an exact distance transform, O(texels) time, over the image padded by `radius`.
 pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) -> Vec<u8> {
+    let seeds: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
+    grown(map.width, map.height, &seeds, radius, repeat)
+        .into_iter()
+        .map(|g| if g { 255 } else { 0 })
+        .collect()
+}
+
+/// Like [`grow`], but each connected shape the cutout keeps (a strand, a wire, a tick mark)
+/// is grown by at most `frac` times its own visible thickness (see [`visible_thickness`]:
+/// twice its area over its contour, measured with texels `radius[1] / radius[0]` as tall as
+/// they are wide, as on the surface), so that thin shapes get a thin line, as small parts do.
+/// Radii are rounded to `radius` divided by a power of sqrt(2) (within 19% of what `frac`
+/// allows; a few distance transforms serve every shape); one below half a texel grows
+/// nothing. `frac` 0 grows every shape by `radius`.
+///
+/// Cost: labelling the shapes (one pass, 4 bytes a texel), then one distance transform per
+/// radius in use (at most about 2 log2 of the radius in texels).
+pub fn grow_by_shape(
+    map: &AlphaMap,
+    threshold: u8,
+    radius: [f32; 2],
+    repeat: [bool; 2],
+    frac: f32,
+) -> Vec<u8> {
+    if !(frac > 0.0) {
+        return grow(map, threshold, radius, repeat);
+    }
     let (w, h) = (map.width as usize, map.height as usize);
+    let kept: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
+    let neighbour = |i: usize, dx: isize, dy: isize| -> Option<usize> {
+        let (x, y) = ((i % w) as isize + dx, (i / w) as isize + dy);
+        let pick = |c: isize, n: usize, wrap: bool| {
+            if wrap {
+                Some(c.rem_euclid(n as isize) as usize)
+            } else {
+                (0..n as isize).contains(&c).then_some(c as usize)
+            }
+        };
+        Some(pick(y, h, repeat[1])? * w + pick(x, w, repeat[0])?)
+    };
+    // Shapes: 4-connected kept texels, numbered in scan order; per shape its texels and the
+    // texel edges of its contour across x and across y.
+    let mut label = vec![u32::MAX; w * h];
+    let mut shapes: Vec<[u64; 3]> = Vec::new();
+    let mut stack = Vec::new();
+    for start in 0..w * h {
+        if !kept[start] || label[start] != u32::MAX {
+            continue;
+        }
+        let id = shapes.len() as u32;
+        let mut counts = [0u64; 3];
+        label[start] = id;
+        stack.push(start);
+        while let Some(i) = stack.pop() {
+            counts[0] += 1;
+            for (k, (dx, dy)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {
+                match neighbour(i, dx, dy) {
+                    Some(j) if kept[j] => {
+                        if label[j] == u32::MAX {
+                            label[j] = id;
+                            stack.push(j);
+                        }
+                    }
+                    Some(_) => counts[1 + k / 2] += 1,
+                    None => {} // beyond a clamped border: no contour
+                }
+            }
+        }
+        shapes.push(counts);
+    }
+    let aspect = if radius[0] > 0.0 {
+        f64::from(radius[1] / radius[0])
+    } else {
+        1.0
+    };
+    let rx = f64::from(radius[0]);
+    // Each shape's radius along x, as a number of divisions of `radius` by sqrt(2) (u8::MAX:
+    // none).
+    let steps: Vec<u8> = shapes
+        .iter()
+        .map(|&[n, across_x, across_y]| {
+            let contour = across_x as f64 + across_y as f64 / aspect.max(1e-6);
+            let limit = if contour > 0.0 {
+                f64::from(frac) * 2.0 * n as f64 / contour
+            } else {
+                f64::INFINITY
+            };
+            if limit >= rx {
+                return 0;
+            }
+            // the nearest power of sqrt(2) (at most 19% off what frac allows)
+            let k = (2.0 * (rx / limit).log2()).round().min(64.0) as u8;
+            let r = rx * std::f64::consts::FRAC_1_SQRT_2.powi(i32::from(k));
+            if r < 0.5 { u8::MAX } else { k }
+        })
+        .collect();
+    let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
+    let mut used: Vec<u8> = steps.iter().copied().filter(|&k| k != u8::MAX).collect();
+    used.sort_unstable();
+    used.dedup();
+    for k in used {
+        let seeds: Vec<bool> = label
+            .iter()
+            .map(|&l| l != u32::MAX && steps[l as usize] == k)
+            .collect();
+        let scale = std::f32::consts::FRAC_1_SQRT_2.powi(i32::from(k));
+        let g = grown(
+            map.width,
+            map.height,
+            &seeds,
+            radius.map(|r| r * scale),
+            repeat,
+        );
+        for (o, g) in out.iter_mut().zip(g) {
+            if g {
+                *o = 255;
+            }
+        }
+    }
+    out
+}
+
+/// The texels within `radius` (an ellipse, in texels along x and y) of a seed.
+fn grown(width: u32, height: u32, seeds: &[bool], radius: [f32; 2], repeat: [bool; 2]) -> Vec<bool> {
+    let (w, h) = (width as usize, height as usize);
     let [rx, ry] = radius.map(|r| r.max(1e-3));
     // Pad by the radius on every side (wrapped or clamped), so that growth crosses the edges
     // as the sampler does; a radius beyond the image size adds nothing more.
@@ -347,7 +599,7 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
         };
         let xs = pick(x, w, repeat[0]);
         let ys = pick(y, h, repeat[1]);
-        map.alpha[ys * w + xs] >= threshold
+        seeds[ys * w + xs]
     };
     let mut grid = vec![FAR; pw * ph];
     for y in 0..ph {
@@ -396,8 +648,7 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
     let mut mask = Vec::with_capacity(w * h);
     for y in 0..h {
         for x in 0..w {
-            let d = grid[(y + py) * pw + x + px];
-            mask.push(if d <= r2 { 255 } else { 0 });
+            mask.push(grid[(y + py) * pw + x + px] <= r2);
         }
     }
     mask
@@ -484,6 +735,28 @@ mod tests {
         assert_eq!(wrapped[8 * 16 + 15], 255, "wraps to the right edge");
         assert_eq!(clamped[8 * 16 + 15], 0);
         assert_eq!(clamped[8 * 16 + 2], 255);
+    }
+
+    #[test]
+    fn thin_shapes_grow_less_than_thick_ones() {
+        // A disc of radius 10 and a wire one texel wide, 14 texels from it.
+        let mut map = disk_map(64, 10.0);
+        for y in 4..60 {
+            map.alpha[y * 64 + 56] = 255;
+        }
+        let plain = grow(&map, 128, [3.5; 2], [false; 2]);
+        let shaped = grow_by_shape(&map, 128, [3.5; 2], [false; 2], 0.5);
+        // The disc (thickness about 8: 2 x area over its contour counted in texel edges)
+        // keeps the full radius of 3.5 ...
+        assert_eq!(shaped[32 * 64 + 32 + 12], 255);
+        assert_eq!(plain[32 * 64 + 32 + 12], 255);
+        assert_eq!(shaped[32 * 64 + 32 + 13], 0);
+        // ... the wire (thickness about 1) is not grown at all, where the plain growth adds 3.
+        assert_eq!(plain[30 * 64 + 53], 255);
+        assert_eq!(shaped[30 * 64 + 53], 0);
+        assert_eq!(shaped[30 * 64 + 56], 255, "the wire itself is kept");
+        // frac 0: every shape by the radius.
+        assert_eq!(grow_by_shape(&map, 128, [3.5; 2], [false; 2], 0.0), plain);
     }
 
     #[test]

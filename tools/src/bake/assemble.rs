@@ -278,8 +278,8 @@ struct Mask {
 }
 
 /// What tells derived images apart: source image, growth (half texels, x and y), threshold,
-/// wrapping and sampler.
-type DerivedKey = (usize, [u32; 2], u8, [bool; 2], Option<usize>);
+/// wrapping, sampler and the part-size fraction its shapes' lines are limited to.
+type DerivedKey = (usize, [u32; 2], u8, [bool; 2], Option<usize>, u32);
 
 /// The derived images of a bake, one per source image, growth and threshold (white, so one
 /// serves every outline colour).
@@ -313,19 +313,21 @@ impl DerivedImages {
         let (radius, threshold) = match part.grow_texels {
             // Binarized at the body's own cutoff (alpha times factor against the cutoff).
             Some(r) => {
-                let t = if c.factor_alpha > 0.0 {
-                    (c.cutoff / c.factor_alpha * 255.0).ceil().clamp(0.0, 255.0)
-                } else {
-                    255.0
-                };
                 // Half-texel steps, so that nearly equal cards share one image.
-                (r.map(|r| (r * 2.0).round().max(0.0) as u32), t as u8)
+                (r.map(|r| (r * 2.0).round().max(0.0) as u32), c.threshold())
             }
             None if color == [0.0; 3] => return body,
             None => ([0, 0], 0),
         };
         let grown = part.grow_texels.is_some();
-        let key = (image, radius, threshold, c.repeat, c.sampler);
+        let key = (
+            image,
+            radius,
+            threshold,
+            c.repeat,
+            c.sampler,
+            part.shape_frac.to_bits(),
+        );
         if let Some(&t) = self.textures.get(&key) {
             return Mask {
                 body: c.material,
@@ -334,11 +336,12 @@ impl DerivedImages {
             };
         }
         let values = if grown {
-            cutout::grow(
+            cutout::grow_by_shape(
                 alpha,
                 threshold.max(1),
                 radius.map(|r| r as f32 / 2.0),
                 c.repeat,
+                part.shape_frac,
             )
         } else {
             alpha.alpha.clone()

@@ -44,6 +44,9 @@ pub(super) struct PartCutout {
     /// The outline width in texels of the cutout's image along x and y: the mask is grown by
     /// it, so that the line follows the alpha contour (`None`: cut exactly as the body is).
     pub grow_texels: Option<[f32; 2]>,
+    /// The line of each shape the cutout keeps is at most this share of the shape's visible
+    /// thickness (`--max-width-frac-of-part`; 0: no limit).
+    pub shape_frac: f32,
 }
 
 /// What the steps noticed, counted; [`MeshNotes::lines`] says it.
@@ -58,6 +61,7 @@ pub(super) struct MeshNotes {
     longest: f32,
     parts: usize,
     thinned: usize,
+    thinned_by_shape: usize,
     thinnest: f32,
     /// Body primitives with nothing left to outline (every triangle's width factor is 0).
     pub empty_primitives: Vec<usize>,
@@ -100,8 +104,18 @@ impl MeshNotes {
         }
         if self.thinned > 0 {
             out.push(format!(
-                "mesh {m}: {} of its {} parts are small: their line is thinned to a fraction of their thickness (down to {:.3}x the width)",
-                self.thinned, self.parts, self.thinnest
+                "mesh {m}: {} of its {} parts are small: their line is thinned to a fraction of their thickness (down to {:.3}x the width){}",
+                self.thinned,
+                self.parts,
+                self.thinnest,
+                if self.thinned_by_shape > 0 {
+                    format!(
+                        "; {} of them by the width of what their alpha cutout shows",
+                        self.thinned_by_shape
+                    )
+                } else {
+                    String::new()
+                }
             ));
         }
         for p in &self.empty_primitives {
@@ -149,6 +163,7 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         &components,
         placement,
         &part_of,
+        corners.as_deref(),
         width,
         &mut factors,
         &mut notes,
@@ -213,6 +228,7 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
             Some(hull) => {
                 let cutout = part.cutout.as_ref().map(|c| PartCutout {
                     cutout: c.clone(),
+                    shape_frac: part.options.max_width_frac_of_part.max(0.0),
                     grow_texels: Some({
                         let line =
                             median_width(&s, part, factors.as_deref(), part_widths[p], width);
@@ -248,6 +264,7 @@ fn limit_to_part_size(
     components: &Components,
     placement: &Placement,
     part_of: &[u16],
+    corners: Option<&[[u32; 3]]>,
     width: f32,
     factors: &mut Option<Vec<f32>>,
     notes: &mut MeshNotes,
@@ -297,11 +314,21 @@ fn limit_to_part_size(
         })
         .collect();
     let sizes = parts::sizes(&world, &s.triangles, components, &reach);
+    // A cut-out part is as thin as what it shows: its alpha-cut shape (a hair card's strands),
+    // not its quad.
+    let shown = corners.map_or_else(Vec::new, |c| {
+        visible_sizes(s, c, components, placement.mean_scale(), &reach)
+    });
     let limits: Vec<Option<f32>> = sizes
         .iter()
         .enumerate()
         .map(|(c, size)| {
-            let limit = frac[c] * size.map(Size::value)?;
+            let shape = shown.get(c).copied().flatten();
+            let size = match (size.map(Size::value), shape) {
+                (Some(a), Some(b)) => a.min(b),
+                (a, b) => a.or(b)?,
+            };
+            let limit = frac[c] * size;
             (limit < widest[c]).then_some(limit)
         })
         .collect();
@@ -310,6 +337,16 @@ fn limit_to_part_size(
         return;
     }
     notes.thinned = thinned;
+    notes.thinned_by_shape = limits
+        .iter()
+        .enumerate()
+        .filter(|(c, l)| {
+            l.is_some()
+                && shown.get(*c).copied().flatten().is_some_and(|b| {
+                    sizes[*c].map_or(true, |a| b < a.value())
+                })
+        })
+        .count();
     notes.thinnest = 1.0;
     let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
     for (w, factor) in f.iter_mut().enumerate() {
@@ -340,19 +377,73 @@ fn uv_classes(s: &Surface, welded: &Welded) -> Vec<u32> {
         .collect()
 }
 
-/// The outline width of a cutout card in texels of its cutout's image, along the image's x and
-/// y: `width` (the part's line, after the part-size limit) times the median, over the part's
-/// body triangles `corners`, of texels per world unit along each axis (from each triangle's
-/// UV-to-world map). A median, so that a few stretched or degenerate triangles do not decide.
-fn grow_texels(
+/// The visible thickness (see [`cutout::visible_thickness`](crate::cutout::visible_thickness))
+/// of every component whose triangles all belong to cut-out parts with one cutout, in world
+/// units; `None` for the others, and for those whose `reach` (the size that could still limit
+/// their line) is not positive.
+fn visible_sizes(
+    s: &Surface,
+    corners: &[[u32; 3]],
+    components: &Components,
+    scale: f32,
+    reach: &[f32],
+) -> Vec<Option<f32>> {
+    // Per component: its triangles, and the part whose cutout they all follow (None: mixed).
+    let mut tris: Vec<Vec<u32>> = vec![Vec::new(); components.count];
+    let mut part_of: Vec<Option<Option<usize>>> = vec![None; components.count];
+    for (p, part) in s.parts.iter().enumerate() {
+        for t in part.triangles.clone() {
+            let c = components.of[s.triangles[t][0] as usize] as usize;
+            let mine = part.cutout.as_ref().map(|_| p);
+            part_of[c] = match part_of[c] {
+                None => Some(mine),
+                Some(Some(q)) if mine.is_some_and(|m| {
+                    s.parts[m].cutout.as_ref().map(Arc::as_ptr)
+                        == s.parts[q].cutout.as_ref().map(Arc::as_ptr)
+                }) => Some(Some(q)),
+                Some(_) => Some(None),
+            };
+            tris[c].push(t as u32);
+        }
+    }
+    let mut seen = Vec::new();
+    (0..components.count)
+        .map(|c| {
+            let part = &s.parts[part_of[c].flatten()?];
+            let cutout = part.cutout.as_ref()?;
+            if !(reach.get(c).copied().unwrap_or(0.0) > 0.0) {
+                return None;
+            }
+            let uv = s.uvs.get(cutout.set)?;
+            let body: Vec<[u32; 3]> = tris[c].iter().map(|&t| corners[t as usize]).collect();
+            let density = texel_density(s, &body, cutout, scale)?;
+            let uv_tris: Vec<[[f32; 2]; 3]> = body
+                .iter()
+                .map(|t| t.map(|v| uv[v as usize]))
+                .collect();
+            crate::cutout::visible_thickness(
+                cutout,
+                &uv_tris,
+                density.map(|d| 1.0 / d),
+                &mut seen,
+                c as u32 + 1,
+            )
+        })
+        .collect()
+}
+
+/// Texels of the cutout's image per world unit along the image's x and y: the median, over
+/// the body triangles `corners`, of each triangle's UV-to-world map (times
+/// KHR_texture_transform's scale). A median, so that a few stretched or degenerate triangles
+/// do not decide. `None` without a decoded image or any usable triangle.
+fn texel_density(
     s: &Surface,
     corners: &[[u32; 3]],
     cutout: &Cutout,
     scale: f32,
-    width: f32,
-) -> [f32; 2] {
+) -> Option<[f64; 2]> {
     let (Some(alpha), Some(uv)) = (&cutout.alpha, s.uvs.get(cutout.set)) else {
-        return [0.0; 2];
+        return None;
     };
     let size = [
         f64::from(alpha.width) * f64::from(cutout.uv_scale[0]),
@@ -379,13 +470,27 @@ fn grow_texels(
             }
         }
     }
-    density.map(|mut d| {
-        if d.is_empty() {
-            return 0.0;
-        }
+    if density.iter().any(Vec::is_empty) {
+        return None;
+    }
+    Some(density.map(|mut d| {
         d.sort_by(f64::total_cmp);
-        (f64::from(width) * d[d.len() / 2]) as f32
-    })
+        d[d.len() / 2]
+    }))
+}
+
+/// The outline width of a cutout card in texels of its cutout's image, along the image's x and
+/// y: `width` (the part's line, after the part-size limit) times [`texel_density`] over the
+/// part's body triangles `corners`.
+fn grow_texels(
+    s: &Surface,
+    corners: &[[u32; 3]],
+    cutout: &Cutout,
+    scale: f32,
+    width: f32,
+) -> [f32; 2] {
+    texel_density(s, corners, cutout, scale)
+        .map_or([0.0; 2], |d| d.map(|d| (f64::from(width) * d) as f32))
 }
 
 /// The median line width over the welded vertices of `part`'s triangles.
