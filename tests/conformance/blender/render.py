@@ -124,6 +124,35 @@ def light_for(config, scene, sun):
         # numbers (36% of the water changed). The sun alone lights the scene.
         for mat in bpy.data.materials:
             try_set(mat.cycles, sample_as_light=False, emission_sampling="NONE")
+            clip_for_cycles(mat)
+
+
+def clip_for_cycles(mat):
+    # Cycles has no alpha clip: Blender 3.4's importer leaves an alphaMode MASK material's alpha
+    # unclipped there (the blend mode is Eevee's), so a cutout's filtered edge renders half
+    # transparent. The alpha is compared with the cutoff in the node tree instead, as
+    # Blender 4.2's importer does for Cycles and Eevee Next. (The add-on's outline materials
+    # do it themselves.)
+    if getattr(mat, "blend_method", None) != "CLIP" or not mat.use_nodes or mat.get("celhull_clip"):
+        return
+    nt = mat.node_tree
+    if nt.nodes.get("celhull cutout") is not None or mat.get("celhull_blender") is not None:
+        return  # the add-on's outline material
+    for node in list(nt.nodes):
+        target = None
+        if node.bl_idname == "ShaderNodeBsdfPrincipled":
+            target = node.inputs["Alpha"]
+        elif node.bl_idname == "ShaderNodeMixShader" and node.inputs[1].is_linked and node.inputs[1].links[0].from_node.bl_idname == "ShaderNodeBsdfTransparent":
+            target = node.inputs["Fac"]
+        if target is None or not target.is_linked or target.links[0].from_node.bl_idname == "ShaderNodeLightPath":
+            continue
+        src = target.links[0].from_socket
+        cut = nt.nodes.new("ShaderNodeMath")
+        cut.operation = "GREATER_THAN"
+        cut.inputs[1].default_value = mat.alpha_threshold - 1e-4
+        nt.links.new(cut.inputs[0], src)
+        nt.links.new(target, cut.outputs[0])
+    mat["celhull_clip"] = True
 
 
 def headlight(sun, cam):

@@ -215,14 +215,11 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg, jumpFrac = 
     const dp = D(x, y);
     const dq = D(x + dx, y + dy);
     if (!(dq - dp > jumpFrac * widthWorld)) return false;
-    // The slope on either side; a side that is itself a contour-sized step (a near part one
-    // pixel wide, such as a thin stroke of a cut-out panel or a wire, in front of a far
-    // surface) or lies off the silhouette (a far surface one pixel wide, such as the back lip
-    // of a window frame's glass groove seen past the front lip) says nothing about the surface
-    // there: the other side decides. With neither side known it is not counted.
-    const slope = (v) => (Number.isNaN(v) || v >= jumpFrac * widthWorld ? NaN : v);
-    const before = slope(Math.abs(dp - D(x - dx, y - dy)));
-    const after = slope(Math.abs(D(x + 2 * dx, y + 2 * dy) - dq));
+    const before = Math.abs(dp - D(x - dx, y - dy));
+    const after = Math.abs(D(x + 2 * dx, y + 2 * dy) - dq);
+    // Next to the silhouette one side's slope is unknown: the other decides (a far surface one
+    // pixel wide, such as the back lip of a window frame's glass groove seen past the front
+    // lip, is still a far surface). With neither side known it is not counted.
     if (Number.isNaN(before) && Number.isNaN(after)) return false;
     return dq - dp > steep * Math.max(Number.isNaN(before) ? 0 : before, Number.isNaN(after) ? 0 : after);
   };

@@ -137,7 +137,14 @@ def _outline_tree(mat, color, cast, single_sided=True, camera=True):
     """
     mat.use_nodes = True
     nt = mat.node_tree
-    nt.nodes.clear()
+    # A cut-out outline (celhull's MASK hull of an alpha-cut body): the nodes that give its
+    # alpha (the importer's texture, UV map and texture transform) are kept, and the outline
+    # shows only where that alpha reaches the cutoff.
+    alpha = _cutout_alpha(nt)
+    keep = _upstream(alpha.node) if alpha is not None else set()
+    for node in list(nt.nodes):
+        if node not in keep:
+            nt.nodes.remove(node)
     geometry = nt.nodes.new("ShaderNodeNewGeometry")
     geometry.location = (-600, 200)
     light_path = nt.nodes.new("ShaderNodeLightPath")
@@ -167,6 +174,15 @@ def _outline_tree(mat, color, cast, single_sided=True, camera=True):
     backfacing = geometry.outputs["Backfacing"]
     # a double-sided outline material (never celhull's) shows both sides, as the file says
     front = math("SUBTRACT", 1.0, backfacing if single_sided else 0.0, -350, 250)
+    if alpha is not None:
+        cut = nt.nodes.new("ShaderNodeMath")
+        cut.name = cut.label = CUTOUT_NODE
+        cut.operation = "GREATER_THAN"
+        cut.location = (-600, 450)
+        nt.links.new(cut.inputs[0], alpha)
+        # the importer's alpha clip threshold (glTF alphaCutoff); a texel exactly at it is kept
+        cut.inputs[1].default_value = getattr(mat, "alpha_threshold", 0.5) - 1e-4
+        front = math("MULTIPLY", front, cut.outputs[0], -350, 400)
     seen = math("MULTIPLY", light_path.outputs["Is Camera Ray"] if camera else 0.0, front, -150, 250)
     casting = math("MULTIPLY", light_path.outputs["Is Shadow Ray"], shadows.outputs[0], -350, -250)
     for y, target, blocks in ((0, "CYCLES", backfacing), (-500, "EEVEE", front)):
@@ -181,6 +197,45 @@ def _outline_tree(mat, color, cast, single_sided=True, camera=True):
         out.target = target
         out.location = (700, y)
         nt.links.new(out.inputs["Surface"], mix.outputs[0])
+
+
+#: Name of the node of a cut-out outline material that compares its alpha with the cutoff.
+CUTOUT_NODE = "celhull cutout"
+
+
+def _cutout_alpha(nt):
+    """The socket that gives a cut-out outline material's alpha, or None: what the importer
+    feeds into an unlit tree's transparency mix (or a Principled BSDF's Alpha), or what this
+    add-on compared with the cutoff when it set the material up before."""
+    ours = nt.nodes.get(CUTOUT_NODE)
+    if ours is not None and ours.inputs[0].is_linked:
+        return ours.inputs[0].links[0].from_socket
+    for node in nt.nodes:
+        if node.bl_idname == "ShaderNodeMixShader" and node.inputs["Fac"].is_linked:
+            a = node.inputs[1]
+            fac = node.inputs["Fac"].links[0].from_socket
+            # (the unlit tree's other mix is by Light Path: Is Camera Ray)
+            if a.is_linked and a.links[0].from_node.bl_idname == "ShaderNodeBsdfTransparent" and fac.node.bl_idname != "ShaderNodeLightPath":
+                return fac
+    for node in nt.nodes:
+        if node.bl_idname == "ShaderNodeBsdfPrincipled" and node.inputs["Alpha"].is_linked:
+            return node.inputs["Alpha"].links[0].from_socket
+    return None
+
+
+def _upstream(node):
+    """A node and every node that feeds it."""
+    seen = set()
+    todo = [node]
+    while todo:
+        n = todo.pop()
+        if n in seen:
+            continue
+        seen.add(n)
+        for sock in n.inputs:
+            for link in sock.links:
+                todo.append(link.from_node)
+    return seen
 
 
 def _material_settings(mat, color, viewport_alpha, cast, single_sided=True):
@@ -235,7 +290,11 @@ def _render_twin(mat):
     if isinstance(name, str):
         twin = bpy.data.materials.get(name)
     if twin is None or twin.get(PROP, {}).get("role") != "render-twin":
-        twin = bpy.data.materials.new(f"{mat.name} (render)")
+        # a copy, so that a cut-out outline's alpha nodes come with it
+        twin = mat.copy()
+        twin.name = f"{mat.name} (render)"
+        for key in list(twin.keys()):
+            del twin[key]
         twin[PROP] = {"role": "render-twin"}
     return twin
 
