@@ -293,7 +293,9 @@ impl Cutout {
         if self.factor_alpha <= 0.0 {
             return 255;
         }
-        (self.cutoff / self.factor_alpha * 255.0).ceil().clamp(0.0, 255.0) as u8
+        (self.cutoff / self.factor_alpha * 255.0)
+            .ceil()
+            .clamp(0.0, 255.0) as u8
     }
 }
 
@@ -347,7 +349,9 @@ pub fn visible_thickness(
     // The grid step: one texel, or coarser for parts covering more than the samples allowed.
     let covered: f64 = tris
         .iter()
-        .map(|[a, b, c]| ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs() / 2.0)
+        .map(|[a, b, c]| {
+            ((b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])).abs() / 2.0
+        })
         .sum();
     let step = ((covered / MAX_SHAPE_SAMPLES as f64).sqrt().ceil() as i64).max(1);
     let (mut area, mut perimeter) = (0.0f64, 0.0f64);
@@ -582,7 +586,13 @@ pub fn grow_by_shape(
 }
 
 /// The texels within `radius` (an ellipse, in texels along x and y) of a seed.
-fn grown(width: u32, height: u32, seeds: &[bool], radius: [f32; 2], repeat: [bool; 2]) -> Vec<bool> {
+fn grown(
+    width: u32,
+    height: u32,
+    seeds: &[bool],
+    radius: [f32; 2],
+    repeat: [bool; 2],
+) -> Vec<bool> {
     let (w, h) = (width as usize, height as usize);
     let [rx, ry] = radius.map(|r| r.max(1e-3));
     // Pad by the radius on every side (wrapped or clamped), so that growth crosses the edges

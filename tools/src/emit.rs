@@ -165,9 +165,10 @@ pub fn srgb_to_linear(c: f32) -> f32 {
 pub enum Layers {
     /// The inverted hull: pushed out, winding reversed (solids).
     Front,
-    /// The inverted hull and, behind the surface, a layer with the winding kept: a cut-out
-    /// solid, whose holes get their line from the layer behind the near wall.
-    FrontAndBack,
+    /// Behind the surface, a layer with the winding kept: a cut-out solid's holes get their
+    /// line from the layer behind the near wall (its inverted hull is a primitive of its own,
+    /// with a mask of its own).
+    Back,
     /// Cards: a hull behind the card (winding kept), a rim along its boundary edges in its
     /// plane facing like it, and, when `two_sided`, the same for the other side.
     Card {
@@ -312,10 +313,7 @@ pub fn compact(
                     push(t[k], c[k], VertexKind::Front, &mut indices);
                 }
             }
-            Layers::FrontAndBack => {
-                for k in [0, 2, 1] {
-                    push(t[k], c[k], VertexKind::Front, &mut indices);
-                }
+            Layers::Back => {
                 for k in [0, 1, 2] {
                     push(t[k], c[k], VertexKind::Back, &mut indices);
                 }

@@ -207,45 +207,56 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
             }),
             _ => None,
         };
-        let hull = part_hull(
-            &s,
-            part,
-            &welded,
-            &HullInputs {
-                offsets: &base.offsets,
-                cards: &cards,
-                card_edges: rims.then_some(&card_edges),
-                factors: factors.as_deref(),
-                joints: &joints,
-                weights: &weights,
-                deltas: &deltas,
-                width: part_widths[p],
-                file_width: width,
-                split,
-            },
-        );
-        match hull {
-            Some(hull) => {
-                let cutout = part.cutout.as_ref().map(|c| PartCutout {
-                    cutout: c.clone(),
-                    shape_frac: part.options.max_width_frac_of_part.max(0.0),
-                    grow_texels: Some({
-                        let line =
-                            median_width(&s, part, factors.as_deref(), part_widths[p], width);
-                        let body = corners
-                            .as_deref()
-                            .map_or(&[][..], |c| &c[part.triangles.clone()]);
-                        grow_texels(&s, body, c, placement.mean_scale(), line)
-                    }),
-                });
-                parts.push(PartHull {
-                    hull,
-                    body_material: part.material,
-                    color: part.options.color,
-                    cutout,
-                })
-            }
-            None => notes.empty_primitives.push(part.primitive),
+        let inputs = HullInputs {
+            offsets: &base.offsets,
+            cards: &cards,
+            card_edges: rims.then_some(&card_edges),
+            factors: factors.as_deref(),
+            joints: &joints,
+            weights: &weights,
+            deltas: &deltas,
+            width: part_widths[p],
+            file_width: width,
+            split,
+        };
+        // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
+        // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
+        // the mask grown by the width.
+        let passes: &[Pass] = if part.cutout.is_some() {
+            &[Pass::CutoutSolidHull, Pass::Rest]
+        } else {
+            &[Pass::All]
+        };
+        let mut any = false;
+        for &pass in passes {
+            let Some(hull) = part_hull(&s, part, &welded, &inputs, pass) else {
+                continue;
+            };
+            any = true;
+            let cutout = part.cutout.as_ref().map(|c| PartCutout {
+                cutout: c.clone(),
+                shape_frac: part.options.max_width_frac_of_part.max(0.0),
+                grow_texels: Some({
+                    let line = median_width(&s, part, factors.as_deref(), part_widths[p], width);
+                    let body = corners
+                        .as_deref()
+                        .map_or(&[][..], |c| &c[part.triangles.clone()]);
+                    let growth = match pass {
+                        Pass::CutoutSolidHull => SOLID_CUTOUT_GROWTH,
+                        _ => 1.0,
+                    };
+                    grow_texels(&s, body, c, placement.mean_scale(), line * growth)
+                }),
+            });
+            parts.push(PartHull {
+                hull,
+                body_material: part.material,
+                color: part.options.color,
+                cutout,
+            });
+        }
+        if !any {
+            notes.empty_primitives.push(part.primitive);
         }
     }
     MeshHulls {
@@ -342,9 +353,11 @@ fn limit_to_part_size(
         .enumerate()
         .filter(|(c, l)| {
             l.is_some()
-                && shown.get(*c).copied().flatten().is_some_and(|b| {
-                    sizes[*c].map_or(true, |a| b < a.value())
-                })
+                && shown
+                    .get(*c)
+                    .copied()
+                    .flatten()
+                    .is_some_and(|b| sizes[*c].map_or(true, |a| b < a.value()))
         })
         .count();
     notes.thinnest = 1.0;
@@ -397,10 +410,14 @@ fn visible_sizes(
             let mine = part.cutout.as_ref().map(|_| p);
             part_of[c] = match part_of[c] {
                 None => Some(mine),
-                Some(Some(q)) if mine.is_some_and(|m| {
-                    s.parts[m].cutout.as_ref().map(Arc::as_ptr)
-                        == s.parts[q].cutout.as_ref().map(Arc::as_ptr)
-                }) => Some(Some(q)),
+                Some(Some(q))
+                    if mine.is_some_and(|m| {
+                        s.parts[m].cutout.as_ref().map(Arc::as_ptr)
+                            == s.parts[q].cutout.as_ref().map(Arc::as_ptr)
+                    }) =>
+                {
+                    Some(Some(q))
+                }
                 Some(_) => Some(None),
             };
             tris[c].push(t as u32);
@@ -417,10 +434,8 @@ fn visible_sizes(
             let uv = s.uvs.get(cutout.set)?;
             let body: Vec<[u32; 3]> = tris[c].iter().map(|&t| corners[t as usize]).collect();
             let density = texel_density(s, &body, cutout, scale)?;
-            let uv_tris: Vec<[[f32; 2]; 3]> = body
-                .iter()
-                .map(|t| t.map(|v| uv[v as usize]))
-                .collect();
+            let uv_tris: Vec<[[f32; 2]; 3]> =
+                body.iter().map(|t| t.map(|v| uv[v as usize])).collect();
             crate::cutout::visible_thickness(
                 cutout,
                 &uv_tris,
@@ -724,25 +739,51 @@ struct UvSplit<'a> {
     classes: &'a [u32],
 }
 
-/// The hull primitive of one body primitive (`None` when nothing of it is left to outline).
+/// How much further than the width a cut-out solid's inverted hull grows its mask. Seen at
+/// the silhouette, the rim of an inverted hull is the hull's far side, which lies up to about
+/// sqrt(2 w R) along a surface curved with radius R from where the body turns away (6 widths on
+/// a sphere 19 widths across): a mask grown by the width there is cut where a hole is
+/// nearby, and the silhouette line breaks at every hole that reaches it. Grown by twice the
+/// width (and each shape by at most its share of its own thickness, as every cutout mask),
+/// holes narrower than four widths are closed in the inverted hull, so the silhouette line
+/// runs across their ends; seen through both walls they show the far wall's hull, black, as
+/// any gap narrower than the line fills. Wider holes keep their see-through.
+pub const SOLID_CUTOUT_GROWTH: f32 = 2.0;
+
+/// Which hull triangles of a body primitive a [`part_hull`] call makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// Everything (a body without a cutout).
+    All,
+    /// The inverted hull of a cut-out body's solids.
+    CutoutSolidHull,
+    /// Everything else of a cut-out body: its solids' layers behind the surface, its cards.
+    Rest,
+}
+
+/// The hull primitive of one body primitive, or the part of it `pass` names (`None` when
+/// nothing of it is left to outline).
 fn part_hull(
     s: &Surface,
     part: &Part,
     welded: &Welded,
     inputs: &HullInputs,
+    pass: Pass,
 ) -> Option<HullPrimitive> {
     let tris = &s.triangles[part.triangles.clone()];
+    let card = |t: &[u32; 3]| inputs.cards.get(t[0] as usize) == Some(&true);
     let keep = |t: &[u32; 3]| {
         inputs
             .factors
             .is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
+            && (pass != Pass::CutoutSolidHull || !card(t))
     };
-    let layers = |t: &[u32; 3]| match inputs.cards.get(t[0] as usize) {
-        Some(true) => Layers::Card {
+    let layers = |t: &[u32; 3]| match pass {
+        _ if card(t) => Layers::Card {
             two_sided: part.double_sided,
         },
-        _ if part.cutout.is_some() => Layers::FrontAndBack,
-        _ => Layers::Front,
+        Pass::Rest => Layers::Back,
+        Pass::All | Pass::CutoutSolidHull => Layers::Front,
     };
     let boundary = |a: u32, b: u32| {
         inputs
