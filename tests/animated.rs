@@ -373,8 +373,9 @@ fn check_pose(g: &Gltf, pose: &Pose, width: f32) -> PoseCheck {
                     rest_normal = -rest_normal;
                 }
                 let offset_at_rest = *hr - rest_all[first_of[source]];
-                // The inner edge of a card's rim lies on the body and follows it by construction.
-                if offset_at_rest.length() < 1e-3 * width {
+                // The inner edge of a card's rim lies on the body (a hair, 1% of the width,
+                // towards the side it faces) and follows it by construction.
+                if offset_at_rest.length() < 0.02 * width {
                     continue;
                 }
                 let baked_side = offset_at_rest.dot(rest_normal) > 0.0;

@@ -623,11 +623,16 @@ fn strips_fans_points_and_lines() {
         }
         assert!(
             pos.iter()
-                .all(|p| p.z.abs() < 1e-6 || (p.z + 0.1).abs() < 1e-6),
-            "the rim lies in the card's plane, the rest behind it"
+                .all(|p| (p.z - RIM_LIFT).abs() < 1e-6 || (p.z + 0.1).abs() < 1e-6),
+            "the rim lies in the card's plane (a hair towards its front), the rest behind it"
         );
     }
 }
+
+/// How far a card's rim sits off the card's plane towards the side it faces, at `--width 0.1`
+/// (celhull's RIM_SIDE_GAP of the distance behind): so that a ray tracer meets the rim facing
+/// it first, where a two-sided card's two rims share the plane.
+const RIM_LIFT: f32 = 0.001;
 
 /// A one-triangle card in the z = 0 plane facing +z, baked with `args`.
 fn card(dir: &Path, name: &str, double_sided: bool, args: &[&str]) -> Gltf {
@@ -680,19 +685,19 @@ fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
             "behind: {p:?}"
         );
         assert_eq!(
-            p.iter().filter(|q| q.z.abs() < 1e-6).count(),
+            p.iter().filter(|q| (q.z - RIM_LIFT).abs() < 1e-6).count(),
             6,
-            "the rim, in the plane: {p:?}"
+            "the rim, in the plane (a hair towards the side it faces): {p:?}"
         );
         assert!(
-            p.iter().any(|q| q.length() < 1e-6),
+            p.iter().any(|q| q.truncate().length() < 1e-6),
             "the rim starts on the card's corner"
         );
         let out = p
             .iter()
-            .find(|q| q.x < 0.0 && q.y < 0.0 && q.z.abs() < 1e-6)
+            .find(|q| q.x < 0.0 && q.y < 0.0 && (q.z - RIM_LIFT).abs() < 1e-6)
             .expect("a vertex beyond the corner");
-        assert!((out.length() - 0.1).abs() < 1e-4, "{out}");
+        assert!((out.truncate().length() - 0.1).abs() < 1e-4, "{out}");
         let facing = facing_z(&g, 1);
         assert_eq!(
             facing.len(),
@@ -719,7 +724,10 @@ fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
     // A double-sided card is seen from both sides: a hull behind each side, a rim facing both ways.
     let both = card(dir.path(), "both", true, &["--width", "0.1", "-q"]);
     let p = hull_positions(&both, 0, 1);
-    assert_eq!(p.len(), 12);
+    // 3 + 3 behind the two sides, 3 + 3 for each side's rim: the two rims of an edge (the
+    // same corners, opposite windings) have vertices of their own, since Blender's importer
+    // keeps only one of two faces on the same vertices.
+    assert_eq!(p.len(), 18);
     assert_eq!(
         p.iter().filter(|q| q.z > 0.01).count(),
         3,
@@ -733,6 +741,19 @@ fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
     let facing = facing_z(&both, 1);
     assert_eq!(facing.len(), 14);
     assert_eq!(facing.iter().filter(|&&f| f > 0.0).count(), 7);
+    let mut faces: Vec<[u32; 3]> = both
+        .triangles(0, 1)
+        .iter()
+        .map(|t| {
+            let mut t = *t;
+            t.sort_unstable();
+            t
+        })
+        .collect();
+    faces.sort_unstable();
+    let before = faces.len();
+    faces.dedup();
+    assert_eq!(faces.len(), before, "no two triangles on the same vertices");
 }
 
 #[test]

@@ -188,6 +188,25 @@ pub enum VertexKind {
     Inner,
     /// Across a card's boundary in its plane (the outer edge of its rim).
     Outer,
+    /// [`Inner`](Self::Inner) again, for the rim of a two-sided card's other side: vertices of
+    /// its own, so that the two rim quads of an edge (the same corners, opposite windings)
+    /// are not one face twice (Blender's importer keeps one of two faces on the same
+    /// vertices, and the other side lost its rim).
+    InnerOther,
+    /// [`Outer`](Self::Outer) again, for the other side's rim (see `InnerOther`).
+    OuterOther,
+}
+
+impl VertexKind {
+    /// The kind whose offset this one takes (the other side's rim vertices sit where the rim's
+    /// do).
+    pub fn placed_as(self) -> VertexKind {
+        match self {
+            VertexKind::InnerOther => VertexKind::Inner,
+            VertexKind::OuterOther => VertexKind::Outer,
+            k => k,
+        }
+    }
 }
 
 /// A hull vertex: a welded vertex, and which copy of it.
@@ -226,11 +245,11 @@ pub struct PerKind<T> {
 impl<T> PerKind<T> {
     /// The value for `kind`.
     pub fn get(&self, kind: VertexKind) -> &T {
-        match kind {
+        match kind.placed_as() {
             VertexKind::Front => &self.front,
             VertexKind::Back => &self.back,
-            VertexKind::Inner => &self.inner,
             VertexKind::Outer => &self.outer,
+            _ => &self.inner,
         }
     }
 }
@@ -276,8 +295,10 @@ pub fn compact(
     }
     // Slots are per welded vertex, or per UV class (a body vertex id) when splitting.
     let slot_count = split.map_or(welded_count, |s| s.classes.len());
-    let mut slots: [Vec<u32>; 4] = [
+    let mut slots: [Vec<u32>; 6] = [
         vec![u32::MAX; slot_count],
+        Vec::new(),
+        Vec::new(),
         Vec::new(),
         Vec::new(),
         Vec::new(),
@@ -335,7 +356,7 @@ pub fn compact(
                     // A rim carries the UVs of its edge's corners on both its edges (inner and
                     // outer): a cut-out card's rim shows where the mask at its edge does.
                     let class = |w: u32| if w == a { c[ka] } else { c[kb] };
-                    use VertexKind::{Inner, Outer};
+                    use VertexKind::{Inner, InnerOther, Outer, OuterOther};
                     let mut quad = vec![
                         (a, Inner),
                         (a, Outer),
@@ -346,12 +367,12 @@ pub fn compact(
                     ];
                     if two_sided {
                         quad.extend([
-                            (a, Inner),
-                            (b, Outer),
-                            (a, Outer),
-                            (a, Inner),
-                            (b, Inner),
-                            (b, Outer),
+                            (a, InnerOther),
+                            (b, OuterOther),
+                            (a, OuterOther),
+                            (a, InnerOther),
+                            (b, InnerOther),
+                            (b, OuterOther),
                         ]);
                     }
                     for (w, kind) in quad {

@@ -235,8 +235,15 @@ def run_job(job, configs, spec, timings):
             if config["engine"] == "CYCLES":
                 headlight(sun, cam)
             # the moved camera's matrix, up to date before the render reads it (the add-on's
-            # render-time culling looks at it through Geometry Nodes)
+            # render-time culling looks at it through Geometry Nodes): every object that culls
+            # for it is evaluated again, and the depsgraph is brought up to date before the
+            # render (without this, one render in a few hundred culled for the previous camera
+            # and showed no outline: a Solid render of the Cornell box, Fox, the lid in a bowl)
+            for obj in scene.objects:
+                if any(m.type == "NODES" and m.node_group is not None and m.node_group.name.startswith("celhull") for m in obj.modifiers):
+                    obj.update_tag()
             bpy.context.view_layer.update()
+            bpy.context.evaluated_depsgraph_get().update()
             scene.render.filepath = f'{job["out"]}-{config["name"]}-{i}.png'
             bpy.ops.render.render(write_still=True)
         timings[config["name"]] = timings.get(config["name"], 0) + time.time() - t

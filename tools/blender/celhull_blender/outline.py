@@ -482,11 +482,13 @@ def point_at_camera(scene, objects=None):
         return
     ids = _inputs(group)
     for obj in objects if objects is not None else scene.objects:
-        changed = False
-        for mod in outline_modifiers(obj):
-            changed |= _set_input(mod, ids, "Camera", cam)
-            changed |= _set_input(mod, ids, "Orthographic", ortho)
-        if changed:
+        mods = outline_modifiers(obj)
+        for mod in mods:
+            _set_input(mod, ids, "Camera", cam)
+            _set_input(mod, ids, "Orthographic", ortho)
+        if mods:
+            # evaluated again whether or not the inputs changed: the same camera may have moved
+            # since the last evaluation, and a cull for where it was shows no outline
             obj.update_tag()
 
 

@@ -846,7 +846,10 @@ fn part_hull(
     };
     // The widths its vertices got (rim inner edges stay on the body and have none).
     let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
-    for u in used.iter().filter(|u| u.kind != emit::VertexKind::Inner) {
+    for u in used
+        .iter()
+        .filter(|u| u.kind.placed_as() != emit::VertexKind::Inner)
+    {
         let w = inputs
             .factors
             .map_or(inputs.width, |f| f[u.vertex as usize] * inputs.file_width);
@@ -859,7 +862,16 @@ fn part_hull(
             .iter()
             .map(|u| {
                 let p = welded.positions[u.vertex as usize];
-                (p + inputs.offsets.at(u.kind, u.vertex) * depth(u)).to_array()
+                // The two rims of a two-sided card's edge lie in one plane: each sits a hair
+                // towards the side it faces, so that a ray tracer (Cycles) meets the one that
+                // faces it first rather than either at random.
+                let behind = inputs.offsets.at(emit::VertexKind::Back, u.vertex);
+                let side = match u.kind {
+                    emit::VertexKind::Inner | emit::VertexKind::Outer => -RIM_SIDE_GAP,
+                    emit::VertexKind::InnerOther | emit::VertexKind::OuterOther => RIM_SIDE_GAP,
+                    _ => 0.0,
+                };
+                (p + inputs.offsets.at(u.kind, u.vertex) * depth(u) + behind * side).to_array()
             })
             .collect(),
         indices,
@@ -871,6 +883,10 @@ fn part_hull(
         width_range: if lo <= hi { [lo, hi] } else { [0.0, 0.0] },
     })
 }
+
+/// How far towards the side it faces a card's rim sits off the card's plane, as a share of
+/// the distance of the card's layer behind it.
+pub const RIM_SIDE_GAP: f32 = 0.01;
 
 /// How far behind a cutout card its hull layers sit, as a share of the width.
 pub const CUTOUT_CARD_DEPTH: f32 = 0.1;
