@@ -606,7 +606,8 @@ fn the_report_has_its_schema_and_every_field() {
             robot["triangles_in"].as_u64(),
             robot["triangles_added"].as_u64()
         ),
-        (Some(108), Some(108))
+        // 4 of the robot's triangles are internal walls (its parts' touching faces): no hull
+        (Some(108), Some(104))
     );
     assert_eq!(
         robot["bytes_in"].as_u64().unwrap(),
@@ -826,7 +827,7 @@ fn progress_bar_on_a_terminal_plain_lines_off_it_and_quiet() {
     let lines: Vec<&str> = e.lines().collect();
     assert_eq!(lines.len(), 5, "{e}");
     assert!(
-        lines.contains(&"tree/props/robot.glb -> plain/props/robot.glb: 4 hulls on 2 meshes (108 triangles, 72 vertices), width 0.014265"),
+        lines.contains(&"tree/props/robot.glb -> plain/props/robot.glb: 4 hulls on 2 meshes (104 triangles, 72 vertices), width 0.014265"),
         "{e}"
     );
     assert!(

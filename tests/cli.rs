@@ -110,7 +110,8 @@ fn inspect_reports_hulls_and_width() {
     assert_eq!(summary["totals"]["hulls"], 4);
     assert_eq!(summary["totals"]["outline_materials"], 1);
     assert_eq!(summary["totals"]["triangles"], 108);
-    assert_eq!(summary["totals"]["hull_triangles"], 108);
+    // 4 of them are internal walls (the robot's parts touch face to face): no hull there
+    assert_eq!(summary["totals"]["hull_triangles"], 104);
     assert!((summary["width"].as_f64().unwrap() - 0.02).abs() < 1e-9);
     let plain: Value =
         serde_json::from_slice(&celhull(&["inspect", robot().to_str().unwrap(), "--json"]).stdout)

@@ -88,9 +88,134 @@ fn near_remap(positions: &[Vec3], indices: &[u32], epsilon: f32) -> (usize, Vec<
     (representative.len(), remap)
 }
 
+/// Internal double walls of a welded surface: the pairs of triangles on the same three welded
+/// vertices with opposite windings (two parts whose touching caps coincide, like the segments
+/// of a limb or a trunk modelled as separate closed tubes), where the surface goes on past the
+/// pair's outline on both sides. Such a wall is inside the solid: its hull would be a flat
+/// brim around the seam (the two caps' directions cancel at their centre, their rims follow
+/// the sides), so it is left out of the hull. A two-sided card made of a face and its copy
+/// turned over is not one: its outline is open.
+///
+/// Cost: one hash map of the triangles by their vertex set, one of edge uses.
+pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
+    // A triangle's vertex set, and its winding relative to the sorted order.
+    let key = |t: &[u32; 3]| -> ([u32; 3], bool) {
+        let m = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
+        let (a, b, c) = (t[m], t[(m + 1) % 3], t[(m + 2) % 3]);
+        ([a, b.min(c), b.max(c)], b < c)
+    };
+    let mut by_set: HashMap<[u32; 3], (Vec<u32>, Vec<u32>)> = HashMap::new();
+    for (i, t) in triangles.iter().enumerate() {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            continue;
+        }
+        let (set, up) = key(t);
+        let e = by_set.entry(set).or_default();
+        if up {
+            e.0.push(i as u32)
+        } else {
+            e.1.push(i as u32)
+        }
+    }
+    let mut paired = vec![false; triangles.len()];
+    let mut any = false;
+    for (up, down) in by_set.values() {
+        for (&a, &b) in up.iter().zip(down) {
+            paired[a as usize] = true;
+            paired[b as usize] = true;
+            any = true;
+        }
+    }
+    if !any {
+        return paired;
+    }
+    // Edge uses by the other (unpaired) triangles: a pair's edge that no such triangle uses
+    // on both sides is an open edge of a flipped copy, not the seam of a wall.
+    let edge = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut others: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut pair_edges: HashMap<(u32, u32), u32> = HashMap::new();
+    for (i, t) in triangles.iter().enumerate() {
+        let map = if paired[i] {
+            &mut pair_edges
+        } else {
+            &mut others
+        };
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            *map.entry(edge(a, b)).or_default() += 1;
+        }
+    }
+    // A wall's outline: its edges that no other pair shares (each pair uses an edge twice).
+    // Every such edge must carry the surface on both sides (two other triangles), or the
+    // pairs are kept. Walls are decided as a whole, joined by the edges their pairs share.
+    let mut parent: Vec<u32> = (0..triangles.len() as u32).collect();
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    let mut first_on: HashMap<(u32, u32), u32> = HashMap::new();
+    for (i, t) in triangles.iter().enumerate().filter(|(i, _)| paired[*i]) {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            match first_on.get(&edge(a, b)) {
+                Some(&j) => {
+                    let (x, y) = (find(&mut parent, i as u32), find(&mut parent, j));
+                    parent[x.max(y) as usize] = x.min(y);
+                }
+                None => {
+                    first_on.insert(edge(a, b), i as u32);
+                }
+            }
+        }
+    }
+    let mut closed: HashMap<u32, bool> = HashMap::new();
+    for (i, t) in triangles.iter().enumerate().filter(|(i, _)| paired[*i]) {
+        let root = find(&mut parent, i as u32);
+        let ok = closed.entry(root).or_insert(true);
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let e = edge(a, b);
+            if pair_edges.get(&e) == Some(&2) && others.get(&e).copied().unwrap_or(0) < 2 {
+                *ok = false;
+            }
+        }
+    }
+    for i in 0..triangles.len() {
+        if paired[i] {
+            let root = find(&mut parent, i as u32);
+            paired[i] = closed.get(&root).copied().unwrap_or(false);
+        }
+    }
+    paired
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn touching_caps_are_internal_walls_and_flipped_cards_are_not() {
+        // Two square tubes (no ends) stacked, joined by two caps on the same four vertices
+        // (0..4 the shared ring), back to back: a wall.
+        let ring = |base: u32| [base, base + 1, base + 2, base + 3];
+        let (lo, mid, hi) = (ring(4), ring(0), ring(8));
+        let mut tris = Vec::new();
+        for (a, b) in [(lo, mid), (mid, hi)] {
+            for k in 0..4 {
+                let (p, q) = (a[k], a[(k + 1) % 4]);
+                let (r, t) = (b[k], b[(k + 1) % 4]);
+                tris.extend([[p, q, t], [p, t, r]]);
+            }
+        }
+        let caps = tris.len();
+        tris.extend([[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]]);
+        let walls = internal_walls(&tris);
+        assert_eq!(walls.iter().filter(|&&w| w).count(), 4);
+        assert!(walls[caps..].iter().all(|&w| w));
+        // A quad and its copy turned over, alone: a two-sided card, kept.
+        let card = [[0, 1, 2], [0, 2, 3], [0, 2, 1], [0, 3, 2]];
+        assert!(internal_walls(&card).iter().all(|&w| !w));
+    }
 
     fn v(x: f32, y: f32, z: f32) -> Vec3 {
         Vec3::new(x, y, z)

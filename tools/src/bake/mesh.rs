@@ -62,6 +62,7 @@ pub(super) struct MeshNotes {
     parts: usize,
     thinned: usize,
     thinned_by_shape: usize,
+    wall_triangles: usize,
     thinnest: f32,
     /// Body primitives with nothing left to outline (every triangle's width factor is 0).
     pub empty_primitives: Vec<usize>,
@@ -76,6 +77,12 @@ impl MeshNotes {
             out.push(format!(
                 "mesh {m}: {} welded body vertices disagree with the first one at their position on joints or weights; the hull uses the first",
                 self.skin_conflicts
+            ));
+        }
+        if self.wall_triangles > 0 {
+            out.push(format!(
+                "mesh {m}: {} triangles are internal walls (faces back to back on the same vertices, where the surface goes on around them, such as the touching caps of two parts): no hull for them",
+                self.wall_triangles
             ));
         }
         if self.card_vertices > 0 {
@@ -143,6 +150,15 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
     // The epsilon is given in scene units; the weld works in the mesh's own.
     let epsilon = s.options.weld_epsilon / placement.mean_scale();
     let welded = weld::weld(&mut s.positions, &mut s.triangles, epsilon);
+    // Internal walls (two parts' touching caps) get no hull: they become degenerate triangles,
+    // which every later step skips, so that the body's triangle ranges stay as they are.
+    let walls = weld::internal_walls(&s.triangles);
+    for (t, &wall) in s.triangles.iter_mut().zip(&walls) {
+        if wall {
+            *t = [t[0]; 3];
+            notes.wall_triangles += 1;
+        }
+    }
     notes.skin_conflicts = skin_conflicts(&s, &welded);
     let components = parts::components(welded.positions.len(), &s.triangles);
     notes.parts = components.count;

@@ -248,8 +248,9 @@ pub fn avatar_document() -> Document {
         (at[2], 0.13),
         [b("hips"), b("spine"), b("chest")],
     );
+    // (each tube of the shirt starts as wide as the one below ends: no ledge at its seams)
     cloth.tube(
-        (at[2], 0.14),
+        (at[2], 0.13),
         (at[3], 0.1),
         [b("spine"), b("chest"), b("neck")],
     );
