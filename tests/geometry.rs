@@ -14,10 +14,19 @@ fn key(p: [f32; 3]) -> [u32; 3] {
         .map(f32::to_bits)
 }
 
+/// A triangle by its corners' positions: the set, and the winding relative to sorted order.
+type Facet = ([[u32; 3]; 3], bool);
+
+fn facet(k: [[u32; 3]; 3]) -> Facet {
+    let m = (0..3).min_by_key(|&i| k[i]).unwrap();
+    let (a, b, c) = (k[m], k[(m + 1) % 3], k[(m + 2) % 3]);
+    ([a, b.min(c), b.max(c)], b < c)
+}
+
 /// Check every hull of `baked` (baked from `model`): one hull vertex per distinct body
 /// position, all hull positions distinct, each `width` away in world space (within 3%) from
 /// the body surface around its body position, and as many triangles as the body (less
-/// degenerate ones).
+/// degenerate ones, and internal walls: triangles whose turned-over twin is in the mesh too).
 fn check_welded(model: &Path, baked: &Gltf, check_width: bool) -> Vec<String> {
     let mut problems = Vec::new();
     let json = &baked.json;
@@ -31,6 +40,15 @@ fn check_welded(model: &Path, baked: &Gltf, check_width: bool) -> Vec<String> {
             continue;
         };
         let to_world = world[node];
+        // Every body triangle of the mesh, by its corners' positions.
+        let mut facets: HashSet<Facet> = HashSet::new();
+        for (body, _) in hull_pairs(json, m) {
+            let bp = &json["meshes"][m]["primitives"][body];
+            let positions = baked.vec3(bp["attributes"]["POSITION"].as_u64().unwrap() as usize);
+            for t in baked.triangles(m, body) {
+                facets.insert(facet(t.map(|i| key(positions[i as usize]))));
+            }
+        }
         for (body, hull) in hull_pairs(json, m) {
             let bp = &json["meshes"][m]["primitives"][body];
             let hp = &json["meshes"][m]["primitives"][hull];
@@ -65,7 +83,8 @@ fn check_welded(model: &Path, baked: &Gltf, check_width: bool) -> Vec<String> {
                 .iter()
                 .filter(|t| {
                     let k = t.map(|i| key(positions[i as usize]));
-                    k[0] != k[1] && k[1] != k[2] && k[0] != k[2]
+                    let (set, up) = facet(k);
+                    k[0] != k[1] && k[1] != k[2] && k[0] != k[2] && !facets.contains(&(set, !up))
                 })
                 .count();
             let hull_tris = baked.triangles(m, hull).len();
