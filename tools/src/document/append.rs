@@ -171,4 +171,31 @@ impl Document {
         }
         self.push("accessors", Value::Object(a))
     }
+
+    /// Append a float MAT4 accessor (column-major, as inverse bind matrices are stored).
+    pub fn push_mat4(&mut self, values: &[[f32; 16]], extras: Option<Value>) -> usize {
+        let view = self.push_view_with(values.len() * 64, None, extras.clone(), |out| {
+            for (dst, c) in out.chunks_exact_mut(4).zip(values.as_flattened()) {
+                dst.copy_from_slice(&c.to_le_bytes());
+            }
+        });
+        let a = accessor(view, component::F32, values.len(), "MAT4", extras);
+        self.push("accessors", Value::Object(a))
+    }
+
+    /// Append keyframe times: a float SCALAR accessor with the min and max that an animation
+    /// sampler's input requires.
+    pub fn push_keyframe_times(&mut self, times: &[f32]) -> usize {
+        let scalars: Vec<[f32; 1]> = times.iter().map(|&t| [t]).collect();
+        let view = self.push_view_with(times.len() * 4, None, None, |out| {
+            for (dst, c) in out.chunks_exact_mut(4).zip(times) {
+                dst.copy_from_slice(&c.to_le_bytes());
+            }
+        });
+        let mut a = accessor(view, component::F32, times.len(), "SCALAR", None);
+        let (lo, hi) = min_max(&scalars);
+        a.insert("min".into(), lo);
+        a.insert("max".into(), hi);
+        self.push("accessors", Value::Object(a))
+    }
 }

@@ -4,6 +4,7 @@
 //! accessors through the `push_*` methods), so every existing index stays valid.
 
 mod append;
+mod images;
 mod marks;
 mod typed;
 
