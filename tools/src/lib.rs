@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 
 pub mod accessor;
+pub mod animation;
 pub mod bake;
 pub mod bench;
 pub mod cards;
