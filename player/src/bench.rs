@@ -7,6 +7,9 @@
 //! Each frame is submitted and waited for, so a frame time is the whole latency of one frame.
 //! GPU time per pass comes from separate profiled frames (timestamp queries change the timing
 //! they measure on lavapipe, so the frames counted for fps carry none).
+//! With an animation, round `i` of frames shows time `i / 30` s of it (looping), every mode
+//! the same pose; each frame computes its pose on the CPU, uploads it and runs the pose pass
+//! (skinning and morphing on the GPU) before its three steps.
 
 use std::time::Instant;
 
@@ -64,6 +67,12 @@ pub struct BenchResult {
     pub gpu_cel_ms: Option<[f64; 3]>,
     /// Median GPU time of the fast cel passes (scene, fused reduce+quantize), ms.
     pub gpu_fast_ms: Option<[f64; 2]>,
+    /// The animation played, if any.
+    pub animation: Option<String>,
+    /// Vertices skinned and morphed per cel frame (hulls included).
+    pub deformed: (usize, usize),
+    /// Median GPU time of the pose pass (skinning and morphing) in plain and cel frames, ms.
+    pub gpu_pose_ms: Option<[f64; 2]>,
 }
 
 impl BenchResult {
@@ -150,18 +159,25 @@ impl Timer {
     }
 }
 
-/// Benchmarks `model` at `size` for `frames` frames of each mode.
+/// Seconds of animation between two rounds of frames.
+pub const ANIMATION_STEP: f32 = 1.0 / 30.0;
+
+/// Benchmarks `model` at `size` for `frames` frames of each mode, playing `animation`.
 pub fn run(
     gpu: &Gpu,
     model: &Model,
     name: &str,
     size: (u32, u32),
     frames: u32,
+    animation: Option<usize>,
 ) -> Result<BenchResult> {
     let dev = &gpu.device;
     let out = Offscreen::new(dev, size);
     let mut r = Renderer::new(dev, &gpu.queue, model, size);
-    let cam = Camera::framing(model.bounds, crate::DEFAULT_VIEW);
+    let cam = Camera::framing(model.animation_bounds(animation), crate::DEFAULT_VIEW);
+    let end = animation
+        .and_then(|a| model.rig.animations.get(a))
+        .map_or(0.0, |a| a.end);
     let plain = Settings {
         bands: Bands::Off,
         hulls: false,
@@ -198,6 +214,14 @@ pub fn run(
                     .filter(|_| ts_round)
                     .map(|(t, slot)| (&t[m].set, slot));
                 let start = Instant::now();
+                if animation.is_some() {
+                    let t = if end > 0.0 {
+                        (i as f32 * ANIMATION_STEP) % end
+                    } else {
+                        0.0
+                    };
+                    r.set_pose(&gpu.queue, model, &model.pose(animation, t));
+                }
                 let mut enc = dev.create_command_encoder(&Default::default());
                 // Exact cel uses the full-screen-draw quantize (faster on lavapipe than the
                 // compute one); the fast mode needs the storage output for its fused pass.
@@ -213,13 +237,17 @@ pub fn run(
         }
     }
     let (mut gpu_plain_ms, mut gpu_cel_ms, mut gpu_fast_ms) = (None, None, None);
+    let mut gpu_pose_ms = None;
     if let Some(t) = &timers {
-        let p = t[0].medians(gpu, 1)?;
-        let c = t[1].medians(gpu, 3)?;
+        let posing = !r.pose.is_empty();
+        let passes = if posing { 4 } else { 3 };
+        let p = t[0].medians(gpu, passes)?;
+        let c = t[1].medians(gpu, passes)?;
         let f = t[2].medians(gpu, 3)?;
         gpu_plain_ms = Some(p[0]);
         gpu_cel_ms = Some([c[0], c[1], c[2]]);
         gpu_fast_ms = Some([f[0], f[2]]);
+        gpu_pose_ms = posing.then(|| [p[3], c[3]]);
     }
     let ((polygons, vertices), (hull_polygons, _)) = model.counts();
     Ok(BenchResult {
@@ -235,6 +263,9 @@ pub fn run(
         gpu_plain_ms,
         gpu_cel_ms,
         gpu_fast_ms,
+        animation: animation.map(|a| model.animation_name(a)),
+        deformed: model.deformed_vertices(),
+        gpu_pose_ms,
     })
 }
 
@@ -269,18 +300,28 @@ pub fn table(gpu: &Gpu, rows: &[BenchResult]) -> String {
             ms(&r.cel_fast),
         );
     }
-    s += "\nGPU time per pass (timestamp queries, median ms):\n\n";
-    s += "| model | plain: scene | cel: scene | cel: reduce | cel: quantize | fast: scene | fast: reduce+quantize |\n";
-    s += "|---|---:|---:|---:|---:|---:|---:|\n";
+    s += "\nGPU time per pass (timestamp queries, median ms; pose = skinning and morphing):\n\n";
+    s += "| model | skinned / morphed vertices | plain: pose | plain: scene | cel: pose | cel: scene | cel: reduce | cel: quantize | fast: scene | fast: reduce+quantize |\n";
+    s += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     for r in rows {
+        let (pp, cp) = match r.gpu_pose_ms {
+            Some([p, c]) => (format!("{p:.2}"), format!("{c:.2}")),
+            None => ("-".into(), "-".into()),
+        };
+        let deformed = format!("{} / {}", r.deformed.0, r.deformed.1);
         match (r.gpu_plain_ms, r.gpu_cel_ms, r.gpu_fast_ms) {
             (Some(p), Some([a, b, c]), Some([d, e])) => {
                 s += &format!(
-                    "| {} | {p:.2} | {a:.2} | {b:.2} | {c:.2} | {d:.2} | {e:.2} |\n",
+                    "| {} | {deformed} | {pp} | {p:.2} | {cp} | {a:.2} | {b:.2} | {c:.2} | {d:.2} | {e:.2} |\n",
                     r.name
                 )
             }
-            _ => s += &format!("| {} | n/a | n/a | n/a | n/a | n/a | n/a |\n", r.name),
+            _ => {
+                s += &format!(
+                    "| {} | {deformed} | n/a | n/a | n/a | n/a | n/a | n/a | n/a | n/a |\n",
+                    r.name
+                )
+            }
         }
     }
     s
@@ -305,7 +346,12 @@ pub fn to_json(gpu: &Gpu, rows: &[BenchResult]) -> String {
             "cel_fast": st(&r.cel_fast),
             "ratio": r.ratio(),
             "ratio_fast": r.ratio_fast(),
+            "animation": r.animation,
+            "skinned_vertices": r.deformed.0,
+            "morphed_vertices": r.deformed.1,
             "gpu_ms": {
+                "plain_pose": r.gpu_pose_ms.map(|p| p[0]),
+                "cel_pose": r.gpu_pose_ms.map(|p| p[1]),
                 "plain_scene": r.gpu_plain_ms,
                 "cel_scene": r.gpu_cel_ms.map(|c| c[0]),
                 "cel_reduce": r.gpu_cel_ms.map(|c| c[1]),

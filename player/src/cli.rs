@@ -5,14 +5,19 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::Vec3;
 
+use crate::camera::Camera;
 use crate::{Bands, DEFAULT_VIEW, Error, Result, Settings, bench, gpu, model, synth};
 
 const EXAMPLES: &str = "Examples:
   celhull-player model.outlined.glb                      open a window
   celhull-player model.glb --shot out.png --size 800x600  render offscreen to a PNG
   celhull-player model.glb --shot out.png --bands off     without the three bands
+  celhull-player Fox.glb --shot t1.png --animation Walk --time 0.5   a pose of an animation
+  celhull-player Fox.glb --shot a.png --outlines off      without the hull primitives
   celhull-player bench model.outlined.glb --size 300x300  plain vs cel frame rate
   celhull-player bench --preset method                   the method's own setting (1,024 triangles, 300x300)
+  celhull-player bench Fox.glb --animation Walk          plain vs cel while the animation plays
+  celhull-player bench --preset skinned                  a 100k-triangle skinned walker, walking
   celhull-player bench                                   every preset";
 
 /// celhull-player: renders glTF with celhull outlines and the three-band pass.
@@ -79,13 +84,32 @@ struct ViewArgs {
     /// Upper band threshold, as a fraction of the measured [min, max] brightness.
     #[arg(long, default_value_t = 2.0 / 3.0)]
     t2: f32,
-    /// Do not draw celhull outline (hull) primitives.
-    #[arg(long)]
+    /// Draw celhull's outline (hull) primitives (the window's O key).
+    #[arg(long, value_enum, default_value = "on")]
+    outlines: Switch,
+    /// The same as --outlines off.
+    #[arg(long, hide = true)]
     no_outline: bool,
+    /// The animation to play (window) or pose (--shot): its name or index.
+    #[arg(long)]
+    animation: Option<String>,
+    /// For --shot: the time in the animation, in seconds (the first animation unless
+    /// --animation names one).
+    #[arg(long, allow_hyphen_values = true)]
+    time: Option<f32>,
     /// Band range: exact (this frame's min/max, the default) or previous (last frame's, with
     /// reduce and quantize fused into one pass; offscreen only, a window uses exact).
     #[arg(long, value_enum, default_value = "exact")]
     minmax: MinMaxArg,
+}
+
+/// On or off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Switch {
+    /// On.
+    On,
+    /// Off.
+    Off,
 }
 
 /// Where the band range comes from.
@@ -101,9 +125,13 @@ pub enum MinMaxArg {
 struct BenchArgs {
     /// A .gltf or .glb file (baked by celhull for the cel numbers to include a hull).
     file: Option<PathBuf>,
-    /// A built-in model: method (1,024 triangles at 300x300) or 1m (1M triangles at 1920x1080).
+    /// A built-in model: method (1,024 triangles at 300x300), 1m (1M triangles at 1920x1080)
+    /// or skinned (a 100k-triangle skinned walker, walking, at 1280x720).
     #[arg(long)]
     preset: Vec<String>,
+    /// Play this animation of FILE (name or index) while measuring.
+    #[arg(long)]
+    animation: Option<String>,
     /// Render size for FILE, WxH.
     #[arg(long, value_parser = parse_size, default_value = "300x300")]
     size: (u32, u32),
@@ -188,30 +216,74 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
     if !(0.0..=1.0).contains(&v.t1) || !(0.0..=1.0).contains(&v.t2) || v.t1 > v.t2 {
         return Err(Usage("need 0 <= t1 <= t2 <= 1".into()));
     }
+    if v.time.is_some_and(|t| !t.is_finite()) {
+        return Err(Usage("--time must be a number of seconds".into()));
+    }
     let settings = Settings {
         bands: v.bands.into(),
         t1: v.t1,
         t2: v.t2,
-        hulls: !v.no_outline,
+        hulls: v.outlines == Switch::On && !v.no_outline,
         previous_minmax: v.minmax == MinMaxArg::Previous,
     };
     let view = v.view.unwrap_or(DEFAULT_VIEW);
     let model = model::load(&file)?;
+    let named = match &v.animation {
+        Some(key) => Some(
+            model
+                .find_animation(key)
+                .map_err(|e| Error::file(&file, e))?,
+        ),
+        None => None,
+    };
     match v.shot {
         Some(out) => {
+            let animation = match (named, v.time) {
+                (Some(a), _) => Some(a),
+                (None, Some(_)) if model.rig.animations.is_empty() => {
+                    return Err(Failed(Error::file(
+                        &file,
+                        "has no animation to pose at --time",
+                    )));
+                }
+                (None, Some(_)) => Some(0),
+                (None, None) => None,
+            };
             let gpu = gpu::Gpu::headless()?;
-            let px = crate::render_model(&gpu, &model, v.size, view, &settings)?;
+            // The camera frames the whole animation, so shots at different times line up.
+            let cam = Camera::framing(model.animation_bounds(animation), view);
+            let mut shots = crate::Shots::new(&gpu, &model, v.size);
+            shots.pose(&gpu, &model, animation, v.time.unwrap_or(0.0));
+            let px = shots.render(&gpu, &cam, &settings, settings.previous_minmax)?;
             crate::write_png(&out, &px, v.size)?;
             Ok(())
         }
-        None => Ok(crate::window::run(model, file, settings, v.size, view)?),
+        None => {
+            let animation = named.or((!model.rig.animations.is_empty()).then_some(0));
+            Ok(crate::window::run(
+                model, file, settings, v.size, view, animation,
+            )?)
+        }
     }
 }
 
 fn run_bench(b: BenchArgs) -> Result<()> {
-    let mut jobs: Vec<(String, model::Model, (u32, u32))> = Vec::new();
+    // (name, model, size, animation played)
+    type Job = (String, model::Model, (u32, u32), Option<usize>);
+    let mut jobs: Vec<Job> = Vec::new();
     if let Some(f) = &b.file {
-        jobs.push((f.display().to_string(), model::load(f)?, b.size));
+        let m = model::load(f)?;
+        let animation = match &b.animation {
+            Some(key) => Some(m.find_animation(key).map_err(|e| Error::file(f, e))?),
+            None => None,
+        };
+        let name = match animation {
+            Some(a) => format!("{} ({})", f.display(), m.animation_name(a)),
+            None => f.display().to_string(),
+        };
+        jobs.push((name, m, b.size, animation));
+    } else if b.animation.is_some() {
+        return Err(Error::msg("--animation needs a FILE"));
     }
     let presets: Vec<String> = if b.file.is_none() && b.preset.is_empty() {
         synth::PRESETS.iter().map(|s| s.to_string()).collect()
@@ -219,25 +291,33 @@ fn run_bench(b: BenchArgs) -> Result<()> {
         b.preset.clone()
     };
     for name in &presets {
+        if !b.json {
+            eprintln!("building and baking preset {name} ...");
+        }
         let p = synth::preset(name).ok_or_else(|| {
             Error::msg(format!(
                 "unknown preset {name:?} (known: {})",
                 synth::PRESETS.join(", ")
             ))
-        })?;
-        let m = model::from_slice(&p.glb, std::path::Path::new(p.name))?;
-        jobs.push((format!("preset {}: {}", p.name, p.about), m, p.size));
+        })??;
+        let m = model::from_document(&p.doc)?;
+        jobs.push((
+            format!("preset {}: {}", p.name, p.about),
+            m,
+            p.size,
+            p.animation,
+        ));
     }
     if b.frames == 0 {
         return Err(Error::msg("--frames must be at least 1"));
     }
     let gpu = gpu::Gpu::headless()?;
     let mut results = Vec::new();
-    for (name, m, size) in &jobs {
+    for (name, m, size, animation) in &jobs {
         if !b.json {
             eprintln!("benchmarking {name} at {}x{} ...", size.0, size.1);
         }
-        results.push(bench::run(&gpu, m, name, *size, b.frames)?);
+        results.push(bench::run(&gpu, m, name, *size, b.frames, *animation)?);
     }
     if b.json {
         println!("{}", bench::to_json(&gpu, &results));

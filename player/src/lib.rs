@@ -35,8 +35,8 @@ pub fn render_model(
     render_model_with(gpu, model, size, &cam, settings, settings.previous_minmax)
 }
 
-/// Renders `model` offscreen from `cam`; `compute` picks the compute quantize (else the
-/// full-screen draw).
+/// Renders `model` (in its rest pose) offscreen from `cam`; `compute` picks the compute
+/// quantize (else the full-screen draw).
 pub fn render_model_with(
     gpu: &gpu::Gpu,
     model: &model::Model,
@@ -45,24 +45,56 @@ pub fn render_model_with(
     settings: &Settings,
     compute: bool,
 ) -> Result<Vec<u8>> {
-    let out = render::Offscreen::new(&gpu.device, size);
-    let mut r = render::Renderer::new(&gpu.device, &gpu.queue, model, size);
-    // The fast mode needs a previous frame; render one first.
-    let frames = if settings.previous_minmax { 2 } else { 1 };
-    for _ in 0..frames {
-        let mut enc = gpu.device.create_command_encoder(&Default::default());
-        r.render(
-            &gpu.device,
-            &gpu.queue,
-            &mut enc,
-            &out.output(compute),
-            cam,
-            settings,
-            None,
-        );
-        gpu.queue.submit([enc.finish()]);
+    Shots::new(gpu, model, size).render(gpu, cam, settings, compute)
+}
+
+/// Offscreen shots of one model: the renderer (and its pipelines) made once, posed and
+/// rendered as often as needed.
+pub struct Shots {
+    out: render::Offscreen,
+    renderer: render::Renderer,
+}
+
+impl Shots {
+    /// A renderer for `model` at `size`, in the rest pose.
+    pub fn new(gpu: &gpu::Gpu, model: &model::Model, size: (u32, u32)) -> Shots {
+        Shots {
+            out: render::Offscreen::new(&gpu.device, size),
+            renderer: render::Renderer::new(&gpu.device, &gpu.queue, model, size),
+        }
     }
-    out.read(&gpu.device, &gpu.queue)
+
+    /// Poses the model at time `t` of `animation` (the rest pose for `None`).
+    pub fn pose(&mut self, gpu: &gpu::Gpu, model: &model::Model, animation: Option<usize>, t: f32) {
+        let posed = model.pose(animation, t);
+        self.renderer.set_pose(&gpu.queue, model, &posed);
+    }
+
+    /// Renders from `cam`; returns sRGB RGBA8 pixels. `compute` picks the compute quantize.
+    pub fn render(
+        &mut self,
+        gpu: &gpu::Gpu,
+        cam: &camera::Camera,
+        settings: &Settings,
+        compute: bool,
+    ) -> Result<Vec<u8>> {
+        // The fast mode needs a previous frame; render one first.
+        let frames = if settings.previous_minmax { 2 } else { 1 };
+        for _ in 0..frames {
+            let mut enc = gpu.device.create_command_encoder(&Default::default());
+            self.renderer.render(
+                &gpu.device,
+                &gpu.queue,
+                &mut enc,
+                &self.out.output(compute),
+                cam,
+                settings,
+                None,
+            );
+            gpu.queue.submit([enc.finish()]);
+        }
+        self.out.read(&gpu.device, &gpu.queue)
+    }
 }
 
 /// Writes RGBA8 pixels as a PNG.

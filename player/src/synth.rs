@@ -1,12 +1,14 @@
-//! Procedural test and benchmark models, written as GLB so they take the same loading path as
-//! user files. The hull made here follows the bake's rules (welded by position, averaged face
-//! normals, reversed winding, unlit black outline material marked in `extras`); it exists so the
-//! bench presets need no bake step. Tests of the real bake use `celhull` itself.
+//! Procedural scenes for tests and the bench presets, built as `celhull` documents and baked by
+//! the real bake (`celhull::bake`), so they take the same path as a user's baked file.
 
-use std::collections::HashMap;
-
-use glam::Vec3;
+use celhull::document::component;
+use celhull::{BakeOptions, Document, Width};
+use glam::{Mat4, Quat, Vec3};
 use serde_json::{Value, json};
+use std::f32::consts::{PI, TAU};
+use std::path::Path;
+
+use crate::error::Result;
 
 /// An indexed triangle mesh with optional normals and UVs.
 #[derive(Clone, Debug, Default)]
@@ -35,10 +37,10 @@ pub fn uv_sphere(radius: f32, segs: u32, rings: u32) -> Mesh {
     let mut m = Mesh::default();
     for r in 0..=rings {
         let v = r as f32 / rings as f32;
-        let theta = v * std::f32::consts::PI;
+        let theta = v * PI;
         for s in 0..=segs {
             let u = s as f32 / segs as f32;
-            let phi = u * std::f32::consts::TAU;
+            let phi = u * TAU;
             let n = Vec3::new(
                 theta.sin() * phi.sin(),
                 theta.cos(),
@@ -70,14 +72,17 @@ pub fn uv_sphere(radius: f32, segs: u32, rings: u32) -> Mesh {
     m
 }
 
-/// A welded grid wrapped on both axes: `2 * u * v` triangles, `u * v` vertices.
-fn wrapped_grid(u: u32, v: u32, f: impl Fn(f32, f32) -> Vec3) -> Mesh {
+/// Torus with `u` segments around the ring and `v` around the tube: `2 * u * v` triangles,
+/// `u * v` welded vertices.
+pub fn torus(u: u32, v: u32) -> Mesh {
     let mut m = Mesh::default();
     for i in 0..u {
         for j in 0..v {
-            m.positions
-                .push(f(i as f32 / u as f32, j as f32 / v as f32).to_array());
-            m.uvs.push([i as f32 / u as f32, j as f32 / v as f32]);
+            let (s, t) = (i as f32 / u as f32, j as f32 / v as f32);
+            let (a, b) = (s * TAU, t * TAU);
+            let r = 1.0 + 0.4 * b.cos();
+            m.positions.push([r * a.cos(), 0.4 * b.sin(), r * a.sin()]);
+            m.uvs.push([s, t]);
         }
     }
     for i in 0..u {
@@ -94,33 +99,16 @@ fn wrapped_grid(u: u32, v: u32, f: impl Fn(f32, f32) -> Vec3) -> Mesh {
     m
 }
 
-/// Torus with `u` segments around the ring and `v` around the tube: `2 * u * v` triangles.
-pub fn torus(u: u32, v: u32) -> Mesh {
-    wrapped_grid(u, v, |s, t| {
-        let (a, b) = (s * std::f32::consts::TAU, t * std::f32::consts::TAU);
-        let r = 1.0 + 0.4 * b.cos();
-        Vec3::new(r * a.cos(), 0.4 * b.sin(), r * a.sin())
-    })
-}
-
-/// (2,3) torus knot tube: `2 * u * v` triangles.
-pub fn torus_knot(u: u32, v: u32) -> Mesh {
-    let curve = |t: f32| {
-        let (p, q) = (2.0, 3.0);
-        let r = 2.0 + (q * t).cos();
-        Vec3::new(r * (p * t).cos(), r * (p * t).sin(), -(q * t).sin()) * 0.4
-    };
-    wrapped_grid(u, v, move |s, t| {
-        let a = s * std::f32::consts::TAU * 1.0;
-        let p1 = curve(a);
-        let p2 = curve(a + 0.01);
-        let tan = p2 - p1;
-        let n0 = p2 + p1;
-        let bin = tan.cross(n0).normalize();
-        let nrm = bin.cross(tan).normalize();
-        let b = t * std::f32::consts::TAU;
-        p1 + 0.16 * (b.cos() * nrm + b.sin() * bin)
-    })
+/// celhull's (2,3) torus knot tube (`celhull::samples::torus_knot`): `2 * segments * sides`
+/// triangles.
+pub fn torus_knot(segments: usize, sides: usize) -> Mesh {
+    let k = celhull::samples::torus_knot(segments, sides);
+    Mesh {
+        positions: k.positions,
+        normals: k.normals,
+        uvs: k.uvs.as_chunks::<2>().0.to_vec(),
+        indices: k.indices,
+    }
 }
 
 /// Makes a closed mesh's faces point outward (positive signed volume).
@@ -153,287 +141,398 @@ pub fn smooth_normals(pos: &[[f32; 3]], idx: &[u32]) -> Vec<[f32; 3]> {
         .collect()
 }
 
-/// An inverted hull: welded by position, pushed out `width` along averaged face normals, winding
-/// reversed. `reverse = false` gives the wrong-winding hull that tests use to prove culling.
-pub fn hull_of(m: &Mesh, width: f32, reverse: bool) -> Mesh {
-    let mut weld: HashMap<[u32; 3], u32> = HashMap::new();
-    let mut pos = Vec::new();
-    let mut remap = Vec::with_capacity(m.positions.len());
-    for p in &m.positions {
-        let key = p.map(f32::to_bits);
-        let id = *weld.entry(key).or_insert_with(|| {
-            pos.push(*p);
-            pos.len() as u32 - 1
-        });
-        remap.push(id);
-    }
-    let idx: Vec<u32> = m.indices.iter().map(|&i| remap[i as usize]).collect();
-    let nrm = smooth_normals(&pos, &idx);
-    let mut hull = Mesh {
-        positions: pos
-            .iter()
-            .zip(&nrm)
-            .map(|(p, n)| (Vec3::from(*p) + Vec3::from(*n) * width).to_array())
-            .collect(),
-        normals: Vec::new(),
-        uvs: Vec::new(),
-        indices: idx,
-    };
-    if reverse {
-        hull.flip();
-    }
-    hull
-}
-
-/// A minimal GLB writer: one buffer, appended views and accessors, JSON built with serde_json.
-#[derive(Default)]
-pub struct GlbBuilder {
-    bin: Vec<u8>,
-    views: Vec<Value>,
-    accessors: Vec<Value>,
-    /// Materials (raw JSON).
-    pub materials: Vec<Value>,
-    /// Meshes (raw JSON).
-    pub meshes: Vec<Value>,
-    /// Nodes (raw JSON).
-    pub nodes: Vec<Value>,
-    images: Vec<Value>,
-    textures: Vec<Value>,
-    samplers: Vec<Value>,
-    /// Names for `extensionsUsed`.
-    pub extensions_used: Vec<String>,
-}
-
-impl GlbBuilder {
-    fn push_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let mut v = json!({"buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len()});
-        if let Some(t) = target {
-            v["target"] = json!(t);
-        }
-        self.bin.extend_from_slice(bytes);
-        self.views.push(v);
-        self.views.len() - 1
-    }
-
-    /// Adds a float accessor of `n` components (`VEC2`/`VEC3`), with min/max for POSITION.
-    pub fn accessor_f32(&mut self, data: &[f32], n: usize) -> usize {
-        let view = self.push_view(bytemuck::cast_slice(data), Some(34962));
-        let ty = ["SCALAR", "VEC2", "VEC3", "VEC4"][n - 1];
-        let mut a =
-            json!({"bufferView": view, "componentType": 5126, "count": data.len() / n, "type": ty});
-        if n == 3 {
-            let mut lo = [f32::MAX; 3];
-            let mut hi = [f32::MIN; 3];
-            for c in data.chunks_exact(3) {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(c[k]);
-                    hi[k] = hi[k].max(c[k]);
-                }
-            }
-            a["min"] = json!(lo);
-            a["max"] = json!(hi);
-        }
-        self.accessors.push(a);
-        self.accessors.len() - 1
-    }
-
-    /// Adds an accessor with explicit raw bytes and JSON fields (quantized attributes, etc.);
-    /// `stride` sets the view's byteStride.
-    pub fn accessor_raw(
-        &mut self,
-        bytes: &[u8],
-        fields: Value,
-        target: Option<u32>,
-        stride: Option<usize>,
-    ) -> usize {
-        let view = self.push_view(bytes, target);
-        if let Some(s) = stride {
-            self.views[view]["byteStride"] = json!(s);
-        }
-        let mut a = fields;
-        a["bufferView"] = json!(view);
-        self.accessors.push(a);
-        self.accessors.len() - 1
-    }
-
-    /// Adds a u32 index accessor.
-    pub fn accessor_indices(&mut self, idx: &[u32]) -> usize {
-        let view = self.push_view(bytemuck::cast_slice(idx), Some(34963));
-        self.accessors.push(
-            json!({"bufferView": view, "componentType": 5125, "count": idx.len(), "type": "SCALAR"}),
-        );
-        self.accessors.len() - 1
-    }
-
-    /// A primitive JSON object for `m` with the given material.
-    pub fn primitive(&mut self, m: &Mesh, material: usize) -> Value {
-        let pos = self.accessor_f32(bytemuck::cast_slice(&m.positions), 3);
-        let mut attrs = json!({"POSITION": pos});
-        if !m.normals.is_empty() {
-            attrs["NORMAL"] = json!(self.accessor_f32(bytemuck::cast_slice(&m.normals), 3));
-        }
-        if !m.uvs.is_empty() {
-            attrs["TEXCOORD_0"] = json!(self.accessor_f32(bytemuck::cast_slice(&m.uvs), 2));
-        }
-        let ind = self.accessor_indices(&m.indices);
-        json!({"attributes": attrs, "indices": ind, "material": material})
-    }
-
-    /// Adds a material and returns its index.
-    pub fn add_material(&mut self, v: Value) -> usize {
-        self.materials.push(v);
-        self.materials.len() - 1
-    }
-
-    /// Adds a mesh of the given primitives.
-    pub fn add_mesh(&mut self, prims: Vec<Value>) -> usize {
-        self.meshes.push(json!({ "primitives": prims }));
-        self.meshes.len() - 1
-    }
-
-    /// Adds a node.
-    pub fn add_node(&mut self, v: Value) -> usize {
-        self.nodes.push(v);
-        self.nodes.len() - 1
-    }
-
-    /// Adds an embedded PNG as a texture (nearest filtering so tests see exact texels).
-    pub fn add_png_texture(&mut self, png: &[u8]) -> usize {
-        let view = self.push_view(png, None);
-        self.images
-            .push(json!({"bufferView": view, "mimeType": "image/png"}));
-        self.samplers
-            .push(json!({"magFilter": 9728, "minFilter": 9728}));
-        self.textures
-            .push(json!({"source": self.images.len() - 1, "sampler": self.samplers.len() - 1}));
-        self.textures.len() - 1
-    }
-
-    /// The celhull-style outline material: unlit black, single-sided, marked in extras.
-    pub fn outline_material(&mut self) -> usize {
-        if !self
-            .extensions_used
-            .iter()
-            .any(|e| e == "KHR_materials_unlit")
-        {
-            self.extensions_used.push("KHR_materials_unlit".into());
-        }
-        self.add_material(json!({
-            "name": "outline",
-            "pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0},
-            "extensions": {"KHR_materials_unlit": {}},
-            "extras": {"celhull": {"role": "outline"}}
-        }))
-    }
-
-    /// Writes the GLB with one scene made of `roots`; `extra` fields merge into the root JSON.
-    pub fn finish(mut self, roots: &[usize], extra: Value) -> Vec<u8> {
-        while !self.bin.len().is_multiple_of(4) {
-            self.bin.push(0);
-        }
-        let mut root = json!({
-            "asset": {"version": "2.0", "generator": "celhull-player synth"},
-            "scene": 0,
-            "scenes": [{"nodes": roots}],
-            "nodes": self.nodes,
-            "meshes": self.meshes,
-            "materials": self.materials,
-            "accessors": self.accessors,
-            "bufferViews": self.views,
-            "buffers": [{"byteLength": self.bin.len()}],
-        });
-        if !self.images.is_empty() {
-            root["images"] = json!(self.images);
-            root["textures"] = json!(self.textures);
-            root["samplers"] = json!(self.samplers);
-        }
-        if !self.extensions_used.is_empty() {
-            root["extensionsUsed"] = json!(self.extensions_used);
-        }
-        if let (Some(r), Value::Object(e)) = (root.as_object_mut(), extra) {
-            for (k, v) in e {
-                r.insert(k, v);
-            }
-        }
-        let mut js = serde_json::to_vec(&root).unwrap_or_default();
-        while !js.len().is_multiple_of(4) {
-            js.push(b' ');
-        }
-        let total = 12 + 8 + js.len() + 8 + self.bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(js.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&js);
-        out.extend_from_slice(&(self.bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&self.bin);
-        out
-    }
-}
-
-/// A lit grey material JSON.
+/// A lit, non-metallic material of linear colour `rgba`.
 pub fn lit_material(rgba: [f32; 4]) -> Value {
     json!({"pbrMetallicRoughness": {"baseColorFactor": rgba, "metallicFactor": 0.0, "roughnessFactor": 1.0}})
 }
 
-/// A body mesh plus (optionally) its hull as a second primitive of the same mesh, on one node.
-pub fn body_with_hull(body: &Mesh, hull_width: Option<f32>, color: [f32; 4]) -> Vec<u8> {
-    let mut b = GlbBuilder::default();
-    let body_mat = b.add_material(lit_material(color));
-    let mut prims = vec![b.primitive(body, body_mat)];
-    if let Some(w) = hull_width {
-        let om = b.outline_material();
-        let h = hull_of(body, w, true);
-        let mut p = b.primitive(&h, om);
-        p["extras"] = json!({"celhull": {"role": "hull"}});
-        prims.push(p);
-    }
-    let mesh = b.add_mesh(prims);
-    let node = b.add_node(json!({ "mesh": mesh }));
-    b.finish(&[node], json!({}))
+/// An empty document named `name` (which also names it in errors).
+pub fn document(name: &str) -> Document {
+    Document::new(
+        Path::new(name),
+        concat!("celhull-player synth ", env!("CARGO_PKG_VERSION")),
+    )
 }
 
-/// A bench preset: its model as GLB and its render size.
-#[derive(Clone, Debug)]
+/// Appends `m`'s accessors to `doc`; returns the primitive's JSON (with `material`).
+pub fn primitive(doc: &mut Document, m: &Mesh, material: usize) -> Value {
+    let mut attributes = serde_json::Map::new();
+    attributes.insert("POSITION".into(), json!(doc.push_vec3(&m.positions, None)));
+    if !m.normals.is_empty() {
+        attributes.insert("NORMAL".into(), json!(doc.push_vec3(&m.normals, None)));
+    }
+    if !m.uvs.is_empty() {
+        attributes.insert("TEXCOORD_0".into(), json!(doc.push_floats(&m.uvs, None)));
+    }
+    let indices = doc.push_indices(&m.indices, m.positions.len(), None);
+    json!({"attributes": attributes, "indices": indices, "material": material})
+}
+
+/// Makes `roots` the nodes of the document's one (default) scene.
+pub fn scene(doc: &mut Document, roots: &[usize]) {
+    doc.push("scenes", json!({ "nodes": roots }));
+    doc.json.insert("scene".into(), json!(0));
+}
+
+/// A document of `body` with a lit material of colour `rgba` on one node, not baked.
+pub fn body(body: &Mesh, rgba: [f32; 4], name: &str) -> Document {
+    let mut doc = document(name);
+    let material = doc.push("materials", lit_material(rgba));
+    let prim = primitive(&mut doc, body, material);
+    let mesh = doc.push("meshes", json!({ "primitives": [prim] }));
+    let node = doc.push("nodes", json!({ "mesh": mesh }));
+    scene(&mut doc, &[node]);
+    doc
+}
+
+/// Bakes `doc` with celhull at an outline `width` in scene units.
+pub fn bake(doc: &mut Document, width: f32) -> Result<()> {
+    celhull::bake(
+        doc,
+        &BakeOptions {
+            width: Width::Absolute(width),
+            ..Default::default()
+        },
+    )?;
+    Ok(())
+}
+
+/// The bones of [`walker`]: name, parent, bind position (world).
+const BONES: &[(&str, Option<usize>, [f32; 3])] = &[
+    ("hips", None, [0.0, 1.0, 0.0]),
+    ("spine", Some(0), [0.0, 1.15, 0.0]),
+    ("chest", Some(1), [0.0, 1.35, 0.0]),
+    ("head", Some(2), [0.0, 1.6, 0.0]),
+    ("upper_arm.L", Some(2), [0.24, 1.5, 0.0]),
+    ("lower_arm.L", Some(4), [0.24, 1.2, 0.0]),
+    ("upper_arm.R", Some(2), [-0.24, 1.5, 0.0]),
+    ("lower_arm.R", Some(6), [-0.24, 1.2, 0.0]),
+    ("upper_leg.L", Some(0), [0.1, 0.95, 0.0]),
+    ("lower_leg.L", Some(8), [0.1, 0.5, 0.0]),
+    ("upper_leg.R", Some(0), [-0.1, 0.95, 0.0]),
+    ("lower_leg.R", Some(10), [-0.1, 0.5, 0.0]),
+];
+
+/// A closed vertical tube from `top` down to `bottom` (y), radius `r(s)` at `s` in 0..1 from the
+/// top, elliptic by `squash` in z, with a pole at each end; `weights(y)` gives each vertex's
+/// two joints and the weight of the first. Appends to the skinned mesh `m`.
+#[allow(clippy::too_many_arguments)]
+fn tube(
+    m: &mut SkinnedMesh,
+    center: [f32; 2],
+    top: f32,
+    bottom: f32,
+    r: impl Fn(f32) -> f32,
+    squash: f32,
+    (rings, sides): (u32, u32),
+    weights: impl Fn(f32) -> ([u8; 2], f32),
+) {
+    let base = m.positions.len() as u32;
+    let add = |p: Vec3, m: &mut SkinnedMesh| {
+        let ([a, b], w) = weights(p.y);
+        m.positions.push(p.to_array());
+        m.joints.push([a as f32, b as f32, 0.0, 0.0]);
+        m.weights.push([w, 1.0 - w, 0.0, 0.0]);
+    };
+    add(Vec3::new(center[0], top, center[1]), m);
+    for i in 1..rings {
+        let s = i as f32 / rings as f32;
+        let y = top + (bottom - top) * s;
+        let radius = r(s);
+        for j in 0..sides {
+            let a = TAU * j as f32 / sides as f32;
+            let p = Vec3::new(
+                center[0] + radius * a.cos(),
+                y,
+                center[1] + radius * squash * a.sin(),
+            );
+            add(p, m);
+        }
+    }
+    add(Vec3::new(center[0], bottom, center[1]), m);
+    let last = m.positions.len() as u32 - 1;
+    let ring = |i: u32, j: u32| base + 1 + (i - 1) * sides + j % sides;
+    for j in 0..sides {
+        m.indices.extend([base, ring(1, j + 1), ring(1, j)]);
+        m.indices
+            .extend([last, ring(rings - 1, j), ring(rings - 1, j + 1)]);
+    }
+    for i in 1..rings - 1 {
+        for j in 0..sides {
+            let (a, b, c, d) = (
+                ring(i, j),
+                ring(i, j + 1),
+                ring(i + 1, j),
+                ring(i + 1, j + 1),
+            );
+            m.indices.extend([a, b, c, b, d, c]);
+        }
+    }
+}
+
+#[derive(Default)]
+struct SkinnedMesh {
+    positions: Vec<[f32; 3]>,
+    joints: Vec<[f32; 4]>,
+    weights: Vec<[f32; 4]>,
+    indices: Vec<u32>,
+}
+
+/// A rounded profile: 0 at both ends, `r` in the middle.
+fn capsule(r: f32) -> impl Fn(f32) -> f32 {
+    move |s: f32| r * (1.0 - (2.0 * s - 1.0).powi(6)).max(0.0).sqrt()
+}
+
+/// Blends joint `a` (above `y0`) into joint `b` (below `y1`), smoothly in between.
+fn blend(a: u8, b: u8, y0: f32, y1: f32) -> impl Fn(f32) -> ([u8; 2], f32) {
+    move |y: f32| {
+        let s = ((y0 - y) / (y0 - y1)).clamp(0.0, 1.0);
+        ([a, b], 1.0 - s * s * (3.0 - 2.0 * s))
+    }
+}
+
+/// A skinned character of about `triangles` triangles (a torso, a head, two arms and two legs
+/// on a 12-joint skeleton, weights blended across every joint) with a one-second walk cycle
+/// (animation 0, "walk": legs, knees, arms and elbows swing, the hips bob and turn), not baked.
+pub fn walker(triangles: usize, name: &str) -> Document {
+    // Share the triangles by each part's surface: sides and rings with rings ~ 2 x sides.
+    let scale = (triangles as f32 / 120_000.0).sqrt();
+    let res = |sides: f32, rings: f32| {
+        (
+            ((rings * scale).round() as u32).max(4),
+            ((sides * scale).round() as u32).max(6),
+        )
+    };
+    let mut m = SkinnedMesh::default();
+    // Torso: hips, spine and chest, from the crotch to the neck.
+    tube(
+        &mut m,
+        [0.0, 0.0],
+        1.62,
+        0.86,
+        capsule(0.19),
+        0.62,
+        res(120.0, 150.0),
+        |y| {
+            if y > 1.3 {
+                blend(2, 1, 1.4, 1.3)(y)
+            } else if y > 1.1 {
+                blend(1, 0, 1.2, 1.1)(y)
+            } else {
+                ([0, 0], 1.0)
+            }
+        },
+    );
+    // Head, on a short neck into the chest.
+    tube(
+        &mut m,
+        [0.0, 0.02],
+        1.95,
+        1.55,
+        capsule(0.12),
+        1.0,
+        res(90.0, 80.0),
+        blend(3, 2, 1.64, 1.58),
+    );
+    for (side, x) in [(0u8, 0.26f32), (2, -0.26)] {
+        // Arms: upper into lower at the elbow; the shoulder into the chest.
+        let (upper, lower) = (4 + side, 5 + side);
+        tube(
+            &mut m,
+            [x, 0.0],
+            1.56,
+            0.86,
+            capsule(0.055),
+            1.0,
+            res(60.0, 120.0),
+            move |y| {
+                if y > 1.35 {
+                    blend(2, upper, 1.55, 1.45)(y)
+                } else {
+                    blend(upper, lower, 1.25, 1.15)(y)
+                }
+            },
+        );
+    }
+    for (side, x) in [(0u8, 0.1f32), (2, -0.1)] {
+        // Legs: upper into lower at the knee; the top into the hips.
+        let (upper, lower) = (8 + side, 9 + side);
+        tube(
+            &mut m,
+            [x, 0.01],
+            1.0,
+            0.02,
+            capsule(0.075),
+            1.0,
+            res(70.0, 150.0),
+            move |y| {
+                if y > 0.75 {
+                    blend(0, upper, 1.0, 0.88)(y)
+                } else {
+                    blend(upper, lower, 0.55, 0.45)(y)
+                }
+            },
+        );
+    }
+    let normals = smooth_normals(&m.positions, &m.indices);
+
+    let mut doc = document(name);
+    let material = doc.push("materials", lit_material([0.75, 0.55, 0.4, 1.0]));
+    let position = doc.push_vec3(&m.positions, None);
+    let normal = doc.push_vec3(&normals, None);
+    let joints = doc.push_vec4(&m.joints, component::U8, false, None);
+    let weights = doc.push_vec4(&m.weights, component::F32, false, None);
+    let indices = doc.push_indices(&m.indices, m.positions.len(), None);
+    doc.push(
+        "meshes",
+        json!({"name": "walker", "primitives": [{
+            "attributes": {"POSITION": position, "NORMAL": normal, "JOINTS_0": joints, "WEIGHTS_0": weights},
+            "indices": indices, "material": material}]}),
+    );
+    // Joints: nodes 0..12 (bind pose: translations only), then the mesh node.
+    for (i, (bone, parent, at)) in BONES.iter().enumerate() {
+        let local = match parent {
+            Some(p) => Vec3::from(*at) - Vec3::from(BONES[*p].2),
+            None => Vec3::from(*at),
+        };
+        let children: Vec<usize> = (0..BONES.len())
+            .filter(|&c| BONES[c].1 == Some(i))
+            .collect();
+        let mut node = json!({"name": bone, "translation": local.to_array()});
+        if !children.is_empty() {
+            node["children"] = json!(children);
+        }
+        doc.push("nodes", node);
+    }
+    let inverse_bind: Vec<[f32; 16]> = BONES
+        .iter()
+        .map(|(_, _, at)| {
+            Mat4::from_translation(Vec3::from(*at))
+                .inverse()
+                .to_cols_array()
+        })
+        .collect();
+    let ibm = doc.push_mat4(&inverse_bind, None);
+    doc.push(
+        "skins",
+        json!({"name": "walker", "joints": (0..BONES.len()).collect::<Vec<_>>(), "inverseBindMatrices": ibm, "skeleton": 0}),
+    );
+    let mesh_node = doc.push("nodes", json!({"name": "walker", "mesh": 0, "skin": 0}));
+    scene(&mut doc, &[0, mesh_node]);
+    walk_cycle(&mut doc);
+    doc
+}
+
+/// The walk: 17 keyframes over one second, LINEAR (rotations slerped).
+fn walk_cycle(doc: &mut Document) {
+    let keys = 17;
+    let times: Vec<f32> = (0..keys).map(|k| k as f32 / (keys - 1) as f32).collect();
+    let input = doc.push_keyframe_times(&times);
+    let deg = |d: f32| d.to_radians();
+    let mut samplers = Vec::new();
+    let mut channels = Vec::new();
+    let mut rotate = |doc: &mut Document, node: usize, f: &dyn Fn(f32) -> Quat| {
+        let values: Vec<[f32; 4]> = times.iter().map(|&t| f(TAU * t).to_array()).collect();
+        let output = doc.push_floats(&values, None);
+        samplers.push(json!({"input": input, "output": output}));
+        channels.push(
+            json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": "rotation"}}),
+        );
+    };
+    // Thighs swing forward (negative x rotation) and back; knees bend back on the way forward.
+    rotate(doc, 8, &|p| Quat::from_rotation_x(deg(-28.0) * p.sin()));
+    rotate(doc, 10, &|p| Quat::from_rotation_x(deg(28.0) * p.sin()));
+    rotate(doc, 9, &|p| {
+        Quat::from_rotation_x(deg(45.0) * (0.5 + 0.5 * (p + 0.6).sin()).powi(2))
+    });
+    rotate(doc, 11, &|p| {
+        Quat::from_rotation_x(deg(45.0) * (0.5 - 0.5 * (p + 0.6).sin()).powi(2))
+    });
+    // Arms swing against the legs, elbows bent a little more on the forward swing.
+    rotate(doc, 4, &|p| Quat::from_rotation_x(deg(24.0) * p.sin()));
+    rotate(doc, 6, &|p| Quat::from_rotation_x(deg(-24.0) * p.sin()));
+    rotate(doc, 5, &|p| {
+        Quat::from_rotation_x(deg(-15.0 - 12.0 * p.sin()))
+    });
+    rotate(doc, 7, &|p| {
+        Quat::from_rotation_x(deg(-15.0 + 12.0 * p.sin()))
+    });
+    // Hips turn with the legs, the chest against them.
+    rotate(doc, 0, &|p| Quat::from_rotation_y(deg(6.0) * p.sin()));
+    rotate(doc, 2, &|p| Quat::from_rotation_y(deg(-9.0) * p.sin()));
+    // The hips bob twice per cycle.
+    let bob: Vec<[f32; 3]> = times
+        .iter()
+        .map(|&t| [0.0, 1.0 + 0.025 * (2.0 * TAU * t).cos(), 0.0])
+        .collect();
+    let output = doc.push_vec3(&bob, None);
+    samplers.push(json!({"input": input, "output": output}));
+    channels
+        .push(json!({"sampler": samplers.len() - 1, "target": {"node": 0, "path": "translation"}}));
+    doc.push(
+        "animations",
+        json!({"name": "walk", "samplers": samplers, "channels": channels}),
+    );
+}
+
+/// A bench preset: its baked model and its render size.
 pub struct Preset {
     /// Preset name.
     pub name: &'static str,
     /// Short description.
     pub about: &'static str,
-    /// GLB bytes (body + hull).
-    pub glb: Vec<u8>,
+    /// The document, baked by celhull.
+    pub doc: Document,
     /// Render width and height.
     pub size: (u32, u32),
+    /// The animation it plays while measured, if any.
+    pub animation: Option<usize>,
 }
 
-/// The bench presets: the method's own setting and a 1M-triangle one.
-pub fn preset(name: &str) -> Option<Preset> {
+/// The bench presets: the method's own setting, a 1M-triangle one and a skinned walker.
+pub fn preset(name: &str) -> Option<Result<Preset>> {
     let grey = [0.8, 0.8, 0.8, 1.0];
-    match name {
-        "method" => Some(Preset {
-            name: "method",
-            about: "the method's setting: 1,024-triangle torus at 300x300",
-            glb: body_with_hull(&torus(32, 16), Some(0.03), grey),
-            size: (300, 300),
-        }),
-        "1m" => Some(Preset {
-            name: "1m",
-            about: "1,000,000-triangle torus knot at 1920x1080",
-            glb: body_with_hull(&torus_knot(1000, 500), Some(0.01), grey),
-            size: (1920, 1080),
-        }),
-        _ => None,
-    }
+    let make = |name, about, mut doc: Document, width, size, animation| -> Result<Preset> {
+        bake(&mut doc, width)?;
+        Ok(Preset {
+            name,
+            about,
+            doc,
+            size,
+            animation,
+        })
+    };
+    Some(match name {
+        "method" => make(
+            "method",
+            "the method's setting: 1,024-triangle torus at 300x300",
+            body(&torus(32, 16), grey, "method.glb"),
+            0.03,
+            (300, 300),
+            None,
+        ),
+        "1m" => make(
+            "1m",
+            "1,000,000-triangle torus knot at 1920x1080",
+            body(&torus_knot(1000, 500), grey, "1m.glb"),
+            0.01,
+            (1920, 1080),
+            None,
+        ),
+        "skinned" => make(
+            "skinned",
+            "skinned walker, about 100,000 triangles, walking, at 1280x720",
+            walker(100_000, "skinned.glb"),
+            0.01,
+            (1280, 720),
+            Some(0),
+        ),
+        _ => return None,
+    })
 }
 
 /// Names of all bench presets.
-pub const PRESETS: &[&str] = &["method", "1m"];
+pub const PRESETS: &[&str] = &["method", "1m", "skinned"];
 
 #[cfg(test)]
 mod tests {
@@ -443,10 +542,12 @@ mod tests {
     fn preset_counts() {
         assert_eq!(torus(32, 16).indices.len() / 3, 1024);
         assert_eq!(torus_knot(10, 5).indices.len() / 3, 100);
-        let s = uv_sphere(1.0, 8, 4);
-        assert!(!s.indices.is_empty());
-        let h = hull_of(&s, 0.1, true);
-        // the sphere's seam and poles weld: fewer hull vertices than body vertices
-        assert!(h.positions.len() < s.positions.len());
+        assert!(!uv_sphere(1.0, 8, 4).indices.is_empty());
+        // The walker lands near its triangle budget.
+        let doc = walker(100_000, "w.glb");
+        let typed = doc.typed().unwrap();
+        let prim = typed.meshes().next().unwrap().primitives().next().unwrap();
+        let tris = prim.indices().unwrap().count() / 3;
+        assert!((90_000..110_000).contains(&tris), "{tris} triangles");
     }
 }

@@ -1,5 +1,6 @@
-//! The interactive window (winit 0.30): orbit, zoom, pan, band and outline keys, screenshots,
-//! fps in the title bar and on stdout once a second.
+//! The interactive window (winit 0.30): orbit, zoom, pan, band and outline keys, animation
+//! playback (play/pause, next animation, speed, scrub), screenshots, the animation's name and
+//! time and the fps in the title bar, fps on stdout once a second.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -21,7 +22,11 @@ use crate::render::{Bands, Renderer, Settings};
 
 /// Key help, printed at start.
 pub const KEYS: &str = "keys: B bands off/color/shading, O outlines on/off, 1/2 t1 -/+, 3/4 t2 -/+, \
-F fast mode for screenshots, R reset view, P screenshot, Esc quit; drag: orbit, right/middle-drag or shift-drag: pan, wheel: zoom";
+F fast mode for screenshots, R reset view, P screenshot, Esc quit; Space play/pause, N next animation, \
+[ ] slower/faster, Left/Right scrub; drag: orbit, right/middle-drag or shift-drag: pan, wheel: zoom";
+
+/// Seconds one press of Left or Right moves the animation.
+pub const SCRUB_STEP: f32 = 0.1;
 
 struct State {
     window: Arc<Window>,
@@ -47,6 +52,60 @@ struct App {
     frame_ms: f64,
     since: Instant,
     shots: u32,
+    playback: Playback,
+    fps_line: String,
+    title_at: Instant,
+}
+
+/// The animation being shown and where in it.
+struct Playback {
+    animation: Option<usize>,
+    time: f32,
+    playing: bool,
+    speed: f32,
+    last: Instant,
+}
+
+impl Playback {
+    fn end(&self, model: &Model) -> f32 {
+        self.animation
+            .and_then(|a| model.rig.animations.get(a))
+            .map_or(0.0, |a| a.end)
+    }
+
+    /// Time moves on by the wall time since the last frame, times the speed, looping.
+    fn advance(&mut self, model: &Model) {
+        let now = Instant::now();
+        let dt = (now - self.last).as_secs_f32();
+        self.last = now;
+        if self.playing {
+            self.time += dt * self.speed;
+        }
+        self.wrap(model);
+    }
+
+    fn wrap(&mut self, model: &Model) {
+        let end = self.end(model);
+        self.time = if end > 0.0 {
+            self.time.rem_euclid(end)
+        } else {
+            0.0
+        };
+    }
+
+    fn describe(&self, model: &Model) -> String {
+        match self.animation {
+            Some(a) => format!(
+                "{} {:.2} / {:.2} s, x{}{}",
+                model.animation_name(a),
+                self.time,
+                self.end(model),
+                self.speed,
+                if self.playing { "" } else { ", paused" }
+            ),
+            None => "no animation".into(),
+        }
+    }
 }
 
 /// Opens a window showing `model` until it is closed.
@@ -56,6 +115,7 @@ pub fn run(
     settings: Settings,
     size: (u32, u32),
     view: Vec3,
+    animation: Option<usize>,
 ) -> Result<()> {
     let el = EventLoop::new().map_err(|e| Error::msg(format!("cannot open a window: {e}")))?;
     el.set_control_flow(ControlFlow::Poll);
@@ -75,6 +135,15 @@ pub fn run(
         frame_ms: 0.0,
         since: Instant::now(),
         shots: 0,
+        playback: Playback {
+            animation,
+            time: 0.0,
+            playing: true,
+            speed: 1.0,
+            last: Instant::now(),
+        },
+        fps_line: String::new(),
+        title_at: Instant::now(),
     };
     el.run_app(&mut app)
         .map_err(|e| Error::msg(format!("window event loop failed: {e}")))?;
@@ -138,8 +207,16 @@ impl App {
             config,
             gpu,
             renderer,
-            camera: Camera::framing(self.model.bounds, self.view),
+            camera: self.framing(),
         })
+    }
+
+    /// A camera that keeps the whole of the current animation in view.
+    fn framing(&self) -> Camera {
+        Camera::framing(
+            self.model.animation_bounds(self.playback.animation),
+            self.view,
+        )
     }
 
     fn redraw(&mut self) {
@@ -155,6 +232,11 @@ impl App {
             _ => return,
         };
         let view = frame.texture.create_view(&Default::default());
+        self.playback.advance(&self.model);
+        if self.playback.animation.is_some() {
+            let posed = self.model.pose(self.playback.animation, self.playback.time);
+            st.renderer.set_pose(&st.gpu.queue, &self.model, &posed);
+        }
         let mut enc = st.gpu.device.create_command_encoder(&Default::default());
         st.renderer.render(
             &st.gpu.device,
@@ -189,18 +271,43 @@ impl App {
                 if self.settings.hulls { "on" } else { "off" }
             );
             println!("{line}");
-            st.window
-                .set_title(&format!("celhull-player: {} - {line}", self.file.display()));
+            self.fps_line = line;
             self.frames = 0;
             self.frame_ms = 0.0;
             self.since = Instant::now();
         }
+        // The animation's time moves every frame: refresh the title ten times a second.
+        if self.title_at.elapsed() >= Duration::from_millis(100) {
+            self.set_title();
+        }
+    }
+
+    fn set_title(&mut self) {
+        let Some(st) = &self.state else { return };
+        st.window.set_title(&format!(
+            "celhull-player: {} - {} - {}",
+            self.file.display(),
+            self.playback.describe(&self.model),
+            self.fps_line
+        ));
+        self.title_at = Instant::now();
     }
 
     fn key(&mut self, key: &Key) -> bool {
         let s = &mut self.settings;
+        let pb = &mut self.playback;
+        let animations = self.model.rig.animations.len();
         match key {
             Key::Named(NamedKey::Escape) => return false,
+            Key::Named(NamedKey::Space) => pb.playing = !pb.playing,
+            Key::Named(NamedKey::ArrowLeft) => {
+                pb.time -= SCRUB_STEP;
+                pb.wrap(&self.model);
+            }
+            Key::Named(NamedKey::ArrowRight) => {
+                pb.time += SCRUB_STEP;
+                pb.wrap(&self.model);
+            }
             Key::Character(c) => match c.as_str() {
                 "b" | "B" => {
                     s.bands = match s.bands {
@@ -218,25 +325,41 @@ impl App {
                 "3" => s.t2 = (s.t2 - 0.05).max(s.t1),
                 "4" => s.t2 = (s.t2 + 0.05).min(1.0),
                 "r" | "R" => {
+                    let cam = Camera::framing(
+                        self.model.animation_bounds(self.playback.animation),
+                        self.view,
+                    );
                     if let Some(st) = &mut self.state {
-                        st.camera = Camera::framing(self.model.bounds, self.view);
+                        st.camera = cam;
                     }
                 }
                 "p" | "P" => self.screenshot(),
+                "n" | "N" if animations > 0 => {
+                    pb.animation = Some(pb.animation.map_or(0, |a| (a + 1) % animations));
+                    pb.time = 0.0;
+                }
+                "[" => pb.speed = (pb.speed / 2.0).max(1.0 / 16.0),
+                "]" => pb.speed = (pb.speed * 2.0).min(16.0),
                 _ => {}
             },
             _ => {}
         }
+        self.set_title();
         true
     }
 
     fn screenshot(&mut self) {
         let Some(st) = &self.state else { return };
         let size = (st.config.width, st.config.height);
-        let shot = crate::render_model_with(
+        let mut shots = crate::Shots::new(&st.gpu, &self.model, size);
+        shots.pose(
             &st.gpu,
             &self.model,
-            size,
+            self.playback.animation,
+            self.playback.time,
+        );
+        let shot = shots.render(
+            &st.gpu,
             &st.camera,
             &self.settings,
             self.settings.previous_minmax,

@@ -4,7 +4,7 @@ use std::path::Path;
 use std::process::Command;
 
 use celhull_player::model;
-use celhull_player::synth::{self, GlbBuilder};
+use celhull_player::synth;
 use serde_json::json;
 
 fn err_of(bytes: &[u8], name: &str) -> String {
@@ -20,7 +20,9 @@ fn err_of(bytes: &[u8], name: &str) -> String {
 }
 
 fn sphere_glb() -> Vec<u8> {
-    synth::body_with_hull(&synth::uv_sphere(1.0, 8, 4), None, [1.0; 4])
+    synth::body(&synth::uv_sphere(1.0, 8, 4), [1.0; 4], "sphere.glb")
+        .to_glb()
+        .unwrap()
 }
 
 /// A GLB whose JSON is edited by `f`.
@@ -100,12 +102,8 @@ fn bad_files_are_clear_errors() {
 fn nan_positions_are_refused() {
     let mut m = synth::uv_sphere(1.0, 8, 4);
     m.positions[3][1] = f32::NAN;
-    let mut b = GlbBuilder::default();
-    let mat = b.add_material(synth::lit_material([1.0; 4]));
-    let p = b.primitive(&m, mat);
-    let mesh = b.add_mesh(vec![p]);
-    let n = b.add_node(json!({ "mesh": mesh }));
-    let e = err_of(&b.finish(&[n], json!({})), "nan.glb");
+    let doc = synth::body(&m, [1.0; 4], "nan.glb");
+    let e = err_of(&doc.to_glb().unwrap(), "nan.glb");
     assert!(e.contains("NaN"), "{e}");
 }
 

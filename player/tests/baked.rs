@@ -19,8 +19,14 @@ fn plain() -> Settings {
 
 /// A plain sphere GLB, baked by celhull; returns (baked, stripped).
 fn baked_sphere() -> (Vec<u8>, Vec<u8>) {
-    let sphere = synth::body_with_hull(&synth::uv_sphere(1.0, 32, 16), None, [0.8, 0.8, 0.8, 1.0]);
-    let mut doc = celhull::Document::from_slice(&sphere, Path::new("sphere.glb")).expect("load");
+    let sphere = synth::body(
+        &synth::uv_sphere(1.0, 32, 16),
+        [0.8, 0.8, 0.8, 1.0],
+        "sphere.glb",
+    );
+    let mut doc =
+        celhull::Document::from_slice(&sphere.to_glb().expect("glb"), Path::new("sphere.glb"))
+            .expect("load");
     celhull::bake(
         &mut doc,
         &celhull::BakeOptions {

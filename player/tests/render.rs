@@ -2,11 +2,14 @@
 
 mod common;
 
-use celhull_player::synth::{self, GlbBuilder};
+use celhull_player::model::Model;
+use celhull_player::synth;
 use celhull_player::{Bands, Settings};
 use common::*;
 use glam::Vec3;
 use serde_json::json;
+
+const GREY: [f32; 4] = [0.8, 0.8, 0.8, 1.0];
 
 const S: u32 = 96;
 
@@ -21,23 +24,30 @@ fn sphere() -> synth::Mesh {
     synth::uv_sphere(1.0, 32, 16)
 }
 
-/// Body + hull built in the test, with the hull's winding as given.
-fn sphere_with_hull(reverse: bool) -> Vec<u8> {
-    let body = sphere();
-    let mut b = GlbBuilder::default();
-    let m = b.add_material(synth::lit_material([0.8, 0.8, 0.8, 1.0]));
-    let om = b.outline_material();
-    let p0 = b.primitive(&body, m);
-    let p1 = b.primitive(&synth::hull_of(&body, 0.06, reverse), om);
-    let mesh = b.add_mesh(vec![p0, p1]);
-    let n = b.add_node(json!({ "mesh": mesh }));
-    b.finish(&[n], json!({}))
+/// The sphere baked by celhull (outline width 0.06); with `reverse` false its hull's winding
+/// is undone after loading, which makes the hull that culling must not hide.
+fn sphere_with_hull(reverse: bool) -> Model {
+    let mut doc = synth::body(&sphere(), GREY, "sphere.glb");
+    synth::bake(&mut doc, 0.06).expect("bake");
+    let mut m = load_doc(&doc);
+    if !reverse {
+        unreverse_hulls(&mut m);
+    }
+    m
+}
+
+fn unreverse_hulls(m: &mut Model) {
+    for p in m.primitives.iter_mut().filter(|p| p.hull) {
+        for t in p.indices.chunks_exact_mut(3) {
+            t.swap(1, 2);
+        }
+    }
 }
 
 #[test]
-fn hand_built_hull_gives_a_rim_and_wrong_winding_covers() {
+fn a_hull_gives_a_rim_and_wrong_winding_covers() {
     let Some(gpu) = gpu() else { return };
-    let good = load(&sphere_with_hull(true), "good.glb");
+    let good = sphere_with_hull(true);
     let img = shot(&gpu, &good, S, Vec3::Z, &plain());
     let (rim, interior) = img.rim_and_interior_dark(3);
     assert!(rim > 100, "expected a dark rim, got {rim} rim pixels");
@@ -50,7 +60,7 @@ fn hand_built_hull_gives_a_rim_and_wrong_winding_covers() {
     assert_eq!(img.class(S / 2, S / 2), Class::Lit);
 
     // Same hull with the winding not reversed: its near side faces the viewer and hides the body.
-    let bad = load(&sphere_with_hull(false), "bad.glb");
+    let bad = sphere_with_hull(false);
     let img = shot(&gpu, &bad, S, Vec3::Z, &plain());
     assert_eq!(
         img.class(S / 2, S / 2),
@@ -142,7 +152,7 @@ fn check_bands(a: &Img, b: &Img, t1f: f32, t2f: f32) {
 #[test]
 fn three_bands_match_the_cpu_computation() {
     let Some(gpu) = gpu() else { return };
-    let m = load(&sphere_with_hull(true), "sphere.glb");
+    let m = sphere_with_hull(true);
     let view = Vec3::new(0.3, 0.2, 1.0);
     let a = shot(&gpu, &m, S, view, &plain());
     let b = shot(&gpu, &m, S, view, &Settings::default());
@@ -184,7 +194,7 @@ fn three_bands_match_the_cpu_computation() {
 #[test]
 fn bands_only_work_inside_the_drawn_rectangle() {
     let Some(gpu) = gpu() else { return };
-    let m = load(&sphere_with_hull(true), "sphere.glb");
+    let m = sphere_with_hull(true);
     let view = Vec3::new(0.3, 0.2, 1.0);
     // A small sphere in a wide frame: the band passes only see the rectangle around it and the
     // quantize pass clears the rest to the background.
@@ -232,7 +242,7 @@ fn bands_only_work_inside_the_drawn_rectangle() {
 #[test]
 fn shading_bands_give_three_levels_on_a_grey_sphere() {
     let Some(gpu) = gpu() else { return };
-    let m = load(&sphere_with_hull(true), "sphere.glb");
+    let m = sphere_with_hull(true);
     let a = shot(&gpu, &m, S, Vec3::Z, &plain());
     let b = shot(
         &gpu,
@@ -267,17 +277,19 @@ fn shading_bands_give_three_levels_on_a_grey_sphere() {
 #[test]
 fn mirrored_node_culls_correctly() {
     let Some(gpu) = gpu() else { return };
-    let body = sphere();
-    let mut b = GlbBuilder::default();
-    let m = b.add_material(synth::lit_material([0.8, 0.8, 0.8, 1.0]));
-    let om = b.outline_material();
-    let p0 = b.primitive(&body, m);
-    let p1 = b.primitive(&synth::hull_of(&body, 0.06, true), om);
-    let mesh = b.add_mesh(vec![p0, p1]);
+    let mut doc = synth::document("mirrored.glb");
+    let m = doc.push("materials", synth::lit_material(GREY));
+    let p = synth::primitive(&mut doc, &sphere(), m);
+    let mesh = doc.push("meshes", json!({ "primitives": [p] }));
     // A mirrored parent over a plain child: the determinant of the world transform is negative.
-    let child = b.add_node(json!({ "mesh": mesh }));
-    let parent = b.add_node(json!({ "children": [child], "scale": [-1.0, 1.0, 1.0] }));
-    let mirrored = load(&b.finish(&[parent], json!({})), "mirrored.glb");
+    let child = doc.push("nodes", json!({ "mesh": mesh }));
+    let parent = doc.push(
+        "nodes",
+        json!({ "children": [child], "scale": [-1.0, 1.0, 1.0] }),
+    );
+    synth::scene(&mut doc, &[parent]);
+    synth::bake(&mut doc, 0.06).expect("bake");
+    let mirrored = load_doc(&doc);
     assert!(mirrored.draws.iter().all(|d| d.mirrored));
     let img = shot(&gpu, &mirrored, S, Vec3::Z, &plain());
     let (rim, interior) = img.rim_and_interior_dark(3);
@@ -285,13 +297,7 @@ fn mirrored_node_culls_correctly() {
     assert_eq!(interior, 0, "mirrored: the hull covers the model");
     assert_eq!(img.class(S / 2, S / 2), Class::Lit);
     // The mirror image of a mirror-symmetric sphere: the same picture as the plain node.
-    let reference = shot(
-        &gpu,
-        &load(&sphere_with_hull(true), "s.glb"),
-        S,
-        Vec3::Z,
-        &plain(),
-    );
+    let reference = shot(&gpu, &sphere_with_hull(true), S, Vec3::Z, &plain());
     let differing = (0..S * S)
         .filter(|i| {
             let (x, y) = (i % S, i / S);
@@ -322,7 +328,7 @@ fn png(w: u32, h: u32, px: &[[u8; 4]]) -> Vec<u8> {
     out
 }
 
-fn textured_quad(transform: Option<serde_json::Value>) -> Vec<u8> {
+fn textured_quad(transform: Option<serde_json::Value>) -> Model {
     let quad = synth::Mesh {
         positions: vec![
             [-1.0, -1.0, 0.0],
@@ -334,8 +340,8 @@ fn textured_quad(transform: Option<serde_json::Value>) -> Vec<u8> {
         uvs: vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
         indices: vec![0, 1, 2, 0, 2, 3],
     };
-    let mut b = GlbBuilder::default();
-    let tex = b.add_png_texture(&png(
+    let mut doc = synth::document("quad.glb");
+    let image = png(
         2,
         2,
         &[
@@ -344,21 +350,33 @@ fn textured_quad(transform: Option<serde_json::Value>) -> Vec<u8> {
             [0, 0, 255, 255],
             [255, 255, 255, 255],
         ],
-    ));
+    );
+    let view = doc.push_view(&image, None, None);
+    doc.push(
+        "images",
+        json!({"bufferView": view, "mimeType": "image/png"}),
+    );
+    // Nearest filtering so that the test sees exact texels.
+    doc.push("samplers", json!({"magFilter": 9728, "minFilter": 9728}));
+    let tex = doc.push("textures", json!({"source": 0, "sampler": 0}));
     let mut info = json!({ "index": tex });
     if let Some(t) = transform {
         info["extensions"] = json!({ "KHR_texture_transform": t });
-        b.extensions_used.push("KHR_texture_transform".into());
+        doc.use_extension("KHR_texture_transform", false);
     }
-    b.extensions_used.push("KHR_materials_unlit".into());
-    let m = b.add_material(json!({
-        "pbrMetallicRoughness": { "baseColorTexture": info },
-        "extensions": { "KHR_materials_unlit": {} }
-    }));
-    let p = b.primitive(&quad, m);
-    let mesh = b.add_mesh(vec![p]);
-    let n = b.add_node(json!({ "mesh": mesh }));
-    b.finish(&[n], json!({}))
+    doc.use_extension("KHR_materials_unlit", false);
+    let m = doc.push(
+        "materials",
+        json!({
+            "pbrMetallicRoughness": { "baseColorTexture": info },
+            "extensions": { "KHR_materials_unlit": {} }
+        }),
+    );
+    let p = synth::primitive(&mut doc, &quad, m);
+    let mesh = doc.push("meshes", json!({ "primitives": [p] }));
+    let n = doc.push("nodes", json!({ "mesh": mesh }));
+    synth::scene(&mut doc, &[n]);
+    load_doc(&doc)
 }
 
 #[test]
@@ -371,23 +389,14 @@ fn textured_model_shows_its_texture() {
         (q - 10, q + 10),
         (q + 10, q + 10),
     ];
-    let img = shot(
-        &gpu,
-        &load(&textured_quad(None), "quad.glb"),
-        S,
-        Vec3::Z,
-        &plain(),
-    );
+    let img = shot(&gpu, &textured_quad(None), S, Vec3::Z, &plain());
     let got: Vec<[u8; 3]> = probes.iter().map(|&(x, y)| img.at(x, y)).collect();
     assert_eq!(
         got,
         vec![[255, 0, 0], [0, 255, 0], [0, 0, 255], [255, 255, 255]]
     );
     // KHR_texture_transform: shifting U by half a texture swaps the columns.
-    let shifted = load(
-        &textured_quad(Some(json!({ "offset": [0.5, 0.0] }))),
-        "quad-tt.glb",
-    );
+    let shifted = textured_quad(Some(json!({ "offset": [0.5, 0.0] })));
     let img = shot(&gpu, &shifted, S, Vec3::Z, &plain());
     let got: Vec<[u8; 3]> = probes.iter().map(|&(x, y)| img.at(x, y)).collect();
     assert_eq!(
@@ -400,8 +409,8 @@ fn textured_model_shows_its_texture() {
 fn quantized_attributes_render_like_floats() {
     let Some(gpu) = gpu() else { return };
     let body = sphere();
-    let mut b = GlbBuilder::default();
-    let m = b.add_material(synth::lit_material([0.8, 0.8, 0.8, 1.0]));
+    let mut doc = synth::document("quantized.glb");
+    let m = doc.push("materials", synth::lit_material(GREY));
     // KHR_mesh_quantization: normalized SHORT positions (scaled back by the node) and
     // normalized BYTE normals padded to 4 bytes.
     let pos: Vec<i16> = body
@@ -425,34 +434,34 @@ fn quantized_attributes_render_like_floats() {
         })
         .collect();
     let count = body.positions.len();
-    let pa = b.accessor_raw(
+    let mut raw = |bytes: &[u8], stride: usize, fields: serde_json::Value| {
+        let view = doc.push_view(bytes, Some(34962), None);
+        doc.array_mut("bufferViews")[view]["byteStride"] = json!(stride);
+        let mut a = fields;
+        a["bufferView"] = json!(view);
+        doc.push("accessors", a)
+    };
+    let pa = raw(
         &pos_bytes,
+        8,
         json!({"componentType": 5122, "normalized": true, "count": count, "type": "VEC3",
                "min": [-16384, -16384, -16384], "max": [16384, 16384, 16384]}),
-        Some(34962),
-        Some(8),
     );
-    let na = b.accessor_raw(
+    let na = raw(
         &nrm,
+        4,
         json!({"componentType": 5120, "normalized": true, "count": count, "type": "VEC3"}),
-        Some(34962),
-        Some(4),
     );
-    let ia = b.accessor_indices(&body.indices);
-    let mesh = b.add_mesh(vec![
-        json!({"attributes": {"POSITION": pa, "NORMAL": na}, "indices": ia, "material": m}),
-    ]);
-    let n = b.add_node(json!({ "mesh": mesh, "scale": [2.0, 2.0, 2.0] }));
-    b.extensions_used.push("KHR_mesh_quantization".into());
-    let glb = b.finish(
-        &[n],
-        json!({ "extensionsRequired": ["KHR_mesh_quantization"] }),
+    let ia = doc.push_indices(&body.indices, count, None);
+    let mesh = doc.push(
+        "meshes",
+        json!({"primitives": [{"attributes": {"POSITION": pa, "NORMAL": na}, "indices": ia, "material": m}]}),
     );
-    let q = load(&glb, "quantized.glb");
-    let f = load(
-        &synth::body_with_hull(&body, None, [0.8, 0.8, 0.8, 1.0]),
-        "float.glb",
-    );
+    let n = doc.push("nodes", json!({ "mesh": mesh, "scale": [2.0, 2.0, 2.0] }));
+    synth::scene(&mut doc, &[n]);
+    doc.use_extension("KHR_mesh_quantization", true);
+    let q = load_doc(&doc);
+    let f = load_doc(&synth::body(&body, GREY, "float.glb"));
     let (iq, ifl) = (
         shot(&gpu, &q, S, Vec3::Z, &plain()),
         shot(&gpu, &f, S, Vec3::Z, &plain()),

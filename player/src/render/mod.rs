@@ -1,4 +1,5 @@
-//! The frame: three visible steps, [`scene`], [`reduce`] and [`quantize`].
+//! The frame: three visible steps, [`scene`], [`reduce`] and [`quantize`], after the
+//! [`pose`] pre-pass that skins and morphs the deforming draws (when the model has any).
 //!
 //! With bands off the scene pass draws straight into the output. With bands on it draws into an
 //! sRGB scene target whose alpha marks lit pixels (or holds the lighting term), the reduction
@@ -6,13 +7,14 @@
 //! and the quantize pass reads it once more and writes the output. Nothing is read back to the
 //! CPU during a frame.
 
+pub mod pose;
 pub mod quantize;
 pub mod reduce;
 pub mod scene;
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
-use crate::model::Model;
+use crate::model::{Model, Posed};
 use scene::TargetMode;
 
 /// Format of the intermediate scene target (sRGB rgb; alpha = lit flag or lighting term).
@@ -66,8 +68,8 @@ impl Default for Settings {
     }
 }
 
-/// Timestamp slots per frame: begin/end for each of the three passes.
-pub const TIMESTAMPS_PER_FRAME: u32 = 6;
+/// Timestamp slots per frame: begin/end for each of scene, reduce, quantize and pose.
+pub const TIMESTAMPS_PER_FRAME: u32 = 8;
 
 /// Where a frame goes.
 #[derive(Clone, Copy)]
@@ -83,6 +85,8 @@ pub struct Output<'a> {
 
 /// Renders a loaded model with the three-step frame.
 pub struct Renderer {
+    /// Before the steps: skinning and morphing.
+    pub pose: pose::PosePass,
     /// Step 1.
     pub scene: scene::ScenePass,
     reduce: reduce::ReducePass,
@@ -107,7 +111,9 @@ impl Renderer {
         model: &Model,
         size: (u32, u32),
     ) -> Renderer {
-        let scene = scene::ScenePass::new(device, queue, model);
+        let pose = pose::PosePass::new(device, model);
+        pose.update(queue, model, &model.pose(None, 0.0));
+        let scene = scene::ScenePass::new(device, queue, model, &pose);
         let reduce = reduce::ReducePass::new(device);
         let quantize = quantize::QuantizePass::new(device);
         let minmax = [0, 1].map(|_| {
@@ -130,6 +136,7 @@ impl Renderer {
         let reduce_bg = reduce.bind(device, &scene_view, &minmax[0], &params);
         let quantize_bg = quantize.bind(device, &scene_view, &minmax[0], &params);
         Renderer {
+            pose,
             scene,
             reduce,
             quantize,
@@ -143,6 +150,13 @@ impl Renderer {
             quantize_bg,
             frame: 0,
         }
+    }
+
+    /// Poses the model as `posed` has it (from [`Model::pose`]) for the frames that follow:
+    /// joint matrices, morph weights and node transforms.
+    pub fn set_pose(&mut self, queue: &wgpu::Queue, model: &Model, posed: &Posed) {
+        self.pose.update(queue, model, posed);
+        self.scene.update_pose(queue, model, posed);
     }
 
     /// Current target size.
@@ -175,7 +189,8 @@ impl Renderer {
     }
 
     /// Records one frame into `output`. `timestamps` gives a query set and the first of
-    /// [`TIMESTAMPS_PER_FRAME`] slots to write (scene, reduce, quantize; begin and end each).
+    /// [`TIMESTAMPS_PER_FRAME`] slots to write (scene, reduce, quantize, pose; begin and end
+    /// each).
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
@@ -203,6 +218,19 @@ impl Renderer {
                 end_of_pass_write_index: Some(base + 2 * k + 1),
             })
         };
+
+        let compute_ts = |k: u32| {
+            timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
+                query_set: q,
+                beginning_of_pass_write_index: Some(base + 2 * k),
+                end_of_pass_write_index: Some(base + 2 * k + 1),
+            })
+        };
+
+        // Before the steps: skin and morph what deforms.
+        if !self.pose.is_empty() {
+            self.pose.record(encoder, settings.hulls, compute_ts(3));
+        }
 
         // Step 1: the scene.
         if settings.bands == Bands::Off {
@@ -246,14 +274,6 @@ impl Renderer {
             settings.hulls,
             render_ts(0),
         );
-
-        let compute_ts = |k: u32| {
-            timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
-                query_set: q,
-                beginning_of_pass_write_index: Some(base + 2 * k),
-                end_of_pass_write_index: Some(base + 2 * k + 1),
-            })
-        };
         self.frame += 1;
 
         if let (true, Some(storage)) = (settings.previous_minmax, output.storage) {

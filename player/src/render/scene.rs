@@ -1,11 +1,14 @@
 //! Step 1 of the frame, the scene pass: the model's primitives with glTF culling and materials.
+//! Deforming draws (skins, morph targets) read the pose pass's outputs instead of their
+//! primitive's vertices.
 
 use std::collections::HashMap;
 
 use glam::Mat4;
 use wgpu::util::DeviceExt;
 
-use crate::model::{AlphaMode, Model, SamplerDesc, Wrap};
+use super::pose::PosePass;
+use crate::model::{AlphaMode, Model, Posed, SamplerDesc, Wrap};
 
 /// Depth format of the scene pass.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -48,14 +51,19 @@ struct MaterialUniform {
 /// How a draw is rasterized; one pipeline per distinct key and target format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipeKey {
+    /// Position-only path (flat unlit untextured: celhull's hulls).
     flat: bool,
+    /// The primitive has NORMALs (else flat shading from the posed triangles).
+    normals: bool,
     cull: bool,
     cw: bool,
     alpha: AlphaMode,
 }
 
 struct GpuPrim {
-    positions: wgpu::Buffer,
+    /// Static vertex streams (absent when every draw of the primitive deforms).
+    positions: Option<wgpu::Buffer>,
+    normals: Option<wgpu::Buffer>,
     attrs: wgpu::Buffer,
     indices: wgpu::Buffer,
     count: u32,
@@ -108,6 +116,8 @@ fn bound_points(positions: &[[f32; 3]]) -> Vec<glam::Vec3> {
 }
 
 struct GpuDraw {
+    /// Index into [`Model::draws`].
+    index: usize,
     prim: usize,
     material: usize,
     instance: u32,
@@ -117,6 +127,14 @@ struct GpuDraw {
     center: glam::Vec3,
     /// World transform (for the draw's screen rectangle).
     world: Mat4,
+    /// Vertex streams: the primitive's, or the pose pass's outputs.
+    positions: Option<wgpu::Buffer>,
+    normals: Option<wgpu::Buffer>,
+    /// Skinned: positions and normals are already in world space.
+    skinned: bool,
+    /// For deforming draws, world-space points whose convex hull holds the posed vertices
+    /// (their screen rectangle); `None` for rigid draws.
+    points: Option<Vec<glam::Vec3>>,
 }
 
 /// A pixel rectangle `[x0, x1) x [y0, y1)` of the target.
@@ -174,12 +192,18 @@ pub struct ScenePass {
     materials: Vec<wgpu::BindGroup>,
     prims: Vec<GpuPrim>,
     draws: Vec<GpuDraw>,
+    instances: wgpu::Buffer,
     pipelines: HashMap<(PipeKey, wgpu::TextureFormat), wgpu::RenderPipeline>,
 }
 
 impl ScenePass {
-    /// Uploads `model` and prepares the pass.
-    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, model: &Model) -> ScenePass {
+    /// Uploads `model` and prepares the pass; deforming draws read `pose`'s outputs.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        model: &Model,
+        pose: &PosePass,
+    ) -> ScenePass {
         let module = device.create_shader_module(wgpu::include_wgsl!("scene.wgsl"));
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene frame"),
@@ -300,10 +324,15 @@ impl ScenePass {
             })
             .collect();
 
-        let prims = model
+        let mut rigid_use = vec![false; model.primitives.len()];
+        for d in &model.draws {
+            rigid_use[d.primitive] |= !d.deforms(model);
+        }
+        let gpu_prims: Vec<GpuPrim> = model
             .primitives
             .iter()
-            .map(|p| {
+            .zip(&rigid_use)
+            .map(|(p, &rigid)| {
                 let mk = |label, contents: &[u8], usage| {
                     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                         label: Some(label),
@@ -317,11 +346,20 @@ impl ScenePass {
                     })
                 };
                 GpuPrim {
-                    positions: mk(
-                        "positions",
-                        bytemuck::cast_slice(&p.positions),
-                        wgpu::BufferUsages::VERTEX,
-                    ),
+                    positions: rigid.then(|| {
+                        mk(
+                            "positions",
+                            bytemuck::cast_slice(&p.positions),
+                            wgpu::BufferUsages::VERTEX,
+                        )
+                    }),
+                    normals: p.normals.as_ref().filter(|_| rigid).map(|n| {
+                        mk(
+                            "normals",
+                            bytemuck::cast_slice(n),
+                            wgpu::BufferUsages::VERTEX,
+                        )
+                    }),
                     attrs: mk(
                         "attrs",
                         bytemuck::cast_slice(&p.attrs),
@@ -347,16 +385,23 @@ impl ScenePass {
                 && m.base_texture.is_none()
                 && m.alpha_mode == AlphaMode::Opaque
                 && p.attrs.iter().all(|a| a.color == [255; 4]);
-            instances.push(InstanceData {
-                model: d.world.to_cols_array_2d(),
-                normal: d.world.inverse().transpose().to_cols_array_2d(),
-            });
+            let skinned = d.skin.is_some();
+            instances.push(instance(if skinned { Mat4::IDENTITY } else { d.world }));
+            let (positions, normals) = match pose.outputs(i) {
+                Some(o) => (Some(o.positions.clone()), o.normals.clone()),
+                None => {
+                    let g = &gpu_prims[d.primitive];
+                    (g.positions.clone(), g.normals.clone())
+                }
+            };
             draws.push(GpuDraw {
+                index: i,
                 prim: d.primitive,
                 material: p.material,
                 instance: i as u32,
                 key: PipeKey {
                     flat,
+                    normals: p.normals.is_some(),
                     cull: !m.double_sided,
                     cw: d.mirrored,
                     alpha: m.alpha_mode,
@@ -364,21 +409,22 @@ impl ScenePass {
                 hull: p.hull,
                 center: d.world.transform_point3((p.bounds.0 + p.bounds.1) * 0.5),
                 world: d.world,
+                positions,
+                normals,
+                skinned,
+                points: None,
             });
         }
         // Opaque first, hulls after bodies (their fragments then fail the depth test early),
         // blended last.
         draws.sort_by_key(|d| (d.key.alpha == AlphaMode::Blend, d.hull, d.key.flat));
         if instances.is_empty() {
-            instances.push(InstanceData {
-                model: Mat4::IDENTITY.to_cols_array_2d(),
-                normal: Mat4::IDENTITY.to_cols_array_2d(),
-            });
+            instances.push(instance(Mat4::IDENTITY));
         }
         let inst_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("instances"),
             contents: bytemuck::cast_slice(&instances),
-            usage: wgpu::BufferUsages::STORAGE,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         });
         let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame"),
@@ -400,16 +446,47 @@ impl ScenePass {
                 },
             ],
         });
-        ScenePass {
+        let mut pass = ScenePass {
             module,
             layout,
             frame_buf,
             frame_bg,
             materials,
-            prims,
+            prims: gpu_prims,
             draws,
+            instances: inst_buf,
             pipelines: HashMap::new(),
+        };
+        if model.draws.iter().any(|d| d.deforms(model)) {
+            pass.update_pose(queue, model, &model.pose(None, 0.0));
         }
+        pass
+    }
+
+    /// Places the draws as `posed` has them: node world matrices, and the screen-rectangle
+    /// points and sort centres of deforming draws.
+    pub fn update_pose(&mut self, queue: &wgpu::Queue, model: &Model, posed: &Posed) {
+        let mut instances = vec![instance(Mat4::IDENTITY); model.draws.len().max(1)];
+        for d in &mut self.draws {
+            let md = &model.draws[d.index];
+            let p = &model.primitives[md.primitive];
+            let world = posed.world[md.node];
+            d.world = if d.skinned { Mat4::IDENTITY } else { world };
+            instances[d.instance as usize] = instance(d.world);
+            if md.deforms(model) {
+                let pts = model.hull_points(md, posed);
+                let b = celhull::scene::Bounds::of(&pts);
+                d.center = if b.is_empty() {
+                    world.transform_point3(glam::Vec3::ZERO)
+                } else {
+                    (b.min + b.max) * 0.5
+                };
+                d.points = Some(pts);
+            } else {
+                d.center = world.transform_point3((p.bounds.0 + p.bounds.1) * 0.5);
+            }
+        }
+        queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&instances));
     }
 
     fn pipeline(
@@ -425,21 +502,35 @@ impl ScenePass {
                 step_mode: wgpu::VertexStepMode::Vertex,
                 attributes: &wgpu::vertex_attr_array![0 => Float32x3],
             };
+            let nrm = wgpu::VertexBufferLayout {
+                array_stride: 12,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![1 => Float32x3],
+            };
             let attrs = wgpu::VertexBufferLayout {
                 array_stride: std::mem::size_of::<crate::model::VertexAttrs>() as u64,
                 step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![1 => Float32x3, 2 => Float32x2, 3 => Unorm8x4],
+                attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Unorm8x4],
             };
-            let both = [Some(pos.clone()), Some(attrs)];
+            let with_normals = [Some(pos.clone()), Some(nrm), Some(attrs.clone())];
+            let without_normals = [Some(pos.clone()), Some(attrs)];
             let only_pos = [Some(pos)];
-            let (vs, fs, buffers): (&str, &str, &[Option<wgpu::VertexBufferLayout>]) = if key.flat
-            {
-                ("vs_flat", "fs_flat", &only_pos)
-            } else if key.alpha == AlphaMode::Mask {
-                ("vs_main", "fs_mask", &both)
+            let (vs, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if key.flat {
+                ("vs_flat", &only_pos)
+            } else if key.normals {
+                ("vs_main", &with_normals)
             } else {
-                ("vs_main", "fs_main", &both)
+                ("vs_no_normals", &without_normals)
             };
+            let fs = if key.flat {
+                "fs_flat"
+            } else if key.alpha == AlphaMode::Mask {
+                "fs_mask"
+            } else {
+                "fs_main"
+            };
+            // Without NORMALs the fragment shader shades each posed triangle flat.
+            let constants = [("FLAT_NORMALS", (!key.normals) as u32 as f64)];
             let blend = (key.alpha == AlphaMode::Blend).then_some(wgpu::BlendState {
                 color: wgpu::BlendComponent {
                     src_factor: wgpu::BlendFactor::SrcAlpha,
@@ -485,7 +576,10 @@ impl ScenePass {
                 fragment: Some(wgpu::FragmentState {
                     module,
                     entry_point: Some(fs),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: if key.flat { &[] } else { &constants },
+                        ..Default::default()
+                    },
                     targets: &[Some(wgpu::ColorTargetState {
                         format,
                         blend,
@@ -536,8 +630,11 @@ impl ScenePass {
             if (d.hull && !hulls) || prim.count == 0 {
                 continue;
             }
-            let m = view_proj * d.world;
-            for c in &prim.bound_points {
+            let (m, points) = match &d.points {
+                Some(p) => (view_proj, p),
+                None => (view_proj * d.world, &prim.bound_points),
+            };
+            for c in points {
                 let q = m * c.extend(1.0);
                 // Behind the eye (or not a number): the projection does not bound it.
                 if q.w.is_nan() || q.w <= 1e-6 || !q.is_finite() {
@@ -608,9 +705,9 @@ impl ScenePass {
                 continue;
             }
             let prim = &self.prims[d.prim];
-            if prim.count == 0 {
+            let Some(positions) = d.positions.as_ref().filter(|_| prim.count > 0) else {
                 continue;
-            }
+            };
             if current.map(|c| c.0) != Some(d.key) {
                 pass.set_pipeline(&self.pipelines[&(d.key, format)]);
             }
@@ -618,13 +715,26 @@ impl ScenePass {
                 pass.set_bind_group(1, &self.materials[d.material], &[]);
             }
             current = Some((d.key, d.material));
-            pass.set_vertex_buffer(0, prim.positions.slice(..));
+            pass.set_vertex_buffer(0, positions.slice(..));
             if !d.key.flat {
-                pass.set_vertex_buffer(1, prim.attrs.slice(..));
+                match &d.normals {
+                    Some(n) => {
+                        pass.set_vertex_buffer(1, n.slice(..));
+                        pass.set_vertex_buffer(2, prim.attrs.slice(..));
+                    }
+                    None => pass.set_vertex_buffer(1, prim.attrs.slice(..)),
+                }
             }
             pass.set_index_buffer(prim.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..prim.count, 0, d.instance..d.instance + 1);
         }
+    }
+}
+
+fn instance(world: Mat4) -> InstanceData {
+    InstanceData {
+        model: world.to_cols_array_2d(),
+        normal: world.inverse().transpose().to_cols_array_2d(),
     }
 }
 

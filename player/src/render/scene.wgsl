@@ -5,6 +5,12 @@
 //   0: the final colour (bands off, drawn straight into the output)
 //   1: the final colour, alpha = 1 for lit pixels and 0 for unlit ones (input of the colour bands)
 //   2: the albedo, alpha = the lighting term for lit pixels and 0 for unlit ones (shading bands)
+//
+// Primitives without NORMAL are shaded flat (as glTF asks): FLAT_NORMALS takes each
+// triangle's normal from the screen-space derivatives of its world position, so skinned and
+// morphed triangles get the normal of their posed shape.
+
+override FLAT_NORMALS: bool = false;
 
 struct Frame {
     view_proj: mat4x4<f32>,
@@ -35,6 +41,7 @@ struct VsOut {
     @location(0) normal: vec3<f32>,
     @location(1) uv: vec2<f32>,
     @location(2) color: vec4<f32>,
+    @location(3) world: vec3<f32>,
 };
 
 @vertex
@@ -46,9 +53,27 @@ fn vs_main(
     @location(3) color: vec4<f32>,
 ) -> VsOut {
     let i = instances[inst];
-    var o: VsOut;
-    o.clip = frame.view_proj * (i.model * vec4<f32>(pos, 1.0));
+    var o = vs_common(i, pos, uv, color);
     o.normal = (i.normal * vec4<f32>(normal, 0.0)).xyz;
+    return o;
+}
+
+@vertex
+fn vs_no_normals(
+    @builtin(instance_index) inst: u32,
+    @location(0) pos: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+) -> VsOut {
+    return vs_common(instances[inst], pos, uv, color);
+}
+
+fn vs_common(i: Instance, pos: vec3<f32>, uv: vec2<f32>, color: vec4<f32>) -> VsOut {
+    var o: VsOut;
+    let world = i.model * vec4<f32>(pos, 1.0);
+    o.clip = frame.view_proj * world;
+    o.world = world.xyz;
+    o.normal = vec3<f32>(0.0, 0.0, 1.0);
     let uvh = vec3<f32>(uv, 1.0);
     o.uv = vec2<f32>(dot(material.uv_row0.xyz, uvh), dot(material.uv_row1.xyz, uvh));
     o.color = color;
@@ -63,7 +88,18 @@ fn albedo(v: VsOut) -> vec4<f32> {
     return c;
 }
 
-fn shade(v: VsOut, front: bool, c: vec4<f32>) -> vec4<f32> {
+// The face normal of flat-shaded primitives; taken first thing in every fragment entry point,
+// while control flow is uniform (derivatives need it).
+fn flat_normal(v: VsOut) -> vec3<f32> {
+    if FLAT_NORMALS {
+        // Right-handed world, y down on screen: this cross product faces the viewer, so it is
+        // already the normal of the side that is seen.
+        return cross(dpdy(v.world), dpdx(v.world));
+    }
+    return vec3<f32>(0.0);
+}
+
+fn shade(v: VsOut, front: bool, c: vec4<f32>, flat_n: vec3<f32>) -> vec4<f32> {
     let mode = frame.params.z;
     let blend = material.params.w > 0.5;
     if material.params.z > 0.5 {
@@ -71,7 +107,9 @@ fn shade(v: VsOut, front: bool, c: vec4<f32>) -> vec4<f32> {
         return vec4<f32>(c.rgb, select(select(0.0, 1.0, mode < 0.5), c.a, blend));
     }
     var n = normalize(v.normal);
-    if !front {
+    if FLAT_NORMALS {
+        n = normalize(flat_n);
+    } else if !front {
         n = -n; // double-sided back faces are lit from their own side
     }
     let light = frame.params.x + frame.params.y * max(dot(n, frame.light_dir.xyz), 0.0);
@@ -83,17 +121,19 @@ fn shade(v: VsOut, front: bool, c: vec4<f32>) -> vec4<f32> {
 
 @fragment
 fn fs_main(v: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    return shade(v, front, albedo(v));
+    let flat_n = flat_normal(v);
+    return shade(v, front, albedo(v), flat_n);
 }
 
 // A separate entry point, because the mere presence of `discard` turns off early depth testing.
 @fragment
 fn fs_mask(v: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let flat_n = flat_normal(v);
     let c = albedo(v);
     if c.a < material.params.x {
         discard;
     }
-    return shade(v, front, vec4<f32>(c.rgb, 1.0));
+    return shade(v, front, vec4<f32>(c.rgb, 1.0), flat_n);
 }
 
 // Position-only path for flat unlit untextured materials (celhull hulls): no attribute stream.

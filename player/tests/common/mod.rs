@@ -1,12 +1,19 @@
-//! Shared helpers for the rendering tests: device, shots, pixel classes.
+//! Shared helpers for the rendering tests: device, shots, pixel classes, silhouettes, and (from
+//! celhull's tests) the independent glTF reader and CPU posing that the animated shots are
+//! checked against.
 #![allow(dead_code)]
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use celhull_player::gpu::Gpu;
 use celhull_player::model::{self, Model};
 use celhull_player::{Settings, render_model};
-use glam::Vec3;
+use glam::{Mat4, Vec3};
+
+#[path = "../../../tests/common/gltf.rs"]
+pub mod gltf;
+#[path = "../../../tests/common/pose.rs"]
+pub mod pose;
 
 /// A headless device, or `None` (with a loud message) outside CI when there is no adapter.
 /// Under CI a missing adapter fails the test.
@@ -28,20 +35,49 @@ pub fn load(glb: &[u8], name: &str) -> Model {
     model::from_slice(glb, Path::new(name)).expect("test model loads")
 }
 
+/// A document built in code, written as GLB and loaded as a file would be.
+pub fn load_doc(doc: &celhull::Document) -> Model {
+    let name = doc.path.display().to_string();
+    load(&doc.to_glb().expect("GLB"), &name)
+}
+
+/// The shared third-party corpus (`CELHULL_MODELS`). Without it: under CI a failure, else a
+/// loud note and `None`.
+pub fn corpus() -> Option<PathBuf> {
+    match std::env::var_os("CELHULL_MODELS").map(PathBuf::from) {
+        Some(dir) if dir.join("MODELS.md").is_file() => Some(dir),
+        other => {
+            let message = format!(
+                "\n*** CORPUS NOT FOUND: CELHULL_MODELS={other:?} does not point at the shared models \
+                 (a folder with MODELS.md); the corpus tests are NOT being run. ***\n"
+            );
+            if std::env::var_os("CI").is_some() {
+                panic!("{message}");
+            }
+            eprintln!("{message}");
+            None
+        }
+    }
+}
+
 /// Renders and returns an image.
 pub fn shot(gpu: &Gpu, m: &Model, size: u32, view: Vec3, s: &Settings) -> Img {
     let px = render_model(gpu, m, (size, size), view, s).expect("render");
-    if let Some(dir) = std::env::var_os("CELHULL_TEST_SHOTS") {
-        // Debug aid: CELHULL_TEST_SHOTS=/tmp/shots keeps every image the tests look at.
-        let n = SHOT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        let p = Path::new(&dir).join(format!("shot-{n:03}.png"));
-        celhull_player::write_png(&p, &px, (size, size)).ok();
-    }
-    Img {
+    keep(Img {
         w: size,
         h: size,
         px,
+    })
+}
+
+/// Debug aid: `CELHULL_TEST_SHOTS=/tmp/shots` keeps every image the tests look at.
+pub fn keep(img: Img) -> Img {
+    if let Some(dir) = std::env::var_os("CELHULL_TEST_SHOTS") {
+        let n = SHOT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let p = Path::new(&dir).join(format!("shot-{:03}-{n:03}.png", std::process::id() % 1000));
+        celhull_player::write_png(&p, &img.px, (img.w, img.h)).ok();
     }
+    img
 }
 
 static SHOT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
@@ -189,4 +225,153 @@ impl Img {
             dark as f64 / ring as f64
         }
     }
+}
+
+/// A pixel mask, row-major.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Mask {
+    pub w: u32,
+    pub h: u32,
+    pub on: Vec<bool>,
+}
+
+impl Mask {
+    pub fn get(&self, x: i32, y: i32) -> bool {
+        x >= 0
+            && y >= 0
+            && (x as u32) < self.w
+            && (y as u32) < self.h
+            && self.on[(y as u32 * self.w + x as u32) as usize]
+    }
+
+    pub fn count(&self) -> usize {
+        self.on.iter().filter(|&&b| b).count()
+    }
+
+    /// Pixels set here with no pixel of `other` within `r` pixels (Chebyshev).
+    pub fn beyond(&self, other: &Mask, r: i32) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        for y in 0..self.h as i32 {
+            for x in 0..self.w as i32 {
+                if self.get(x, y)
+                    && !(-r..=r).any(|dy| (-r..=r).any(|dx| other.get(x + dx, y + dy)))
+                {
+                    out.push((x as u32, y as u32));
+                }
+            }
+        }
+        out
+    }
+
+    /// Pixels set in exactly one of the two masks.
+    pub fn differing(&self, other: &Mask) -> usize {
+        self.on
+            .iter()
+            .zip(&other.on)
+            .filter(|(a, b)| a != b)
+            .count()
+    }
+}
+
+impl Img {
+    /// Everything that is not background.
+    pub fn silhouette(&self) -> Mask {
+        Mask {
+            w: self.w,
+            h: self.h,
+            on: (0..self.h)
+                .flat_map(|y| (0..self.w).map(move |x| (x, y)))
+                .map(|(x, y)| self.class(x, y) != Class::Background)
+                .collect(),
+        }
+    }
+}
+
+/// The ring just outside a silhouette: pixels not in it with a silhouette pixel next to them.
+pub fn ring_around(s: &Mask) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for y in 0..s.h as i32 {
+        for x in 0..s.w as i32 {
+            if !s.get(x, y) && (-1..=1).any(|dy| (-1..=1).any(|dx| s.get(x + dx, y + dy))) {
+                out.push((x as u32, y as u32));
+            }
+        }
+    }
+    out
+}
+
+/// Groups of 8-connected pixels among `pixels`, largest first (sizes).
+pub fn clusters(pixels: &[(u32, u32)]) -> Vec<usize> {
+    let set: std::collections::HashSet<(i64, i64)> =
+        pixels.iter().map(|&(x, y)| (x as i64, y as i64)).collect();
+    let mut seen = std::collections::HashSet::new();
+    let mut sizes = Vec::new();
+    for &p in &set {
+        if !seen.insert(p) {
+            continue;
+        }
+        let mut stack = vec![p];
+        let mut n = 0;
+        while let Some((x, y)) = stack.pop() {
+            n += 1;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let q = (x + dx, y + dy);
+                    if set.contains(&q) && seen.insert(q) {
+                        stack.push(q);
+                    }
+                }
+            }
+        }
+        sizes.push(n);
+    }
+    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    sizes
+}
+
+/// A world-space triangle and whether its back face is culled (not doubleSided) and its
+/// front winds clockwise (a mirroring node).
+pub struct Tri {
+    pub p: [Vec3; 3],
+    pub cull: bool,
+    pub cw: bool,
+}
+
+/// The pixels whose centres the triangles cover under `view_proj` in a `w` x `h` target
+/// (wgpu's conventions: NDC y up, pixel rows down), culled as glTF says.
+pub fn rasterize(tris: &[Tri], view_proj: Mat4, w: u32, h: u32) -> Mask {
+    let mut on = vec![false; (w * h) as usize];
+    for t in tris {
+        let s = t.p.map(|p| {
+            let c = view_proj * p.extend(1.0);
+            glam::Vec2::new(
+                (c.x / c.w * 0.5 + 0.5) * w as f32,
+                (0.5 - c.y / c.w * 0.5) * h as f32,
+            )
+        });
+        let area = (s[1] - s[0]).perp_dot(s[2] - s[0]);
+        if area == 0.0 {
+            continue;
+        }
+        // Rows go down, so a counter-clockwise triangle in NDC has negative area here.
+        let front = (area < 0.0) != t.cw;
+        if t.cull && !front {
+            continue;
+        }
+        let lo = s[0].min(s[1]).min(s[2]).max(glam::Vec2::ZERO);
+        let hi = s[0]
+            .max(s[1])
+            .max(s[2])
+            .min(glam::Vec2::new(w as f32, h as f32));
+        for y in lo.y.floor() as u32..(hi.y.ceil() as u32).min(h) {
+            for x in lo.x.floor() as u32..(hi.x.ceil() as u32).min(w) {
+                let q = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+                let e = |a: glam::Vec2, b: glam::Vec2| (b - a).perp_dot(q - a) * area.signum();
+                if e(s[0], s[1]) >= 0.0 && e(s[1], s[2]) >= 0.0 && e(s[2], s[0]) >= 0.0 {
+                    on[(y * w + x) as usize] = true;
+                }
+            }
+        }
+    }
+    Mask { w, h, on }
 }
