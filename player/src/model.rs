@@ -402,16 +402,59 @@ impl Model {
         out
     }
 
-    /// World bounds of the body in `posed` (of the hulls when there is no body).
+    /// The world positions of draw `d`'s vertices in `posed`, morphed and skinned on the CPU
+    /// (the GPU's pose pass computes the same for drawing).
+    pub fn posed_positions(&self, d: &Draw, posed: &Posed) -> Vec<Vec3> {
+        let p = &self.primitives[d.primitive];
+        let mut pos: Vec<Vec3> = p.positions.iter().map(|&q| Vec3::from(q)).collect();
+        for (t, w) in p.targets.iter().zip(self.weights(d, posed)) {
+            if let (Some(deltas), true) = (&t.positions, w != 0.0) {
+                for (q, delta) in pos.iter_mut().zip(deltas) {
+                    *q += Vec3::from(*delta) * w;
+                }
+            }
+        }
+        match (self.joint_matrices(d, posed), &p.skinning) {
+            (Some(joints), Some(s)) => pos
+                .iter()
+                .enumerate()
+                .map(|(v, q)| {
+                    let mut m = Mat4::ZERO;
+                    for k in v * s.sets..(v + 1) * s.sets {
+                        for c in 0..4 {
+                            let w = s.weights[k][c];
+                            if w != 0.0 {
+                                m += joints[s.joints[k][c] as usize] * w;
+                            }
+                        }
+                    }
+                    m.transform_point3(*q)
+                })
+                .collect(),
+            _ => {
+                let m = posed.world[d.node];
+                pos.iter().map(|q| m.transform_point3(*q)).collect()
+            }
+        }
+    }
+
+    /// World bounds of the body in `posed` (of the hulls when there is no body): exact for
+    /// deforming draws (their vertices posed on the CPU), the box's corners for rigid ones.
     pub fn bounds_in(&self, posed: &Posed) -> (Vec3, Vec3) {
         for hulls in [false, true] {
             let mut b = Bounds::EMPTY;
             for d in &self.draws {
                 let p = &self.primitives[d.primitive];
-                if p.hull == hulls && !p.positions.is_empty() {
-                    for c in self.hull_points(d, posed) {
-                        b.add(c);
-                    }
+                if p.hull != hulls || p.positions.is_empty() {
+                    continue;
+                }
+                let points = if d.deforms(self) {
+                    self.posed_positions(d, posed)
+                } else {
+                    self.hull_points(d, posed)
+                };
+                for c in points {
+                    b.add(c);
                 }
             }
             if !b.is_empty() {

@@ -72,9 +72,24 @@ pub fn shot(gpu: &Gpu, m: &Model, size: u32, view: Vec3, s: &Settings) -> Img {
 
 /// Debug aid: `CELHULL_TEST_SHOTS=/tmp/shots` keeps every image the tests look at.
 pub fn keep(img: Img) -> Img {
+    keep_as(img, "shot")
+}
+
+/// [`keep`], with `label` in the file name.
+pub fn keep_as(img: Img, label: &str) -> Img {
     if let Some(dir) = std::env::var_os("CELHULL_TEST_SHOTS") {
         let n = SHOT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        let p = Path::new(&dir).join(format!("shot-{:03}-{n:03}.png", std::process::id() % 1000));
+        let label: String = label
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '.' {
+                    c
+                } else {
+                    '-'
+                }
+            })
+            .collect();
+        let p = Path::new(&dir).join(format!("{label}-{n:03}.png"));
         celhull_player::write_png(&p, &img.px, (img.w, img.h)).ok();
     }
     img
