@@ -695,3 +695,120 @@ fn morphed_and_skinned_normals_shade_like_the_shape_they_give() {
     assert!(a.count(Class::Lit) > 1000);
     assert!(off < 40, "skinned normals: {off} pixels differ");
 }
+
+fn player(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_celhull-player"))
+        .args(args)
+        .output()
+        .expect("the player runs")
+}
+
+fn png_img(path: &Path) -> Img {
+    let img = image::open(path).expect("PNG").to_rgba8();
+    Img {
+        w: img.width(),
+        h: img.height(),
+        px: img.into_raw(),
+    }
+}
+
+#[test]
+fn the_command_line_poses_shots_and_benches_animations() {
+    if gpu().is_none() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let baked = bake_into(
+        synth::walker(2_000, "walker.glb"),
+        dir.path(),
+        "walker",
+        WIDTH,
+    );
+    let file = baked.to_str().unwrap();
+    let shot = |name: &str, extra: &[&str]| -> Img {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            file,
+            "--shot",
+            out.to_str().unwrap(),
+            "--size",
+            "96x96",
+            "--bands",
+            "off",
+        ];
+        args.extend_from_slice(extra);
+        let o = player(&args);
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        png_img(&out)
+    };
+    let early = shot("early.png", &["--animation", "walk", "--time", "0.25"]);
+    let by_index = shot("index.png", &["--animation", "0", "--time", "0.25"]);
+    let late = shot("late.png", &["--animation", "walk", "--time", "0.75"]);
+    // --time alone poses the first animation.
+    let first = shot("first.png", &["--time", "0.25"]);
+    let bare = shot(
+        "bare.png",
+        &["--animation", "walk", "--time", "0.25", "--outlines", "off"],
+    );
+    assert_eq!(early.px, by_index.px, "a name and its index pose alike");
+    assert_eq!(early.px, first.px);
+    assert!(
+        early.silhouette().differing(&late.silhouette()) > 20,
+        "two times of the walk look alike"
+    );
+    assert!(early.count(Class::Dark) > 50, "the outline is drawn");
+    assert_eq!(bare.count(Class::Dark), 0, "--outlines off draws no hull");
+    assert!(bare.count(Class::Lit) > 300);
+
+    // Bad animation arguments: one line naming the file, exit 1.
+    let o = player(&[file, "--shot", "x.png", "--animation", "dance"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("walker.glb") && err.contains("\"walk\"") && err.trim().lines().count() == 1,
+        "{err}"
+    );
+    let still = dir.path().join("still.glb");
+    std::fs::write(
+        &still,
+        synth::body(&synth::uv_sphere(1.0, 8, 4), [1.0; 4], "still.glb")
+            .to_glb()
+            .unwrap(),
+    )
+    .unwrap();
+    let o = player(&[still.to_str().unwrap(), "--shot", "x.png", "--time", "1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("still.glb") && err.contains("animation"),
+        "{err}"
+    );
+
+    // The bench plays the animation and times the pose pass.
+    let o = player(&[
+        "bench",
+        file,
+        "--animation",
+        "walk",
+        "--frames",
+        "3",
+        "--size",
+        "64x64",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    let r = &v["results"][0];
+    assert_eq!(r["animation"], "walk");
+    assert!(r["skinned_vertices"].as_u64().unwrap() > 1000);
+    assert_eq!(r["morphed_vertices"], 0);
+    if v["device"].as_str().is_some_and(|d| d.contains("llvmpipe")) {
+        // lavapipe has timestamp queries: the pose pass has a GPU time in both modes.
+        assert!(r["gpu_ms"]["plain_pose"].as_f64().unwrap() > 0.0, "{r}");
+        assert!(r["gpu_ms"]["cel_pose"].as_f64().unwrap() > 0.0, "{r}");
+    }
+}
