@@ -170,6 +170,7 @@ pub fn run(
     size: (u32, u32),
     frames: u32,
     animation: Option<usize>,
+    vertex_skinning: bool,
 ) -> Result<BenchResult> {
     let dev = &gpu.device;
     let out = Offscreen::new(dev, size);
@@ -178,15 +179,19 @@ pub fn run(
     let end = animation
         .and_then(|a| model.rig.animations.get(a))
         .map_or(0.0, |a| a.end);
+    let base = Settings {
+        vertex_skinning,
+        ..Settings::default()
+    };
     let plain = Settings {
         bands: Bands::Off,
         hulls: false,
-        ..Settings::default()
+        ..base
     };
-    let cel = Settings::default();
+    let cel = base;
     let fast = Settings {
         previous_minmax: true,
-        ..Settings::default()
+        ..base
     };
     let modes = [plain, cel, fast];
     let timed = frames.min(MAX_TIMED_FRAMES);
@@ -239,7 +244,7 @@ pub fn run(
     let (mut gpu_plain_ms, mut gpu_cel_ms, mut gpu_fast_ms) = (None, None, None);
     let mut gpu_pose_ms = None;
     if let Some(t) = &timers {
-        let posing = !r.pose.is_empty();
+        let posing = !r.pose.is_empty() && !vertex_skinning;
         let passes = if posing { 4 } else { 3 };
         let p = t[0].medians(gpu, passes)?;
         let c = t[1].medians(gpu, passes)?;

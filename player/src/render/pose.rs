@@ -28,6 +28,8 @@ pub struct Outputs {
 struct PoseDraw {
     /// Index into [`Model::draws`].
     draw: usize,
+    /// The same inputs for the scene's vertex-shader variant.
+    vertex_bind: wgpu::BindGroup,
     hull: bool,
     groups: (u32, u32),
     bind: wgpu::BindGroup,
@@ -38,6 +40,7 @@ struct PoseDraw {
 /// The pose pass.
 pub struct PosePass {
     pipeline: wgpu::ComputePipeline,
+    vertex_layout: wgpu::BindGroupLayout,
     draws: Vec<PoseDraw>,
     outputs: HashMap<usize, Outputs>,
     /// Joint matrices per skinned node, with a draw that shows it.
@@ -138,7 +141,23 @@ impl PosePass {
                 storage_entry(7, c, false),
             ],
         });
-        let module = device.create_shader_module(wgpu::include_wgsl!("pose.wgsl"));
+        let v = wgpu::ShaderStages::VERTEX;
+        let vertex_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("deform (vertex)"),
+            entries: &[
+                uniform_entry(0, v),
+                storage_entry(1, v, true),
+                storage_entry(2, v, true),
+                storage_entry(3, v, true),
+                storage_entry(4, v, true),
+                storage_entry(5, v, true),
+            ],
+        });
+        let source = format!("{}\n{}", deform_source("0"), include_str!("pose.wgsl"));
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("pose.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("pose"),
             layout: Some(
@@ -219,10 +238,23 @@ impl PosePass {
                     entry(7, o.normals.as_ref().unwrap_or(&o.positions)),
                 ],
             });
+            let vertex_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("deform (vertex)"),
+                layout: &vertex_layout,
+                entries: &[
+                    entry(0, &pb.params),
+                    entry(1, &pb.base),
+                    entry(2, &pb.influences),
+                    entry(3, &pb.deltas),
+                    entry(4, joint_buf.as_ref().unwrap_or(&dummy)),
+                    entry(5, morph.as_ref().unwrap_or(&no_morph)),
+                ],
+            });
             let groups = (n as u32).div_ceil(WORKGROUP);
             let x = groups.min(65535);
             draws.push(PoseDraw {
                 draw: i,
+                vertex_bind,
                 hull: p.hull,
                 groups: (x, groups.div_ceil(x)),
                 bind,
@@ -232,10 +264,24 @@ impl PosePass {
         }
         PosePass {
             pipeline,
+            vertex_layout,
             draws,
             outputs,
             joints: joint_list,
         }
+    }
+
+    /// The layout of [`PosePass::vertex_group`] (the scene's vertex-shader variant).
+    pub fn vertex_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.vertex_layout
+    }
+
+    /// The deformation inputs of draw `draw` for skinning in the scene's vertex shader.
+    pub fn vertex_group(&self, draw: usize) -> Option<&wgpu::BindGroup> {
+        self.draws
+            .iter()
+            .find(|d| d.draw == draw)
+            .map(|d| &d.vertex_bind)
     }
 
     /// No draw deforms: the pass records nothing.
@@ -293,4 +339,9 @@ impl PosePass {
             pass.dispatch_workgroups(d.groups.0, d.groups.1, 1);
         }
     }
+}
+
+/// deform.wgsl with its bindings in bind group `group`.
+pub fn deform_source(group: &str) -> String {
+    include_str!("deform.wgsl").replace("POSE_GROUP", group)
 }

@@ -1,45 +1,9 @@
 // Pose pass: morphs and skins the vertices of one primitive as one draw shows it, once per
-// frame, into vertex buffers the scene pass then draws like any other.
-//
-//   position = skin * (base + sum of weight_t * position delta_t)
-//   normal   = cofactor(skin) * (base normal + sum of weight_t * normal delta_t), normalized
-//
-// where skin = sum over every JOINTS_n/WEIGHTS_n set of weight * joint matrix (joint world
-// times inverse bind). Skinned outputs are in world space; unskinned ones stay in the node's
-// space (the scene pass applies the node's world matrix).
+// frame, into vertex buffers the scene pass then draws like any other (deform.wgsl, bound at
+// group 0, does the work).
 
-struct Params {
-    count: u32,     // vertices
-    sets: u32,      // JOINTS_n/WEIGHTS_n sets; 0: not skinned
-    stride: u32,    // floats per morph target in `deltas`: 3 * count, or 6 * count with normals
-    normals: u32,   // 1: the primitive has normals to pose
-};
-
-// The active morph targets (non-zero weight) of this frame, as (target index, weight).
-struct Morph {
-    count: u32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
-    list: array<vec2<f32>>,
-};
-
-@group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> base: array<f32>;        // positions (3 per vertex), then normals
-@group(0) @binding(2) var<storage, read> influences: array<u32>;  // per vertex and set: 4 joints, 4 weights (f32 bits)
-@group(0) @binding(3) var<storage, read> deltas: array<f32>;      // per target: position deltas, then normal deltas
-@group(0) @binding(4) var<storage, read> joints: array<mat4x4<f32>>;
-@group(0) @binding(5) var<storage, read> morph: Morph;
 @group(0) @binding(6) var<storage, read_write> out_pos: array<f32>;
 @group(0) @binding(7) var<storage, read_write> out_nrm: array<f32>;
-
-fn base3(at: u32) -> vec3<f32> {
-    return vec3<f32>(base[at], base[at + 1u], base[at + 2u]);
-}
-
-fn delta3(at: u32) -> vec3<f32> {
-    return vec3<f32>(deltas[at], deltas[at + 1u], deltas[at + 2u]);
-}
 
 @compute @workgroup_size(64)
 fn pose(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
@@ -47,40 +11,9 @@ fn pose(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
     if v >= params.count {
         return;
     }
-    let n = params.count;
-    var p = base3(3u * v);
-    var nrm = vec3<f32>(0.0);
-    if params.normals != 0u {
-        nrm = base3(3u * (n + v));
-    }
-    for (var k = 0u; k < morph.count; k++) {
-        let t = morph.list[k];
-        let at = u32(t.x) * params.stride;
-        p += t.y * delta3(at + 3u * v);
-        if params.stride > 3u * n && params.normals != 0u {
-            nrm += t.y * delta3(at + 3u * (n + v));
-        }
-    }
-    if params.sets > 0u {
-        var m = mat4x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-        for (var s = 0u; s < params.sets; s++) {
-            let at = 8u * (v * params.sets + s);
-            for (var c = 0u; c < 4u; c++) {
-                let w = bitcast<f32>(influences[at + 4u + c]);
-                if w != 0.0 {
-                    m += joints[influences[at + c]] * w;
-                }
-            }
-        }
-        p = (m * vec4<f32>(p, 1.0)).xyz;
-        // The cofactor matrix is the inverse transpose times the determinant: it carries
-        // normals through any skin matrix; the sign keeps them pointing out under mirroring.
-        let a = m[0].xyz;
-        let b = m[1].xyz;
-        let c = m[2].xyz;
-        let cof = mat3x3<f32>(cross(b, c), cross(c, a), cross(a, b));
-        nrm = cof * nrm * sign(dot(a, cross(b, c)));
-    }
+    let d = deform(v);
+    let p = d.pos;
+    let nrm = d.nrm;
     out_pos[3u * v] = p.x;
     out_pos[3u * v + 1u] = p.y;
     out_pos[3u * v + 2u] = p.z;

@@ -53,6 +53,8 @@ struct MaterialUniform {
 struct PipeKey {
     /// Position-only path (flat unlit untextured: celhull's hulls).
     flat: bool,
+    /// Skinned and morphed in the vertex shader (the pose inputs at group 2).
+    deform: bool,
     /// The primitive has NORMALs (else flat shading from the posed triangles).
     normals: bool,
     cull: bool,
@@ -132,6 +134,8 @@ struct GpuDraw {
     normals: Option<wgpu::Buffer>,
     /// Skinned: positions and normals are already in world space.
     skinned: bool,
+    /// The pose inputs for the vertex-shader variant (deforming draws).
+    vertex_group: Option<wgpu::BindGroup>,
     /// For deforming draws, world-space points whose convex hull holds the posed vertices
     /// (their screen rectangle); `None` for rigid draws.
     points: Option<Vec<glam::Vec3>>,
@@ -187,6 +191,7 @@ impl Rect {
 pub struct ScenePass {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
+    deform_layout: wgpu::PipelineLayout,
     frame_buf: wgpu::Buffer,
     frame_bg: wgpu::BindGroup,
     materials: Vec<wgpu::BindGroup>,
@@ -204,7 +209,15 @@ impl ScenePass {
         model: &Model,
         pose: &PosePass,
     ) -> ScenePass {
-        let module = device.create_shader_module(wgpu::include_wgsl!("scene.wgsl"));
+        let source = format!(
+            "{}\n{}",
+            include_str!("scene.wgsl"),
+            super::pose::deform_source("2")
+        );
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("scene.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene frame"),
             entries: &[
@@ -228,6 +241,15 @@ impl ScenePass {
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),
             bind_group_layouts: &[Some(&frame_layout), Some(&mat_layout)],
+            immediate_size: 0,
+        });
+        let deform_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene (deform)"),
+            bind_group_layouts: &[
+                Some(&frame_layout),
+                Some(&mat_layout),
+                Some(pose.vertex_layout()),
+            ],
             immediate_size: 0,
         });
 
@@ -401,6 +423,7 @@ impl ScenePass {
                 instance: i as u32,
                 key: PipeKey {
                     flat,
+                    deform: false,
                     normals: p.normals.is_some(),
                     cull: !m.double_sided,
                     cw: d.mirrored,
@@ -412,6 +435,7 @@ impl ScenePass {
                 positions,
                 normals,
                 skinned,
+                vertex_group: pose.vertex_group(i).cloned(),
                 points: None,
             });
         }
@@ -449,6 +473,7 @@ impl ScenePass {
         let mut pass = ScenePass {
             module,
             layout,
+            deform_layout,
             frame_buf,
             frame_bg,
             materials,
@@ -495,7 +520,14 @@ impl ScenePass {
         key: PipeKey,
         format: wgpu::TextureFormat,
     ) -> &wgpu::RenderPipeline {
-        let (module, layout) = (&self.module, &self.layout);
+        let (module, layout) = (
+            &self.module,
+            if key.deform {
+                &self.deform_layout
+            } else {
+                &self.layout
+            },
+        );
         self.pipelines.entry((key, format)).or_insert_with(|| {
             let pos = wgpu::VertexBufferLayout {
                 array_stride: 12,
@@ -513,9 +545,16 @@ impl ScenePass {
                 attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Unorm8x4],
             };
             let with_normals = [Some(pos.clone()), Some(nrm), Some(attrs.clone())];
-            let without_normals = [Some(pos.clone()), Some(attrs)];
+            let without_normals = [Some(pos.clone()), Some(attrs.clone())];
             let only_pos = [Some(pos)];
-            let (vs, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if key.flat {
+            let only_attrs = [Some(attrs)];
+            let (vs, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if key.deform {
+                if key.flat {
+                    ("vs_deform_flat", &[])
+                } else {
+                    ("vs_deform", &only_attrs)
+                }
+            } else if key.flat {
                 ("vs_flat", &only_pos)
             } else if key.normals {
                 ("vs_main", &with_normals)
@@ -668,10 +707,15 @@ impl ScenePass {
         depth: &wgpu::TextureView,
         clear: wgpu::Color,
         hulls: bool,
+        vertex_skinning: bool,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
+        let key_of = |d: &GpuDraw| PipeKey {
+            deform: vertex_skinning && d.vertex_group.is_some(),
+            ..d.key
+        };
         // Create missing pipelines before the pass borrows them.
-        let keys: Vec<PipeKey> = self.draws.iter().map(|d| d.key).collect();
+        let keys: Vec<PipeKey> = self.draws.iter().map(key_of).collect();
         for k in keys {
             self.pipeline(device, k, format);
         }
@@ -708,13 +752,25 @@ impl ScenePass {
             let Some(positions) = d.positions.as_ref().filter(|_| prim.count > 0) else {
                 continue;
             };
-            if current.map(|c| c.0) != Some(d.key) {
-                pass.set_pipeline(&self.pipelines[&(d.key, format)]);
+            let key = key_of(d);
+            if current.map(|c| c.0) != Some(key) {
+                pass.set_pipeline(&self.pipelines[&(key, format)]);
             }
             if current.map(|c| c.1) != Some(d.material) {
                 pass.set_bind_group(1, &self.materials[d.material], &[]);
             }
-            current = Some((d.key, d.material));
+            current = Some((key, d.material));
+            if key.deform {
+                if let Some(g) = &d.vertex_group {
+                    pass.set_bind_group(2, g, &[]);
+                }
+                if !key.flat {
+                    pass.set_vertex_buffer(0, prim.attrs.slice(..));
+                }
+                pass.set_index_buffer(prim.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..prim.count, 0, d.instance..d.instance + 1);
+                continue;
+            }
             pass.set_vertex_buffer(0, positions.slice(..));
             if !d.key.flat {
                 match &d.normals {

@@ -136,6 +136,27 @@ fn fs_mask(v: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
     return shade(v, front, vec4<f32>(c.rgb, 1.0), flat_n);
 }
 
+// The vertex-shader variant of skinning and morphing: the pose inputs at group 2
+// (deform.wgsl) instead of the pose pass's outputs.
+@vertex
+fn vs_deform(
+    @builtin(instance_index) inst: u32,
+    @builtin(vertex_index) v: u32,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+) -> VsOut {
+    let d = deform(v);
+    let i = instances[inst];
+    var o = vs_common(i, d.pos, uv, color);
+    o.normal = (i.normal * vec4<f32>(d.nrm, 0.0)).xyz;
+    return o;
+}
+
+@vertex
+fn vs_deform_flat(@builtin(instance_index) inst: u32, @builtin(vertex_index) v: u32) -> @builtin(position) vec4<f32> {
+    return frame.view_proj * (instances[inst].model * vec4<f32>(deform(v).pos, 1.0));
+}
+
 // Position-only path for flat unlit untextured materials (celhull hulls): no attribute stream.
 @vertex
 fn vs_flat(@builtin(instance_index) inst: u32, @location(0) pos: vec3<f32>) -> @builtin(position) vec4<f32> {
