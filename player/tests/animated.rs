@@ -36,15 +36,21 @@ fn plain(hulls: bool) -> Settings {
 }
 
 /// Bakes `doc` (outline `width` of the diagonal) into `dir` as GLB; returns the file.
-fn bake_into(mut doc: Document, dir: &Path, name: &str, width: f32) -> PathBuf {
-    celhull::bake(
-        &mut doc,
-        &BakeOptions {
+fn bake_into(doc: Document, dir: &Path, name: &str, width: f32) -> PathBuf {
+    bake_with(
+        doc,
+        dir,
+        name,
+        BakeOptions {
             width: Width::Fraction(width),
             ..Default::default()
         },
     )
-    .unwrap_or_else(|e| panic!("bake {name}: {e}"));
+}
+
+/// Bakes `doc` with `options` into `dir` as GLB; returns the file.
+fn bake_with(mut doc: Document, dir: &Path, name: &str, options: BakeOptions) -> PathBuf {
+    celhull::bake(&mut doc, &options).unwrap_or_else(|e| panic!("bake {name}: {e}"));
     let out = dir.join(format!("{name}.glb"));
     std::fs::write(&out, doc.to_glb().expect("GLB")).expect("write");
     out
@@ -390,6 +396,27 @@ fn the_generated_walker_walks_with_its_outline() {
     assert_eq!(m.deformed_vertices().0, m.counts().0.1 + m.counts().1.1);
     let mut failures = Vec::new();
     let row = check_model(&gpu, &baked, solid("walker", true), &mut failures);
+    eprintln!("{row}");
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_avatar_sample_waves_with_its_outline() {
+    let Some(gpu) = gpu() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let input = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/avatar.vrm");
+    let doc = Document::load(&input).expect("the avatar sample loads");
+    // Its MToon materials draw their own outline in VRM viewers; here celhull's hull draws it.
+    let options = BakeOptions {
+        width: Width::Fraction(WIDTH),
+        vrm_outline: celhull::options::VrmOutline::Bake,
+        ..Default::default()
+    };
+    let baked = bake_with(doc, dir.path(), "avatar", options);
+    let m = model::load(&baked).expect("load");
+    assert!(m.deformed_vertices().0 > 0, "the avatar is skinned");
+    let mut failures = Vec::new();
+    let row = check_model(&gpu, &baked, solid("avatar", true), &mut failures);
     eprintln!("{row}");
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
