@@ -27,7 +27,7 @@ pub const REFERENCE: (f64, f64) = (64.8, 19.4);
 /// Frames rendered before measuring (pipeline creation, caches).
 const WARMUP: u32 = 5;
 /// Frames with timestamp queries (query sets are capped at 4096 entries).
-const MAX_TIMED_FRAMES: u32 = 600;
+const MAX_TIMED_FRAMES: u32 = 4096 / TIMESTAMPS_PER_FRAME;
 
 /// Frame-time statistics of one mode.
 #[derive(Clone, Debug, PartialEq)]
@@ -179,10 +179,7 @@ pub fn run(
     let end = animation
         .and_then(|a| model.rig.animations.get(a))
         .map_or(0.0, |a| a.end);
-    let base = Settings {
-        vertex_skinning,
-        ..Settings::default()
-    };
+    let base = Settings::default();
     let plain = Settings {
         bands: Bands::Off,
         hulls: false,
@@ -193,12 +190,23 @@ pub fn run(
         previous_minmax: true,
         ..base
     };
-    let modes = [plain, cel, fast];
+    // With --vertex-skinning, plain and cel again with skinning in the vertex shader, in the
+    // same rotation (the machine's load moves too much between runs to compare them apart).
+    let mut modes = vec![plain, cel, fast];
+    if vertex_skinning {
+        for m in [plain, cel] {
+            modes.push(Settings {
+                vertex_skinning: true,
+                ..m
+            });
+        }
+    }
     let timed = frames.min(MAX_TIMED_FRAMES);
     let timers: Option<Vec<Timer>> = gpu
         .timestamps
         .then(|| modes.iter().map(|_| Timer::new(dev, timed)).collect());
     let mut times = vec![Vec::new(); modes.len()];
+    let mut pose_ms: Vec<Vec<f64>> = vec![Vec::new(); modes.len()];
     // Each measured round (every mode once, untimed) is followed by a profiled round with
     // timestamp queries, which is not counted in the frame times: on lavapipe the queries make
     // every pass wait for the one before, which costs more with more passes.
@@ -231,7 +239,23 @@ pub fn run(
                 // Exact cel uses the full-screen-draw quantize (faster on lavapipe than the
                 // compute one); the fast mode needs the storage output for its fused pass.
                 let output = out.output(modes[m].previous_minmax);
-                r.render(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts);
+                match ts {
+                    // The pose pass is profiled by the wall time of a submission of its own,
+                    // waited for: on lavapipe its timestamps read near zero whenever they are
+                    // resolved later than right after it (they agree with wall time when the
+                    // same command buffer resolves them at once).
+                    Some(_) if !r.pose.is_empty() && !modes[m].vertex_skinning => {
+                        let pose_start = Instant::now();
+                        let mut pe = dev.create_command_encoder(&Default::default());
+                        r.pose.record(&mut pe, modes[m].hulls, None);
+                        gpu.queue.submit([pe.finish()]);
+                        dev.poll(wgpu::PollType::wait_indefinitely())
+                            .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
+                        pose_ms[m].push(pose_start.elapsed().as_secs_f64() * 1000.0);
+                        r.render_steps(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts);
+                    }
+                    _ => r.render(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts),
+                }
                 gpu.queue.submit([enc.finish()]);
                 dev.poll(wgpu::PollType::wait_indefinitely())
                     .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
@@ -244,15 +268,30 @@ pub fn run(
     let (mut gpu_plain_ms, mut gpu_cel_ms, mut gpu_fast_ms) = (None, None, None);
     let mut gpu_pose_ms = None;
     if let Some(t) = &timers {
-        let posing = !r.pose.is_empty() && !vertex_skinning;
-        let passes = if posing { 4 } else { 3 };
-        let p = t[0].medians(gpu, passes)?;
-        let c = t[1].medians(gpu, passes)?;
+        let p = t[0].medians(gpu, 1)?;
+        let c = t[1].medians(gpu, 3)?;
         let f = t[2].medians(gpu, 3)?;
         gpu_plain_ms = Some(p[0]);
         gpu_cel_ms = Some([c[0], c[1], c[2]]);
         gpu_fast_ms = Some([f[0], f[2]]);
-        gpu_pose_ms = posing.then(|| [p[3], c[3]]);
+        let pose: [f64; 2] = [median(&mut pose_ms[0]), median(&mut pose_ms[1])];
+        gpu_pose_ms = (!r.pose.is_empty()).then_some(pose);
+        if vertex_skinning {
+            let (vp, vc) = (t[3].medians(gpu, 1)?, t[4].medians(gpu, 1)?);
+            eprintln!(
+                "vertex skinning, same run: fps plain {:.1}, cel {:.1} (pre-pass: {:.1}, {:.1}); GPU scene ms plain {:.2}, cel {:.2} (pre-pass: pose {:.2} + scene {:.2}, pose {:.2} + scene {:.2})",
+                stats(&times[3]).fps,
+                stats(&times[4]).fps,
+                stats(&times[0]).fps,
+                stats(&times[1]).fps,
+                vp[0],
+                vc[0],
+                pose[0],
+                p[0],
+                pose[1],
+                c[0]
+            );
+        }
     }
     let ((polygons, vertices), (hull_polygons, _)) = model.counts();
     Ok(BenchResult {

@@ -206,6 +206,41 @@ impl Renderer {
         settings: &Settings,
         timestamps: Option<(&wgpu::QuerySet, u32)>,
     ) {
+        self.record(
+            device, queue, encoder, output, camera, settings, timestamps, true,
+        );
+    }
+
+    /// [`Renderer::render`] without the pose pass (the posed vertices of the last frame that
+    /// ran it are drawn): for profiling the pose pass in a submission of its own.
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_steps(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &Output<'_>,
+        camera: &Camera,
+        settings: &Settings,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        self.record(
+            device, queue, encoder, output, camera, settings, timestamps, false,
+        );
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &Output<'_>,
+        camera: &Camera,
+        settings: &Settings,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+        pose: bool,
+    ) {
         let aspect = self.size.0 as f32 / self.size.1 as f32;
         let mode = match settings.bands {
             Bands::Off => TargetMode::Final,
@@ -232,7 +267,7 @@ impl Renderer {
         };
 
         // Before the steps: skin and morph what deforms.
-        if !self.pose.is_empty() && !settings.vertex_skinning {
+        if pose && !self.pose.is_empty() && !settings.vertex_skinning {
             self.pose.record(encoder, settings.hulls, compute_ts(3));
         }
 

@@ -216,7 +216,9 @@ impl PosePass {
                 device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some(label),
                     size: 12 * n,
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::VERTEX,
+                    usage: wgpu::BufferUsages::STORAGE
+                        | wgpu::BufferUsages::VERTEX
+                        | wgpu::BufferUsages::COPY_SRC,
                     mapped_at_creation: false,
                 })
             };
