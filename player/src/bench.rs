@@ -174,7 +174,7 @@ pub fn run(
 ) -> Result<BenchResult> {
     let dev = &gpu.device;
     let out = Offscreen::new(dev, size);
-    let mut r = Renderer::new(dev, &gpu.queue, model, size);
+    let mut r = Renderer::new(dev, &gpu.queue, model, size)?;
     let cam = Camera::framing(model.animation_bounds(animation), crate::DEFAULT_VIEW);
     let end = animation
         .and_then(|a| model.rig.animations.get(a))

@@ -256,7 +256,8 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
             let gpu = gpu::Gpu::headless()?;
             // The camera frames the whole animation, so shots at different times line up.
             let cam = Camera::framing(model.animation_bounds(animation), view);
-            let mut shots = crate::Shots::new(&gpu, &model, v.size);
+            let mut shots =
+                crate::Shots::new(&gpu, &model, v.size).map_err(|e| Error::file(&file, e))?;
             shots.pose(&gpu, &model, animation, v.time.unwrap_or(0.0));
             let px = shots.render(&gpu, &cam, &settings, settings.previous_minmax)?;
             crate::write_png(&out, &px, v.size)?;

@@ -45,7 +45,7 @@ pub fn render_model_with(
     settings: &Settings,
     compute: bool,
 ) -> Result<Vec<u8>> {
-    Shots::new(gpu, model, size).render(gpu, cam, settings, compute)
+    Shots::new(gpu, model, size)?.render(gpu, cam, settings, compute)
 }
 
 /// Offscreen shots of one model: the renderer (and its pipelines) made once, posed and
@@ -57,11 +57,11 @@ pub struct Shots {
 
 impl Shots {
     /// A renderer for `model` at `size`, in the rest pose.
-    pub fn new(gpu: &gpu::Gpu, model: &model::Model, size: (u32, u32)) -> Shots {
-        Shots {
+    pub fn new(gpu: &gpu::Gpu, model: &model::Model, size: (u32, u32)) -> Result<Shots> {
+        Ok(Shots {
             out: render::Offscreen::new(&gpu.device, size),
-            renderer: render::Renderer::new(&gpu.device, &gpu.queue, model, size),
-        }
+            renderer: render::Renderer::new(&gpu.device, &gpu.queue, model, size)?,
+        })
     }
 
     /// Poses the model at time `t` of `animation` (the rest pose for `None`).

@@ -199,7 +199,7 @@ impl App {
             color_space: Default::default(),
         };
         surface.configure(&gpu.device, &config);
-        let renderer = Renderer::new(&gpu.device, &gpu.queue, &self.model, (w, h));
+        let renderer = Renderer::new(&gpu.device, &gpu.queue, &self.model, (w, h))?;
         println!("adapter: {}", gpu.describe());
         Ok(State {
             window,
@@ -351,7 +351,10 @@ impl App {
     fn screenshot(&mut self) {
         let Some(st) = &self.state else { return };
         let size = (st.config.width, st.config.height);
-        let mut shots = crate::Shots::new(&st.gpu, &self.model, size);
+        let mut shots = match crate::Shots::new(&st.gpu, &self.model, size) {
+            Ok(s) => s,
+            Err(e) => return eprintln!("error: {e}"),
+        };
         shots.pose(
             &st.gpu,
             &self.model,

@@ -230,7 +230,7 @@ fn check_model(gpu: &Gpu, path: &Path, case: Case, failures: &mut Vec<String>) -
     let name = path.file_stem().unwrap().to_string_lossy().into_owned();
     let model = model::load(path).unwrap_or_else(|e| panic!("{e}"));
     let g = read_gltf(path);
-    let mut shots = Shots::new(gpu, &model, (S, S));
+    let mut shots = Shots::new(gpu, &model, (S, S)).unwrap();
     let animations = g.json["animations"].as_array().cloned().unwrap_or_default();
     let mut rows = Vec::new();
     let mut cases: Vec<Option<usize>> = vec![None];
@@ -521,7 +521,7 @@ fn step_linear_and_cubic_spline_pose_like_the_spec() {
     let mut failures = Vec::new();
     let m = model::load(&baked).expect("load");
     let g = read_gltf(&baked);
-    let mut shots = Shots::new(&gpu, &m, (S, S));
+    let mut shots = Shots::new(&gpu, &m, (S, S)).unwrap();
     let cam = Camera::framing(m.animation_bounds(Some(0)), DEFAULT_VIEW);
     let mut silhouettes = Vec::new();
     // Between keyframes, just before and after the STEP, and past the end.
@@ -576,8 +576,8 @@ fn a_second_joints_and_weights_set_is_skinned_too() {
     assert_eq!(two.primitives[0].skinning.as_ref().unwrap().sets, 2);
     let cam = Camera::framing(one.animation_bounds(Some(0)), DEFAULT_VIEW);
     for t in [0.3, 0.7] {
-        let mut a = Shots::new(&gpu, &one, (S, S));
-        let mut b = Shots::new(&gpu, &two, (S, S));
+        let mut a = Shots::new(&gpu, &one, (S, S)).unwrap();
+        let mut b = Shots::new(&gpu, &two, (S, S)).unwrap();
         a.pose(&gpu, &one, Some(0), t);
         b.pose(&gpu, &two, Some(0), t);
         let pa = a.render(&gpu, &cam, &plain(false), false).unwrap();

@@ -201,7 +201,7 @@ fn bands_only_work_inside_the_drawn_rectangle() {
     let (w, h) = (160, 96);
     let mut cam = celhull_player::camera::Camera::framing(m.bounds, view);
     cam.distance *= 2.5;
-    let r = celhull_player::render::Renderer::new(&gpu.device, &gpu.queue, &m, (w, h));
+    let r = celhull_player::render::Renderer::new(&gpu.device, &gpu.queue, &m, (w, h)).unwrap();
     let rect = r
         .scene
         .screen_rect(cam.proj(w as f32 / h as f32) * cam.view(), (w, h), true);

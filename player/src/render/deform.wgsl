@@ -1,35 +1,35 @@
-// Deformation of one vertex, shared by the pose pass (compute) and the scene pass's
-// vertex-shader variant; POSE_GROUP is replaced by the bind group index.
+// Deformation of one vertex of one draw, shared by the pose pass (compute) and the scene
+// pass's vertex-shader variant; POSE_GROUP is replaced by the bind group index.
 //
 //   position = skin * (base + sum of weight_t * position delta_t)
-//   normal   = cofactor(skin) * (base normal + sum of weight_t * normal delta_t), normalized
+//   normal   = cofactor(skin) * (base normal + sum of weight_t * normal delta_t)
 //
 // where skin = sum over every JOINTS_n/WEIGHTS_n set of weight * joint matrix (joint world
-// times inverse bind). Skinned outputs are in world space; unskinned ones stay in the node's
-// space (the scene pass applies the node's world matrix).
+// times inverse bind). Skinned results are in world space; unskinned ones stay in the node's
+// space (the scene pass applies the node's world matrix). Every deforming draw's data lives in
+// the same buffers, at the offsets its record gives.
 
-struct Params {
-    count: u32,     // vertices
-    sets: u32,      // JOINTS_n/WEIGHTS_n sets; 0: not skinned
-    stride: u32,    // floats per morph target in `deltas`: 3 * count, or 6 * count with normals
-    normals: u32,   // 1: the primitive has normals to pose
+struct DeformDraw {
+    first_group: u32,   // its first workgroup in the pose dispatch
+    count: u32,         // vertices
+    out_at: u32,        // its first vertex in the pose pass's output
+    sets: u32,          // JOINTS_n/WEIGHTS_n sets; 0: not skinned
+    base_at: u32,       // in `base`: positions (3 floats a vertex), then normals
+    normals: u32,       // 1: the primitive has normals to pose
+    infl_at: u32,       // in `influences`: per vertex and set, 4 joints then 4 weights (f32 bits)
+    joint_at: u32,      // its skin's first matrix in `joints`
+    delta_at: u32,      // in `deltas`: per target, position deltas then (if any) normal deltas
+    stride: u32,        // floats per target: 3 * count, or 6 * count with normal deltas
+    morph_at: u32,      // in `morph`: (active count, 0), then (target, weight) for each active one
+    pad: u32,
 };
 
-// The active morph targets (non-zero weight) of this frame, as (target index, weight).
-struct Morph {
-    count: u32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
-    list: array<vec2<f32>>,
-};
-
-@group(POSE_GROUP) @binding(0) var<uniform> params: Params;
-@group(POSE_GROUP) @binding(1) var<storage, read> base: array<f32>;        // positions (3 per vertex), then normals
-@group(POSE_GROUP) @binding(2) var<storage, read> influences: array<u32>;  // per vertex and set: 4 joints, 4 weights (f32 bits)
-@group(POSE_GROUP) @binding(3) var<storage, read> deltas: array<f32>;      // per target: position deltas, then normal deltas
+@group(POSE_GROUP) @binding(0) var<storage, read> draws: array<DeformDraw>;
+@group(POSE_GROUP) @binding(1) var<storage, read> base: array<f32>;
+@group(POSE_GROUP) @binding(2) var<storage, read> influences: array<u32>;
+@group(POSE_GROUP) @binding(3) var<storage, read> deltas: array<f32>;
 @group(POSE_GROUP) @binding(4) var<storage, read> joints: array<mat4x4<f32>>;
-@group(POSE_GROUP) @binding(5) var<storage, read> morph: Morph;
+@group(POSE_GROUP) @binding(5) var<storage, read> morph: array<vec2<f32>>;
 
 fn base3(at: u32) -> vec3<f32> {
     return vec3<f32>(base[at], base[at + 1u], base[at + 2u]);
@@ -44,29 +44,30 @@ struct Deformed {
     nrm: vec3<f32>,
 };
 
-fn deform(v: u32) -> Deformed {
-    let n = params.count;
-    var p = base3(3u * v);
+fn deform(d: DeformDraw, v: u32) -> Deformed {
+    let n = d.count;
+    var p = base3(d.base_at + 3u * v);
     var nrm = vec3<f32>(0.0);
-    if params.normals != 0u {
-        nrm = base3(3u * (n + v));
+    if d.normals != 0u {
+        nrm = base3(d.base_at + 3u * (n + v));
     }
-    for (var k = 0u; k < morph.count; k++) {
-        let t = morph.list[k];
-        let at = u32(t.x) * params.stride;
+    let targets = u32(morph[d.morph_at].x);
+    for (var k = 0u; k < targets; k++) {
+        let t = morph[d.morph_at + 1u + k];
+        let at = d.delta_at + u32(t.x) * d.stride;
         p += t.y * delta3(at + 3u * v);
-        if params.stride > 3u * n && params.normals != 0u {
+        if d.stride > 3u * n && d.normals != 0u {
             nrm += t.y * delta3(at + 3u * (n + v));
         }
     }
-    if params.sets > 0u {
+    if d.sets > 0u {
         var m = mat4x4<f32>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0));
-        for (var s = 0u; s < params.sets; s++) {
-            let at = 8u * (v * params.sets + s);
+        for (var s = 0u; s < d.sets; s++) {
+            let at = d.infl_at + 8u * (v * d.sets + s);
             for (var c = 0u; c < 4u; c++) {
                 let w = bitcast<f32>(influences[at + 4u + c]);
                 if w != 0.0 {
-                    m += joints[influences[at + c]] * w;
+                    m += joints[d.joint_at + influences[at + c]] * w;
                 }
             }
         }
@@ -79,8 +80,8 @@ fn deform(v: u32) -> Deformed {
         let cof = mat3x3<f32>(cross(b, c), cross(c, a), cross(a, b));
         nrm = cof * nrm * sign(dot(a, cross(b, c)));
     }
-    var d: Deformed;
-    d.pos = p;
-    d.nrm = nrm;
-    return d;
+    var r: Deformed;
+    r.pos = p;
+    r.nrm = nrm;
+    return r;
 }

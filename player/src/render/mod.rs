@@ -108,14 +108,15 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// Uploads `model` and allocates targets of `size`.
+    /// Uploads `model` and allocates targets of `size`; an error when its skinning and morphing
+    /// data is more than the device's storage buffers hold.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         model: &Model,
         size: (u32, u32),
-    ) -> Renderer {
-        let pose = pose::PosePass::new(device, model);
+    ) -> Result<Renderer> {
+        let pose = pose::PosePass::new(device, model)?;
         pose.update(queue, model, &model.pose(None, 0.0));
         let scene = scene::ScenePass::new(device, queue, model, &pose);
         let reduce = reduce::ReducePass::new(device);
@@ -139,7 +140,7 @@ impl Renderer {
         let (scene_view, scene_raw, depth_view) = targets(device, size);
         let reduce_bg = reduce.bind(device, &scene_view, &minmax[0], &params);
         let quantize_bg = quantize.bind(device, &scene_view, &minmax[0], &params);
-        Renderer {
+        Ok(Renderer {
             pose,
             scene,
             reduce,
@@ -153,7 +154,7 @@ impl Renderer {
             reduce_bg,
             quantize_bg,
             frame: 0,
-        }
+        })
     }
 
     /// Poses the model as `posed` has it (from [`Model::pose`]) for the frames that follow:

@@ -1,71 +1,123 @@
 //! Before the three steps, the pose pass: skinning and morphing on the GPU. One compute dispatch
-//! per deforming draw (skinned, or with morph targets) writes its posed positions and normals
-//! into vertex buffers that the scene pass draws like a static primitive's. Per frame the CPU
-//! only uploads joint matrices (per skinned node) and the active morph weights (per draw).
+//! a frame poses every deforming draw (skinned, or with morph targets) into one output buffer,
+//! whose slices the scene pass then draws like a static primitive's vertex buffers. Per frame
+//! the CPU only uploads the joint matrices of every skinned node and each draw's non-zero morph
+//! weights (two buffer writes).
 //!
-//! A pre-pass rather than skinning in the scene's vertex shader: each vertex is posed exactly
-//! once per frame however often the rasterizer shades it, the scene pass keeps one vertex path
-//! for every draw, and the pass has a GPU time of its own (see the README for the measurements).
+//! A pre-pass rather than skinning in the scene's vertex shader: each vertex is posed once a
+//! frame however often the rasterizer shades it, and the scene pass keeps one vertex path for
+//! every draw. One dispatch for all draws, because on lavapipe every dispatch costs
+//! milliseconds of its own (see the README for the measurements).
 
 use std::collections::HashMap;
 
 use glam::Mat4;
 use wgpu::util::DeviceExt;
 
+use crate::error::{Error, Result};
 use crate::model::{Model, Posed};
 
 /// Invocations per workgroup (pose.wgsl).
 const WORKGROUP: u32 = 64;
 
-/// Posed vertex streams of one draw.
-pub struct Outputs {
-    /// Positions (3 floats per vertex): world space for skins, node space otherwise.
-    pub positions: wgpu::Buffer,
-    /// Unit normals (3 floats per vertex), when the primitive has normals.
-    pub normals: Option<wgpu::Buffer>,
+/// A vertex stream: a range of a buffer.
+#[derive(Clone, Debug)]
+pub struct Stream {
+    /// The buffer.
+    pub buffer: wgpu::Buffer,
+    /// The range's first byte.
+    pub offset: u64,
+    /// Its length in bytes.
+    pub size: u64,
 }
 
-struct PoseDraw {
-    /// Index into [`Model::draws`].
-    draw: usize,
-    /// The same inputs for the scene's vertex-shader variant.
-    vertex_bind: wgpu::BindGroup,
-    hull: bool,
-    groups: (u32, u32),
-    bind: wgpu::BindGroup,
-    /// This draw's active morph targets (none: no morph targets).
-    morph: Option<wgpu::Buffer>,
+impl Stream {
+    /// The whole of `buffer`.
+    pub fn whole(buffer: wgpu::Buffer) -> Stream {
+        let size = buffer.size();
+        Stream {
+            buffer,
+            offset: 0,
+            size,
+        }
+    }
+
+    /// The slice to bind.
+    pub fn slice(&self) -> wgpu::BufferSlice<'_> {
+        self.buffer.slice(self.offset..self.offset + self.size)
+    }
+}
+
+/// Posed vertex streams of one draw.
+#[derive(Clone, Debug)]
+pub struct Outputs {
+    /// Positions (3 floats per vertex): world space for skins, node space otherwise.
+    pub positions: Stream,
+    /// Unit normals (3 floats per vertex), when the primitive has normals.
+    pub normals: Option<Stream>,
+}
+
+/// One deforming draw's record (deform.wgsl's `DeformDraw`).
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct Record {
+    first_group: u32,
+    count: u32,
+    out_at: u32,
+    sets: u32,
+    base_at: u32,
+    normals: u32,
+    infl_at: u32,
+    joint_at: u32,
+    delta_at: u32,
+    stride: u32,
+    morph_at: u32,
+    pad: u32,
+}
+
+/// Where a primitive's data starts in the shared buffers.
+#[derive(Clone, Copy)]
+struct PrimAt {
+    base_at: u32,
+    infl_at: u32,
+    delta_at: u32,
+    stride: u32,
 }
 
 /// The pose pass.
 pub struct PosePass {
     pipeline: wgpu::ComputePipeline,
+    /// With hulls, and bodies only.
+    bind: [wgpu::BindGroup; 2],
+    groups: [u32; 2],
     vertex_layout: wgpu::BindGroupLayout,
-    draws: Vec<PoseDraw>,
+    vertex_bind: wgpu::BindGroup,
     outputs: HashMap<usize, Outputs>,
-    /// Joint matrices per skinned node, with a draw that shows it.
-    joints: Vec<(usize, wgpu::Buffer)>,
+    /// Record index of each deforming draw (by index into [`Model::draws`]).
+    records: HashMap<usize, u32>,
+    joints: wgpu::Buffer,
+    /// Per skinned node, in `joints` order: a draw that shows it.
+    joint_draws: Vec<usize>,
+    morph: wgpu::Buffer,
+    /// Per morphing draw, in `morph` order: the draw and its slot count (1 + targets).
+    morph_draws: Vec<(usize, usize)>,
 }
 
-/// Storage that only depends on the primitive (shared by the draws that show it).
-struct PrimBuffers {
-    params: wgpu::Buffer,
-    base: wgpu::Buffer,
-    influences: wgpu::Buffer,
-    deltas: wgpu::Buffer,
-    targets: usize,
-}
-
-fn storage(device: &wgpu::Device, label: &str, contents: &[u8]) -> wgpu::Buffer {
+fn storage(
+    device: &wgpu::Device,
+    label: &str,
+    contents: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
     device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some(label),
         // wgpu refuses empty bindings: a small zero buffer stands in for absent data.
         contents: if contents.is_empty() {
-            &[0; 16]
+            &[0; 64]
         } else {
             contents
         },
-        usage: wgpu::BufferUsages::STORAGE,
+        usage: wgpu::BufferUsages::STORAGE | usage,
     })
 }
 
@@ -76,82 +128,149 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     }
 }
 
-fn prim_buffers(device: &wgpu::Device, model: &Model, prim: usize) -> PrimBuffers {
-    let p = &model.primitives[prim];
-    let n = p.positions.len();
-    let mut base: Vec<f32> = p.positions.as_flattened().to_vec();
-    if let Some(normals) = &p.normals {
-        base.extend_from_slice(normals.as_flattened());
-    }
-    let mut influences: Vec<u32> = Vec::new();
-    let sets = p.skinning.as_ref().map_or(0, |s| s.sets);
-    if let Some(s) = &p.skinning {
-        influences.reserve(8 * s.joints.len());
-        for (j, w) in s.joints.iter().zip(&s.weights) {
-            influences.extend_from_slice(j);
-            influences.extend(w.map(f32::to_bits));
-        }
-    }
-    let target_normals = p.normals.is_some() && p.targets.iter().any(|t| t.normals.is_some());
-    let stride = if target_normals { 6 * n } else { 3 * n };
-    let mut deltas = vec![0f32; stride * p.targets.len()];
-    for (t, target) in p.targets.iter().enumerate() {
-        let at = t * stride;
-        if let Some(d) = &target.positions {
-            deltas[at..at + 3 * n].copy_from_slice(d.as_flattened());
-        }
-        if let (true, Some(d)) = (target_normals, &target.normals) {
-            deltas[at + 3 * n..at + 6 * n].copy_from_slice(d.as_flattened());
-        }
-    }
-    let params = [
-        n as u32,
-        sets as u32,
-        stride as u32,
-        p.normals.is_some() as u32,
-    ];
-    PrimBuffers {
-        params: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("pose params"),
-            contents: bytemuck::cast_slice(&params),
-            usage: wgpu::BufferUsages::UNIFORM,
-        }),
-        base: storage(device, "pose base", bytemuck::cast_slice(&base)),
-        influences: storage(device, "pose influences", bytemuck::cast_slice(&influences)),
-        deltas: storage(device, "pose deltas", bytemuck::cast_slice(&deltas)),
-        targets: p.targets.len(),
-    }
+fn to_u32(n: usize, what: &str) -> Result<u32> {
+    u32::try_from(n).map_err(|_| Error::msg(format!("too much {what} to pose on the GPU")))
 }
 
 impl PosePass {
-    /// Uploads what posing needs for every deforming draw of `model` and allocates its outputs.
-    pub fn new(device: &wgpu::Device, model: &Model) -> PosePass {
-        use super::{storage_entry, uniform_entry};
+    /// Uploads what posing needs for every deforming draw of `model` and allocates its outputs;
+    /// an error when that is more than the device's storage buffers hold.
+    pub fn new(device: &wgpu::Device, model: &Model) -> Result<PosePass> {
+        // Bodies first, then hulls: a frame without outlines runs the first part alone.
+        let mut order: Vec<usize> = (0..model.draws.len())
+            .filter(|&i| {
+                let d = &model.draws[i];
+                d.deforms(model) && !model.primitives[d.primitive].positions.is_empty()
+            })
+            .collect();
+        order.sort_by_key(|&i| model.primitives[model.draws[i].primitive].hull);
+
+        let (mut base, mut influences, mut deltas) =
+            (Vec::<f32>::new(), Vec::<u32>::new(), Vec::<f32>::new());
+        let mut prims: HashMap<usize, PrimAt> = HashMap::new();
+        let mut joint_at: HashMap<usize, u32> = HashMap::new();
+        let (mut joint_count, mut joint_draws) = (0usize, Vec::new());
+        let (mut morph_slots, mut morph_draws) = (0usize, Vec::new());
+        let mut records = Vec::with_capacity(order.len());
+        let mut table = Vec::new();
+        let mut vertices = 0usize;
+        let mut body_groups = 0usize;
+        for &i in &order {
+            let d = &model.draws[i];
+            let p = &model.primitives[d.primitive];
+            let n = p.positions.len();
+            let at = match prims.get(&d.primitive) {
+                Some(&at) => at,
+                None => {
+                    let base_at = to_u32(base.len(), "vertex data")?;
+                    base.extend_from_slice(p.positions.as_flattened());
+                    if let Some(normals) = &p.normals {
+                        base.extend_from_slice(normals.as_flattened());
+                    }
+                    let infl_at = to_u32(influences.len(), "skin data")?;
+                    if let Some(s) = &p.skinning {
+                        for (j, w) in s.joints.iter().zip(&s.weights) {
+                            influences.extend_from_slice(j);
+                            influences.extend(w.map(f32::to_bits));
+                        }
+                    }
+                    let target_normals =
+                        p.normals.is_some() && p.targets.iter().any(|t| t.normals.is_some());
+                    let stride = if target_normals { 6 * n } else { 3 * n };
+                    let delta_at = to_u32(deltas.len(), "morph data")?;
+                    for target in &p.targets {
+                        let start = deltas.len();
+                        deltas.resize(start + stride, 0.0);
+                        if let Some(dp) = &target.positions {
+                            deltas[start..start + 3 * n].copy_from_slice(dp.as_flattened());
+                        }
+                        if let (true, Some(dn)) = (target_normals, &target.normals) {
+                            deltas[start + 3 * n..start + 6 * n].copy_from_slice(dn.as_flattened());
+                        }
+                    }
+                    let at = PrimAt {
+                        base_at,
+                        infl_at,
+                        delta_at,
+                        stride: to_u32(stride, "morph data")?,
+                    };
+                    prims.insert(d.primitive, at);
+                    at
+                }
+            };
+            let joints_of_node = match d.skin {
+                Some(s) => *joint_at.entry(d.node).or_insert_with(|| {
+                    let first = joint_count;
+                    joint_count += model.rig.skins[s].joints.len();
+                    joint_draws.push(i);
+                    first as u32
+                }),
+                None => 0,
+            };
+            let morph_at = morph_slots;
+            if !p.targets.is_empty() {
+                morph_slots += 1 + p.targets.len();
+                morph_draws.push((i, 1 + p.targets.len()));
+            }
+            let groups = n.div_ceil(WORKGROUP as usize);
+            let record = Record {
+                first_group: to_u32(table.len(), "vertices")?,
+                count: to_u32(n, "vertices")?,
+                out_at: to_u32(vertices, "vertices")?,
+                sets: p.skinning.as_ref().map_or(0, |s| s.sets) as u32,
+                base_at: at.base_at,
+                normals: p.normals.is_some() as u32,
+                infl_at: at.infl_at,
+                joint_at: joints_of_node,
+                delta_at: at.delta_at,
+                stride: at.stride,
+                morph_at: to_u32(morph_at, "morph targets")?,
+                pad: 0,
+            };
+            table.extend(std::iter::repeat_n(records.len() as u32, groups));
+            if !p.hull {
+                body_groups = table.len();
+            }
+            records.push((i, record));
+            vertices += n;
+        }
+        let any_normals = records.iter().any(|(_, r)| r.normals != 0);
+        let out_floats = 3 * vertices * if any_normals { 2 } else { 1 };
+        // Everything must fit the device's storage buffers (a validation error would panic).
+        let limit = device.limits().max_storage_buffer_binding_size;
+        let sizes = [
+            ("vertex data", 4 * base.len() as u64),
+            ("skin data", 4 * influences.len() as u64),
+            ("morph targets", 4 * deltas.len() as u64),
+            ("posed vertices", 4 * out_floats as u64),
+        ];
+        if let Some((what, size)) = sizes.iter().find(|(_, s)| *s > limit) {
+            return Err(Error::msg(format!(
+                "the model's {what} for GPU skinning and morphing ({} MiB) is over this GPU's storage buffer limit ({} MiB)",
+                size >> 20,
+                limit >> 20
+            )));
+        }
+        let total_vertices = to_u32(vertices, "vertices")?;
+
         let c = wgpu::ShaderStages::COMPUTE;
+        let v = wgpu::ShaderStages::VERTEX;
+        use super::{storage_entry, uniform_entry};
+        let inputs = |stage| (0..6).map(move |b| storage_entry(b, stage, true));
+        let mut compute_entries: Vec<_> = inputs(c).collect();
+        compute_entries.extend([
+            storage_entry(6, c, true),
+            storage_entry(7, c, false),
+            uniform_entry(8, c),
+        ]);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("pose"),
-            entries: &[
-                uniform_entry(0, c),
-                storage_entry(1, c, true),
-                storage_entry(2, c, true),
-                storage_entry(3, c, true),
-                storage_entry(4, c, true),
-                storage_entry(5, c, true),
-                storage_entry(6, c, false),
-                storage_entry(7, c, false),
-            ],
+            entries: &compute_entries,
         });
-        let v = wgpu::ShaderStages::VERTEX;
+        let vertex_entries: Vec<_> = inputs(v).collect();
         let vertex_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("deform (vertex)"),
-            entries: &[
-                uniform_entry(0, v),
-                storage_entry(1, v, true),
-                storage_entry(2, v, true),
-                storage_entry(3, v, true),
-                storage_entry(4, v, true),
-                storage_entry(5, v, true),
-            ],
+            entries: &vertex_entries,
         });
         let source = format!("{}\n{}", deform_source("0"), include_str!("pose.wgsl"));
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -172,123 +291,116 @@ impl PosePass {
             compilation_options: Default::default(),
             cache: None,
         });
-        let dummy = storage(device, "pose dummy", &[0; 64]);
-        let no_morph = storage(device, "no morph", &[0; 24]);
-        let mut prims: HashMap<usize, PrimBuffers> = HashMap::new();
-        let mut joints: HashMap<usize, wgpu::Buffer> = HashMap::new();
-        let mut joint_list = Vec::new();
-        let mut draws = Vec::new();
-        let mut outputs = HashMap::new();
-        for (i, d) in model.draws.iter().enumerate() {
-            let p = &model.primitives[d.primitive];
-            if !d.deforms(model) || p.positions.is_empty() {
-                continue;
-            }
-            let pb = prims
-                .entry(d.primitive)
-                .or_insert_with(|| prim_buffers(device, model, d.primitive));
-            let joint_buf = d.skin.map(|s| {
-                joints
-                    .entry(d.node)
-                    .or_insert_with(|| {
-                        let n = model.rig.skins[s].joints.len().max(1);
-                        let b = device.create_buffer(&wgpu::BufferDescriptor {
-                            label: Some("joint matrices"),
-                            size: 64 * n as u64,
-                            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                            mapped_at_creation: false,
-                        });
-                        joint_list.push((i, b.clone()));
-                        b
-                    })
-                    .clone()
+
+        let none = wgpu::BufferUsages::empty();
+        let dst = wgpu::BufferUsages::COPY_DST;
+        let record_list: Vec<Record> = records.iter().map(|(_, r)| *r).collect();
+        let draws_buf = storage(
+            device,
+            "pose draws",
+            bytemuck::cast_slice(&record_list),
+            none,
+        );
+        let base_buf = storage(device, "pose base", bytemuck::cast_slice(&base), none);
+        let infl_buf = storage(
+            device,
+            "pose influences",
+            bytemuck::cast_slice(&influences),
+            none,
+        );
+        let delta_buf = storage(device, "pose deltas", bytemuck::cast_slice(&deltas), none);
+        let joints = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("joint matrices"),
+            size: 64 * joint_count.max(1) as u64,
+            usage: wgpu::BufferUsages::STORAGE | dst,
+            mapped_at_creation: false,
+        });
+        let morph = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("morph weights"),
+            size: 8 * morph_slots.max(2) as u64,
+            usage: wgpu::BufferUsages::STORAGE | dst,
+            mapped_at_creation: false,
+        });
+        let table_buf = storage(device, "pose table", bytemuck::cast_slice(&table), none);
+        let out = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("posed vertices"),
+            size: (4 * out_floats as u64).max(64),
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::VERTEX
+                | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let groups = [table.len() as u32, body_groups as u32];
+        let bind = groups.map(|g| {
+            let limit = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("pose limit"),
+                contents: bytemuck::cast_slice(&[g, total_vertices, 0, 0]),
+                usage: wgpu::BufferUsages::UNIFORM,
             });
-            let morph = (pb.targets > 0).then(|| {
-                device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("morph weights"),
-                    size: 16 + 8 * pb.targets as u64,
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-                    mapped_at_creation: false,
-                })
-            });
-            let n = p.positions.len() as u64;
-            let out = |label| {
-                device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some(label),
-                    size: 12 * n,
-                    usage: wgpu::BufferUsages::STORAGE
-                        | wgpu::BufferUsages::VERTEX
-                        | wgpu::BufferUsages::COPY_SRC,
-                    mapped_at_creation: false,
-                })
-            };
-            let o = Outputs {
-                positions: out("posed positions"),
-                normals: p.normals.as_ref().map(|_| out("posed normals")),
-            };
-            let bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
                 label: Some("pose"),
                 layout: &layout,
                 entries: &[
-                    entry(0, &pb.params),
-                    entry(1, &pb.base),
-                    entry(2, &pb.influences),
-                    entry(3, &pb.deltas),
-                    entry(4, joint_buf.as_ref().unwrap_or(&dummy)),
-                    entry(5, morph.as_ref().unwrap_or(&no_morph)),
-                    entry(6, &o.positions),
-                    entry(7, o.normals.as_ref().unwrap_or(&o.positions)),
+                    entry(0, &draws_buf),
+                    entry(1, &base_buf),
+                    entry(2, &infl_buf),
+                    entry(3, &delta_buf),
+                    entry(4, &joints),
+                    entry(5, &morph),
+                    entry(6, &table_buf),
+                    entry(7, &out),
+                    entry(8, &limit),
                 ],
-            });
-            let vertex_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("deform (vertex)"),
-                layout: &vertex_layout,
-                entries: &[
-                    entry(0, &pb.params),
-                    entry(1, &pb.base),
-                    entry(2, &pb.influences),
-                    entry(3, &pb.deltas),
-                    entry(4, joint_buf.as_ref().unwrap_or(&dummy)),
-                    entry(5, morph.as_ref().unwrap_or(&no_morph)),
-                ],
-            });
-            let groups = (n as u32).div_ceil(WORKGROUP);
-            let x = groups.min(65535);
-            draws.push(PoseDraw {
-                draw: i,
-                vertex_bind,
-                hull: p.hull,
-                groups: (x, groups.div_ceil(x)),
-                bind,
-                morph,
-            });
-            outputs.insert(i, o);
+            })
+        });
+        let vertex_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("deform (vertex)"),
+            layout: &vertex_layout,
+            entries: &[
+                entry(0, &draws_buf),
+                entry(1, &base_buf),
+                entry(2, &infl_buf),
+                entry(3, &delta_buf),
+                entry(4, &joints),
+                entry(5, &morph),
+            ],
+        });
+        let mut outputs = HashMap::new();
+        let mut record_of = HashMap::new();
+        for (k, (i, r)) in records.iter().enumerate() {
+            let stream = |at: u64| Stream {
+                buffer: out.clone(),
+                offset: at,
+                size: 12 * r.count as u64,
+            };
+            outputs.insert(
+                *i,
+                Outputs {
+                    positions: stream(12 * r.out_at as u64),
+                    normals: (r.normals != 0)
+                        .then(|| stream(12 * (vertices as u64 + r.out_at as u64))),
+                },
+            );
+            record_of.insert(*i, k as u32);
         }
-        PosePass {
+        Ok(PosePass {
             pipeline,
+            bind,
+            groups,
             vertex_layout,
-            draws,
+            vertex_bind,
             outputs,
-            joints: joint_list,
-        }
-    }
-
-    /// The layout of [`PosePass::vertex_group`] (the scene's vertex-shader variant).
-    pub fn vertex_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.vertex_layout
-    }
-
-    /// The deformation inputs of draw `draw` for skinning in the scene's vertex shader.
-    pub fn vertex_group(&self, draw: usize) -> Option<&wgpu::BindGroup> {
-        self.draws
-            .iter()
-            .find(|d| d.draw == draw)
-            .map(|d| &d.vertex_bind)
+            records: record_of,
+            joints,
+            joint_draws,
+            morph,
+            morph_draws,
+        })
     }
 
     /// No draw deforms: the pass records nothing.
     pub fn is_empty(&self) -> bool {
-        self.draws.is_empty()
+        self.outputs.is_empty()
     }
 
     /// The posed streams of draw `draw` (an index into [`Model::draws`]), if it deforms.
@@ -296,28 +408,46 @@ impl PosePass {
         self.outputs.get(&draw)
     }
 
+    /// The layout of [`PosePass::vertex_group`] (the scene's vertex-shader variant).
+    pub fn vertex_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.vertex_layout
+    }
+
+    /// The deformation inputs of every draw, for skinning in the scene's vertex shader.
+    pub fn vertex_group(&self) -> &wgpu::BindGroup {
+        &self.vertex_bind
+    }
+
+    /// The record of draw `draw` in the deformation inputs, if it deforms.
+    pub fn record_of(&self, draw: usize) -> Option<u32> {
+        self.records.get(&draw).copied()
+    }
+
     /// Uploads `posed`'s joint matrices and morph weights.
     pub fn update(&self, queue: &wgpu::Queue, model: &Model, posed: &Posed) {
-        for (draw, buf) in &self.joints {
-            if let Some(m) = model.joint_matrices(&model.draws[*draw], posed) {
-                let cols: Vec<[f32; 16]> = m.iter().map(Mat4::to_cols_array).collect();
-                queue.write_buffer(buf, 0, bytemuck::cast_slice(&cols));
+        if !self.joint_draws.is_empty() {
+            let mut cols: Vec<[f32; 16]> = Vec::new();
+            for &d in &self.joint_draws {
+                if let Some(m) = model.joint_matrices(&model.draws[d], posed) {
+                    cols.extend(m.iter().map(Mat4::to_cols_array));
+                }
             }
+            queue.write_buffer(&self.joints, 0, bytemuck::cast_slice(&cols));
         }
-        for pd in &self.draws {
-            let Some(buf) = &pd.morph else { continue };
-            let w = model.weights(&model.draws[pd.draw], posed);
-            let active: Vec<[f32; 2]> = w
-                .iter()
-                .enumerate()
-                .filter(|(_, w)| **w != 0.0)
-                .map(|(t, w)| [t as f32, *w])
-                .collect();
-            let mut bytes = Vec::with_capacity(16 + 8 * active.len());
-            bytes.extend_from_slice(&(active.len() as u32).to_le_bytes());
-            bytes.extend_from_slice(&[0; 12]);
-            bytes.extend_from_slice(bytemuck::cast_slice(&active));
-            queue.write_buffer(buf, 0, &bytes);
+        if !self.morph_draws.is_empty() {
+            let mut slots: Vec<[f32; 2]> = Vec::new();
+            for &(d, n) in &self.morph_draws {
+                let start = slots.len();
+                slots.resize(start + n, [0.0; 2]);
+                let w = model.weights(&model.draws[d], posed);
+                let mut active = 0;
+                for (t, w) in w.iter().enumerate().filter(|(_, w)| **w != 0.0) {
+                    active += 1;
+                    slots[start + active] = [t as f32, *w];
+                }
+                slots[start] = [active as f32, 0.0];
+            }
+            queue.write_buffer(&self.morph, 0, bytemuck::cast_slice(&slots));
         }
     }
 
@@ -328,18 +458,19 @@ impl PosePass {
         hulls: bool,
         timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
+        let k = usize::from(!hulls);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("pose"),
             timestamp_writes: timestamps,
         });
-        pass.set_pipeline(&self.pipeline);
-        for d in &self.draws {
-            if d.hull && !hulls {
-                continue;
-            }
-            pass.set_bind_group(0, &d.bind, &[]);
-            pass.dispatch_workgroups(d.groups.0, d.groups.1, 1);
+        let groups = self.groups[k];
+        if groups == 0 {
+            return;
         }
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind[k], &[]);
+        let x = groups.min(65535);
+        pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
     }
 }
 

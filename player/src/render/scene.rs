@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use glam::Mat4;
 use wgpu::util::DeviceExt;
 
-use super::pose::PosePass;
+use super::pose::{PosePass, Stream};
 use crate::model::{AlphaMode, Model, Posed, SamplerDesc, Wrap};
 
 /// Depth format of the scene pass.
@@ -37,6 +37,8 @@ struct FrameUniform {
 struct InstanceData {
     model: [[f32; 4]; 4],
     normal: [[f32; 4]; 4],
+    /// x: the draw's record in the pose inputs (the vertex-shader variant).
+    deform: [u32; 4],
 }
 
 #[repr(C)]
@@ -64,8 +66,8 @@ struct PipeKey {
 
 struct GpuPrim {
     /// Static vertex streams (absent when every draw of the primitive deforms).
-    positions: Option<wgpu::Buffer>,
-    normals: Option<wgpu::Buffer>,
+    positions: Option<Stream>,
+    normals: Option<Stream>,
     attrs: wgpu::Buffer,
     indices: wgpu::Buffer,
     count: u32,
@@ -130,12 +132,12 @@ struct GpuDraw {
     /// World transform (for the draw's screen rectangle).
     world: Mat4,
     /// Vertex streams: the primitive's, or the pose pass's outputs.
-    positions: Option<wgpu::Buffer>,
-    normals: Option<wgpu::Buffer>,
+    positions: Option<Stream>,
+    normals: Option<Stream>,
     /// Skinned: positions and normals are already in world space.
     skinned: bool,
-    /// The pose inputs for the vertex-shader variant (deforming draws).
-    vertex_group: Option<wgpu::BindGroup>,
+    /// The draw's record in the pose inputs, for the vertex-shader variant (deforming draws).
+    deform: Option<u32>,
     /// For deforming draws, world-space points whose convex hull holds the posed vertices
     /// (their screen rectangle); `None` for rigid draws.
     points: Option<Vec<glam::Vec3>>,
@@ -198,6 +200,7 @@ pub struct ScenePass {
     prims: Vec<GpuPrim>,
     draws: Vec<GpuDraw>,
     instances: wgpu::Buffer,
+    deform_bind: wgpu::BindGroup,
     pipelines: HashMap<(PipeKey, wgpu::TextureFormat), wgpu::RenderPipeline>,
 }
 
@@ -369,18 +372,18 @@ impl ScenePass {
                 };
                 GpuPrim {
                     positions: rigid.then(|| {
-                        mk(
+                        Stream::whole(mk(
                             "positions",
                             bytemuck::cast_slice(&p.positions),
                             wgpu::BufferUsages::VERTEX,
-                        )
+                        ))
                     }),
                     normals: p.normals.as_ref().filter(|_| rigid).map(|n| {
-                        mk(
+                        Stream::whole(mk(
                             "normals",
                             bytemuck::cast_slice(n),
                             wgpu::BufferUsages::VERTEX,
-                        )
+                        ))
                     }),
                     attrs: mk(
                         "attrs",
@@ -408,7 +411,11 @@ impl ScenePass {
                 && m.alpha_mode == AlphaMode::Opaque
                 && p.attrs.iter().all(|a| a.color == [255; 4]);
             let skinned = d.skin.is_some();
-            instances.push(instance(if skinned { Mat4::IDENTITY } else { d.world }));
+            let deform = pose.record_of(i);
+            instances.push(instance(
+                if skinned { Mat4::IDENTITY } else { d.world },
+                deform,
+            ));
             let (positions, normals) = match pose.outputs(i) {
                 Some(o) => (Some(o.positions.clone()), o.normals.clone()),
                 None => {
@@ -435,7 +442,7 @@ impl ScenePass {
                 positions,
                 normals,
                 skinned,
-                vertex_group: pose.vertex_group(i).cloned(),
+                deform,
                 points: None,
             });
         }
@@ -443,7 +450,7 @@ impl ScenePass {
         // blended last.
         draws.sort_by_key(|d| (d.key.alpha == AlphaMode::Blend, d.hull, d.key.flat));
         if instances.is_empty() {
-            instances.push(instance(Mat4::IDENTITY));
+            instances.push(instance(Mat4::IDENTITY, None));
         }
         let inst_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("instances"),
@@ -480,6 +487,7 @@ impl ScenePass {
             prims: gpu_prims,
             draws,
             instances: inst_buf,
+            deform_bind: pose.vertex_group().clone(),
             pipelines: HashMap::new(),
         };
         if model.draws.iter().any(|d| d.deforms(model)) {
@@ -491,13 +499,13 @@ impl ScenePass {
     /// Places the draws as `posed` has them: node world matrices, and the screen-rectangle
     /// points and sort centres of deforming draws.
     pub fn update_pose(&mut self, queue: &wgpu::Queue, model: &Model, posed: &Posed) {
-        let mut instances = vec![instance(Mat4::IDENTITY); model.draws.len().max(1)];
+        let mut instances = vec![instance(Mat4::IDENTITY, None); model.draws.len().max(1)];
         for d in &mut self.draws {
             let md = &model.draws[d.index];
             let p = &model.primitives[md.primitive];
             let world = posed.world[md.node];
             d.world = if d.skinned { Mat4::IDENTITY } else { world };
-            instances[d.instance as usize] = instance(d.world);
+            instances[d.instance as usize] = instance(d.world, d.deform);
             if md.deforms(model) {
                 let pts = model.hull_points(md, posed);
                 let b = celhull::scene::Bounds::of(&pts);
@@ -711,7 +719,7 @@ impl ScenePass {
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let key_of = |d: &GpuDraw| PipeKey {
-            deform: vertex_skinning && d.vertex_group.is_some(),
+            deform: vertex_skinning && d.deform.is_some(),
             ..d.key
         };
         // Create missing pipelines before the pass borrows them.
@@ -761,9 +769,7 @@ impl ScenePass {
             }
             current = Some((key, d.material));
             if key.deform {
-                if let Some(g) = &d.vertex_group {
-                    pass.set_bind_group(2, g, &[]);
-                }
+                pass.set_bind_group(2, &self.deform_bind, &[]);
                 if !key.flat {
                     pass.set_vertex_buffer(0, prim.attrs.slice(..));
                 }
@@ -771,11 +777,11 @@ impl ScenePass {
                 pass.draw_indexed(0..prim.count, 0, d.instance..d.instance + 1);
                 continue;
             }
-            pass.set_vertex_buffer(0, positions.slice(..));
+            pass.set_vertex_buffer(0, positions.slice());
             if !d.key.flat {
                 match &d.normals {
                     Some(n) => {
-                        pass.set_vertex_buffer(1, n.slice(..));
+                        pass.set_vertex_buffer(1, n.slice());
                         pass.set_vertex_buffer(2, prim.attrs.slice(..));
                     }
                     None => pass.set_vertex_buffer(1, prim.attrs.slice(..)),
@@ -787,10 +793,11 @@ impl ScenePass {
     }
 }
 
-fn instance(world: Mat4) -> InstanceData {
+fn instance(world: Mat4, deform: Option<u32>) -> InstanceData {
     InstanceData {
         model: world.to_cols_array_2d(),
         normal: world.inverse().transpose().to_cols_array_2d(),
+        deform: [deform.unwrap_or(0), 0, 0, 0],
     }
 }
 

@@ -21,6 +21,7 @@ struct Frame {
 struct Instance {
     model: mat4x4<f32>,
     normal: mat4x4<f32>,
+    deform: vec4<u32>,      // x: the draw's record in the pose inputs (vs_deform)
 };
 
 struct Material {
@@ -145,8 +146,8 @@ fn vs_deform(
     @location(2) uv: vec2<f32>,
     @location(3) color: vec4<f32>,
 ) -> VsOut {
-    let d = deform(v);
     let i = instances[inst];
+    let d = deform(draws[i.deform.x], v);
     var o = vs_common(i, d.pos, uv, color);
     o.normal = (i.normal * vec4<f32>(d.nrm, 0.0)).xyz;
     return o;
@@ -154,7 +155,8 @@ fn vs_deform(
 
 @vertex
 fn vs_deform_flat(@builtin(instance_index) inst: u32, @builtin(vertex_index) v: u32) -> @builtin(position) vec4<f32> {
-    return frame.view_proj * (instances[inst].model * vec4<f32>(deform(v).pos, 1.0));
+    let i = instances[inst];
+    return frame.view_proj * (i.model * vec4<f32>(deform(draws[i.deform.x], v).pos, 1.0));
 }
 
 // Position-only path for flat unlit untextured materials (celhull hulls): no attribute stream.
