@@ -170,7 +170,6 @@ pub fn run(
     size: (u32, u32),
     frames: u32,
     animation: Option<usize>,
-    vertex_skinning: bool,
 ) -> Result<BenchResult> {
     let dev = &gpu.device;
     let out = Offscreen::new(dev, size);
@@ -190,17 +189,7 @@ pub fn run(
         previous_minmax: true,
         ..base
     };
-    // With --vertex-skinning, plain and cel again with skinning in the vertex shader, in the
-    // same rotation (the machine's load moves too much between runs to compare them apart).
-    let mut modes = vec![plain, cel, fast];
-    if vertex_skinning {
-        for m in [plain, cel] {
-            modes.push(Settings {
-                vertex_skinning: true,
-                ..m
-            });
-        }
-    }
+    let modes = [plain, cel, fast];
     let timed = frames.min(MAX_TIMED_FRAMES);
     let timers: Option<Vec<Timer>> = gpu
         .timestamps
@@ -244,7 +233,7 @@ pub fn run(
                     // waited for: on lavapipe its timestamps read near zero whenever they are
                     // resolved later than right after it (they agree with wall time when the
                     // same command buffer resolves them at once).
-                    Some(_) if !r.pose.is_empty() && !modes[m].vertex_skinning => {
+                    Some(_) if !r.pose.is_empty() => {
                         let pose_start = Instant::now();
                         let mut pe = dev.create_command_encoder(&Default::default());
                         r.pose.record(&mut pe, modes[m].hulls, None);
@@ -276,22 +265,6 @@ pub fn run(
         gpu_fast_ms = Some([f[0], f[2]]);
         let pose: [f64; 2] = [median(&mut pose_ms[0]), median(&mut pose_ms[1])];
         gpu_pose_ms = (!r.pose.is_empty()).then_some(pose);
-        if vertex_skinning {
-            let (vp, vc) = (t[3].medians(gpu, 1)?, t[4].medians(gpu, 1)?);
-            eprintln!(
-                "vertex skinning, same run: fps plain {:.1}, cel {:.1} (pre-pass: {:.1}, {:.1}); GPU scene ms plain {:.2}, cel {:.2} (pre-pass: pose {:.2} + scene {:.2}, pose {:.2} + scene {:.2})",
-                stats(&times[3]).fps,
-                stats(&times[4]).fps,
-                stats(&times[0]).fps,
-                stats(&times[1]).fps,
-                vp[0],
-                vc[0],
-                pose[0],
-                p[0],
-                pose[1],
-                c[0]
-            );
-        }
     }
     let ((polygons, vertices), (hull_polygons, _)) = model.counts();
     Ok(BenchResult {

@@ -141,9 +141,6 @@ struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
-    /// Skin and morph in the scene's vertex shader instead of the pose pre-pass.
-    #[arg(long)]
-    vertex_skinning: bool,
 }
 
 fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
@@ -228,7 +225,6 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
         t2: v.t2,
         hulls: v.outlines == Switch::On && !v.no_outline,
         previous_minmax: v.minmax == MinMaxArg::Previous,
-        ..Settings::default()
     };
     let view = v.view.unwrap_or(DEFAULT_VIEW);
     let model = model::load(&file)?;
@@ -322,15 +318,7 @@ fn run_bench(b: BenchArgs) -> Result<()> {
         if !b.json {
             eprintln!("benchmarking {name} at {}x{} ...", size.0, size.1);
         }
-        results.push(bench::run(
-            &gpu,
-            m,
-            name,
-            *size,
-            b.frames,
-            *animation,
-            b.vertex_skinning,
-        )?);
+        results.push(bench::run(&gpu, m, name, *size, b.frames, *animation)?);
     }
     if b.json {
         println!("{}", bench::to_json(&gpu, &results));

@@ -54,9 +54,6 @@ pub struct Settings {
     /// Fast mode: quantize with the previous frame's min/max, fusing reduce and quantize into
     /// one pass (needs a storage-capable output; otherwise the exact path runs).
     pub previous_minmax: bool,
-    /// Skin and morph in the scene's vertex shader instead of the pose pre-pass (measured by
-    /// the bench; the pre-pass is the default).
-    pub vertex_skinning: bool,
 }
 
 impl Default for Settings {
@@ -67,7 +64,6 @@ impl Default for Settings {
             t2: 2.0 / 3.0,
             hulls: true,
             previous_minmax: false,
-            vertex_skinning: false,
         }
     }
 }
@@ -268,7 +264,7 @@ impl Renderer {
         };
 
         // Before the steps: skin and morph what deforms.
-        if pose && !self.pose.is_empty() && !settings.vertex_skinning {
+        if pose && !self.pose.is_empty() {
             self.pose.record(encoder, settings.hulls, compute_ts(3));
         }
 
@@ -282,7 +278,6 @@ impl Renderer {
                 &self.depth_view,
                 BACKGROUND,
                 settings.hulls,
-                settings.vertex_skinning,
                 render_ts(0),
             );
             return;
@@ -313,7 +308,6 @@ impl Renderer {
             &self.depth_view,
             clear,
             settings.hulls,
-            settings.vertex_skinning,
             render_ts(0),
         );
         self.frame += 1;

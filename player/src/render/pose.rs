@@ -5,9 +5,10 @@
 //! weights (two buffer writes).
 //!
 //! A pre-pass rather than skinning in the scene's vertex shader: each vertex is posed once a
-//! frame however often the rasterizer shades it, and the scene pass keeps one vertex path for
-//! every draw. One dispatch for all draws, because on lavapipe every dispatch costs
-//! milliseconds of its own (see the README for the measurements).
+//! frame however often the rasterizer shades it, the scene pass keeps one vertex path for every
+//! draw, and it measured faster on big characters and the same on small ones. One dispatch for
+//! all draws, because on lavapipe every dispatch costs milliseconds of its own on a loaded
+//! machine. (The README has the measurements.)
 
 use std::collections::HashMap;
 
@@ -57,7 +58,7 @@ pub struct Outputs {
     pub normals: Option<Stream>,
 }
 
-/// One deforming draw's record (deform.wgsl's `DeformDraw`).
+/// One deforming draw's record (pose.wgsl's `DeformDraw`).
 #[repr(C)]
 #[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 struct Record {
@@ -90,11 +91,7 @@ pub struct PosePass {
     /// With hulls, and bodies only.
     bind: [wgpu::BindGroup; 2],
     groups: [u32; 2],
-    vertex_layout: wgpu::BindGroupLayout,
-    vertex_bind: wgpu::BindGroup,
     outputs: HashMap<usize, Outputs>,
-    /// Record index of each deforming draw (by index into [`Model::draws`]).
-    records: HashMap<usize, u32>,
     joints: wgpu::Buffer,
     /// Per skinned node, in `joints` order: a draw that shows it.
     joint_draws: Vec<usize>,
@@ -254,29 +251,14 @@ impl PosePass {
         let total_vertices = to_u32(vertices, "vertices")?;
 
         let c = wgpu::ShaderStages::COMPUTE;
-        let v = wgpu::ShaderStages::VERTEX;
         use super::{storage_entry, uniform_entry};
-        let inputs = |stage| (0..6).map(move |b| storage_entry(b, stage, true));
-        let mut compute_entries: Vec<_> = inputs(c).collect();
-        compute_entries.extend([
-            storage_entry(6, c, true),
-            storage_entry(7, c, false),
-            uniform_entry(8, c),
-        ]);
+        let mut entries: Vec<_> = (0..7).map(|b| storage_entry(b, c, true)).collect();
+        entries.extend([storage_entry(7, c, false), uniform_entry(8, c)]);
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("pose"),
-            entries: &compute_entries,
+            entries: &entries,
         });
-        let vertex_entries: Vec<_> = inputs(v).collect();
-        let vertex_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("deform (vertex)"),
-            entries: &vertex_entries,
-        });
-        let source = format!("{}\n{}", deform_source("0"), include_str!("pose.wgsl"));
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("pose.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
+        let module = device.create_shader_module(wgpu::include_wgsl!("pose.wgsl"));
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("pose"),
             layout: Some(
@@ -353,21 +335,8 @@ impl PosePass {
                 ],
             })
         });
-        let vertex_bind = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("deform (vertex)"),
-            layout: &vertex_layout,
-            entries: &[
-                entry(0, &draws_buf),
-                entry(1, &base_buf),
-                entry(2, &infl_buf),
-                entry(3, &delta_buf),
-                entry(4, &joints),
-                entry(5, &morph),
-            ],
-        });
         let mut outputs = HashMap::new();
-        let mut record_of = HashMap::new();
-        for (k, (i, r)) in records.iter().enumerate() {
+        for (i, r) in &records {
             let stream = |at: u64| Stream {
                 buffer: out.clone(),
                 offset: at,
@@ -381,16 +350,12 @@ impl PosePass {
                         .then(|| stream(12 * (vertices as u64 + r.out_at as u64))),
                 },
             );
-            record_of.insert(*i, k as u32);
         }
         Ok(PosePass {
             pipeline,
             bind,
             groups,
-            vertex_layout,
-            vertex_bind,
             outputs,
-            records: record_of,
             joints,
             joint_draws,
             morph,
@@ -406,21 +371,6 @@ impl PosePass {
     /// The posed streams of draw `draw` (an index into [`Model::draws`]), if it deforms.
     pub fn outputs(&self, draw: usize) -> Option<&Outputs> {
         self.outputs.get(&draw)
-    }
-
-    /// The layout of [`PosePass::vertex_group`] (the scene's vertex-shader variant).
-    pub fn vertex_layout(&self) -> &wgpu::BindGroupLayout {
-        &self.vertex_layout
-    }
-
-    /// The deformation inputs of every draw, for skinning in the scene's vertex shader.
-    pub fn vertex_group(&self) -> &wgpu::BindGroup {
-        &self.vertex_bind
-    }
-
-    /// The record of draw `draw` in the deformation inputs, if it deforms.
-    pub fn record_of(&self, draw: usize) -> Option<u32> {
-        self.records.get(&draw).copied()
     }
 
     /// Uploads `posed`'s joint matrices and morph weights.
@@ -472,9 +422,4 @@ impl PosePass {
         let x = groups.min(65535);
         pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
     }
-}
-
-/// deform.wgsl with its bindings in bind group `group`.
-pub fn deform_source(group: &str) -> String {
-    include_str!("deform.wgsl").replace("POSE_GROUP", group)
 }

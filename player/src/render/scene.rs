@@ -37,8 +37,6 @@ struct FrameUniform {
 struct InstanceData {
     model: [[f32; 4]; 4],
     normal: [[f32; 4]; 4],
-    /// x: the draw's record in the pose inputs (the vertex-shader variant).
-    deform: [u32; 4],
 }
 
 #[repr(C)]
@@ -55,8 +53,6 @@ struct MaterialUniform {
 struct PipeKey {
     /// Position-only path (flat unlit untextured: celhull's hulls).
     flat: bool,
-    /// Skinned and morphed in the vertex shader (the pose inputs at group 2).
-    deform: bool,
     /// The primitive has NORMALs (else flat shading from the posed triangles).
     normals: bool,
     cull: bool,
@@ -136,8 +132,6 @@ struct GpuDraw {
     normals: Option<Stream>,
     /// Skinned: positions and normals are already in world space.
     skinned: bool,
-    /// The draw's record in the pose inputs, for the vertex-shader variant (deforming draws).
-    deform: Option<u32>,
     /// For deforming draws, world-space points whose convex hull holds the posed vertices
     /// (their screen rectangle); `None` for rigid draws.
     points: Option<Vec<glam::Vec3>>,
@@ -193,14 +187,12 @@ impl Rect {
 pub struct ScenePass {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
-    deform_layout: wgpu::PipelineLayout,
     frame_buf: wgpu::Buffer,
     frame_bg: wgpu::BindGroup,
     materials: Vec<wgpu::BindGroup>,
     prims: Vec<GpuPrim>,
     draws: Vec<GpuDraw>,
     instances: wgpu::Buffer,
-    deform_bind: wgpu::BindGroup,
     pipelines: HashMap<(PipeKey, wgpu::TextureFormat), wgpu::RenderPipeline>,
 }
 
@@ -212,15 +204,7 @@ impl ScenePass {
         model: &Model,
         pose: &PosePass,
     ) -> ScenePass {
-        let source = format!(
-            "{}\n{}",
-            include_str!("scene.wgsl"),
-            super::pose::deform_source("2")
-        );
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("scene.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        });
+        let module = device.create_shader_module(wgpu::include_wgsl!("scene.wgsl"));
         let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("scene frame"),
             entries: &[
@@ -244,15 +228,6 @@ impl ScenePass {
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("scene"),
             bind_group_layouts: &[Some(&frame_layout), Some(&mat_layout)],
-            immediate_size: 0,
-        });
-        let deform_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("scene (deform)"),
-            bind_group_layouts: &[
-                Some(&frame_layout),
-                Some(&mat_layout),
-                Some(pose.vertex_layout()),
-            ],
             immediate_size: 0,
         });
 
@@ -411,11 +386,7 @@ impl ScenePass {
                 && m.alpha_mode == AlphaMode::Opaque
                 && p.attrs.iter().all(|a| a.color == [255; 4]);
             let skinned = d.skin.is_some();
-            let deform = pose.record_of(i);
-            instances.push(instance(
-                if skinned { Mat4::IDENTITY } else { d.world },
-                deform,
-            ));
+            instances.push(instance(if skinned { Mat4::IDENTITY } else { d.world }));
             let (positions, normals) = match pose.outputs(i) {
                 Some(o) => (Some(o.positions.clone()), o.normals.clone()),
                 None => {
@@ -430,7 +401,6 @@ impl ScenePass {
                 instance: i as u32,
                 key: PipeKey {
                     flat,
-                    deform: false,
                     normals: p.normals.is_some(),
                     cull: !m.double_sided,
                     cw: d.mirrored,
@@ -442,7 +412,6 @@ impl ScenePass {
                 positions,
                 normals,
                 skinned,
-                deform,
                 points: None,
             });
         }
@@ -450,7 +419,7 @@ impl ScenePass {
         // blended last.
         draws.sort_by_key(|d| (d.key.alpha == AlphaMode::Blend, d.hull, d.key.flat));
         if instances.is_empty() {
-            instances.push(instance(Mat4::IDENTITY, None));
+            instances.push(instance(Mat4::IDENTITY));
         }
         let inst_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("instances"),
@@ -480,14 +449,12 @@ impl ScenePass {
         let mut pass = ScenePass {
             module,
             layout,
-            deform_layout,
             frame_buf,
             frame_bg,
             materials,
             prims: gpu_prims,
             draws,
             instances: inst_buf,
-            deform_bind: pose.vertex_group().clone(),
             pipelines: HashMap::new(),
         };
         if model.draws.iter().any(|d| d.deforms(model)) {
@@ -499,13 +466,13 @@ impl ScenePass {
     /// Places the draws as `posed` has them: node world matrices, and the screen-rectangle
     /// points and sort centres of deforming draws.
     pub fn update_pose(&mut self, queue: &wgpu::Queue, model: &Model, posed: &Posed) {
-        let mut instances = vec![instance(Mat4::IDENTITY, None); model.draws.len().max(1)];
+        let mut instances = vec![instance(Mat4::IDENTITY); model.draws.len().max(1)];
         for d in &mut self.draws {
             let md = &model.draws[d.index];
             let p = &model.primitives[md.primitive];
             let world = posed.world[md.node];
             d.world = if d.skinned { Mat4::IDENTITY } else { world };
-            instances[d.instance as usize] = instance(d.world, d.deform);
+            instances[d.instance as usize] = instance(d.world);
             if md.deforms(model) {
                 let pts = model.hull_points(md, posed);
                 let b = celhull::scene::Bounds::of(&pts);
@@ -528,14 +495,7 @@ impl ScenePass {
         key: PipeKey,
         format: wgpu::TextureFormat,
     ) -> &wgpu::RenderPipeline {
-        let (module, layout) = (
-            &self.module,
-            if key.deform {
-                &self.deform_layout
-            } else {
-                &self.layout
-            },
-        );
+        let (module, layout) = (&self.module, &self.layout);
         self.pipelines.entry((key, format)).or_insert_with(|| {
             let pos = wgpu::VertexBufferLayout {
                 array_stride: 12,
@@ -553,16 +513,9 @@ impl ScenePass {
                 attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Unorm8x4],
             };
             let with_normals = [Some(pos.clone()), Some(nrm), Some(attrs.clone())];
-            let without_normals = [Some(pos.clone()), Some(attrs.clone())];
+            let without_normals = [Some(pos.clone()), Some(attrs)];
             let only_pos = [Some(pos)];
-            let only_attrs = [Some(attrs)];
-            let (vs, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if key.deform {
-                if key.flat {
-                    ("vs_deform_flat", &[])
-                } else {
-                    ("vs_deform", &only_attrs)
-                }
-            } else if key.flat {
+            let (vs, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if key.flat {
                 ("vs_flat", &only_pos)
             } else if key.normals {
                 ("vs_main", &with_normals)
@@ -715,15 +668,10 @@ impl ScenePass {
         depth: &wgpu::TextureView,
         clear: wgpu::Color,
         hulls: bool,
-        vertex_skinning: bool,
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let key_of = |d: &GpuDraw| PipeKey {
-            deform: vertex_skinning && d.deform.is_some(),
-            ..d.key
-        };
         // Create missing pipelines before the pass borrows them.
-        let keys: Vec<PipeKey> = self.draws.iter().map(key_of).collect();
+        let keys: Vec<PipeKey> = self.draws.iter().map(|d| d.key).collect();
         for k in keys {
             self.pipeline(device, k, format);
         }
@@ -760,23 +708,13 @@ impl ScenePass {
             let Some(positions) = d.positions.as_ref().filter(|_| prim.count > 0) else {
                 continue;
             };
-            let key = key_of(d);
-            if current.map(|c| c.0) != Some(key) {
-                pass.set_pipeline(&self.pipelines[&(key, format)]);
+            if current.map(|c| c.0) != Some(d.key) {
+                pass.set_pipeline(&self.pipelines[&(d.key, format)]);
             }
             if current.map(|c| c.1) != Some(d.material) {
                 pass.set_bind_group(1, &self.materials[d.material], &[]);
             }
-            current = Some((key, d.material));
-            if key.deform {
-                pass.set_bind_group(2, &self.deform_bind, &[]);
-                if !key.flat {
-                    pass.set_vertex_buffer(0, prim.attrs.slice(..));
-                }
-                pass.set_index_buffer(prim.indices.slice(..), wgpu::IndexFormat::Uint32);
-                pass.draw_indexed(0..prim.count, 0, d.instance..d.instance + 1);
-                continue;
-            }
+            current = Some((d.key, d.material));
             pass.set_vertex_buffer(0, positions.slice());
             if !d.key.flat {
                 match &d.normals {
@@ -793,11 +731,10 @@ impl ScenePass {
     }
 }
 
-fn instance(world: Mat4, deform: Option<u32>) -> InstanceData {
+fn instance(world: Mat4) -> InstanceData {
     InstanceData {
         model: world.to_cols_array_2d(),
         normal: world.inverse().transpose().to_cols_array_2d(),
-        deform: [deform.unwrap_or(0), 0, 0, 0],
     }
 }
 

@@ -21,7 +21,6 @@ struct Frame {
 struct Instance {
     model: mat4x4<f32>,
     normal: mat4x4<f32>,
-    deform: vec4<u32>,      // x: the draw's record in the pose inputs (vs_deform)
 };
 
 struct Material {
@@ -135,28 +134,6 @@ fn fs_mask(v: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f3
         discard;
     }
     return shade(v, front, vec4<f32>(c.rgb, 1.0), flat_n);
-}
-
-// The vertex-shader variant of skinning and morphing: the pose inputs at group 2
-// (deform.wgsl) instead of the pose pass's outputs.
-@vertex
-fn vs_deform(
-    @builtin(instance_index) inst: u32,
-    @builtin(vertex_index) v: u32,
-    @location(2) uv: vec2<f32>,
-    @location(3) color: vec4<f32>,
-) -> VsOut {
-    let i = instances[inst];
-    let d = deform(draws[i.deform.x], v);
-    var o = vs_common(i, d.pos, uv, color);
-    o.normal = (i.normal * vec4<f32>(d.nrm, 0.0)).xyz;
-    return o;
-}
-
-@vertex
-fn vs_deform_flat(@builtin(instance_index) inst: u32, @builtin(vertex_index) v: u32) -> @builtin(position) vec4<f32> {
-    let i = instances[inst];
-    return frame.view_proj * (i.model * vec4<f32>(deform(draws[i.deform.x], v).pos, 1.0));
 }
 
 // Position-only path for flat unlit untextured materials (celhull hulls): no attribute stream.
