@@ -43,13 +43,23 @@ pub fn inspect(doc: &Document) -> Result<Value> {
             } else {
                 tris_total += t;
             }
+            let mark = mark_of(json_prim);
+            let cutout_of = prim
+                .material()
+                .index()
+                .and_then(|m| doc.array("materials").get(m))
+                .and_then(mark_of)
+                .and_then(|m| m.get("cutoutOf"))
+                .cloned();
             prims.push(json!({
                 "mode": format!("{:?}", prim.mode()),
                 "triangles": t,
                 "vertices": vertices,
                 "material": prim.material().index(),
                 "hull": is_hull,
-                "width": mark_of(json_prim).and_then(|m| m.get("width")).cloned(),
+                "width": mark.and_then(|m| m.get("width")).cloned(),
+                "width_range": mark.and_then(|m| m.get("widthRange")).cloned(),
+                "cutout_of": cutout_of,
                 "targets": prim.morph_targets().len(),
                 "skinned": prim.get(&gltf::Semantic::Joints(0)).is_some(),
             }));
@@ -94,7 +104,22 @@ pub fn inspect(doc: &Document) -> Result<Value> {
         },
         "width": bake.as_ref().map(|b| b.width),
         "baked_by": bake.as_ref().map(|b| b.version.clone()),
+        "vrm": vrm_summary(doc),
     }))
+}
+
+/// For a VRM avatar: its version and the materials that draw their own MToon outline.
+fn vrm_summary(doc: &Document) -> Value {
+    let version = match doc.json.get("extensions") {
+        Some(e) if e.get("VRMC_vrm").is_some() => "1.0",
+        Some(e) if e.get("VRM").is_some() => "0.x",
+        _ => return Value::Null,
+    };
+    let own: Vec<Value> = (0..doc.array("materials").len())
+        .filter(|&m| crate::vrm::own_outline(doc, m).is_some())
+        .map(|m| json!(m))
+        .collect();
+    json!({"version": version, "mtoon_outline_materials": own})
 }
 
 /// The same summary as readable text.
@@ -128,6 +153,18 @@ pub fn to_text(summary: &Value) -> String {
             let _ = writeln!(out, "  hulls: {}", t["hulls"]);
         }
     }
+    if let Some(version) = summary["vrm"]["version"].as_str() {
+        let own = &summary["vrm"]["mtoon_outline_materials"];
+        let _ = writeln!(
+            out,
+            "  VRM {version} avatar; materials with their own MToon outline (no hull unless --vrm-outline bake): {}",
+            if own.as_array().is_some_and(|a| !a.is_empty()) {
+                own.to_string()
+            } else {
+                "none".into()
+            }
+        );
+    }
     for mesh in summary["meshes"].as_array().into_iter().flatten() {
         let name = mesh["name"]
             .as_str()
@@ -154,6 +191,17 @@ pub fn to_text(summary: &Value) -> String {
                 extra.push_str(" HULL");
                 if let Some(w) = p["width"].as_f64() {
                     let _ = write!(extra, " width {w:.6}");
+                }
+                if let (Some(lo), Some(hi)) =
+                    (p["width_range"][0].as_f64(), p["width_range"][1].as_f64())
+                {
+                    let _ = write!(
+                        extra,
+                        " (from {lo:.6} to {hi:.6}: small parts or width factors)"
+                    );
+                }
+                if let Some(m) = p["cutout_of"].as_u64() {
+                    let _ = write!(extra, "; follows the alpha cutout of material {m}");
                 }
             }
             if p["targets"].as_u64().unwrap_or(0) > 0 {

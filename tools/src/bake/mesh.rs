@@ -3,14 +3,17 @@
 //! Each step is a function; [`build`] runs them in order.
 
 use crate::cards;
+use crate::cutout::Cutout;
 use crate::directions::{DirectionOptions, PerVertex};
 use crate::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
 use crate::offset::{self, MeshSetup, Offsets, Placement, SkinWeights};
 use crate::options::OutlineColor;
+use crate::parts::{self, Components, Size};
 use crate::surface::{Part, Surface};
 use crate::weld::{self, Welded};
 use glam::Vec3;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 /// One mesh's hulls, computed in parallel and appended in mesh order.
 pub(super) struct MeshHulls {
@@ -30,6 +33,17 @@ pub(super) struct PartHull {
     pub body_material: Option<usize>,
     /// The outline colour asked for it.
     pub color: OutlineColor,
+    /// The alpha cutout its hull follows, if any.
+    pub cutout: Option<PartCutout>,
+}
+
+/// How the hull of a cutout part follows the cutout.
+pub(super) struct PartCutout {
+    /// The body material's cutout.
+    pub cutout: Arc<Cutout>,
+    /// The outline width in texels of the cutout's image along x and y: the mask is grown by
+    /// it, so that the line follows the alpha contour (`None`: cut exactly as the body is).
+    pub grow_texels: Option<[f32; 2]>,
 }
 
 /// What the steps noticed, counted; [`MeshNotes::lines`] says it.
@@ -42,6 +56,9 @@ pub(super) struct MeshNotes {
     open: usize,
     lengthened: usize,
     longest: f32,
+    parts: usize,
+    thinned: usize,
+    thinnest: f32,
     empty_primitives: Vec<usize>,
 }
 
@@ -80,6 +97,12 @@ impl MeshNotes {
                 self.lengthened, self.longest
             ));
         }
+        if self.thinned > 0 {
+            out.push(format!(
+                "mesh {m}: {} of its {} parts are small: their line is thinned to a fraction of their thickness (down to {:.3}x the width)",
+                self.thinned, self.parts, self.thinnest
+            ));
+        }
         for p in &self.empty_primitives {
             out.push(format!("mesh {m} primitive {p}: nothing left to outline"));
         }
@@ -96,10 +119,18 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         mesh: s.mesh,
         ..Default::default()
     };
+    // Cutout parts split hull vertices where the body's UVs split: keep the body's corners.
+    let corners = s
+        .parts
+        .iter()
+        .any(|p| p.cutout.is_some())
+        .then(|| s.triangles.clone());
     // The epsilon is given in scene units; the weld works in the mesh's own.
     let epsilon = s.options.weld_epsilon / placement.mean_scale();
     let welded = weld::weld(&mut s.positions, &mut s.triangles, epsilon);
     notes.skin_conflicts = skin_conflicts(&s, &welded);
+    let components = parts::components(welded.positions.len(), &s.triangles);
+    notes.parts = components.count;
 
     // Per welded vertex: skin, width factor and boundary tilt, from its first body vertex.
     let joints: Vec<Vec<[u16; 4]>> = s.joints.iter().map(|j| gather(&welded, j)).collect();
@@ -110,7 +141,17 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         .map(|p| p.options.width.resolve(diagonal))
         .collect();
     let part_of = part_of_vertex(&s.parts, s.positions.len());
-    let factors = width_factors(&s, &welded, &part_of, &part_widths, width);
+    let mut factors = width_factors(&s, &welded, &part_of, &part_widths, width);
+    limit_to_part_size(
+        &s,
+        &welded,
+        &components,
+        placement,
+        &part_of,
+        width,
+        &mut factors,
+        &mut notes,
+    );
     let stretch = stretch_per_vertex(&s.parts, &welded, &part_of);
     let skin = (!joints.is_empty()).then(|| SkinWeights {
         joints: &joints,
@@ -134,13 +175,22 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         },
     };
 
-    let (base, cards) = base_offsets(&setup, &welded.positions, &mut notes);
-    let deltas = target_deltas(&s, &welded, &setup, &base, &cards);
+    let (base, cards, behind) =
+        base_offsets(&s, &setup, &welded.positions, &components, &mut notes);
+    let deltas = target_deltas(&s, &welded, &setup, &base, &behind);
     let card_edges = card_boundary_edges(&s.triangles, &cards);
+    let uv_classes = corners.as_ref().map(|_| uv_classes(&s, &welded));
 
     let mut parts = Vec::with_capacity(s.parts.len());
     for (p, part) in s.parts.iter().enumerate() {
         let rims = part.options.stretch_edges > 0.0;
+        let split = match (&corners, &uv_classes, &part.cutout) {
+            (Some(c), Some(classes), Some(_)) => Some(UvSplit {
+                corners: &c[part.triangles.clone()],
+                classes,
+            }),
+            _ => None,
+        };
         let hull = part_hull(
             &s,
             part,
@@ -154,14 +204,30 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
                 weights: &weights,
                 deltas: &deltas,
                 width: part_widths[p],
+                file_width: width,
+                split,
             },
         );
         match hull {
-            Some(hull) => parts.push(PartHull {
-                hull,
-                body_material: part.material,
-                color: part.options.color,
-            }),
+            Some(hull) => {
+                let cutout = part.cutout.as_ref().map(|c| PartCutout {
+                    cutout: c.clone(),
+                    grow_texels: Some({
+                        let line =
+                            median_width(&s, part, factors.as_deref(), part_widths[p], width);
+                        let body = corners
+                            .as_deref()
+                            .map_or(&[][..], |c| &c[part.triangles.clone()]);
+                        grow_texels(&s, body, c, placement.mean_scale(), line)
+                    }),
+                });
+                parts.push(PartHull {
+                    hull,
+                    body_material: part.material,
+                    color: part.options.color,
+                    cutout,
+                })
+            }
             None => notes.empty_primitives.push(part.primitive),
         }
     }
@@ -170,6 +236,178 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
         parts,
         notes,
     }
+}
+
+/// Limit the line on each connected part to `--max-width-frac-of-part` of its size (see
+/// `parts`): scale down the factors of the vertices of parts thinner than the line allows.
+#[allow(clippy::too_many_arguments)]
+fn limit_to_part_size(
+    s: &Surface,
+    welded: &Welded,
+    components: &Components,
+    placement: &Placement,
+    part_of: &[u16],
+    width: f32,
+    factors: &mut Option<Vec<f32>>,
+    notes: &mut MeshNotes,
+) {
+    let frac_of = |w: usize| {
+        let v = welded.first_source[w] as usize;
+        s.parts[part_of[v] as usize].options.max_width_frac_of_part
+    };
+    if s.parts
+        .iter()
+        .all(|p| p.options.max_width_frac_of_part <= 0.0)
+        || width.is_nan()
+        || width <= 0.0
+    {
+        return;
+    }
+    // Sizes are measured in world units: positions through the node (or, for skins, their
+    // mean scale).
+    let world: Vec<Vec3> = match placement {
+        Placement::Rigid(m) => welded
+            .positions
+            .iter()
+            .map(|p| m.transform_point3(*p))
+            .collect(),
+        Placement::Skinned(_) => {
+            let k = placement.mean_scale();
+            welded.positions.iter().map(|p| *p * k).collect()
+        }
+    };
+    let factor = |w: usize| factors.as_ref().map_or(1.0, |f| f[w]);
+    // Only parts whose widest line is more than the smallest size that could limit it.
+    let mut widest = vec![0.0f32; components.count];
+    let mut frac = vec![0.0f32; components.count];
+    for w in 0..welded.positions.len() {
+        let c = components.of[w] as usize;
+        widest[c] = widest[c].max(width * factor(w));
+        frac[c] = frac[c].max(frac_of(w));
+    }
+    // A part at least widest / frac thick keeps its line: sizes are measured up to that.
+    let reach: Vec<f32> = (0..components.count)
+        .map(|c| {
+            if frac[c] > 0.0 {
+                widest[c] / frac[c]
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let sizes = parts::sizes(&world, &s.triangles, components, &reach);
+    let limits: Vec<Option<f32>> = sizes
+        .iter()
+        .enumerate()
+        .map(|(c, size)| {
+            let limit = frac[c] * size.map(Size::value)?;
+            (limit < widest[c]).then_some(limit)
+        })
+        .collect();
+    let thinned = limits.iter().filter(|l| l.is_some()).count();
+    if thinned == 0 {
+        return;
+    }
+    notes.thinned = thinned;
+    notes.thinnest = 1.0;
+    let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
+    for (w, factor) in f.iter_mut().enumerate() {
+        let c = components.of[w] as usize;
+        if let Some(limit) = limits[c] {
+            let scaled = (limit / width).min(*factor);
+            *factor = scaled;
+            notes.thinnest = notes.thinnest.min(scaled);
+        }
+    }
+}
+
+/// For each body vertex, the first body vertex at the same welded position with the same
+/// texture coordinates in every carried set (hull vertices of cutout parts are split by it).
+fn uv_classes(s: &Surface, welded: &Welded) -> Vec<u32> {
+    let mut first: HashMap<(u32, Vec<[u32; 2]>), u32> = HashMap::new();
+    (0..s.positions.len() as u32)
+        .map(|v| {
+            let key = (
+                welded.remap[v as usize],
+                s.uvs
+                    .iter()
+                    .map(|set| set[v as usize].map(|c| (c + 0.0).to_bits()))
+                    .collect::<Vec<_>>(),
+            );
+            *first.entry(key).or_insert(v)
+        })
+        .collect()
+}
+
+/// The outline width of a cutout card in texels of its cutout's image, along the image's x and
+/// y: `width` (the part's line, after the part-size limit) times the median, over the part's
+/// body triangles `corners`, of texels per world unit along each axis (from each triangle's
+/// UV-to-world map). A median, so that a few stretched or degenerate triangles do not decide.
+fn grow_texels(
+    s: &Surface,
+    corners: &[[u32; 3]],
+    cutout: &Cutout,
+    scale: f32,
+    width: f32,
+) -> [f32; 2] {
+    let (Some(alpha), Some(uv)) = (&cutout.alpha, s.uvs.get(cutout.set)) else {
+        return [0.0; 2];
+    };
+    let size = [
+        f64::from(alpha.width) * f64::from(cutout.uv_scale[0]),
+        f64::from(alpha.height) * f64::from(cutout.uv_scale[1]),
+    ];
+    let scale = f64::from(scale);
+    let mut density: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+    for t in corners {
+        let [a, b, c] = t.map(|v| s.positions[v as usize].as_dvec3() * scale);
+        let [p, q, r] = t.map(|v| glam::DVec2::from(uv[v as usize].map(f64::from)));
+        // World edges E = J * UV edges: J's columns are world units per unit of u and v.
+        let (d1, d2) = (q - p, r - p);
+        let det = d1.perp_dot(d2);
+        if det.is_nan() || det.abs() <= 1e-12 {
+            continue;
+        }
+        let (e1, e2) = (b - a, c - a);
+        let du = (e1 * d2.y - e2 * d1.y) / det;
+        let dv = (e2 * d1.x - e1 * d2.x) / det;
+        for (k, j) in [du, dv].iter().enumerate() {
+            let l = j.length();
+            if l > 0.0 && l.is_finite() {
+                density[k].push(size[k] / l);
+            }
+        }
+    }
+    density.map(|mut d| {
+        if d.is_empty() {
+            return 0.0;
+        }
+        d.sort_by(f64::total_cmp);
+        (f64::from(width) * d[d.len() / 2]) as f32
+    })
+}
+
+/// The median line width over the welded vertices of `part`'s triangles.
+fn median_width(
+    s: &Surface,
+    part: &Part,
+    factors: Option<&[f32]>,
+    part_width: f32,
+    file_width: f32,
+) -> f32 {
+    let Some(f) = factors else {
+        return part_width;
+    };
+    let mut widths: Vec<f32> = s.triangles[part.triangles.clone()]
+        .iter()
+        .flatten()
+        .map(|&w| f[w as usize] * file_width)
+        .collect();
+    if widths.is_empty() {
+        return part_width;
+    }
+    widths.sort_by(f32::total_cmp);
+    widths[widths.len() / 2]
 }
 
 /// `data` (one value per body vertex) for each welded vertex, from the first body vertex
@@ -252,21 +490,38 @@ fn stretch_per_vertex(parts: &[Part], welded: &Welded, part_of: &[u16]) -> Optio
 }
 
 /// The offsets of the welded surface, and which welded vertices belong to cards (open parts
-/// that are not the outside of a solid: their hull goes behind them, see `cards`).
+/// that are not the outside of a solid: their hull goes behind them, see `cards`); also which
+/// get a layer behind the surface: cards' and cut-out parts'.
 fn base_offsets(
+    s: &Surface,
     setup: &MeshSetup,
     positions: &[Vec3],
+    components: &Components,
     notes: &mut MeshNotes,
-) -> (Offsets, Vec<bool>) {
+) -> (Offsets, Vec<bool>, Vec<bool>) {
     let mut base = offset::offsets(setup, positions, &[]);
     let cards = if base.directions.open.is_empty() {
         Vec::new()
     } else {
-        cards::card_vertices(positions, setup.triangles, &base.directions.open)
+        cards::card_vertices(
+            positions,
+            setup.triangles,
+            &base.directions.open,
+            components,
+        )
     };
     notes.card_vertices = cards.iter().filter(|&&c| c).count();
-    if notes.card_vertices > 0 {
-        base = offset::offsets(setup, positions, &cards);
+    let mut behind = cards.clone();
+    for part in s.parts.iter().filter(|p| p.cutout.is_some()) {
+        behind.resize(positions.len(), false);
+        for t in &s.triangles[part.triangles.clone()] {
+            for &w in t {
+                behind[w as usize] = true;
+            }
+        }
+    }
+    if behind.iter().any(|&b| b) {
+        base = offset::offsets(setup, positions, &behind);
     }
     notes.no_direction = base.directions.zero;
     notes.open = base.directions.open.len();
@@ -276,7 +531,7 @@ fn base_offsets(
             notes.longest = notes.longest.max(l);
         }
     }
-    (base, cards)
+    (base, cards, behind)
 }
 
 /// Per morph target, the POSITION delta of each kind of hull vertex at each welded vertex:
@@ -287,7 +542,7 @@ fn target_deltas(
     welded: &Welded,
     setup: &MeshSetup,
     base: &Offsets,
-    cards: &[bool],
+    behind: &[bool],
 ) -> Vec<Option<PerKind<Vec<Vec3>>>> {
     s.targets
         .iter()
@@ -302,7 +557,7 @@ fn target_deltas(
                 .zip(&moved)
                 .map(|(p, d)| *p + *d)
                 .collect();
-            let now = offset::offsets(setup, &morphed, cards).offsets;
+            let now = offset::offsets(setup, &morphed, behind).offsets;
             let change = |now: &[Vec3], then: &[Vec3]| -> Vec<Vec3> {
                 if then.is_empty() {
                     return Vec::new(); // no vertex of this kind
@@ -349,6 +604,18 @@ struct HullInputs<'a> {
     weights: &'a [Vec<[f32; 4]>],
     deltas: &'a [Option<PerKind<Vec<Vec3>>>],
     width: f32,
+    /// The file's width (the factors are shares of it).
+    file_width: f32,
+    /// For a cutout part: where its hull vertices split by texture coordinates.
+    split: Option<UvSplit<'a>>,
+}
+
+/// Hull vertices split by texture coordinates (a cutout part's hull carries the body's UVs).
+struct UvSplit<'a> {
+    /// The part's triangles in body vertex ids (before welding).
+    corners: &'a [[u32; 3]],
+    /// Per body vertex, the body vertex whose UVs its hull vertex takes (see `uv_classes`).
+    classes: &'a [u32],
 }
 
 /// The hull primitive of one body primitive (`None` when nothing of it is left to outline).
@@ -368,6 +635,7 @@ fn part_hull(
         Some(true) => Layers::Card {
             two_sided: part.double_sided,
         },
+        _ if part.cutout.is_some() => Layers::FrontAndBack,
         _ => Layers::Front,
     };
     let boundary = |a: u32, b: u32| {
@@ -375,10 +643,15 @@ fn part_hull(
             .card_edges
             .is_some_and(|e| e.get(&(a.min(b), a.max(b))) == Some(&1))
     };
+    let split = inputs.split.as_ref().map(|u| emit::Split {
+        corners: u.corners,
+        classes: u.classes,
+    });
     let (used, indices) = emit::compact(
         tris,
         welded.positions.len(),
         s.parts.len() == 1 && inputs.cards.is_empty(),
+        split.as_ref(),
         keep,
         layers,
         boundary,
@@ -402,27 +675,78 @@ fn part_hull(
             types,
         })
         .collect();
+    // A cut-out part's layers behind its surface (and both layers of a cut-out card) sit just
+    // behind it: the line along its cut edges comes from the grown mask, and a layer a whole
+    // width behind would slide to one side of a leaf or a hole seen at an angle.
+    let depth = |u: &HullVertex| -> f32 {
+        let card = inputs.cards.get(u.vertex as usize) == Some(&true);
+        match u.kind {
+            emit::VertexKind::Back if part.cutout.is_some() => CUTOUT_CARD_DEPTH,
+            emit::VertexKind::Front if part.cutout.is_some() && card => CUTOUT_CARD_DEPTH,
+            _ => 1.0,
+        }
+    };
     let targets = inputs
         .deltas
         .iter()
-        .map(|d| d.as_ref().and_then(|d| hull_target(&used, d)))
+        .map(|d| d.as_ref().and_then(|d| hull_target(&used, d, &depth)))
         .collect();
+    let uvs = match &part.cutout {
+        Some(c) => (0..c.sets)
+            .map(|set| used.iter().map(|u| s.uvs[set][u.source as usize]).collect())
+            .collect(),
+        None => Vec::new(),
+    };
+    // The widths its vertices got (rim inner edges stay on the body and have none).
+    let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+    for u in used.iter().filter(|u| u.kind != emit::VertexKind::Inner) {
+        let w = inputs
+            .factors
+            .map_or(inputs.width, |f| f[u.vertex as usize] * inputs.file_width);
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
     Some(HullPrimitive {
         body_primitive: part.primitive,
-        positions: emit::displaced(&used, &welded.positions, inputs.offsets),
+        positions: used
+            .iter()
+            .map(|u| {
+                let p = welded.positions[u.vertex as usize];
+                (p + inputs.offsets.at(u.kind, u.vertex) * depth(u)).to_array()
+            })
+            .collect(),
         indices,
         skin,
         targets,
+        uvs,
         material: 0,
         width: inputs.width,
+        width_range: if lo <= hi { [lo, hi] } else { [0.0, 0.0] },
     })
 }
 
-/// One target's deltas at the hull's vertices (`None` when they are all zero).
-fn hull_target(used: &[HullVertex], deltas: &PerKind<Vec<Vec3>>) -> Option<Vec<[f32; 3]>> {
+/// How far behind a cutout card its hull layers sit, as a share of the width.
+pub const CUTOUT_CARD_DEPTH: f32 = 0.1;
+
+/// One target's deltas at the hull's vertices (`None` when they are all zero); `depth` scales
+/// the change of a vertex's offset (see [`CUTOUT_CARD_DEPTH`]).
+fn hull_target(
+    used: &[HullVertex],
+    deltas: &PerKind<Vec<Vec3>>,
+    depth: &dyn Fn(&HullVertex) -> f32,
+) -> Option<Vec<[f32; 3]>> {
     let out: Vec<[f32; 3]> = used
         .iter()
-        .map(|u| deltas.at(u.kind, u.vertex).to_array())
+        .map(|u| {
+            let d = deltas.at(u.kind, u.vertex);
+            let k = depth(u);
+            if k == 1.0 {
+                return d.to_array();
+            }
+            // The body's own delta plus k times the change of the offset.
+            let moved = deltas.at(emit::VertexKind::Inner, u.vertex);
+            (moved + (d - moved) * k).to_array()
+        })
         .collect();
     out.iter().any(|d| *d != [0.0; 3]).then_some(out)
 }
@@ -461,14 +785,16 @@ mod tests {
             HullVertex {
                 vertex: 0,
                 kind: VertexKind::Front,
+                source: u32::MAX,
             },
             HullVertex {
                 vertex: 0,
                 kind: VertexKind::Back,
+                source: u32::MAX,
             },
         ];
         assert_eq!(
-            hull_target(&used, &d),
+            hull_target(&used, &d, &|_| 1.0),
             Some(vec![[1.0, 0.0, 0.0], [0.0; 3]])
         );
     }

@@ -1,5 +1,5 @@
 //! `bake`: the pipeline that adds an outline hull to every selected triangle primitive of a
-//! document. Per mesh, in parallel: [`surface`](crate::surface) decodes the selected
+//! document. Per mesh, in parallel: [`surface`](mod@crate::surface) decodes the selected
 //! primitives, then `mesh::build` welds, directs, offsets and cuts the hull into primitives;
 //! `assemble` appends them in mesh order, so the output is the same for any thread count.
 
@@ -25,6 +25,8 @@ pub use crate::options::{
 pub struct BakeReport {
     /// The world-space width used.
     pub width: f32,
+    /// Triangles of the body primitives that were outlined.
+    pub triangles: usize,
     /// Hull primitives added.
     pub hulls: usize,
     /// Triangles in them.
@@ -35,6 +37,10 @@ pub struct BakeReport {
     pub meshes: usize,
     /// Outline materials added.
     pub materials: usize,
+    /// Hull primitives that follow an alpha cutout.
+    pub cutout_hulls: usize,
+    /// Derived cutout images added (masks grown for cards, white copies for coloured lines).
+    pub derived_images: usize,
     /// What an earlier bake had added and this one replaced.
     pub replaced: StripReport,
     /// Details shown with -v.
@@ -46,6 +52,8 @@ pub struct BakeReport {
 /// Add an outline hull to every selected triangle primitive of `doc` (replacing earlier hulls).
 pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     options.check().map_err(|e| doc.error(e))?;
+    // What applies to the whole file: the width the report gives and where hulls go.
+    let file_options = options.for_file();
     let replaced = strip::strip(doc)?;
     let typed = doc.typed()?;
     let scene = Scene::build(doc, &typed)?;
@@ -56,20 +64,35 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
         ..Default::default()
     };
 
-    // 1. Gather: decode the selected primitives of every mesh.
+    // 1. Gather: which materials cut anything out (images decoded once), then decode the
+    // selected primitives of every mesh.
+    // (Decoded when any part may follow its cutout: the file's setting, or a config rule's.)
+    let follow = |a: crate::options::AlphaCutout| a == crate::options::AlphaCutout::Follow;
+    let cutouts = if follow(file_options.alpha_cutout)
+        || options
+            .layers
+            .iter()
+            .any(|l| l.set.alpha_cutout.is_some_and(follow))
+    {
+        crate::cutout::analyse(doc)
+    } else {
+        crate::cutout::Cutouts::default()
+    };
+    report.warnings.extend(cutouts.warnings.iter().cloned());
     let mut surfaces = Vec::new();
     for mesh in typed.meshes() {
-        if let Some(s) = surface::collect(doc, &mesh, options, &mut report.notes)? {
+        if let Some(s) = surface::collect(doc, &mesh, options, &cutouts, &mut report.notes)? {
             surfaces.push(s);
         }
     }
+    report.triangles = surfaces.iter().map(|s| s.triangles.len()).sum();
     // 2. Place: how each mesh reaches world space, and the scene's size where a width is a
     // fraction of it.
     let placements: Vec<Placement> = surfaces
         .iter()
         .map(|s| place::placement(doc, &typed, &scene, s.mesh, &mut report.warnings))
         .collect::<Result<_>>()?;
-    let fractions = std::iter::once(options.width)
+    let fractions = std::iter::once(file_options.width)
         .chain(
             surfaces
                 .iter()
@@ -87,7 +110,7 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     } else {
         0.0
     };
-    report.width = options.width.resolve(diagonal);
+    report.width = file_options.width.resolve(diagonal);
 
     // 3. Build every mesh's hulls, in parallel.
     let width = report.width;
@@ -98,6 +121,6 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
         .collect();
 
     // 4. Append them, in mesh order.
-    assemble::append(doc, &typed, hulls, options, &mut report)?;
+    assemble::append(doc, &typed, hulls, &file_options, &mut report)?;
     Ok(report)
 }

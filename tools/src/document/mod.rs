@@ -8,7 +8,7 @@ mod images;
 mod marks;
 mod typed;
 
-pub use marks::{BakeRecord, MARK, Role, mark, mark_of, role_of};
+pub use marks::{BakeRecord, MARK, Role, mark, mark_of, role_of, stamp};
 
 use crate::error::Error;
 use serde_json::{Map, Value, json};

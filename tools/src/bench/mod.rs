@@ -1,6 +1,8 @@
 //! `celhull bench`: bake time, triangles per second and peak memory on generated meshes,
 //! against a plain load + save of the same file by the same code, in the same run.
 
+pub mod batch;
+
 use crate::error::{Context, Result};
 use crate::{Document, SaveOptions};
 use serde_json::{Value, json};
@@ -51,6 +53,12 @@ unsafe impl GlobalAlloc for CountingAlloc {
         }
         p
     }
+}
+
+/// The peak heap of the process so far (or since the last measurement), in bytes; 0 when the
+/// counting allocator is not installed.
+pub fn peak_heap() -> usize {
+    PEAK.load(Ordering::Relaxed)
 }
 
 /// Run `f` and return its result, wall time in seconds and peak heap growth in bytes (0 when
