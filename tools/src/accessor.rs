@@ -445,18 +445,3 @@ pub fn read_mat4(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec
     }
     Ok(out)
 }
-
-/// Decode a VEC2 accessor (texture coordinates; any component type, normalization applied),
-/// refusing NaN and infinities.
-pub fn read_vec2(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec<[f32; 2]>> {
-    expect_dims(doc, acc, what, &[Dimensions::Vec2])?;
-    let values = read_floats::<2>(doc, acc)?;
-    if let Some(bad) = values.iter().position(|v| !v.iter().all(|c| c.is_finite())) {
-        return Err(doc.error(format!(
-            "{what}: accessors[{}] element {bad} is not finite ({:?})",
-            acc.index(),
-            values[bad]
-        )));
-    }
-    Ok(values)
-}
