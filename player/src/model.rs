@@ -181,14 +181,6 @@ pub struct Primitive {
     pub target_boxes: Vec<Bounds>,
 }
 
-impl Primitive {
-    /// Whether drawing it needs the pose pass (skinned, or morph targets with positions or
-    /// normals).
-    pub fn deforms(&self) -> bool {
-        self.skinning.is_some() || !self.targets.is_empty()
-    }
-}
-
 /// A primitive placed in the world by a node.
 #[derive(Clone, Debug)]
 pub struct Draw {
