@@ -115,12 +115,10 @@ fn hit(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], min_t: f32) -> Option<f32>
 /// that thick reads as that thick: only thinner ones matter); `None` for components with no
 /// area, and for those whose limit is not positive.
 ///
-/// Cost: per part, a grid of its triangles, about a cell per triangle and none narrower than
-/// `limit[c]` (two passes over the triangles; 4 bytes per cell and per triangle and cell it
-/// touches), then up to [`THICKNESS_SAMPLES`] rays
-/// along the normal and, for the samples thinner than the limit, six more in the surface's
-/// plane, each no longer than the limit, so that each tests only the triangles of the few
-/// cells its segment touches: O(triangles) in all, parallel over parts.
+/// Cost: per part, one pass over its triangles (against its samples' boxes, sorted), then up
+/// to [`THICKNESS_SAMPLES`] rays along the normal and, for the samples thinner than the
+/// limit, six more in the surface's plane, each testing only the triangles near its sample:
+/// O(triangles) in all, parallel over parts.
 pub fn sizes(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
@@ -156,142 +154,71 @@ pub fn sizes(
         .collect()
 }
 
-/// Cells per axis at most (a part's grid uses coarser cells beyond: rays then test more
-/// triangles per cell, never fewer than they need).
-const MAX_CELLS_PER_AXIS: usize = 256;
-/// A triangle that spans more cells than this goes to a list every ray tests.
-const MAX_CELLS_PER_TRIANGLE: usize = 27;
-
-/// A part's triangles binned in a dense uniform grid (cell lists in one array, no hashing):
-/// about one cell per triangle and no cell narrower than a ray is long, so that building it
-/// is two cheap passes over the triangles and a ray tests the few triangles of the cells its
-/// segment's box touches.
-struct Grid<'a> {
-    corner: &'a dyn Fn(usize) -> [Vec3; 3],
-    origin: Vec3,
-    cell: f32,
-    dims: [usize; 3],
-    /// `start[c]..start[c + 1]` indexes cell c's triangles in `entries`.
-    start: Vec<u32>,
-    entries: Vec<u32>,
-    big: Vec<u32>,
-}
-
-impl<'a> Grid<'a> {
-    fn new(
-        corner: &'a dyn Fn(usize) -> [Vec3; 3],
-        count: usize,
-        lo: Vec3,
-        hi: Vec3,
-        reach: f32,
-    ) -> Self {
-        let extent = hi - lo;
-        let longest = extent.max_element().max(f32::MIN_POSITIVE);
-        // The cell whose volume is the box's share per triangle (a flat part's box is thickened
-        // to a 256th of its size, so that a sheet does not ask for tiny cells).
-        let floor = longest / MAX_CELLS_PER_AXIS as f32;
-        let volume = extent.max(Vec3::splat(floor));
-        let per_triangle = (volume.x * volume.y * volume.z / count.max(1) as f32).cbrt();
-        let cell = reach.max(per_triangle).max(floor);
-        let dims = (extent / cell)
-            .floor()
-            .to_array()
-            .map(|d| (d as usize + 1).min(MAX_CELLS_PER_AXIS + 1));
-        let mut grid = Grid {
-            corner,
-            origin: lo,
-            cell,
-            dims,
-            start: Vec::new(),
-            entries: Vec::new(),
-            big: Vec::new(),
-        };
-        // Two passes: count each cell's triangles, then fill the lists in triangle order (the
-        // cell range of a triangle is worked out again rather than kept: 48 bytes a triangle).
-        let cells = dims[0] * dims[1] * dims[2];
-        let range = |grid: &Grid, i: usize| -> Option<([usize; 3], [usize; 3])> {
-            let t = corner(i);
-            let (a, b) = (
-                grid.key(t[0].min(t[1]).min(t[2])),
-                grid.key(t[0].max(t[1]).max(t[2])),
-            );
-            let span: usize = (0..3).map(|k| b[k] - a[k] + 1).product();
-            (span <= MAX_CELLS_PER_TRIANGLE).then_some((a, b))
-        };
-        let mut start = vec![0u32; cells + 1];
-        let mut big = Vec::new();
-        for i in 0..count {
-            match range(&grid, i) {
-                Some((a, b)) => grid.each_cell(a, b, |c| start[c + 1] += 1),
-                None => big.push(i as u32),
-            }
-        }
-        for c in 0..cells {
-            start[c + 1] += start[c];
-        }
-        let mut fill = start.clone();
-        let mut entries = vec![0u32; start[cells] as usize];
-        for i in 0..count {
-            if let Some((a, b)) = range(&grid, i) {
-                grid.each_cell(a, b, |c| {
-                    entries[fill[c] as usize] = i as u32;
-                    fill[c] += 1;
-                });
-            }
-        }
-        grid.big = big;
-        grid.start = start;
-        grid.entries = entries;
-        grid
-    }
-
-    /// The cell of `p`, clamped to the grid.
-    fn key(&self, p: Vec3) -> [usize; 3] {
-        let k = ((p - self.origin) / self.cell).floor().to_array();
-        [0, 1, 2].map(|a| (k[a].max(0.0) as usize).min(self.dims[a] - 1))
-    }
-
-    fn each_cell(&self, a: [usize; 3], b: [usize; 3], mut f: impl FnMut(usize)) {
-        for z in a[2]..=b[2] {
-            for y in a[1]..=b[1] {
-                for x in a[0]..=b[0] {
-                    f((z * self.dims[1] + y) * self.dims[0] + x);
-                }
-            }
+/// The nearest hit along `dir` from `origin` within `reach` among `candidates` (ignoring
+/// triangle `skip`), or `reach` when there is none that near.
+fn cast(
+    corner: &dyn Fn(usize) -> [Vec3; 3],
+    candidates: &[u32],
+    (origin, dir, reach): (Vec3, Vec3, f32),
+    skip: usize,
+    eps: f32,
+) -> f32 {
+    let mut best = reach;
+    for &i in candidates {
+        if i as usize != skip
+            && let Some(d) = hit(origin, dir, corner(i as usize), eps)
+            && d < best
+        {
+            best = d;
         }
     }
-
-    /// The nearest hit along `dir` from `origin` within `reach` (ignoring triangle `skip`),
-    /// or `reach` when there is none that near.
-    fn cast(&self, origin: Vec3, dir: Vec3, reach: f32, skip: usize, eps: f32) -> f32 {
-        let mut best = reach;
-        let mut test = |i: u32| {
-            if i as usize != skip
-                && let Some(d) = hit(origin, dir, (self.corner)(i as usize), eps)
-                && d < best
-            {
-                best = d;
-            }
-        };
-        self.big.iter().copied().for_each(&mut test);
-        let end = origin + dir * reach;
-        let (a, b) = (self.key(origin.min(end)), self.key(origin.max(end)));
-        self.each_cell(a, b, |c| {
-            let range = self.start[c] as usize..self.start[c + 1] as usize;
-            self.entries[range].iter().copied().for_each(&mut test);
-        });
-        best
-    }
+    best
 }
 
 /// The size of one part (`count` triangles, `corner(i)` the world positions of triangle i),
 /// measured up to `cap`; see the module doc.
+///
+/// Every ray of a sample stays within 1.5 `cap` of the sample's centre (the normal ray is at
+/// most `cap` long; the chords start at most `cap / 2` in and are at most `cap` long), so one
+/// pass over the triangles, against the samples' boxes sorted by x, finds each sample's
+/// candidates; the rays then test only those.
 fn part_size(corner: &dyn Fn(usize) -> [Vec3; 3], count: usize, cap: f32) -> Option<Size> {
+    let step = count.div_ceil(THICKNESS_SAMPLES).max(1);
+    // The sampled triangles: index, centre, inward normal, area.
+    let picked: Vec<(usize, Vec3, Vec3, f32)> = (0..count)
+        .step_by(step)
+        .filter_map(|i| {
+            let t = corner(i);
+            let n = (t[1] - t[0]).cross(t[2] - t[0]);
+            let area = n.length();
+            (area > 0.0 && area.is_finite())
+                .then(|| (i, (t[0] + t[1] + t[2]) / 3.0, -n / area, area))
+        })
+        .collect();
+    let half = 1.5 * cap;
+    let mut regions: Vec<(Vec3, usize)> = picked
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (p.1 - Vec3::splat(half), k))
+        .collect();
+    regions.sort_by(|a, b| a.0.x.total_cmp(&b.0.x));
+    let mut candidates: Vec<Vec<u32>> = vec![Vec::new(); picked.len()];
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for i in 0..count {
-        for p in corner(i) {
-            lo = lo.min(p);
-            hi = hi.max(p);
+        let t = corner(i);
+        let (tl, th) = (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]));
+        lo = lo.min(tl);
+        hi = hi.max(th);
+        // Regions are 2 * half wide: those starting in [tl.x - 2 half, th.x] overlap in x.
+        let from = regions.partition_point(|r| r.0.x < tl.x - 2.0 * half);
+        for &(rl, k) in &regions[from..] {
+            if rl.x > th.x {
+                break;
+            }
+            let rh = rl + Vec3::splat(2.0 * half);
+            if rl.y <= th.y && rh.y >= tl.y && rl.z <= th.z && rh.z >= tl.z {
+                candidates[k].push(i as u32);
+            }
         }
     }
     let extent = hi - lo;
@@ -302,20 +229,11 @@ fn part_size(corner: &dyn Fn(usize) -> [Vec3; 3], count: usize, cap: f32) -> Opt
     axes.sort_by(f32::total_cmp);
     let middle = axes[1];
     let eps = extent.length() * 1e-5;
-    let grid = Grid::new(corner, count, lo, hi, cap);
-    let step = count.div_ceil(THICKNESS_SAMPLES).max(1);
     // (normal thickness, thickness across, weight) per sampled triangle; `cap` = not thinner.
-    let mut samples: Vec<(f32, f32, f32)> = Vec::with_capacity(THICKNESS_SAMPLES);
-    for i in (0..count).step_by(step) {
-        let t = corner(i);
-        let n = (t[1] - t[0]).cross(t[2] - t[0]);
-        let area = n.length();
-        if !(area > 0.0 && area.is_finite()) {
-            continue;
-        }
-        let inward = -n / area;
-        let origin = (t[0] + t[1] + t[2]) / 3.0;
-        let through = grid.cast(origin, inward, cap, i, eps);
+    let mut samples: Vec<(f32, f32, f32)> = Vec::with_capacity(picked.len());
+    for (k, &(i, origin, inward, area)) in picked.iter().enumerate() {
+        let near = &candidates[k];
+        let through = cast(corner, near, (origin, inward, cap), i, eps);
         let across = if through < cap {
             // From the middle of the span, the narrowest of three chords in the plane.
             let mid = origin + inward * (through / 2.0);
@@ -326,8 +244,8 @@ fn part_size(corner: &dyn Fn(usize) -> [Vec3; 3], count: usize, cap: f32) -> Opt
                 .map(|deg| {
                     let (s, c) = deg.to_radians().sin_cos();
                     let d = t1 * c + t2 * s;
-                    (grid.cast(mid, d, cap, usize::MAX, eps)
-                        + grid.cast(mid, -d, cap, usize::MAX, eps))
+                    (cast(corner, near, (mid, d, cap), usize::MAX, eps)
+                        + cast(corner, near, (mid, -d, cap), usize::MAX, eps))
                     .min(cap)
                 })
                 .fold(cap, f32::min)
