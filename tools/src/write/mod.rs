@@ -2,9 +2,12 @@
 //! are embedded) or .gltf (with its .bin and images beside it), atomically: every file is
 //! written to a temporary file in its folder, synced, then renamed over the target.
 
-use crate::document::{BakeRecord, Container, Document, ImageSource, MARK, Storage};
+mod layout;
+
+use crate::document::{Container, Document, ImageSource, Storage};
 use crate::error::{Context, Error, Result};
 use crate::{glb, load, uri};
+use layout::Bin;
 use serde_json::{Map, Value, json};
 use std::collections::BTreeSet;
 use std::io::Write;
@@ -63,9 +66,7 @@ enum Output<'a> {
 
 /// Serialize `doc` as a self-contained GLB in memory.
 pub fn to_glb(doc: &Document) -> Result<Vec<u8>> {
-    let mut json = doc.json.clone();
-    let bin = glb_layout(doc, &mut json)?;
-    let text = serde_json::to_vec(&json).output_err(&doc.path, "cannot serialize JSON")?;
+    let (text, bin) = layout::glb_parts(doc, &doc.path)?;
     let parts = bin.as_ref().map(Bin::slices).unwrap_or_default();
     let size: usize = parts.iter().map(|p| p.len()).sum::<usize>() + text.len() + 32;
     let mut out = Vec::with_capacity(size);
@@ -76,253 +77,6 @@ pub fn to_glb(doc: &Document) -> Result<Vec<u8>> {
 /// Write `doc` to `path` (.glb or .gltf) and return every file written.
 pub fn save(doc: &Document, path: &Path, options: &SaveOptions) -> Result<Vec<PathBuf>> {
     stage(doc, path, options)?.commit()
-}
-
-/// The BIN chunk of a GLB, as parts at byte offsets.
-struct Bin<'a> {
-    parts: Vec<(usize, &'a [u8])>,
-    images: Vec<(usize, Vec<u8>)>,
-}
-
-impl Bin<'_> {
-    /// The chunk's bytes in order, with zero padding between parts.
-    fn slices(&self) -> Vec<&[u8]> {
-        const ZEROS: [u8; 16] = [0; 16];
-        let mut out: Vec<&[u8]> = Vec::new();
-        let mut end = 0;
-        let mut all: Vec<(usize, &[u8])> = self
-            .parts
-            .iter()
-            .map(|(s, b)| (*s, *b))
-            .chain(self.images.iter().map(|(s, b)| (*s, b.as_slice())))
-            .collect();
-        all.sort_by_key(|p| p.0);
-        for (start, bytes) in all {
-            out.push(&ZEROS[..start - end]);
-            out.push(bytes);
-            end = start + bytes.len();
-        }
-        out
-    }
-}
-
-/// A run of bytes of one input buffer placed in the BIN chunk.
-struct Segment {
-    buffer: usize,
-    start: usize,
-    end: usize,
-    dest: usize,
-}
-
-/// The first position at or after `at` that is congruent to `like` modulo 16, so that data
-/// moved there keeps every alignment it had.
-fn place(at: usize, like: usize) -> usize {
-    let aligned = at.next_multiple_of(16) + like % 16;
-    if aligned >= 16 && aligned - 16 >= at {
-        aligned - 16
-    } else {
-        aligned
-    }
-}
-
-/// Decide the GLB layout: every buffer with bytes is merged into buffer 0, the BIN chunk (a
-/// GLB carries one; other buffers would need data: URIs, which validators flag), then file and
-/// data: images are appended as buffer views, and celhull's hull data goes last, so that
-/// `strip` only has to cut the chunk short. Moved bytes keep their alignment modulo 16.
-/// Buffers with no bytes of their own (meshopt fallbacks) stay, after the BIN buffer.
-fn glb_layout<'a>(doc: &'a Document, json: &mut Map<String, Value>) -> Result<Option<Bin<'a>>> {
-    let data: Vec<usize> = (0..doc.buffers.len())
-        .filter(|&i| doc.buffers[i].storage != Storage::Fallback)
-        .collect();
-    let has_images = doc
-        .images
-        .iter()
-        .any(|i| matches!(i, ImageSource::File(_) | ImageSource::DataUri));
-    if data.is_empty() && !has_images {
-        return Ok(None);
-    }
-    // Where the bake's data starts: the recorded length of each buffer before the bake, and
-    // buffers the bake created.
-    let record = BakeRecord::of(json).unwrap_or_default();
-    let created = &record.created_buffers;
-    let original_len = |i: usize| {
-        let len = doc.buffers[i].data.len();
-        record
-            .buffer_byte_lengths
-            .get(&i)
-            .map_or(len, |&l| (l as usize).min(len))
-    };
-    let mut segments = Vec::new();
-    let mut end = 0usize;
-    let push =
-        |segments: &mut Vec<Segment>, buffer: usize, start: usize, stop: usize, end: &mut usize| {
-            let dest = place(*end, start);
-            segments.push(Segment {
-                buffer,
-                start,
-                end: stop,
-                dest,
-            });
-            *end = dest + (stop - start);
-        };
-    for &i in data.iter().filter(|i| !created.contains(i)) {
-        push(&mut segments, i, 0, original_len(i), &mut end);
-    }
-    let mut images = Vec::new();
-    let mut image_views = Vec::new();
-    for (i, source) in doc.images.iter().enumerate() {
-        let bytes = match source {
-            ImageSource::File(file) => std::fs::read(file).input_err(file, "cannot read image")?,
-            ImageSource::DataUri => {
-                let text = json["images"][i]["uri"]
-                    .as_str()
-                    .unwrap_or_default()
-                    .to_string();
-                uri::decode_data(&text)
-                    .map_err(|e| doc.error(format!("images[{i}]: {e}")))?
-                    .1
-            }
-            _ => continue,
-        };
-        let start = end.next_multiple_of(4);
-        end = start + bytes.len();
-        image_views.push((i, start, bytes.len(), uri::sniff_image_mime(&bytes)));
-        images.push((start, bytes));
-    }
-    let content_end = end;
-    for &i in &data {
-        if created.contains(&i) {
-            push(&mut segments, i, 0, doc.buffers[i].data.len(), &mut end);
-        } else if original_len(i) < doc.buffers[i].data.len() {
-            push(
-                &mut segments,
-                i,
-                original_len(i),
-                doc.buffers[i].data.len(),
-                &mut end,
-            );
-        }
-    }
-    let fallbacks: Vec<usize> = (0..doc.buffers.len())
-        .filter(|i| !data.contains(i))
-        .collect();
-    let relocate = |object: &mut Map<String, Value>| {
-        let Some(old) = object
-            .get("buffer")
-            .and_then(Value::as_u64)
-            .map(|b| b as usize)
-        else {
-            return;
-        };
-        // Values are replaced in place (keeping key order) and only when they change.
-        let set = |object: &mut Map<String, Value>, key: &str, value: usize| {
-            if object.get(key).and_then(Value::as_u64) != Some(value as u64) {
-                object.insert(key.into(), json!(value));
-            }
-        };
-        if let Some(f) = fallbacks.iter().position(|&f| f == old) {
-            set(object, "buffer", 1 + f);
-            return;
-        }
-        let offset = object
-            .get("byteOffset")
-            .and_then(Value::as_u64)
-            .unwrap_or(0) as usize;
-        let Some(seg) = segments
-            .iter()
-            .find(|s| s.buffer == old && offset >= s.start && offset < s.end.max(s.start + 1))
-        else {
-            return;
-        };
-        let moved = seg.dest + offset - seg.start;
-        set(object, "buffer", 0);
-        if moved != 0 || object.contains_key("byteOffset") {
-            set(object, "byteOffset", moved);
-        }
-    };
-    for view in json
-        .get_mut("bufferViews")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-    {
-        let Some(view) = view.as_object_mut() else {
-            continue;
-        };
-        relocate(view);
-        if let Some(Value::Object(ext)) = view
-            .get_mut("extensions")
-            .and_then(|e| e.get_mut("EXT_meshopt_compression"))
-        {
-            relocate(ext);
-        }
-    }
-    let old_buffers: Vec<Value> = json
-        .get("buffers")
-        .and_then(Value::as_array)
-        .cloned()
-        .unwrap_or_default();
-    let mut merged = data
-        .first()
-        .and_then(|&i| old_buffers.get(i))
-        .and_then(Value::as_object)
-        .cloned()
-        .unwrap_or_default();
-    merged.remove("uri");
-    merged.insert("byteLength".into(), json!(end));
-    let mut buffers = vec![Value::Object(merged)];
-    buffers.extend(
-        fallbacks
-            .iter()
-            .filter_map(|&f| old_buffers.get(f).cloned()),
-    );
-    json.insert("buffers".into(), Value::Array(buffers));
-
-    for (i, start, len, sniffed) in image_views {
-        let views = json.entry("bufferViews").or_insert_with(|| json!([]));
-        let Value::Array(views) = views else { continue };
-        views.push(json!({"buffer": 0, "byteOffset": start, "byteLength": len}));
-        let view_index = views.len() - 1;
-        if let Some(Value::Object(image)) = json.get_mut("images").and_then(|a| a.get_mut(i)) {
-            let uri_text = image.remove("uri");
-            image.insert("bufferView".into(), json!(view_index));
-            if !image.contains_key("mimeType") {
-                let mime = sniffed
-                    .map(str::to_string)
-                    .or_else(|| {
-                        uri_text
-                            .as_ref()
-                            .and_then(Value::as_str)
-                            .map(mime_from_name)
-                    })
-                    .unwrap_or_else(|| "image/png".into());
-                image.insert("mimeType".into(), json!(mime));
-            }
-        }
-    }
-    // The marker now describes the merged buffer: everything before the hull data is original.
-    if let Some(Value::Object(m)) = json.get_mut("extras").and_then(|e| e.get_mut(MARK)) {
-        m.insert("bufferByteLengths".into(), json!({"0": content_end}));
-        m.remove("createdBuffers");
-    }
-    let parts = segments
-        .iter()
-        .map(|s| (s.dest, &doc.buffers[s.buffer].data[s.start..s.end]))
-        .collect();
-    Ok(Some(Bin { parts, images }))
-}
-
-fn mime_from_name(name: &str) -> String {
-    let lower = name.to_ascii_lowercase();
-    if lower.ends_with(".jpg") || lower.ends_with(".jpeg") {
-        "image/jpeg".into()
-    } else if lower.ends_with(".webp") {
-        "image/webp".into()
-    } else if lower.ends_with(".ktx2") {
-        "image/ktx2".into()
-    } else {
-        "image/png".into()
-    }
 }
 
 /// Files the output JSON still refers to by URI: copied beside the output when it is written
@@ -409,9 +163,7 @@ fn plan<'a>(doc: &'a Document, path: &Path) -> Result<Vec<Output<'a>>> {
     match format {
         Format::Glb => {
             // Everything is inside the GLB: no file beside it to copy.
-            let mut json = doc.json.clone();
-            let bin = glb_layout(doc, &mut json)?;
-            let text = serde_json::to_vec(&json).output_err(path, "cannot serialize JSON")?;
+            let (text, bin) = layout::glb_parts(doc, path)?;
             outputs.push(Output::Glb {
                 path: path.to_path_buf(),
                 json: text,
