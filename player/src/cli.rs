@@ -93,8 +93,8 @@ struct ViewArgs {
     /// The animation to play (window) or pose (--shot): its name or index.
     #[arg(long)]
     animation: Option<String>,
-    /// For --shot: the time in the animation, in seconds (the first animation unless
-    /// --animation names one).
+    /// The time in the animation, in seconds, that --shot poses or the window starts from
+    /// (the first animation unless --animation names one).
     #[arg(long, allow_hyphen_values = true)]
     time: Option<f32>,
     /// Band range: exact (this frame's min/max, the default) or previous (last frame's, with
@@ -262,7 +262,13 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
         None => {
             let animation = named.or((!model.rig.animations.is_empty()).then_some(0));
             Ok(crate::window::run(
-                model, file, settings, v.size, view, animation,
+                model,
+                file,
+                settings,
+                v.size,
+                view,
+                animation,
+                v.time.unwrap_or(0.0),
             )?)
         }
     }

@@ -108,7 +108,7 @@ impl Playback {
     }
 }
 
-/// Opens a window showing `model` until it is closed.
+/// Opens a window showing `model` until it is closed, playing `animation` from `time`.
 pub fn run(
     model: Model,
     file: PathBuf,
@@ -116,6 +116,7 @@ pub fn run(
     size: (u32, u32),
     view: Vec3,
     animation: Option<usize>,
+    time: f32,
 ) -> Result<()> {
     let el = EventLoop::new().map_err(|e| Error::msg(format!("cannot open a window: {e}")))?;
     el.set_control_flow(ControlFlow::Poll);
@@ -137,7 +138,7 @@ pub fn run(
         shots: 0,
         playback: Playback {
             animation,
-            time: 0.0,
+            time,
             playing: true,
             speed: 1.0,
             last: Instant::now(),
