@@ -84,6 +84,7 @@
 //! `tools/examples/pipeline/Makefile`.
 
 pub mod accessor;
+pub mod animation;
 pub mod bake;
 pub mod batch;
 pub mod bench;
