@@ -13,19 +13,6 @@ fn asset(name: &str) -> PathBuf {
     root().join("assets").join(name)
 }
 
-fn bake(input: &Path, out: &Path, extra: &[&str]) -> (Gltf, String) {
-    let mut args = vec![
-        "-v",
-        "bake",
-        input.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ];
-    args.extend(extra);
-    let stderr = celhull_ok(&args);
-    (read_gltf(out), stderr)
-}
-
 fn hulls(g: &Gltf) -> Vec<(usize, usize)> {
     (0..g.json["meshes"].as_array().map_or(0, |m| m.len()))
         .flat_map(|m| hull_pairs(&g.json, m).into_iter().map(move |(_, h)| (m, h)))
@@ -93,7 +80,7 @@ fn mask_quads(dir: &Path, meshes: usize) -> PathBuf {
 fn a_cutout_hull_is_mask_with_the_bodys_texture_info_and_uv_set() {
     let dir = tempfile::tempdir().unwrap();
     let input = mask_quads(dir.path(), 1);
-    let (g, _) = bake(&input, &dir.path().join("out.glb"), &[]);
+    let (g, _) = bake(&input, &dir.path().join("out.glb"), &["-v"]);
     let (m, h) = hulls(&g)[0];
     let prim = &g.json["meshes"][m]["primitives"][h];
     let material = &g.json["materials"][prim["material"].as_u64().unwrap() as usize];
@@ -143,7 +130,7 @@ fn a_black_solid_keeps_the_bodys_cutoff_and_alpha_when_the_image_cannot_be_decod
         b"\xABKTX 20\xBB\r\n\x1A\nnot really",
     )
     .unwrap();
-    let (g, stderr) = bake(&input, &dir.path().join("out.glb"), &[]);
+    let (g, stderr) = bake(&input, &dir.path().join("out.glb"), &["-v"]);
     assert!(stderr.contains("cannot be decoded"), "{stderr}");
     let (m, h) = hulls(&g)[0];
     let material = &g.json["materials"][g.json["meshes"][m]["primitives"][h]["material"]
@@ -167,7 +154,7 @@ fn a_black_solid_keeps_the_bodys_cutoff_and_alpha_when_the_image_cannot_be_decod
 fn derived_images_are_shared_and_strip_removes_them() {
     let dir = tempfile::tempdir().unwrap();
     let input = mask_quads(dir.path(), 3);
-    let (g, _) = bake(&input, &dir.path().join("out.glb"), &[]);
+    let (g, _) = bake(&input, &dir.path().join("out.glb"), &["-v"]);
     assert_eq!(hulls(&g).len(), 3);
     let derived: Vec<&Value> = g.json["images"]
         .as_array()
@@ -254,7 +241,7 @@ fn uv_splits_open_no_crack() {
 #[test]
 fn glass_gets_no_hull_unless_asked() {
     let dir = tempfile::tempdir().unwrap();
-    let (g, stderr) = bake(&asset("glass-cup.glb"), &dir.path().join("a.glb"), &[]);
+    let (g, stderr) = bake(&asset("glass-cup.glb"), &dir.path().join("a.glb"), &["-v"]);
     assert_eq!(hulls(&g).len(), 1, "the saucer only");
     assert!(
         stderr.contains("see-through glass (KHR_materials_transmission)"),
@@ -275,7 +262,7 @@ fn small_parts_get_a_thinner_line() {
     let (g, stderr) = bake(
         &input,
         &dir.path().join("a.glb"),
-        &["--width-frac", "0.015"],
+        &["--width-frac", "0.015", "-v"],
     );
     assert!(stderr.contains("26 of its 28 parts are small"), "{stderr}");
     let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap();
@@ -318,7 +305,11 @@ fn small_parts_get_a_thinner_line() {
 #[test]
 fn an_open_lid_is_a_solid_and_a_leaf_is_a_card() {
     let dir = tempfile::tempdir().unwrap();
-    let (_, stderr) = bake(&asset("lid-in-bowl.glb"), &dir.path().join("lid.glb"), &[]);
+    let (_, stderr) = bake(
+        &asset("lid-in-bowl.glb"),
+        &dir.path().join("lid.glb"),
+        &["-v"],
+    );
     assert!(
         stderr.contains("mesh 1: 40 vertices on open boundaries"),
         "{stderr}"
@@ -327,7 +318,11 @@ fn an_open_lid_is_a_solid_and_a_leaf_is_a_card() {
         !stderr.contains("belong to cards"),
         "the lid is no card: {stderr}"
     );
-    let (_, stderr) = bake(&asset("leaf-card.glb"), &dir.path().join("leaf.glb"), &[]);
+    let (_, stderr) = bake(
+        &asset("leaf-card.glb"),
+        &dir.path().join("leaf.glb"),
+        &["-v"],
+    );
     assert!(stderr.contains("belong to cards"), "{stderr}");
     let out = dir.path().join("leaf.glb");
     let shown = std::process::Command::new(env!("CARGO_BIN_EXE_celhull"))

@@ -12,13 +12,6 @@ fn robot() -> PathBuf {
     root().join("assets/robot.glb")
 }
 
-fn bake(input: &Path, out: &Path, extra: &[&str]) -> (Gltf, String) {
-    let mut args = vec!["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
-    args.extend(extra);
-    let stderr = celhull_ok(&args);
-    (read_gltf(out), stderr)
-}
-
 fn hulls(g: &Gltf) -> Vec<(usize, usize)> {
     (0..g.json["meshes"].as_array().map_or(0, |m| m.len()))
         .flat_map(|m| hull_pairs(&g.json, m).into_iter().map(move |(_, h)| (m, h)))

@@ -100,23 +100,10 @@ fn meshopt_compressed_input_gets_the_same_hull_and_stays_compressed() {
     let packed = dir.path().join("robot.meshopt.glb");
     compress(&plain, &packed);
     let (a, b) = (dir.path().join("a.glb"), dir.path().join("b.glb"));
-    celhull_ok(&[
-        "bake",
-        plain.to_str().unwrap(),
-        "-o",
-        a.to_str().unwrap(),
-        "-q",
-    ]);
-    celhull_ok(&[
-        "bake",
-        packed.to_str().unwrap(),
-        "-o",
-        b.to_str().unwrap(),
-        "-q",
-    ]);
-    let baked = read_gltf(&b);
+    let (plain_baked, _) = bake(&plain, &a, &["-q"]);
+    let (baked, _) = bake(&packed, &b, &["-q"]);
     assert_eq!(
-        hulls_of(&read_gltf(&a)),
+        hulls_of(&plain_baked),
         hulls_of(&baked),
         "hull differs between the plain and the compressed input"
     );
@@ -191,16 +178,7 @@ fn shared_accessors_and_a_mesh_shown_skinned_and_unskinned() {
     let n1 = b.node(json!({"name": "copy", "mesh": mesh, "translation": [3.0, 0.0, 0.0]}));
     let input = b.write(&dir.path().join("shared.gltf"), &[n0, n1]);
     let out = dir.path().join("shared.glb");
-    celhull_ok(&[
-        "bake",
-        input.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "0.1",
-        "-q",
-    ]);
-    let g = read_gltf(&out);
+    let (g, _) = bake(&input, &out, &["--width", "0.1", "-q"]);
     let pairs = hull_pairs(&g.json, 0);
     assert_eq!(
         pairs.len(),
@@ -231,12 +209,11 @@ fn shared_accessors_and_a_mesh_shown_skinned_and_unskinned() {
     let input = dir.path().join("reuse.gltf");
     std::fs::write(&input, serde_json::to_vec(&json).unwrap()).unwrap();
     let out = dir.path().join("reuse.glb");
-    let stderr = celhull_ok(&["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let (g, stderr) = bake(&input, &out, &[]);
     assert!(
         stderr.contains("warning") && stderr.contains("unskinned copy"),
         "{stderr}"
     );
-    let g = read_gltf(&out);
     let (_, h) = hull_pairs(&g.json, 0)[0];
     let hp = &g.json["meshes"][0]["primitives"][h];
     assert!(

@@ -36,6 +36,15 @@ pub fn celhull_ok(args: &[&str]) -> String {
     stderr
 }
 
+/// Bake `input` to `out` with `extra` arguments (requiring success); returns the baked file,
+/// read back by the test-side reader, and stderr.
+pub fn bake(input: &Path, out: &Path, extra: &[&str]) -> (Gltf, String) {
+    let mut args = vec!["bake", input.to_str().unwrap(), "-o", out.to_str().unwrap()];
+    args.extend(extra);
+    let stderr = celhull_ok(&args);
+    (read_gltf(out), stderr)
+}
+
 /// The shared third-party corpus (`CELHULL_MODELS`). Without it: under CI a failure, else a
 /// loud note and `None`.
 pub fn corpus() -> Option<PathBuf> {
