@@ -299,6 +299,19 @@ fn bundled_assets_are_what_the_generator_makes() {
             name.to_string_lossy()
         );
     }
+    // The generator's own glTF files are clean: no error or warning from the validator.
+    let gltf: Vec<PathBuf> = models_in(&root().join("assets"))
+        .into_iter()
+        .filter(|m| ext(m) != "obj")
+        .collect();
+    for (model, report) in gltf.iter().zip(validate(&gltf)) {
+        assert!(
+            report.problem_codes().is_empty(),
+            "{} is not clean glTF: {:?}",
+            model.display(),
+            report.messages
+        );
+    }
     let size: u64 = std::fs::read_dir(root().join("assets"))
         .unwrap()
         .flatten()

@@ -183,6 +183,19 @@ impl Document {
         self.push("accessors", Value::Object(a))
     }
 
+    /// Append keyframe values (an animation sampler's output: translations, rotations,
+    /// scales or weights): floats of `N` components in a view with no GPU target, since
+    /// animation data is not vertex data.
+    pub fn push_keyframe_values<const N: usize>(&mut self, values: &[[f32; N]]) -> usize {
+        let view = self.push_view_with(values.len() * 4 * N, None, None, |out| {
+            for (dst, c) in out.chunks_exact_mut(4).zip(values.as_flattened()) {
+                dst.copy_from_slice(&c.to_le_bytes());
+            }
+        });
+        let a = accessor(view, component::F32, values.len(), type_name(N), None);
+        self.push("accessors", Value::Object(a))
+    }
+
     /// Append keyframe times: a float SCALAR accessor with the min and max that an animation
     /// sampler's input requires.
     pub fn push_keyframe_times(&mut self, times: &[f32]) -> usize {

@@ -60,8 +60,10 @@ impl Part {
     fn vertex(&mut self, p: Vec3, n: Vec3, skin: [(usize, f32); 2]) -> u32 {
         self.positions.push(round(p));
         self.normals.push(n.normalize_or(Vec3::Y).to_array());
+        // A joint with no weight is joint 0, as validators ask.
+        let second = if skin[1].1 > 0.0 { skin[1].0 } else { 0 };
         self.joints
-            .push([skin[0].0 as f32, skin[1].0 as f32, 0.0, 0.0]);
+            .push([skin[0].0 as f32, second as f32, 0.0, 0.0]);
         self.weights.push([skin[0].1, skin[1].1, 0.0, 0.0]);
         self.positions.len() as u32 - 1
     }
@@ -394,7 +396,7 @@ pub fn avatar_document() -> Document {
     doc.json.insert("scene".into(), json!(0));
 
     // A wave: the right arm up and down, the mouth open and shut.
-    let times: Vec<[f32; 1]> = (0..5).map(|k| [k as f32 * 0.5]).collect();
+    let times: Vec<f32> = (0..5).map(|k| k as f32 * 0.5).collect();
     let arm: Vec<[f32; 4]> = [0.0f32, 1.0, 0.4, 1.0, 0.0]
         .iter()
         .map(|&a| Quat::from_rotation_z(-a).to_array())
@@ -403,13 +405,9 @@ pub fn avatar_document() -> Document {
         .iter()
         .map(|&w| [w])
         .collect();
-    let input = doc.push_floats(&times, None);
-    if let Some(Value::Object(a)) = doc.array_mut("accessors").get_mut(input) {
-        a.insert("min".into(), json!([0.0]));
-        a.insert("max".into(), json!([2.0]));
-    }
-    let rotation = doc.push_floats(&arm, None);
-    let weights = doc.push_floats(&mouth, None);
+    let input = doc.push_keyframe_times(&times);
+    let rotation = doc.push_keyframe_values(&arm);
+    let weights = doc.push_keyframe_values(&mouth);
     doc.push(
         "animations",
         json!({"name": "wave", "samplers": [
