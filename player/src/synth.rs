@@ -433,7 +433,7 @@ fn walk_cycle(doc: &mut Document) {
     let mut channels = Vec::new();
     let mut rotate = |doc: &mut Document, node: usize, f: &dyn Fn(f32) -> Quat| {
         let values: Vec<[f32; 4]> = times.iter().map(|&t| f(TAU * t).to_array()).collect();
-        let output = doc.push_floats(&values, None);
+        let output = doc.push_keyframe_values(&values);
         samplers.push(json!({"input": input, "output": output}));
         channels.push(
             json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": "rotation"}}),
