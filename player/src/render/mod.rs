@@ -1,4 +1,5 @@
-//! The frame: three visible steps, [`scene`], [`reduce`] and [`quantize`].
+//! The frame: three visible steps, [`scene`], [`reduce`] and [`quantize`], after the
+//! [`pose`] pre-pass that skins and morphs the deforming draws (when the model has any).
 //!
 //! With bands off the scene pass draws straight into the output. With bands on it draws into an
 //! sRGB scene target whose alpha marks lit pixels (or holds the lighting term), the reduction
@@ -6,13 +7,14 @@
 //! and the quantize pass reads it once more and writes the output. Nothing is read back to the
 //! CPU during a frame.
 
+pub mod pose;
 pub mod quantize;
 pub mod reduce;
 pub mod scene;
 
 use crate::camera::Camera;
 use crate::error::{Error, Result};
-use crate::model::Model;
+use crate::model::{Model, Posed};
 use scene::TargetMode;
 
 /// Format of the intermediate scene target (sRGB rgb; alpha = lit flag or lighting term).
@@ -66,8 +68,8 @@ impl Default for Settings {
     }
 }
 
-/// Timestamp slots per frame: begin/end for each of the three passes.
-pub const TIMESTAMPS_PER_FRAME: u32 = 6;
+/// Timestamp slots per frame: begin/end for each of scene, reduce, quantize and pose.
+pub const TIMESTAMPS_PER_FRAME: u32 = 8;
 
 /// Where a frame goes.
 #[derive(Clone, Copy)]
@@ -83,6 +85,8 @@ pub struct Output<'a> {
 
 /// Renders a loaded model with the three-step frame.
 pub struct Renderer {
+    /// Before the steps: skinning and morphing.
+    pub pose: pose::PosePass,
     /// Step 1.
     pub scene: scene::ScenePass,
     reduce: reduce::ReducePass,
@@ -100,14 +104,17 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// Uploads `model` and allocates targets of `size`.
+    /// Uploads `model` and allocates targets of `size`; an error when its skinning and morphing
+    /// data is more than the device's storage buffers hold.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
         model: &Model,
         size: (u32, u32),
-    ) -> Renderer {
-        let scene = scene::ScenePass::new(device, queue, model);
+    ) -> Result<Renderer> {
+        let pose = pose::PosePass::new(device, model)?;
+        pose.update(queue, model, &model.pose(None, 0.0));
+        let scene = scene::ScenePass::new(device, queue, model, &pose);
         let reduce = reduce::ReducePass::new(device);
         let quantize = quantize::QuantizePass::new(device);
         let minmax = [0, 1].map(|_| {
@@ -129,7 +136,8 @@ impl Renderer {
         let (scene_view, scene_raw, depth_view) = targets(device, size);
         let reduce_bg = reduce.bind(device, &scene_view, &minmax[0], &params);
         let quantize_bg = quantize.bind(device, &scene_view, &minmax[0], &params);
-        Renderer {
+        Ok(Renderer {
+            pose,
             scene,
             reduce,
             quantize,
@@ -142,7 +150,14 @@ impl Renderer {
             reduce_bg,
             quantize_bg,
             frame: 0,
-        }
+        })
+    }
+
+    /// Poses the model as `posed` has it (from [`Model::pose`]) for the frames that follow:
+    /// joint matrices, morph weights and node transforms.
+    pub fn set_pose(&mut self, queue: &wgpu::Queue, model: &Model, posed: &Posed) {
+        self.pose.update(queue, model, posed);
+        self.scene.update_pose(queue, model, posed);
     }
 
     /// Current target size.
@@ -175,7 +190,8 @@ impl Renderer {
     }
 
     /// Records one frame into `output`. `timestamps` gives a query set and the first of
-    /// [`TIMESTAMPS_PER_FRAME`] slots to write (scene, reduce, quantize; begin and end each).
+    /// [`TIMESTAMPS_PER_FRAME`] slots to write (scene, reduce, quantize, pose; begin and end
+    /// each).
     #[allow(clippy::too_many_arguments)]
     pub fn render(
         &mut self,
@@ -186,6 +202,41 @@ impl Renderer {
         camera: &Camera,
         settings: &Settings,
         timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        self.record(
+            device, queue, encoder, output, camera, settings, timestamps, true,
+        );
+    }
+
+    /// [`Renderer::render`] without the pose pass (the posed vertices of the last frame that
+    /// ran it are drawn): for profiling the pose pass in a submission of its own.
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_steps(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &Output<'_>,
+        camera: &Camera,
+        settings: &Settings,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
+        self.record(
+            device, queue, encoder, output, camera, settings, timestamps, false,
+        );
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &Output<'_>,
+        camera: &Camera,
+        settings: &Settings,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+        pose: bool,
     ) {
         let aspect = self.size.0 as f32 / self.size.1 as f32;
         let mode = match settings.bands {
@@ -203,6 +254,19 @@ impl Renderer {
                 end_of_pass_write_index: Some(base + 2 * k + 1),
             })
         };
+
+        let compute_ts = |k: u32| {
+            timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
+                query_set: q,
+                beginning_of_pass_write_index: Some(base + 2 * k),
+                end_of_pass_write_index: Some(base + 2 * k + 1),
+            })
+        };
+
+        // Before the steps: skin and morph what deforms.
+        if pose && !self.pose.is_empty() {
+            self.pose.record(encoder, settings.hulls, compute_ts(3));
+        }
 
         // Step 1: the scene.
         if settings.bands == Bands::Off {
@@ -246,14 +310,6 @@ impl Renderer {
             settings.hulls,
             render_ts(0),
         );
-
-        let compute_ts = |k: u32| {
-            timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
-                query_set: q,
-                beginning_of_pass_write_index: Some(base + 2 * k),
-                end_of_pass_write_index: Some(base + 2 * k + 1),
-            })
-        };
         self.frame += 1;
 
         if let (true, Some(storage)) = (settings.previous_minmax, output.storage) {
