@@ -1,7 +1,7 @@
 #!/usr/bin/env node
 // celhull real-viewer conformance suite.
 //
-//   node tests/conformance/run.mjs [--celhull PATH] [--out DIR] [--models DIR ...] [--only SUBSTR]
+//   node tests/conformance/run.mjs [--celhull PATH] [--out DIR] [--models DIR ...] [--only SUBSTR[,SUBSTR...]]
 //                                  [--viewers three,khronos,babylon,blender] [--size PX] [--width-frac F]
 //
 // For every model in assets/ and $CELHULL_MODELS it bakes an outline with celhull, renders the
@@ -72,7 +72,7 @@ function parseArgs(argv) {
 
 function usage(err) {
   const text = `usage: node tests/conformance/run.mjs [--celhull PATH] [--out DIR] [--models DIR ...]
-       [--only SUBSTR] [--viewers three,khronos,babylon,blender] [--size PX] [--width-frac F] [--no-install]
+       [--only SUBSTR[,SUBSTR...]] [--viewers three,khronos,babylon,blender] [--size PX] [--width-frac F] [--no-install]
   --viewers: any of three, khronos, babylon, blender (all of Blender's: blender-plain,
              blender-solid, blender-eevee, blender-cycles), or one of Blender's
   defaults: --celhull ${path.join(REPO, 'target/release/celhull')}
@@ -297,7 +297,15 @@ async function main() {
     ...controls.map((c) => ({ name: c.name, kind: c.kind, bug: c.bug, original: c.original, baked: c.baked, file: c.original, dir: path.join(work, 'controls', c.name) })),
     ...models,
   ];
-  if (opts.only) cases = cases.filter((c) => c.name.includes(opts.only));
+  if (opts.only) {
+    // a comma list of substrings; a filter that matches nothing is a mistyped name, not a pass
+    const parts = opts.only.split(',').map((x) => x.trim()).filter(Boolean);
+    cases = cases.filter((c) => parts.some((p) => c.name.includes(p)));
+    if (!cases.length) {
+      console.error(`conformance: --only ${opts.only} matches no model`);
+      process.exit(2);
+    }
+  }
   for (const c of cases) if (c.dir) mkdirSync(c.dir, { recursive: true });
 
   // bake
@@ -520,7 +528,7 @@ async function main() {
             ? `the original shows nothing from this view, but the baked file draws ${drawn} px here (the hull of a single-sided surface seen from behind?)`
             : 'expected exclusion: the original shows nothing from this view (the back of a single-sided surface), nor does the baked file';
         } else if (m.kind === 'negative') status = res.pass ? 'fail' : 'rejected';
-        else if (ex) { status = res.pass ? 'xpass' : 'excluded'; note = `expected exclusion: ${ex.reason}${note ? ` (${note})` : ''}`; }
+        else if (ex) { status = res.pass ? 'xpass' : 'excluded'; note = `expected exclusion${ex.issue ? ` (issue ${ex.issue})` : ''}: ${ex.reason}${note ? ` (${note})` : ''}`; }
         else status = res.pass ? 'pass' : 'fail';
         if (m.kind === 'negative' && res.pass) note = `detector PASSED a broken hull (${m.bug})`;
         if (rs.warn && status === 'fail') note += ` [page: ${rs.warn}]`;
