@@ -370,22 +370,24 @@ pub fn visible_thickness(
                 let edge = |q: &[f64; 2], r: &[f64; 2]| {
                     ((r[0] - q[0]) * (p[1] - q[1]) - (p[0] - q[0]) * (r[1] - q[1])) * d.signum()
                 };
-                if edge(a, b) >= 0.0 && edge(b, c) >= 0.0 && edge(c, a) >= 0.0 {
-                    if let Some(i) = at(x, y).filter(|&i| seen[i] != stamp) {
-                        seen[i] = stamp;
-                        if kept(i) {
-                            area += texel_world[0] * texel_world[1];
-                            // An edge to a cut-away neighbour is the alpha contour (one
-                            // beyond a clamped image's border is not).
-                            for (dx, dy, length) in [
-                                (1, 0, texel_world[1]),
-                                (-1, 0, texel_world[1]),
-                                (0, 1, texel_world[0]),
-                                (0, -1, texel_world[0]),
-                            ] {
-                                if at(x + dx, y + dy).is_some_and(|j| !kept(j)) {
-                                    perimeter += length;
-                                }
+                if edge(a, b) >= 0.0
+                    && edge(b, c) >= 0.0
+                    && edge(c, a) >= 0.0
+                    && let Some(i) = at(x, y).filter(|&i| seen[i] != stamp)
+                {
+                    seen[i] = stamp;
+                    if kept(i) {
+                        area += texel_world[0] * texel_world[1];
+                        // An edge to a cut-away neighbour is the alpha contour (one
+                        // beyond a clamped image's border is not).
+                        for (dx, dy, length) in [
+                            (1, 0, texel_world[1]),
+                            (-1, 0, texel_world[1]),
+                            (0, 1, texel_world[0]),
+                            (0, -1, texel_world[0]),
+                        ] {
+                            if at(x + dx, y + dy).is_some_and(|j| !kept(j)) {
+                                perimeter += length;
                             }
                         }
                     }
@@ -487,7 +489,7 @@ pub fn grow_by_shape(
     repeat: [bool; 2],
     frac: f32,
 ) -> Vec<u8> {
-    if !(frac > 0.0) {
+    if frac.is_nan() || frac <= 0.0 {
         return grow(map, threshold, radius, repeat);
     }
     let (w, h) = (map.width as usize, map.height as usize);
@@ -520,12 +522,11 @@ pub fn grow_by_shape(
             counts[0] += 1;
             for (k, (dx, dy)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {
                 match neighbour(i, dx, dy) {
-                    Some(j) if kept[j] => {
-                        if label[j] == u32::MAX {
-                            label[j] = id;
-                            stack.push(j);
-                        }
+                    Some(j) if kept[j] && label[j] == u32::MAX => {
+                        label[j] = id;
+                        stack.push(j);
                     }
+                    Some(j) if kept[j] => {}
                     Some(_) => counts[1 + k / 2] += 1,
                     None => {} // beyond a clamped border: no contour
                 }

@@ -373,7 +373,7 @@ fn limit_to_part_size(
                     .get(*c)
                     .copied()
                     .flatten()
-                    .is_some_and(|b| sizes[*c].map_or(true, |a| b < a.value()))
+                    .is_some_and(|b| sizes[*c].is_none_or(|a| b < a.value()))
         })
         .count();
     notes.thinnest = 1.0;
@@ -444,7 +444,8 @@ fn visible_sizes(
         .map(|c| {
             let part = &s.parts[part_of[c].flatten()?];
             let cutout = part.cutout.as_ref()?;
-            if !(reach.get(c).copied().unwrap_or(0.0) > 0.0) {
+            let r = reach.get(c).copied().unwrap_or(0.0);
+            if r.is_nan() || r <= 0.0 {
                 return None;
             }
             let uv = s.uvs.get(cutout.set)?;
