@@ -189,6 +189,7 @@ def _outline_tree(mat, color, cast, single_sided=True, camera=True):
         shadow = math("MULTIPLY", casting, blocks, -150, y - 150)
         fac = math("MAXIMUM", seen, shadow, 50, y)
         mix = nt.nodes.new("ShaderNodeMixShader")
+        mix.label = OWN_MIX_LABEL
         mix.location = (500, y)
         nt.links.new(mix.inputs["Fac"], fac)
         nt.links.new(mix.inputs[1], transparent.outputs[0])
@@ -201,6 +202,10 @@ def _outline_tree(mat, color, cast, single_sided=True, camera=True):
 
 #: Name of the node of a cut-out outline material that compares its alpha with the cutoff.
 CUTOUT_NODE = "celhull cutout"
+
+#: Label of this add-on's own mix nodes, which a second setup must not take for the importer's
+#: alpha (it would keep the first setup's tree, shadow switch included).
+OWN_MIX_LABEL = "celhull outline"
 
 
 def _cutout_alpha(nt):
@@ -215,6 +220,8 @@ def _cutout_alpha(nt):
             a = node.inputs[1]
             fac = node.inputs["Fac"].links[0].from_socket
             # (the unlit tree's other mix is by Light Path: Is Camera Ray)
+            if node.label == OWN_MIX_LABEL:
+                continue
             if a.is_linked and a.links[0].from_node.bl_idname == "ShaderNodeBsdfTransparent" and fac.node.bl_idname != "ShaderNodeLightPath":
                 return fac
     for node in nt.nodes:
