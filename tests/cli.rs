@@ -617,15 +617,15 @@ fn strips_fans_points_and_lines() {
         }
         assert!(
             pos.iter()
-                .all(|p| (p.z - RIM_LIFT).abs() < 1e-6 || (p.z + 0.1).abs() < 1e-6),
-            "the rim lies in the card's plane (a hair towards its front), the rest behind it"
+                .all(|p| p.z.abs() < 1e-6 || (p.z + 0.1).abs() < 1e-6),
+            "the rim lies in the card's plane, the rest behind it"
         );
     }
 }
 
-/// How far a card's rim sits off the card's plane towards the side it faces, at `--width 0.1`
-/// (celhull's RIM_SIDE_GAP of the distance behind): so that a ray tracer meets the rim facing
-/// it first, where a two-sided card's two rims share the plane.
+/// How far the outer edge of a two-sided card's flat rim band sits off the card's plane towards
+/// the side it faces, at `--width 0.1` (celhull's RIM_SIDE_GAP of the distance behind): so that
+/// a ray tracer meets the band facing it first, where the two sides' bands share the plane.
 const RIM_LIFT: f32 = 0.001;
 
 /// A one-triangle card in the z = 0 plane facing +z, baked with `args`.
@@ -679,9 +679,9 @@ fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
             "behind: {p:?}"
         );
         assert_eq!(
-            p.iter().filter(|q| (q.z - RIM_LIFT).abs() < 1e-6).count(),
+            p.iter().filter(|q| q.z == 0.0).count(),
             6,
-            "the rim, in the plane (a hair towards the side it faces): {p:?}"
+            "the rim, exactly in the plane (out of it, it would face a viewer behind): {p:?}"
         );
         assert!(
             p.iter().any(|q| q.truncate().length() < 1e-6),
@@ -689,9 +689,12 @@ fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
         );
         let out = p
             .iter()
-            .find(|q| q.x < 0.0 && q.y < 0.0 && (q.z - RIM_LIFT).abs() < 1e-6)
+            .find(|q| q.x < 0.0 && q.y < 0.0 && q.z == 0.0)
             .expect("a vertex beyond the corner");
-        assert!((out.truncate().length() - 0.1).abs() < 1e-4, "{out}");
+        assert!(
+            (out.truncate() - glam::Vec2::splat(-0.1)).length() < 1e-4,
+            "mitered at the right-angled corner, so that the band along each edge is the width: {out}"
+        );
         let facing = facing_z(&g, 1);
         assert_eq!(
             facing.len(),
@@ -715,26 +718,30 @@ fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
         p.len() == 3 && p.iter().all(|q| (q.z + 0.1).abs() < 1e-6),
         "{p:?}"
     );
-    // A double-sided card is seen from both sides: a hull behind each side, a rim facing both ways.
+    // A double-sided card is seen from both sides: a hull behind each side, a rim facing both
+    // ways, each with a second band folded out of the plane towards the side it faces.
     let both = card(dir.path(), "both", true, &["--width", "0.1", "-q"]);
     let p = hull_positions(&both, 0, 1);
-    // 3 + 3 behind the two sides, 3 + 3 for each side's rim: the two rims of an edge (the
-    // same corners, opposite windings) have vertices of their own, since Blender's importer
-    // keeps only one of two faces on the same vertices.
-    assert_eq!(p.len(), 18);
+    // 3 + 3 behind the two sides, 3 + 3 + 3 for each side's rim (inner edge, flat band's outer
+    // edge, folded band's outer edge): the two rims of an edge have vertices of their own, since
+    // Blender's importer keeps only one of two faces on the same vertices.
+    assert_eq!(p.len(), 24);
+    let at = |z: f32| p.iter().filter(|q| (q.z - z).abs() < 1e-5).count();
+    let fold = 0.1 * std::f32::consts::FRAC_1_SQRT_2;
+    assert_eq!(at(-0.1), 3, "behind the front side: {p:?}");
     assert_eq!(
-        p.iter().filter(|q| q.z > 0.01).count(),
-        3,
-        "behind the back side: {p:?}"
+        (at(0.0), at(RIM_LIFT), at(-RIM_LIFT)),
+        (6, 3, 3),
+        "both rims' inner edges on the card, their flat bands' outer edges a hair towards the side each faces: {p:?}"
     );
     assert_eq!(
-        p.iter().filter(|q| (q.z + 0.1).abs() < 1e-6).count(),
-        3,
-        "behind the front side: {p:?}"
+        (at(fold), at(-fold)),
+        (3 + 3, 3),
+        "behind the back side (tilted out at the open edges), and the two folds: {p:?}"
     );
     let facing = facing_z(&both, 1);
-    assert_eq!(facing.len(), 14);
-    assert_eq!(facing.iter().filter(|&&f| f > 0.0).count(), 7);
+    assert_eq!(facing.len(), 26);
+    assert_eq!(facing.iter().filter(|&&f| f > 0.0).count(), 13);
     let mut faces: Vec<[u32; 3]> = both
         .triangles(0, 1)
         .iter()
@@ -748,6 +755,126 @@ fn cards_get_a_hull_behind_them_and_a_rim_in_their_plane() {
     let before = faces.len();
     faces.dedup();
     assert_eq!(faces.len(), before, "no two triangles on the same vertices");
+}
+
+/// The hull triangles (world = mesh space here) of mesh 0's hull primitive.
+fn hull_triangles(g: &Gltf) -> Vec<[Vec3; 3]> {
+    let pos = hull_positions(g, 0, 1);
+    g.triangles(0, 1)
+        .iter()
+        .map(|t| t.map(|i| pos[i as usize]))
+        .collect()
+}
+
+/// How wide, on screen, the line is beyond a card's edge at `at` (a point on the edge, `out`
+/// the outward direction in the card's plane), seen from far away along `eye` (unit, from the
+/// card towards the viewer): the longest stretch out from the edge, perpendicular to it on
+/// screen, over which every ray meets a hull triangle that faces the viewer.
+fn line_width_on_screen(hull: &[[Vec3; 3]], at: Vec3, out: Vec3, eye: Vec3, width: f32) -> f32 {
+    let across = (out - eye * out.dot(eye)).normalize();
+    let hits = |origin: Vec3| {
+        hull.iter().any(|&[a, b, c]| {
+            let n = (b - a).cross(c - a);
+            if n.dot(eye) <= 0.0 {
+                return false; // culled
+            }
+            // Moller-Trumbore, ray origin + t * -eye.
+            let dir = -eye;
+            let (e1, e2) = (b - a, c - a);
+            let p = dir.cross(e2);
+            let det = e1.dot(p);
+            let s = origin - a;
+            let u = s.dot(p) / det;
+            let q = s.cross(e1);
+            let v = dir.dot(q) / det;
+            u >= 0.0 && v >= 0.0 && u + v <= 1.0 && e2.dot(q) / det > 0.0
+        })
+    };
+    let steps = 200;
+    let mut covered = 0.0;
+    for k in 1..=steps {
+        let d = 2.0 * width * k as f32 / steps as f32;
+        if !hits(at + across * d + eye * 10.0) {
+            break;
+        }
+        covered = d;
+    }
+    covered
+}
+
+#[test]
+fn a_two_sided_cards_rim_keeps_its_width_at_a_grazing_angle() {
+    // A unit quad card facing +z, seen from the +x side: its edge at x = 0 is the far edge.
+    // Its flat rim band is foreshortened there to cos(angle) of the width (a sixth at 80
+    // degrees, under a pixel for a 3-pixel line); a two-sided card's rim has a second band
+    // folded out of the plane that keeps it near the width.
+    let dir = tempfile::tempdir().unwrap();
+    let quad = |name: &str, double_sided: bool| {
+        let mut b = Builder::new();
+        let pos = b.floats(
+            &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0],
+            3,
+        );
+        let idx = b.indices(&[0, 1, 2, 0, 2, 3]);
+        let mat = b.material(json!({"name": "sign", "doubleSided": double_sided}));
+        let mesh = b.mesh(
+            "card",
+            vec![json!({"attributes": {"POSITION": pos}, "indices": idx, "material": mat})],
+        );
+        let node = b.node(json!({"mesh": mesh}));
+        let input = b.write(&dir.path().join(format!("{name}.gltf")), &[node]);
+        let g = bake(
+            &input,
+            &dir.path().join(format!("{name}.glb")),
+            &["--width", "0.1", "-q"],
+        )
+        .0;
+        hull_triangles(&g)
+    };
+    let w = 0.1;
+    let eye = |deg: f32| {
+        let a = deg.to_radians();
+        Vec3::new(a.sin(), 0.0, a.cos())
+    };
+    let (far, far_out) = (Vec3::new(0.0, 0.5, 0.0), Vec3::NEG_X);
+    let (near, near_out) = (Vec3::new(1.0, 0.5, 0.0), Vec3::X);
+    let corner = Vec3::new(0.0, 0.02, 0.0);
+    for (name, two_sided) in [("one", false), ("two", true)] {
+        let hull = quad(name, two_sided);
+        // Seen straight on, the full width along every edge, up to the corners (the rim is
+        // mitered there: without it, a quad's rim was 0.71 of the width all along).
+        for (at, out) in [(far, far_out), (near, near_out), (corner, far_out)] {
+            let seen = line_width_on_screen(&hull, at, out, Vec3::Z, w);
+            assert!(seen >= 0.98 * w, "{name}: {seen} straight on at {at}");
+        }
+        // At 80 degrees off the normal, the near edge keeps its line from the layer behind.
+        let seen = line_width_on_screen(&hull, near, near_out, eye(80.0), w);
+        assert!(seen >= 0.9 * w, "{name}: near edge {seen}");
+        let far_seen = line_width_on_screen(&hull, far, far_out, eye(80.0), w);
+        if two_sided {
+            // Folded 45 degrees: cos(35) = 0.82 of the width at 80 degrees, and no less than
+            // 0.71 at any angle.
+            assert!(far_seen >= 0.75 * w, "two-sided far edge at 80: {far_seen}");
+            for deg in [30.0, 45.0, 60.0, 70.0, 85.0, 89.0] {
+                let seen = line_width_on_screen(&hull, far, far_out, eye(deg), w);
+                assert!(seen >= 0.69 * w, "two-sided far edge at {deg}: {seen}");
+            }
+        } else {
+            // A single-sided card keeps the flat band (cos 80 = 0.17 of the width): the whole
+            // hull faces +z exactly, so that no viewer behind the card sees any of it.
+            assert!(
+                (far_seen - w * 80f32.to_radians().cos()).abs() < 0.02 * w,
+                "single-sided far edge at 80: {far_seen}"
+            );
+            for [a, b, c] in &hull {
+                let n = (*b - *a).cross(*c - *a).normalize();
+                assert!(
+                    n.z > 0.9999,
+                    "a hull triangle facing {n} would show from behind"
+                );
+            }
+        }
+    }
 }
 
 #[test]

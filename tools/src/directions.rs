@@ -64,18 +64,23 @@ pub struct Directions {
     /// For each vertex in `open`: the unit direction in the surface's tangent plane that points
     /// away from the surface across its boundary edges (where a card's rim goes).
     pub outward: Vec<Vec3>,
+    /// For each vertex in `open`: how much longer than the width a card's rim goes out along
+    /// `outward`, so that the band along each boundary edge at a corner is the full width
+    /// (1 along a straight boundary, up to [`MAX_MITER`]).
+    pub rim_miters: Vec<f32>,
     /// The surface normal of each vertex whose direction was tilted at a boundary (for every
     /// other vertex it equals the direction), sorted by vertex.
     pub untilted: Vec<(u32, Vec3)>,
 }
 
 impl Directions {
-    /// The direction across the boundary at vertex `v`, if it is on one.
-    pub fn across(&self, v: usize) -> Option<Vec3> {
+    /// The direction across the boundary at vertex `v`, if it is on one, and its rim's miter
+    /// (see `rim_miters`).
+    pub fn across(&self, v: usize) -> Option<(Vec3, f32)> {
         self.open
             .binary_search(&(v as u32))
             .ok()
-            .map(|i| self.outward[i])
+            .map(|i| (self.outward[i], self.rim_miters[i]))
     }
 
     /// The surface normal at vertex `v` (the direction before any boundary tilt).
@@ -86,6 +91,14 @@ impl Directions {
         }
     }
 }
+
+/// A boundary vertex's outward directions along its boundary edges (two on a simple boundary;
+/// more only where the boundary touches itself, and four are enough for the miter).
+type SmallSides = [Vec3; 4];
+
+/// At a boundary vertex: the sum of its boundary edges' outward directions, the first four of
+/// them, and how many of those there are.
+type BoundarySides = (Vec3, SmallSides, usize);
 
 /// The most an offset is lengthened in a concave fold (beyond, the hull would poke out far).
 pub const MAX_MITER: f32 = 2.0;
@@ -239,7 +252,7 @@ pub fn directions(
     let candidates: Vec<u32> = (0..lengths.len() as u32)
         .filter(|&v| lengths[v as usize] < 0.0)
         .collect();
-    let boundary = |v: usize, scratch: &mut Vec<(u32, u32)>| -> Option<Vec3> {
+    let boundary = |v: usize, scratch: &mut Vec<(u32, u32)>| -> Option<BoundarySides> {
         scratch.clear();
         for &code in &inc.corners[inc.offsets[v] as usize..inc.offsets[v + 1] as usize] {
             let t = triangles[code as usize / 3];
@@ -250,6 +263,9 @@ pub fn directions(
         // An edge to neighbour w is on the boundary when only one face around v uses it.
         scratch.sort_unstable_by_key(|&(w, _)| w);
         let mut outward = Vec3::ZERO;
+        // The boundary edges' own outward directions, for the rim's miter at a corner.
+        let mut sides: SmallSides = [Vec3::ZERO; 4];
+        let mut side_count = 0usize;
         let mut on_boundary = false;
         let mut i = 0;
         while i < scratch.len() {
@@ -268,27 +284,42 @@ pub fn directions(
                 let p = positions[v];
                 let edge = (positions[w as usize] - p).normalize_or_zero();
                 let away = p - positions[third as usize];
-                outward += (away - edge * away.dot(edge)).normalize_or_zero();
+                let side = (away - edge * away.dot(edge)).normalize_or_zero();
+                outward += side;
+                if side_count < sides.len() {
+                    sides[side_count] = side;
+                }
+                side_count += 1;
             }
             i = j;
         }
-        on_boundary.then_some(outward)
+        on_boundary.then_some((outward, sides, side_count.min(4)))
     };
-    let found: Vec<(u32, Option<Vec3>)> = candidates
+    let found: Vec<(u32, Option<BoundarySides>)> = candidates
         .par_iter()
         .map_init(Vec::new, |scratch, &v| (v, boundary(v as usize, scratch)))
         .collect();
     let mut open = Vec::new();
     let mut across = Vec::new();
+    let mut miters = Vec::new();
     let mut untilted = Vec::new();
     for (v, outward) in found {
         let v_ = v as usize;
         lengths[v_] = -lengths[v_];
-        let Some(outward) = outward else { continue };
+        let Some((outward, sides, side_count)) = outward else {
+            continue;
+        };
         open.push(v);
         let dir = dirs[v_];
         let tilt = (outward - dir * outward.dot(dir)).normalize_or_zero();
         across.push(tilt);
+        // At a corner of the boundary the rim goes out along the bisector: lengthened so that
+        // the band along each of the two edges is the full width (a quad's rim was 0.71 of it).
+        let nearest = sides[..side_count]
+            .iter()
+            .map(|s| tilt.dot(*s))
+            .fold(1.0f32, f32::min);
+        miters.push(1.0 / nearest.max(1.0 / MAX_MITER));
         let stretch = options.stretch_edges.at(v_);
         if stretch > 0.0 {
             untilted.push((v, dir));
@@ -323,6 +354,7 @@ pub fn directions(
         lengths,
         back_lengths,
         outward: across,
+        rim_miters: miters,
         untilted,
     }
 }

@@ -172,7 +172,8 @@ pub enum Layers {
     /// Cards: a hull behind the card (winding kept), a rim along its boundary edges in its
     /// plane facing like it, and, when `two_sided`, the same for the other side.
     Card {
-        /// Whether the card is seen from both sides (double-sided material).
+        /// Whether the card is seen from both sides (double-sided material): then each side
+        /// gets a hull and a rim, whose second band folds out of the plane towards its side.
         two_sided: bool,
     },
 }
@@ -195,7 +196,22 @@ pub enum VertexKind {
     InnerOther,
     /// [`Outer`](Self::Outer) again, for the other side's rim (see `InnerOther`).
     OuterOther,
+    /// The outer edge of a two-sided card rim's second band, folded out of the card's plane
+    /// towards the side the rim faces (see [`RIM_FOLD_DEGREES`]): seen at a grazing angle, the
+    /// flat band is foreshortened along the far edges, the folded one much less.
+    Fold,
+    /// [`Fold`](Self::Fold) for the other side's rim of a two-sided card, folded towards that
+    /// side.
+    FoldOther,
 }
+
+/// How far a two-sided card rim's second band is folded out of the card's plane, towards the
+/// side the rim faces. Seen from that side at an angle `a` off the card's normal, the flat band
+/// along the far edge is `cos(a)` of the width on screen (under a pixel near edge-on) and the
+/// folded one `cos(a - fold)`. Single-sided cards get no fold: any face out of the card's plane
+/// faces a viewer behind the card at some angle (within `fold` of edge-on), where nothing of
+/// the card is drawn to hide it and the original shows nothing.
+pub const RIM_FOLD_DEGREES: f32 = 45.0;
 
 impl VertexKind {
     /// The kind whose offset this one takes (the other side's rim vertices sit where the rim's
@@ -240,6 +256,10 @@ pub struct PerKind<T> {
     pub inner: T,
     /// For [`VertexKind::Outer`].
     pub outer: T,
+    /// For [`VertexKind::Fold`].
+    pub fold: T,
+    /// For [`VertexKind::FoldOther`].
+    pub fold_other: T,
 }
 
 impl<T> PerKind<T> {
@@ -249,6 +269,8 @@ impl<T> PerKind<T> {
             VertexKind::Front => &self.front,
             VertexKind::Back => &self.back,
             VertexKind::Outer => &self.outer,
+            VertexKind::Fold => &self.fold,
+            VertexKind::FoldOther => &self.fold_other,
             _ => &self.inner,
         }
     }
@@ -295,14 +317,8 @@ pub fn compact(
     }
     // Slots are per welded vertex, or per UV class (a body vertex id) when splitting.
     let slot_count = split.map_or(welded_count, |s| s.classes.len());
-    let mut slots: [Vec<u32>; 6] = [
-        vec![u32::MAX; slot_count],
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-    ];
+    let mut slots: [Vec<u32>; 8] = std::array::from_fn(|_| Vec::new());
+    slots[VertexKind::Front as usize] = vec![u32::MAX; slot_count];
     let mut used = Vec::new();
     let mut indices = Vec::with_capacity(triangles.len() * 3);
     // `w` a welded vertex, `class` its UV class (or u32::MAX when not splitting).
@@ -356,24 +372,35 @@ pub fn compact(
                     // A rim carries the UVs of its edge's corners on both its edges (inner and
                     // outer): a cut-out card's rim shows where the mask at its edge does.
                     let class = |w: u32| if w == a { c[ka] } else { c[kb] };
-                    use VertexKind::{Inner, InnerOther, Outer, OuterOther};
-                    let mut quad = vec![
-                        (a, Inner),
-                        (a, Outer),
-                        (b, Outer),
-                        (a, Inner),
-                        (b, Outer),
-                        (b, Inner),
-                    ];
+                    // A band in the card's plane; a two-sided card's rims also get a band
+                    // folded out of it (see RIM_FOLD_DEGREES), for each side.
+                    use VertexKind::{Fold, FoldOther, Inner, InnerOther, Outer, OuterOther};
+                    let band = |inner, outer| {
+                        [
+                            (a, inner),
+                            (a, outer),
+                            (b, outer),
+                            (a, inner),
+                            (b, outer),
+                            (b, inner),
+                        ]
+                    };
+                    let other = |inner, outer| {
+                        [
+                            (a, inner),
+                            (b, outer),
+                            (a, outer),
+                            (a, inner),
+                            (b, inner),
+                            (b, outer),
+                        ]
+                    };
+                    let mut quad = Vec::with_capacity(24);
+                    quad.extend(band(Inner, Outer));
                     if two_sided {
-                        quad.extend([
-                            (a, InnerOther),
-                            (b, OuterOther),
-                            (a, OuterOther),
-                            (a, InnerOther),
-                            (b, InnerOther),
-                            (b, OuterOther),
-                        ]);
+                        quad.extend(band(Inner, Fold));
+                        quad.extend(other(InnerOther, OuterOther));
+                        quad.extend(other(InnerOther, FoldOther));
                     }
                     for (w, kind) in quad {
                         push(w, class(w), kind, &mut indices);

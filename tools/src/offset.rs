@@ -3,7 +3,7 @@
 //! node scale (uniform or not) and skin bind poses do not change the line's thickness.
 
 use crate::directions::{self, DirectionOptions, Directions};
-use crate::emit::PerKind;
+use crate::emit::{PerKind, RIM_FOLD_DEGREES};
 use glam::{Mat3, Mat4, Vec3};
 use rayon::prelude::*;
 
@@ -47,8 +47,10 @@ pub struct Offsets {
     /// vertices asked for in `back_for`, the offset straight behind the surface (a card's back
     /// hull); zero elsewhere, empty when none was asked for. `outer`: for the boundary vertices
     /// asked for in `back_for`, the offset across the boundary in the surface's plane (the
-    /// outer edge of a card's rim); zero elsewhere, empty likewise. `inner`: always empty (the
-    /// inner edge of a rim stays on the body).
+    /// outer edge of a card's rim); zero elsewhere, empty likewise; `fold` and `fold_other`
+    /// likewise, the outer edges of the rim's band folded out of the plane towards the front
+    /// and the back (see `RIM_FOLD_DEGREES`). `inner`: always empty (the inner edge of a rim
+    /// stays on the body).
     pub offsets: PerKind<Vec<Vec3>>,
     /// Statistics of the directions pass.
     pub directions: Directions,
@@ -152,27 +154,25 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
                 .enumerate()
                 .map(|(v, d)| *d * (width * factor(v) * dirs.lengths[v] / scale))
                 .collect();
-            let (back, rim) = if wants_back {
+            let card = if wants_back {
                 (0..offsets.len())
                     .map(|v| {
                         if !back_for[v] {
-                            return (Vec3::ZERO, Vec3::ZERO);
+                            return CardOffsets::default();
                         }
                         let k = width * factor(v) / scale;
-                        let rim = dirs.across(v).map_or(Vec3::ZERO, |d| d * k);
-                        (-dirs.normal(v) * (k * dirs.back_lengths[v]), rim)
+                        let normal = dirs.normal(v);
+                        CardOffsets {
+                            back: -normal * (k * dirs.back_lengths[v]),
+                            rim: rim_offsets(dirs.across(v), normal, k, |d| d),
+                        }
                     })
-                    .unzip()
+                    .collect()
             } else {
-                (Vec::new(), Vec::new())
+                Vec::new()
             };
             return finite(Offsets {
-                offsets: PerKind {
-                    front: offsets,
-                    back,
-                    inner: Vec::new(),
-                    outer: rim,
-                },
+                offsets: per_kind(offsets, card),
                 directions: dirs,
             });
         }
@@ -195,7 +195,7 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
     let dirs = directions::directions(&world, triangles, options, back_for);
     // World-space offsets of vertex v mapped back: along its direction, behind the surface and
     // across the boundary.
-    let all = |v: usize| -> (Vec3, (Vec3, Vec3)) {
+    let all = |v: usize| -> (Vec3, CardOffsets) {
         let a = Mat3::from_mat4(*map(v));
         // Cross products of triangles mirrored by their skin point inward: flip them back out
         // (their fold lengths are then those of the other side; mirrored skins are rare).
@@ -204,31 +204,66 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
         let inv = a.inverse();
         let front = inv * (dirs.directions[v] * (flip * k * dirs.lengths[v]));
         if !(wants_back && back_for[v]) {
-            return (front, (Vec3::ZERO, Vec3::ZERO));
+            return (front, CardOffsets::default());
         }
-        let back = inv * (-dirs.normal(v) * (flip * k * dirs.back_lengths[v]));
-        let rim = dirs.across(v).map_or(Vec3::ZERO, |d| inv * (d * k));
-        (front, (back, rim))
+        let normal = dirs.normal(v) * flip;
+        let back = inv * (-normal * (k * dirs.back_lengths[v]));
+        let rim = rim_offsets(dirs.across(v), normal, k, |d| inv * d);
+        (front, CardOffsets { back, rim })
     };
-    let (offsets, (back, rim)): (Vec<Vec3>, (Vec<Vec3>, Vec<Vec3>)) = (0..positions.len())
+    let (offsets, card): (Vec<Vec3>, Vec<CardOffsets>) = (0..positions.len())
         .into_par_iter()
         .with_min_len(4096)
         .map(all)
         .unzip();
-    let (back, rim) = if wants_back {
-        (back, rim)
-    } else {
-        (Vec::new(), Vec::new())
-    };
+    let card = if wants_back { card } else { Vec::new() };
     finite(Offsets {
-        offsets: PerKind {
-            front: offsets,
-            back,
-            inner: Vec::new(),
-            outer: rim,
-        },
+        offsets: per_kind(offsets, card),
         directions: dirs,
     })
+}
+
+/// A card vertex's offsets: behind it, and its rim's outer edges.
+#[derive(Clone, Copy, Default)]
+struct CardOffsets {
+    back: Vec3,
+    /// The flat band's outer edge, the folded band's, the other side's folded band's.
+    rim: [Vec3; 3],
+}
+
+/// The outer edges of a card rim's bands at a vertex on its boundary (zero elsewhere), in
+/// world space before `to_mesh`: the width `k` across the boundary in the card's plane (mitered
+/// at corners, so that the band is the width along each edge), and the same turned
+/// [`RIM_FOLD_DEGREES`] out of the plane towards each side of the card (`normal` points to the
+/// side the rim faces), so that the folded edge stays the width away from the card's edge.
+fn rim_offsets(
+    across: Option<(Vec3, f32)>,
+    normal: Vec3,
+    k: f32,
+    to_mesh: impl Fn(Vec3) -> Vec3,
+) -> [Vec3; 3] {
+    let Some((d, miter)) = across else {
+        return [Vec3::ZERO; 3];
+    };
+    let (sin, cos) = RIM_FOLD_DEGREES.to_radians().sin_cos();
+    let d = d * miter;
+    [
+        to_mesh(d * k),
+        to_mesh((d * cos + normal * sin) * k),
+        to_mesh((d * cos - normal * sin) * k),
+    ]
+}
+
+/// The offsets by kind, from the front offsets and the card offsets (empty: no cards).
+fn per_kind(front: Vec<Vec3>, card: Vec<CardOffsets>) -> PerKind<Vec<Vec3>> {
+    PerKind {
+        front,
+        back: card.iter().map(|c| c.back).collect(),
+        inner: Vec::new(),
+        outer: card.iter().map(|c| c.rim[0]).collect(),
+        fold: card.iter().map(|c| c.rim[1]).collect(),
+        fold_other: card.iter().map(|c| c.rim[2]).collect(),
+    }
 }
 
 /// Offsets that overflowed (a joint matrix close to singular, extreme coordinates) become
@@ -238,6 +273,8 @@ fn finite(mut o: Offsets) -> Offsets {
         &mut o.offsets.front,
         &mut o.offsets.back,
         &mut o.offsets.outer,
+        &mut o.offsets.fold,
+        &mut o.offsets.fold_other,
     ] {
         for v in list.iter_mut().filter(|v| !v.is_finite()) {
             *v = Vec3::ZERO;

@@ -709,6 +709,8 @@ fn target_deltas(
                 front: change(&now.front, &base.offsets.front),
                 back: change(&now.back, &base.offsets.back),
                 outer: change(&now.outer, &base.offsets.outer),
+                fold: change(&now.fold, &base.offsets.fold),
+                fold_other: change(&now.fold_other, &base.offsets.fold_other),
                 inner: moved.clone(),
             })
         })
@@ -878,13 +880,16 @@ fn part_hull(
             .iter()
             .map(|u| {
                 let p = welded.positions[u.vertex as usize];
-                // The two rims of a two-sided card's edge lie in one plane: each sits a hair
-                // towards the side it faces, so that a ray tracer (Cycles) meets the one that
-                // faces it first rather than either at random.
+                // The flat bands of a two-sided card's two rims lie in one plane: each outer
+                // edge sits a hair towards the side its rim faces, so that a ray tracer
+                // (Cycles) meets the one that faces it first rather than either at random. The
+                // inner edges stay exactly on the card's edge (off it, a sliver of background
+                // opens between the card and its line), as does a single-sided card's whole
+                // rim (out of the plane, it would face a viewer just behind the card).
                 let behind = inputs.offsets.at(emit::VertexKind::Back, u.vertex);
                 let side = match u.kind {
-                    emit::VertexKind::Inner | emit::VertexKind::Outer => -RIM_SIDE_GAP,
-                    emit::VertexKind::InnerOther | emit::VertexKind::OuterOther => RIM_SIDE_GAP,
+                    emit::VertexKind::Outer if part.double_sided => -RIM_SIDE_GAP,
+                    emit::VertexKind::OuterOther => RIM_SIDE_GAP,
                     _ => 0.0,
                 };
                 (p + inputs.offsets.at(u.kind, u.vertex) * depth(u) + behind * side).to_array()
@@ -900,8 +905,8 @@ fn part_hull(
     })
 }
 
-/// How far towards the side it faces a card's rim sits off the card's plane, as a share of
-/// the distance of the card's layer behind it.
+/// How far towards the side it faces a two-sided card's flat rim band's outer edge sits off the
+/// card's plane, as a share of the distance of the card's layer behind it.
 pub const RIM_SIDE_GAP: f32 = 0.01;
 
 /// How far behind a cutout card its hull layers sit, as a share of the width.
@@ -959,6 +964,8 @@ mod tests {
             back: Vec::new(),
             inner: Vec::new(),
             outer: Vec::new(),
+            fold: Vec::new(),
+            fold_other: Vec::new(),
         };
         let used = [
             HullVertex {
