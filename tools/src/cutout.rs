@@ -470,17 +470,24 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
         .collect()
 }
 
-/// Like [`grow`], but each connected shape the cutout keeps (a strand, a wire, a tick mark)
-/// is grown by at most `frac` times its own visible thickness (see [`visible_thickness`]:
-/// twice its area over its contour, measured with texels `radius[1] / radius[0]` as tall as
-/// they are wide, as on the surface), so that thin shapes get a thin line, as small parts do.
-/// Radii are rounded to `radius` divided by a power of sqrt(2) (within 19% of what `frac`
-/// allows; a few distance transforms serve every shape); one below half a texel grows
-/// nothing. `frac` 0 grows every shape by `radius`.
+/// Like [`grow`], but each feature of the cutout (a strand, a wire, a frame one texel wide,
+/// the stem of a sign) is grown by at most `frac` times its own local thickness, so that thin
+/// features get a thin line, as small parts do, also where they are joined to a big shape
+/// (which keeps its full line). The local thickness at a texel is the diameter of the largest
+/// disc inside the kept texels that covers it (a strip's width, a disc's diameter), measured
+/// with texels `radius[1] / radius[0]` as tall as they are wide, as on the surface.
 ///
-/// Cost: labelling the shapes (one pass, 4 bytes a texel), then one distance transform per
-/// radius in use (at most about 2 log2 of the radius in texels).
-pub fn grow_by_shape(
+/// Growth radii are quantised to levels: `radius` divided by powers of sqrt(2), down to half
+/// a texel along x (a feature that allows less is not grown). For each level g, the kept
+/// texels that survive an opening (an erosion, then a dilation) by a disc of diameter g /
+/// `frac` are grown by g; the result is the union of the levels and the kept texels. So a
+/// texel's line is at most `frac` times its local thickness, and at most 29% less (one level)
+/// than that where it is below `radius`. `frac` 0 grows every texel by `radius`.
+///
+/// Cost: exact distance transforms, O(texels) each: one of the cut texels, then two per level
+/// in use (at most about 2 log2 of the radius in texels, fewer where no feature has that
+/// thickness): O(texels x levels) in all, a few bytes a texel.
+pub fn grow_by_local_thickness(
     map: &AlphaMap,
     threshold: u8,
     radius: [f32; 2],
@@ -492,95 +499,70 @@ pub fn grow_by_shape(
     }
     let (w, h) = (map.width as usize, map.height as usize);
     let kept: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
-    let neighbour = |i: usize, dx: isize, dy: isize| -> Option<usize> {
-        let (x, y) = ((i % w) as isize + dx, (i / w) as isize + dy);
-        let pick = |c: isize, n: usize, wrap: bool| {
-            if wrap {
-                Some(c.rem_euclid(n as isize) as usize)
-            } else {
-                (0..n as isize).contains(&c).then_some(c as usize)
-            }
-        };
-        Some(pick(y, h, repeat[1])? * w + pick(x, w, repeat[0])?)
+    let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
+    let rx = f64::from(radius[0]);
+    if w == 0 || h == 0 || !(rx >= 0.5) || !(radius[1] > 0.0) {
+        return out;
+    }
+    // Distances are measured in texels along x; a texel is `sy` of those tall.
+    let sy = rx / f64::from(radius[1]);
+    // Texel centres meet a disc one texel wider than the shape it fits in (the centres of
+    // a strip W texels wide lie within (W + 1) / 2 of a cut texel's centre): an opening by
+    // a disc of diameter D keeps the features at least D - 1 texels thick; its radius is
+    // widened by half a texel (along the coarser axis, so that no feature grows more).
+    let half = 0.5 * sy.max(1.0);
+    let levels: Vec<(f64, f64)> = (0..)
+        .map(|k| rx * std::f64::consts::FRAC_1_SQRT_2.powi(k))
+        .take_while(|&g| g >= 0.5)
+        .take(64)
+        .map(|g| (g, g / (2.0 * f64::from(frac)) + half))
+        .collect();
+    let Some(&(_, widest)) = levels.first() else {
+        return out;
     };
-    // Shapes: 4-connected kept texels, numbered in scan order; per shape its texels and the
-    // texel edges of its contour across x and across y.
-    let mut label = vec![u32::MAX; w * h];
-    let mut shapes: Vec<[u64; 3]> = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if !kept[start] || label[start] != u32::MAX {
+    // The squared distance of every texel to the nearest cut one, up to the widest disc.
+    let cut: Vec<bool> = kept.iter().map(|&k| !k).collect();
+    let reach = widest + 1.0;
+    let to_cut = squared_distances(
+        map.width,
+        map.height,
+        &cut,
+        [1.0, sy],
+        [reach, reach / sy],
+        repeat,
+    );
+    let mut previous: Option<Vec<bool>> = None;
+    for (g, disc) in levels {
+        // The centres of the discs that fit (a cut texel's centre lies further than the
+        // disc's radius) ...
+        let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
+        if !centres.contains(&true) || previous.as_ref() == Some(&centres) {
+            // Nothing fits, or the same as at the level above, which grew them further.
+            previous = Some(centres);
             continue;
         }
-        let id = shapes.len() as u32;
-        let mut counts = [0u64; 3];
-        label[start] = id;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
-            counts[0] += 1;
-            for (k, (dx, dy)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {
-                match neighbour(i, dx, dy) {
-                    Some(j) if kept[j] => {
-                        if label[j] == u32::MAX {
-                            label[j] = id;
-                            stack.push(j);
-                        }
-                    }
-                    Some(_) => counts[1 + k / 2] += 1,
-                    None => {} // beyond a clamped border: no contour
-                }
-            }
-        }
-        shapes.push(counts);
-    }
-    let aspect = if radius[0] > 0.0 {
-        f64::from(radius[1] / radius[0])
-    } else {
-        1.0
-    };
-    let rx = f64::from(radius[0]);
-    // Each shape's radius along x, as a number of divisions of `radius` by sqrt(2) (u8::MAX:
-    // none).
-    let steps: Vec<u8> = shapes
-        .iter()
-        .map(|&[n, across_x, across_y]| {
-            let contour = across_x as f64 + across_y as f64 / aspect.max(1e-6);
-            let limit = if contour > 0.0 {
-                f64::from(frac) * 2.0 * n as f64 / contour
-            } else {
-                f64::INFINITY
-            };
-            if limit >= rx {
-                return 0;
-            }
-            // the nearest power of sqrt(2) (at most 19% off what frac allows)
-            let k = (2.0 * (rx / limit).log2()).round().min(64.0) as u8;
-            let r = rx * std::f64::consts::FRAC_1_SQRT_2.powi(i32::from(k));
-            if r < 0.5 { u8::MAX } else { k }
-        })
-        .collect();
-    let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
-    let mut used: Vec<u8> = steps.iter().copied().filter(|&k| k != u8::MAX).collect();
-    used.sort_unstable();
-    used.dedup();
-    for k in used {
-        let seeds: Vec<bool> = label
-            .iter()
-            .map(|&l| l != u32::MAX && steps[l as usize] == k)
-            .collect();
-        let scale = std::f32::consts::FRAC_1_SQRT_2.powi(i32::from(k));
-        let g = grown(
+        // ... the texels they cover (the opening) ...
+        let opened = grown(
             map.width,
             map.height,
-            &seeds,
-            radius.map(|r| r * scale),
+            &centres,
+            [disc as f32, (disc / sy) as f32],
             repeat,
         );
-        for (o, g) in out.iter_mut().zip(g) {
+        // ... grown by this level's radius.
+        let grown = grown(
+            map.width,
+            map.height,
+            &opened,
+            [g as f32, (g / sy) as f32],
+            repeat,
+        );
+        for (o, g) in out.iter_mut().zip(grown) {
             if g {
                 *o = 255;
             }
         }
+        previous = Some(centres);
     }
     out
 }
@@ -593,11 +575,39 @@ fn grown(
     radius: [f32; 2],
     repeat: [bool; 2],
 ) -> Vec<bool> {
+    let [rx, ry] = radius.map(|r| f64::from(r.max(1e-3)));
+    // Distances are in units of the radius: inside the ellipse is within 1.
+    let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
+    squared_distances(width, height, seeds, [1.0 / rx, 1.0 / ry], [rx, ry], repeat)
+        .into_iter()
+        .map(|d| d <= r2)
+        .collect()
+}
+
+/// The squared distance of every texel to the nearest seed, with one texel `unit[0]` long
+/// along x and `unit[1]` along y, exact up to `reach` texels along x and y ([`FAR`] where no
+/// seed is that near). The image is padded by `reach` on every side (wrapped where `repeat`
+/// says so, its edge texels repeated otherwise), so that distances cross the edges as the
+/// sampler does; a reach beyond the image size adds nothing more.
+///
+/// Cost: two passes of [`edt_1d`], O(texels) time, over the padded image.
+fn squared_distances(
+    width: u32,
+    height: u32,
+    seeds: &[bool],
+    unit: [f64; 2],
+    reach: [f64; 2],
+    repeat: [bool; 2],
+) -> Vec<f64> {
     let (w, h) = (width as usize, height as usize);
-    let [rx, ry] = radius.map(|r| r.max(1e-3));
-    // Pad by the radius on every side (wrapped or clamped), so that growth crosses the edges
-    // as the sampler does; a radius beyond the image size adds nothing more.
-    let (px, py) = ((rx.ceil() as usize).min(w), (ry.ceil() as usize).min(h));
+    let pad = |r: f64, n: usize| {
+        if r.is_finite() && r > 0.0 {
+            (r.ceil() as usize).min(n)
+        } else {
+            0
+        }
+    };
+    let (px, py) = (pad(reach[0], w), pad(reach[1], h));
     let (pw, ph) = (w + 2 * px, h + 2 * py);
     let src = |x: isize, y: isize| -> bool {
         let pick = |c: isize, n: usize, wrap: bool| -> usize {
@@ -635,7 +645,7 @@ fn grown(
             &mut v[..ph],
             &mut z[..=ph],
             &mut out[..ph],
-            1.0 / f64::from(ry),
+            unit[1],
         );
         for y in 0..ph {
             grid[y * pw + x] = f[y];
@@ -649,19 +659,15 @@ fn grown(
             &mut v[..pw],
             &mut z[..=pw],
             &mut out[..pw],
-            1.0 / f64::from(rx),
+            unit[0],
         );
         row.copy_from_slice(&f[..pw]);
     }
-    // Distances are in units of the radius: inside the ellipse is within 1.
-    let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
-    let mut mask = Vec::with_capacity(w * h);
+    let mut cropped = Vec::with_capacity(w * h);
     for y in 0..h {
-        for x in 0..w {
-            mask.push(grid[(y + py) * pw + x + px] <= r2);
-        }
+        cropped.extend_from_slice(&grid[(y + py) * pw + px..(y + py) * pw + px + w]);
     }
-    mask
+    cropped
 }
 
 /// A grey-and-alpha PNG of white texels with `alpha`: a derived cutout image (white, so that
@@ -755,18 +761,76 @@ mod tests {
             map.alpha[y * 64 + 56] = 255;
         }
         let plain = grow(&map, 128, [3.5; 2], [false; 2]);
-        let shaped = grow_by_shape(&map, 128, [3.5; 2], [false; 2], 0.5);
-        // The disc (thickness about 8: 2 x area over its contour counted in texel edges)
-        // keeps the full radius of 3.5 ...
+        let shaped = grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.5);
+        // The disc (20 across) keeps the full radius of 3.5 ...
         assert_eq!(shaped[32 * 64 + 32 + 12], 255);
         assert_eq!(plain[32 * 64 + 32 + 12], 255);
         assert_eq!(shaped[32 * 64 + 32 + 13], 0);
-        // ... the wire (thickness about 1) is not grown at all, where the plain growth adds 3.
+        // ... the wire (1 thick) is not grown at all, where the plain growth adds 3.
         assert_eq!(plain[30 * 64 + 53], 255);
         assert_eq!(shaped[30 * 64 + 53], 0);
         assert_eq!(shaped[30 * 64 + 56], 255, "the wire itself is kept");
         // frac 0: every shape by the radius.
-        assert_eq!(grow_by_shape(&map, 128, [3.5; 2], [false; 2], 0.0), plain);
+        assert_eq!(
+            grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.0),
+            plain
+        );
+    }
+
+    /// The kept texels of `grown` in row `y` (as x ranges).
+    fn row(grown: &[u8], size: usize, y: usize) -> Vec<usize> {
+        (0..size).filter(|&x| grown[y * size + x] == 255).collect()
+    }
+
+    #[test]
+    fn a_wire_joined_to_a_square_grows_by_its_own_thickness() {
+        // A square 24 texels across (x and y 8..32) with a wire one texel wide from its
+        // right side to x = 60 along row 20, and one three texels wide hanging below it
+        // (x 19..22, down to y = 60).
+        let size = 64usize;
+        let mut alpha = vec![0u8; size * size];
+        for y in 8..32 {
+            for x in 8..32 {
+                alpha[y * size + x] = 255;
+            }
+        }
+        for x in 32..60 {
+            alpha[20 * size + x] = 255;
+        }
+        for y in 32..60 {
+            for x in 19..22 {
+                alpha[y * size + x] = 255;
+            }
+        }
+        let map = AlphaMap {
+            width: size as u32,
+            height: size as u32,
+            alpha,
+        };
+        let radius = 4.0;
+        let shaped = grow_by_local_thickness(&map, 128, [radius; 2], [false; 2], 0.5);
+        let plain = grow(&map, 128, [radius; 2], [false; 2]);
+        // The square grows by the full radius, as in the plain growth: along row 14 (away
+        // from the wire) from x 4 to 35.
+        assert_eq!(row(&shaped, size, 14), (4..36).collect::<Vec<_>>());
+        assert_eq!(row(&plain, size, 14), row(&shaped, size, 14));
+        // The 1-texel wire grows by at most half a texel (nothing), away from the square
+        // ...
+        for y in [16, 17, 18, 19, 21, 22, 23, 24] {
+            assert!(
+                row(&shaped, size, y).iter().all(|&x| x < 36),
+                "row {y}: {:?}",
+                row(&shaped, size, y)
+            );
+            assert!(row(&plain, size, y).contains(&50), "plain growth, row {y}");
+        }
+        assert!(row(&shaped, size, 20).contains(&59), "the wire is kept");
+        // ... and the 3-texel wire by at most 1.5 (its level: 4 / sqrt(2)^3 = 1.41), where
+        // the plain growth adds 4.
+        assert_eq!(row(&shaped, size, 50), (18..23).collect::<Vec<_>>());
+        assert_eq!(row(&plain, size, 50), (15..26).collect::<Vec<_>>());
+        // The wire's end grows by as much (one texel, to y = 60).
+        assert!(shaped[60 * size + 20] == 255 && shaped[61 * size + 20] == 0);
     }
 
     #[test]

@@ -336,7 +336,7 @@ impl DerivedImages {
             };
         }
         let values = if grown {
-            cutout::grow_by_shape(
+            cutout::grow_by_local_thickness(
                 alpha,
                 threshold.max(1),
                 radius.map(|r| r as f32 / 2.0),

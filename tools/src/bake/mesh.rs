@@ -44,8 +44,9 @@ pub(super) struct PartCutout {
     /// The outline width in texels of the cutout's image along x and y: the mask is grown by
     /// it, so that the line follows the alpha contour (`None`: cut exactly as the body is).
     pub grow_texels: Option<[f32; 2]>,
-    /// The line of each shape the cutout keeps is at most this share of the shape's visible
-    /// thickness (`--max-width-frac-of-part`; 0: no limit).
+    /// The line of each feature the cutout keeps is at most this share of the feature's own
+    /// local thickness (`--max-width-frac-of-part`; 0: no limit; see
+    /// [`grow_by_local_thickness`](crate::cutout::grow_by_local_thickness)).
     pub shape_frac: f32,
 }
 
