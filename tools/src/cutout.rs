@@ -370,22 +370,24 @@ pub fn visible_thickness(
                 let edge = |q: &[f64; 2], r: &[f64; 2]| {
                     ((r[0] - q[0]) * (p[1] - q[1]) - (p[0] - q[0]) * (r[1] - q[1])) * d.signum()
                 };
-                if edge(a, b) >= 0.0 && edge(b, c) >= 0.0 && edge(c, a) >= 0.0 {
-                    if let Some(i) = at(x, y).filter(|&i| seen[i] != stamp) {
-                        seen[i] = stamp;
-                        if kept(i) {
-                            area += texel_world[0] * texel_world[1];
-                            // An edge to a cut-away neighbour is the alpha contour (one
-                            // beyond a clamped image's border is not).
-                            for (dx, dy, length) in [
-                                (1, 0, texel_world[1]),
-                                (-1, 0, texel_world[1]),
-                                (0, 1, texel_world[0]),
-                                (0, -1, texel_world[0]),
-                            ] {
-                                if at(x + dx, y + dy).is_some_and(|j| !kept(j)) {
-                                    perimeter += length;
-                                }
+                if edge(a, b) >= 0.0
+                    && edge(b, c) >= 0.0
+                    && edge(c, a) >= 0.0
+                    && let Some(i) = at(x, y).filter(|&i| seen[i] != stamp)
+                {
+                    seen[i] = stamp;
+                    if kept(i) {
+                        area += texel_world[0] * texel_world[1];
+                        // An edge to a cut-away neighbour is the alpha contour (one
+                        // beyond a clamped image's border is not).
+                        for (dx, dy, length) in [
+                            (1, 0, texel_world[1]),
+                            (-1, 0, texel_world[1]),
+                            (0, 1, texel_world[0]),
+                            (0, -1, texel_world[0]),
+                        ] {
+                            if at(x + dx, y + dy).is_some_and(|j| !kept(j)) {
+                                perimeter += length;
                             }
                         }
                     }
@@ -494,14 +496,14 @@ pub fn grow_by_local_thickness(
     repeat: [bool; 2],
     frac: f32,
 ) -> Vec<u8> {
-    if !(frac > 0.0) {
+    if frac.is_nan() || frac <= 0.0 {
         return grow(map, threshold, radius, repeat);
     }
     let (w, h) = (map.width as usize, map.height as usize);
     let kept: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
     let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
     let rx = f64::from(radius[0]);
-    if w == 0 || h == 0 || !(rx >= 0.5) || !(radius[1] > 0.0) {
+    if w == 0 || h == 0 || rx.is_nan() || rx < 0.5 || radius[1].is_nan() || radius[1] <= 0.0 {
         return out;
     }
     // Distances are measured in texels along x; a texel is `sy` of those tall.

@@ -180,10 +180,10 @@ pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
             }
         }
     }
-    for i in 0..triangles.len() {
-        if paired[i] {
+    for (i, p) in paired.iter_mut().enumerate() {
+        if *p {
             let root = find(&mut parent, i as u32);
-            paired[i] = closed.get(&root).copied().unwrap_or(false);
+            *p = closed.get(&root).copied().unwrap_or(false);
         }
     }
     paired

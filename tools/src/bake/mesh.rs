@@ -374,7 +374,7 @@ fn limit_to_part_size(
                     .get(*c)
                     .copied()
                     .flatten()
-                    .is_some_and(|b| sizes[*c].map_or(true, |a| b < a.value()))
+                    .is_some_and(|b| sizes[*c].is_none_or(|a| b < a.value()))
         })
         .count();
     notes.thinnest = 1.0;
@@ -445,7 +445,9 @@ fn visible_sizes(
         .map(|c| {
             let part = &s.parts[part_of[c].flatten()?];
             let cutout = part.cutout.as_ref()?;
-            if !(reach.get(c).copied().unwrap_or(0.0) > 0.0) {
+            if reach.get(c).copied().unwrap_or(0.0).partial_cmp(&0.0)
+                != Some(std::cmp::Ordering::Greater)
+            {
                 return None;
             }
             let uv = s.uvs.get(cutout.set)?;
