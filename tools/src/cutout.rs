@@ -414,8 +414,10 @@ pub fn glass_of(doc: &Document, m: Option<usize>) -> Option<&'static str> {
 }
 
 /// Squared Euclidean distance transform in one dimension (Felzenszwalb and Huttenlocher,
-/// the lower envelope of parabolas): `f` holds 0 at seeds and [`FAR`] elsewhere; on return,
-/// the squared distance to the nearest seed. `v`, `z` and `out` are scratch (`z` one longer).
+/// the lower envelope of parabolas): on return, `f[q]` is the least of `f[p]` plus the squared
+/// distance from p to q (with `f` 0 at seeds and [`FAR`] elsewhere, the squared distance to
+/// the nearest seed; it is exact for any values). `v`, `z` and `out` are scratch (`z` one
+/// longer).
 ///
 /// Distances along the line are scaled by `scale` (texels of an axis stretched to a common
 /// unit), so that two passes give an elliptical distance.
@@ -479,16 +481,18 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
 /// disc inside the kept texels that covers it (a strip's width, a disc's diameter), measured
 /// with texels `radius[1] / radius[0]` as tall as they are wide, as on the surface.
 ///
-/// Growth radii are quantised to levels: `radius` divided by powers of sqrt(2), down to half
-/// a texel along x (a feature that allows less is not grown). For each level g, the kept
+/// Growth radii are quantised to levels: `radius` divided by powers of sqrt(2), down to the
+/// nearest texel's distance (a feature that allows less is not grown). For each level g, the kept
 /// texels that survive an opening (an erosion, then a dilation) by a disc of diameter g /
 /// `frac` are grown by g; the result is the union of the levels and the kept texels. So a
 /// texel's line is at most `frac` times its local thickness, and at most 29% less (one level)
 /// than that where it is below `radius`. `frac` 0 grows every texel by `radius`.
 ///
-/// Cost: exact distance transforms, O(texels) each: one of the cut texels, then two per level
-/// in use (at most about 2 log2 of the radius in texels, fewer where no feature has that
-/// thickness): O(texels x levels) in all, a few bytes a texel.
+/// Cost: exact distance transforms, O(texels) each: one of the cut texels, one per level in
+/// use (at most about 2 log2 of the radius in texels, fewer where no feature has that
+/// thickness) for its opening, and one for the growth of all levels at once (a distance
+/// transform that starts each kept texel at minus its line squared): O(texels x levels) in
+/// all, 8 bytes a texel.
 pub fn grow_by_local_thickness(
     map: &AlphaMap,
     threshold: u8,
@@ -503,7 +507,7 @@ pub fn grow_by_local_thickness(
     let kept: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
     let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
     let rx = f64::from(radius[0]);
-    if w == 0 || h == 0 || rx.is_nan() || rx < 0.5 || radius[1].is_nan() || radius[1] <= 0.0 {
+    if w == 0 || h == 0 || rx.is_nan() || rx <= 0.0 || radius[1].is_nan() || radius[1] <= 0.0 {
         return out;
     }
     // Distances are measured in texels along x; a texel is `sy` of those tall.
@@ -515,7 +519,8 @@ pub fn grow_by_local_thickness(
     let half = 0.5 * sy.max(1.0);
     let levels: Vec<(f64, f64)> = (0..)
         .map(|k| rx * std::f64::consts::FRAC_1_SQRT_2.powi(k))
-        .take_while(|&g| g >= 0.5)
+        // A line shorter than the nearest texel grows nothing.
+        .take_while(|&g| g >= sy.min(1.0))
         .take(64)
         .map(|g| (g, g / (2.0 * f64::from(frac)) + half))
         .collect();
@@ -528,22 +533,27 @@ pub fn grow_by_local_thickness(
     let to_cut = squared_distances(
         map.width,
         map.height,
-        &cut,
+        &cut.iter()
+            .map(|&c| if c { 0.0 } else { FAR })
+            .collect::<Vec<_>>(),
         [1.0, sy],
         [reach, reach / sy],
         repeat,
     );
+    // Per kept texel, the line it allows: the radius of the widest level whose opening
+    // covers it (0: none).
+    let mut growth = vec![0.0f64; w * h];
     let mut previous: Option<Vec<bool>> = None;
     for (g, disc) in levels {
         // The centres of the discs that fit (a cut texel's centre lies further than the
         // disc's radius) ...
         let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
         if !centres.contains(&true) || previous.as_ref() == Some(&centres) {
-            // Nothing fits, or the same as at the level above, which grew them further.
+            // Nothing fits, or the same as at the level above, which allows more.
             previous = Some(centres);
             continue;
         }
-        // ... the texels they cover (the opening) ...
+        // ... and the texels they cover (the opening).
         let opened = grown(
             map.width,
             map.height,
@@ -551,20 +561,34 @@ pub fn grow_by_local_thickness(
             [disc as f32, (disc / sy) as f32],
             repeat,
         );
-        // ... grown by this level's radius.
-        let grown = grown(
-            map.width,
-            map.height,
-            &opened,
-            [g as f32, (g / sy) as f32],
-            repeat,
-        );
-        for (o, g) in out.iter_mut().zip(grown) {
-            if g {
-                *o = 255;
+        for (t, o) in growth.iter_mut().zip(opened) {
+            if o && *t == 0.0 {
+                *t = g;
             }
         }
         previous = Some(centres);
+    }
+    // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
+    // kept texels c is at most 0, one distance transform for all levels (it takes any
+    // values at the seeds).
+    let start: Vec<f64> = kept
+        .iter()
+        .zip(&growth)
+        .map(|(&k, &g)| if k { -g * g } else { FAR })
+        .collect();
+    let power = squared_distances(
+        map.width,
+        map.height,
+        &start,
+        [1.0, sy],
+        [rx, rx / sy],
+        repeat,
+    );
+    let tolerance = 1e-9 * rx * rx; // texels exactly a line away are inside
+    for (o, d) in out.iter_mut().zip(power) {
+        if d <= tolerance {
+            *o = 255;
+        }
     }
     out
 }
@@ -580,15 +604,24 @@ fn grown(
     let [rx, ry] = radius.map(|r| f64::from(r.max(1e-3)));
     // Distances are in units of the radius: inside the ellipse is within 1.
     let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
-    squared_distances(width, height, seeds, [1.0 / rx, 1.0 / ry], [rx, ry], repeat)
-        .into_iter()
-        .map(|d| d <= r2)
-        .collect()
+    let start: Vec<f64> = seeds.iter().map(|&s| if s { 0.0 } else { FAR }).collect();
+    squared_distances(
+        width,
+        height,
+        &start,
+        [1.0 / rx, 1.0 / ry],
+        [rx, ry],
+        repeat,
+    )
+    .into_iter()
+    .map(|d| d <= r2)
+    .collect()
 }
 
-/// The squared distance of every texel to the nearest seed, with one texel `unit[0]` long
-/// along x and `unit[1]` along y, exact up to `reach` texels along x and y ([`FAR`] where no
-/// seed is that near). The image is padded by `reach` on every side (wrapped where `repeat`
+/// The least, over texels c, of `start[c]` plus the squared distance to c, with one texel
+/// `unit[0]` long along x and `unit[1]` along y: with `start` 0 at seeds and [`FAR`]
+/// elsewhere, the squared distance to the nearest seed. Exact up to `reach` texels along x
+/// and y. The image is padded by `reach` on every side (wrapped where `repeat`
 /// says so, its edge texels repeated otherwise), so that distances cross the edges as the
 /// sampler does; a reach beyond the image size adds nothing more.
 ///
@@ -596,7 +629,7 @@ fn grown(
 fn squared_distances(
     width: u32,
     height: u32,
-    seeds: &[bool],
+    start: &[f64],
     unit: [f64; 2],
     reach: [f64; 2],
     repeat: [bool; 2],
@@ -611,7 +644,7 @@ fn squared_distances(
     };
     let (px, py) = (pad(reach[0], w), pad(reach[1], h));
     let (pw, ph) = (w + 2 * px, h + 2 * py);
-    let src = |x: isize, y: isize| -> bool {
+    let src = |x: isize, y: isize| -> f64 {
         let pick = |c: isize, n: usize, wrap: bool| -> usize {
             if wrap {
                 c.rem_euclid(n as isize) as usize
@@ -621,14 +654,12 @@ fn squared_distances(
         };
         let xs = pick(x, w, repeat[0]);
         let ys = pick(y, h, repeat[1]);
-        seeds[ys * w + xs]
+        start[ys * w + xs]
     };
     let mut grid = vec![FAR; pw * ph];
     for y in 0..ph {
         for x in 0..pw {
-            if src(x as isize - px as isize, y as isize - py as isize) {
-                grid[y * pw + x] = 0.0;
-            }
+            grid[y * pw + x] = src(x as isize - px as isize, y as isize - py as isize);
         }
     }
     let n = pw.max(ph);

@@ -91,6 +91,7 @@ pub mod bench;
 pub mod cards;
 pub mod config;
 pub mod cutout;
+pub mod decals;
 pub mod directions;
 pub mod document;
 pub mod emit;

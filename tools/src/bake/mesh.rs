@@ -4,6 +4,7 @@
 
 use crate::cards;
 use crate::cutout::Cutout;
+use crate::decals::{self, Ground};
 use crate::directions::{DirectionOptions, PerVertex};
 use crate::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
 use crate::offset::{self, MeshSetup, Offsets, Placement, SkinWeights};
@@ -56,6 +57,7 @@ pub(super) struct MeshNotes {
     mesh: usize,
     skin_conflicts: usize,
     card_vertices: usize,
+    decals: usize,
     no_direction: usize,
     open: usize,
     lengthened: usize,
@@ -90,6 +92,12 @@ impl MeshNotes {
             out.push(format!(
                 "mesh {m}: {} vertices belong to cards (open sheets or inward-facing parts): their hull goes behind them, with a rim along their open edges",
                 self.card_vertices
+            ));
+        }
+        if self.decals > 0 {
+            out.push(format!(
+                "mesh {m}: {} cards lie on another surface (within their line's width of it, nearly parallel, over their whole area: decals, labels, face plates): no rim, as their line would be drawn on the surface below",
+                self.decals
             ));
         }
         if self.no_direction > 0 {
@@ -137,7 +145,15 @@ impl MeshNotes {
 ///
 /// `width` is the file's world-space width and `diagonal` the scene's (for parts whose width is
 /// a fraction of it).
-pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal: f32) -> MeshHulls {
+/// `ground` is what a card may lie on (every outlined triangle of the file, in world space)
+/// with the index of this surface's first triangle in it.
+pub(super) fn build(
+    mut s: Surface,
+    placement: &Placement,
+    width: f32,
+    diagonal: f32,
+    ground: Option<(&Ground, u32)>,
+) -> MeshHulls {
     let mut notes = MeshNotes {
         mesh: s.mesh,
         ..Default::default()
@@ -211,7 +227,31 @@ pub(super) fn build(mut s: Surface, placement: &Placement, width: f32, diagonal:
     let (base, cards, behind) =
         base_offsets(&s, &setup, &welded.positions, &components, &mut notes);
     let deltas = target_deltas(&s, &welded, &setup, &base, &behind);
-    let card_edges = card_boundary_edges(&s.triangles, &cards);
+    let decals = match ground {
+        Some((ground, first)) if cards.contains(&true) => {
+            let world =
+                super::place::world_positions(placement, &welded.positions, &joints, &weights);
+            // A decal lies within its own line's width of the surface below it.
+            let mut reach = vec![0.0f32; components.count];
+            for (w, _) in cards.iter().enumerate().filter(|c| *c.1) {
+                let c = components.of[w] as usize;
+                let factor = factors.as_ref().map_or(1.0, |f| f[w]);
+                reach[c] = reach[c].max(width * factor);
+            }
+            decals::decal_components(
+                &world,
+                &s.triangles,
+                &cards,
+                &components,
+                &reach,
+                ground,
+                first,
+            )
+        }
+        _ => Vec::new(),
+    };
+    notes.decals = decals.iter().filter(|&&d| d).count();
+    let card_edges = card_boundary_edges(&s.triangles, &cards, &components, &decals);
     let uv_classes = corners.as_ref().map(|_| uv_classes(&s, &welded));
 
     let mut parts = Vec::with_capacity(s.parts.len());
@@ -719,13 +759,22 @@ fn target_deltas(
 }
 
 /// The edges a card's rim runs along: each card edge with the number of card triangles that
-/// use it (a boundary edge has one).
-fn card_boundary_edges(triangles: &[[u32; 3]], cards: &[bool]) -> HashMap<(u32, u32), u32> {
+/// use it (a boundary edge has one). Decals (per component) have none.
+fn card_boundary_edges(
+    triangles: &[[u32; 3]],
+    cards: &[bool],
+    components: &Components,
+    decals: &[bool],
+) -> HashMap<(u32, u32), u32> {
     let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
     if cards.is_empty() {
         return edges;
     }
-    for t in triangles.iter().filter(|t| cards[t[0] as usize]) {
+    let decal = |t: &[u32; 3]| decals.get(components.of[t[0] as usize] as usize) == Some(&true);
+    for t in triangles
+        .iter()
+        .filter(|t| cards[t[0] as usize] && !decal(t))
+    {
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
             *edges.entry((a.min(b), a.max(b))).or_default() += 1;
         }

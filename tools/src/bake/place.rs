@@ -6,7 +6,7 @@ use crate::error::Result;
 use crate::offset::{self, Placement};
 use crate::scene::{Bounds, Scene};
 use crate::surface::{self, Surface};
-use glam::Mat4;
+use glam::{Mat4, Vec3};
 use std::collections::BTreeMap;
 
 /// How the first node that shows `mesh` places it in the world; warns about other instances
@@ -96,6 +96,38 @@ pub(super) fn placement(
     Ok(chosen)
 }
 
+/// `positions` in world space as `placement` puts them: through the node's matrix, or in the
+/// bind pose of a skin (the joint matrices blended by each vertex's weights; `joints` and
+/// `weights` per set, per vertex).
+pub(super) fn world_positions(
+    placement: &Placement,
+    positions: &[Vec3],
+    joints: &[Vec<[u16; 4]>],
+    weights: &[Vec<[f32; 4]>],
+) -> Vec<Vec3> {
+    match placement {
+        Placement::Rigid(m) => positions.iter().map(|p| m.transform_point3(*p)).collect(),
+        Placement::Skinned(matrices) => positions
+            .iter()
+            .enumerate()
+            .map(|(v, pos)| {
+                let mut m = Mat4::ZERO;
+                for (j, w) in joints.iter().zip(weights) {
+                    let (Some(j), Some(w)) = (j.get(v), w.get(v)) else {
+                        continue;
+                    };
+                    for k in 0..4 {
+                        if let Some(joint) = matrices.get(j[k] as usize) {
+                            m += *joint * w[k];
+                        }
+                    }
+                }
+                m.transform_point3(*pos)
+            })
+            .collect(),
+    }
+}
+
 /// World bounds of everything the default scene shows.
 pub(super) fn scene_bounds(
     doc: &Document,
@@ -107,19 +139,10 @@ pub(super) fn scene_bounds(
     let mut local: Vec<Option<Bounds>> = vec![None; typed.meshes().len()];
     let mut skinned: BTreeMap<usize, Bounds> = BTreeMap::new();
     for (s, p) in surfaces.iter().zip(placements) {
-        if let Placement::Skinned(joints) = p {
-            // Bind-pose positions: blend the joint matrices by each vertex's weights.
+        if let Placement::Skinned(_) = p {
             let mut b = Bounds::EMPTY;
-            for (v, pos) in s.positions.iter().enumerate() {
-                let mut m = Mat4::ZERO;
-                for (j, w) in s.joints.iter().zip(&s.weights) {
-                    for k in 0..4 {
-                        if let Some(joint) = joints.get(j[v][k] as usize) {
-                            m += *joint * w[v][k];
-                        }
-                    }
-                }
-                b.add(m.transform_point3(*pos));
+            for pos in world_positions(p, &s.positions, &s.joints, &s.weights) {
+                b.add(pos);
             }
             skinned.insert(s.mesh, b);
         }
