@@ -3,13 +3,21 @@
 //! area. A card's rim (the line along its open edges, see `cards`) lies in the card's plane:
 //! on a decal it would be drawn on the surface below, where the original has no depth step,
 //! so decals get none. Their layer behind them stays (hidden under the surface).
+//!
+//! What a card may lie on is every triangle the bake outlines, in world space, on a uniform
+//! grid ([`Ground`]); a card is tested at a sample of its triangles, each at its centre and
+//! its corners, for a nearly parallel surface within its line's width.
 
-use crate::parts::{Components, hit};
+use crate::parts::Components;
 use glam::Vec3;
 
-/// A surface lies under a card only where the two are this close to parallel: the cosine of
-/// the angle between their normals (20 degrees).
+/// A card lies on a surface only where the two are this close to parallel, on the card's
+/// area-weighted mean: the cosine of the angle between their normals (20 degrees).
 pub const PARALLEL_COS: f32 = 0.94;
+
+/// ... and nowhere further from parallel than this (60 degrees): a face plate's bevelled
+/// border, which tucks its edges down to the surface, still lies on it.
+pub const TILTED_COS: f32 = 0.5;
 
 /// Triangles of a card sampled for whether it lies on a surface (a card with fewer uses all
 /// of them): at each, its centre and its corners (pulled 5% towards the centre) are tested.
@@ -125,33 +133,74 @@ impl Ground {
     }
 
     /// Whether point `p` of a card with unit normal `n` lies on a surface: a triangle of the
-    /// ground (but those `own` names, the card's own) within `reach` of it along the normal,
-    /// nearly parallel to the card (see [`PARALLEL_COS`]) and facing it (a surface behind the
-    /// card facing the way it faces, or one in front of it facing back).
-    pub fn lies_on(&self, p: Vec3, n: Vec3, reach: f32, own: &dyn Fn(u32) -> bool) -> bool {
+    /// ground (but those `own` names, the card's own) within `reach` of it, with `p` on its
+    /// front side, and within 60 degrees of parallel to the card (see [`TILTED_COS`]). The
+    /// cosine of the angle between them (of the most parallel such triangle), if any.
+    pub fn lies_on(&self, p: Vec3, n: Vec3, reach: f32, own: &dyn Fn(u32) -> bool) -> Option<f32> {
         if !(reach > 0.0 && p.is_finite() && n.is_finite()) {
-            return false;
+            return None;
         }
-        let (from, to) = (p - n * reach, p + n * reach);
-        self.near(from.min(to), from.max(to), |i| {
+        let mut best: Option<f32> = None;
+        self.near(p - Vec3::splat(reach), p + Vec3::splat(reach), |i| {
             if own(i) {
                 return false;
             }
-            let t = self.triangles[i as usize];
-            let Some(along) = hit(from, n, t, 0.0).filter(|&d| d <= 2.0 * reach) else {
+            let [a, b, c] = self.triangles[i as usize];
+            let m = (b - a).cross(c - a).normalize_or_zero();
+            let cos = m.dot(n).abs();
+            if cos < TILTED_COS || best.is_some_and(|b| b >= cos) {
                 return false;
-            };
-            let m = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
-            let cos = m.dot(n);
-            // Signed distance of the surface from the card along its normal.
-            let side = along - reach;
-            cos.abs() >= PARALLEL_COS && side * cos <= reach * 1e-3
-        })
+            }
+            let x = closest_on_triangle(p, [a, b, c]);
+            if p.distance_squared(x) <= reach * reach && (p - x).dot(m) >= -reach * 1e-3 {
+                best = Some(cos);
+            }
+            best.is_some_and(|b| b >= 1.0 - 1e-6) // none can be more parallel
+        });
+        best
     }
 }
 
+/// The point of triangle (a, b, c) nearest to `p` (Ericson, Real-Time Collision Detection,
+/// 5.1.5).
+fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> Vec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = va + vb + vc;
+    if denom == 0.0 || denom.is_nan() {
+        return a; // degenerate
+    }
+    a + ab * (vb / denom) + ac * (vc / denom)
+}
+
 /// Which components of a welded surface are decals: cards (`cards`, per welded vertex) that
-/// lie on the `ground` (see [`Ground::lies_on`]) at every sample, within `reach[c]` of it.
+/// lie on the `ground` (see [`Ground::lies_on`]) at every sample, within `reach[c]` of it,
+/// and nearly parallel to it on their area-weighted mean (see [`PARALLEL_COS`]).
 /// `world` are the welded positions in world space; the ground's triangles `first..first +
 /// triangles.len()` are this surface's own, in the same order (a card never lies on itself).
 ///
@@ -187,7 +236,8 @@ pub fn decal_components(
                 .is_some_and(|t| components.of[t[0] as usize] as usize == c)
         };
         let step = ids.len().div_ceil(DECAL_SAMPLES).max(1);
-        let mut tested = 0;
+        // The area-weighted sum of the cosines to the surface, and the area.
+        let (mut cos, mut area) = (0.0f64, 0.0f64);
         let all = ids.iter().step_by(step).all(|&i| {
             let [a, b, cc] = triangles[i as usize].map(|v| world[v as usize]);
             let n = (b - a).cross(cc - a);
@@ -197,12 +247,16 @@ pub fn decal_components(
             }
             let n = n / len;
             let centre = (a + b + cc) / 3.0;
-            tested += 1;
-            [centre, a, b, cc]
-                .iter()
-                .all(|&q| ground.lies_on(q + (centre - q) * 0.05, n, r, &mine))
+            [centre, a, b, cc].iter().all(|&q| {
+                let Some(c) = ground.lies_on(q + (centre - q) * 0.05, n, r, &mine) else {
+                    return false;
+                };
+                cos += f64::from(c * len);
+                area += f64::from(len);
+                true
+            })
         });
-        decal[c] = all && tested > 0;
+        decal[c] = all && area > 0.0 && cos >= f64::from(PARALLEL_COS) * area;
     }
     decal
 }
@@ -223,28 +277,25 @@ mod tests {
     fn a_point_lies_on_a_parallel_surface_facing_it_within_reach() {
         let ground = Ground::new(quad(0.0, 2.0).to_vec(), 0.1);
         let none = |_: u32| false;
+        let on = |p: Vec3, n: Vec3| ground.lies_on(p, n, 0.1, &none);
         let up = Vec3::Z;
-        assert!(ground.lies_on(Vec3::new(0.5, 0.5, 0.05), up, 0.1, &none));
-        assert!(
-            ground.lies_on(Vec3::new(0.5, 0.5, 0.0), up, 0.1, &none),
-            "on it"
-        );
-        assert!(
-            !ground.lies_on(Vec3::new(0.5, 0.5, 0.5), up, 0.1, &none),
-            "too far"
-        );
-        assert!(
-            !ground.lies_on(Vec3::new(3.0, 0.5, 0.05), up, 0.1, &none),
-            "beside it"
-        );
-        assert!(
-            !ground.lies_on(Vec3::new(0.5, 0.5, -0.05), up, 0.1, &none),
+        assert_eq!(on(Vec3::new(0.5, 0.5, 0.05), up), Some(1.0));
+        assert_eq!(on(Vec3::new(0.5, 0.5, 0.0), up), Some(1.0), "on it");
+        assert_eq!(on(Vec3::new(0.5, 0.5, 0.5), up), None, "too far");
+        assert_eq!(on(Vec3::new(3.0, 0.5, 0.05), up), None, "beside it");
+        assert_eq!(
+            on(Vec3::new(0.5, 0.5, -0.05), up),
+            None,
             "under it, facing away from it"
         );
-        let tilted = Vec3::new(0.5, 0.0, 1.0).normalize();
-        assert!(!ground.lies_on(Vec3::new(0.5, 0.5, 0.05), tilted, 0.1, &none));
-        assert!(
-            !ground.lies_on(Vec3::new(0.5, 0.5, 0.05), up, 0.1, &|_| true),
+        // Tilted by 45 degrees: lies on it (the card's mean decides); by 70, not.
+        let tilted = |deg: f32| Vec3::new(deg.to_radians().sin(), 0.0, deg.to_radians().cos());
+        let c = on(Vec3::new(0.5, 0.5, 0.02), tilted(45.0)).unwrap();
+        assert!((c - 45f32.to_radians().cos()).abs() < 1e-5, "{c}");
+        assert_eq!(on(Vec3::new(0.5, 0.5, 0.02), tilted(70.0)), None);
+        assert_eq!(
+            ground.lies_on(Vec3::new(0.5, 0.5, 0.05), up, 0.1, &|_| true),
+            None,
             "own"
         );
     }

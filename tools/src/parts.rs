@@ -88,7 +88,7 @@ impl Size {
 
 /// The distance along `dir` from `origin` to triangle (a, b, c), either side (Möller and
 /// Trumbore), if it is hit beyond `min_t`.
-pub(crate) fn hit(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], min_t: f32) -> Option<f32> {
+fn hit(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], min_t: f32) -> Option<f32> {
     let (e1, e2) = (b - a, c - a);
     let p = dir.cross(e2);
     let det = e1.dot(p);
