@@ -244,3 +244,65 @@ fn hull_winding_is_reversed() {
         );
     }
 }
+
+/// A closed box 2 x 2 x 1 (its top face at z = 1) and, in a mesh of its own placed by its
+/// node, a single-sided quad 1 x 1 facing up at z = 1 + `above`: a decal when `above` is
+/// small.
+fn box_with_decal(path: &Path, above: f32) -> PathBuf {
+    let mut b = Builder::new();
+    let mut pos = Vec::new();
+    for i in 0..8 {
+        pos.extend([
+            if i & 1 == 0 { -1.0 } else { 1.0 },
+            if i & 2 == 0 { -1.0 } else { 1.0 },
+            if i & 4 == 0 { 0.0 } else { 1.0 },
+        ]);
+    }
+    let faces: Vec<u16> = vec![
+        0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6,
+        1, 3, 5, 3, 7, 5,
+    ];
+    let (p, i) = (b.floats(&pos, 3), b.indices(&faces));
+    let cube = b.mesh(
+        "Box",
+        vec![serde_json::json!({"attributes": {"POSITION": p}, "indices": i})],
+    );
+    let quad = [
+        -0.5f32, -0.5, 0.0, 0.5, -0.5, 0.0, 0.5, 0.5, 0.0, -0.5, 0.5, 0.0,
+    ];
+    let (p, i) = (b.floats(&quad, 3), b.indices(&[0, 1, 2, 0, 2, 3]));
+    let decal = b.mesh(
+        "Label",
+        vec![serde_json::json!({"attributes": {"POSITION": p}, "indices": i})],
+    );
+    let n0 = b.node(serde_json::json!({"mesh": cube}));
+    let n1 = b.node(serde_json::json!({"mesh": decal, "translation": [0.0, 0.0, 1.0 + above]}));
+    b.write(path, &[n0, n1])
+}
+
+#[test]
+fn a_card_lying_on_a_surface_gets_no_rim() {
+    let dir = tempfile::tempdir().unwrap();
+    let width = 0.05f32;
+    // The decal's hull vertices in its own plane (z = 0 in its mesh) beyond the quad: its
+    // rim, drawn on the box's top face.
+    let rim = |g: &Gltf| -> usize {
+        let (_, h) = hull_pairs(&g.json, 1)[0];
+        let prim = &g.json["meshes"][1]["primitives"][h];
+        g.vec3(prim["attributes"]["POSITION"].as_u64().unwrap() as usize)
+            .iter()
+            .filter(|p| p[2].abs() < 0.05 * width && (p[0].abs() > 0.5 + width / 2.0))
+            .count()
+    };
+    for (above, decal) in [(0.1 * width, true), (5.0 * width, false)] {
+        let model = box_with_decal(&dir.path().join(format!("decal-{above}.gltf")), above);
+        let out = dir.path().join(format!("decal-{above}.glb"));
+        let (g, stderr) = bake(&model, &out, &["--width", &width.to_string(), "-v"]);
+        let noted = stderr.contains("mesh 1: 1 card lies on another surface");
+        assert_eq!(noted, decal, "{above} above the box: {stderr}");
+        assert_eq!(rim(&g) == 0, decal, "{above} above the box: rim vertices");
+        // The box keeps its hull, and the decal its layer behind it.
+        assert_eq!(hull_pairs(&g.json, 0).len(), 1);
+        assert!(!g.triangles(1, hull_pairs(&g.json, 1)[0].1).is_empty());
+    }
+}

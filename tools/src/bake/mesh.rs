@@ -96,8 +96,9 @@ impl MeshNotes {
         }
         if self.decals > 0 {
             out.push(format!(
-                "mesh {m}: {} cards lie on another surface (within their line's width of it, nearly parallel, over their whole area: decals, labels, face plates): no rim, as their line would be drawn on the surface below",
-                self.decals
+                "mesh {m}: {} {} on another surface (within the line's width of it, nearly parallel, over the whole area: decals, labels, face plates): no rim, as its line would be drawn on the surface below",
+                self.decals,
+                if self.decals == 1 { "card lies" } else { "cards lie" }
             ));
         }
         if self.no_direction > 0 {
