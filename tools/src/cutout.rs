@@ -474,6 +474,12 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
         .collect()
 }
 
+/// A line at most this many texels wide (along x) is not limited by the local thickness:
+/// it is at the mask's own resolution, where a feature's texels are its detail (bilinear
+/// filtering and mipmaps blur them anyway). A low-resolution mask (a hair card's strands,
+/// one texel wide for their last few rows) keeps its line to the tips.
+pub const UNLIMITED_TEXELS: f64 = 4.0;
+
 /// Like [`grow`], but each feature of the cutout (a strand, a wire, a frame one texel wide,
 /// the stem of a sign) is grown by at most `frac` times its own local thickness, so that thin
 /// features get a thin line, as small parts do, also where they are joined to a big shape
@@ -486,7 +492,8 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
 /// texels that survive an opening (an erosion, then a dilation) by a disc of diameter g /
 /// `frac` are grown by g; the result is the union of the levels and the kept texels. So a
 /// texel's line is at most `frac` times its local thickness, and at most 29% less (one level)
-/// than that where it is below `radius`. `frac` 0 grows every texel by `radius`.
+/// than that where it is below `radius`; but never less than the widest level of at most
+/// [`UNLIMITED_TEXELS`]. `frac` 0 grows every texel by `radius`.
 ///
 /// Cost: exact distance transforms, O(texels) each: one of the cut texels, one per level in
 /// use (at most about 2 log2 of the radius in texels, fewer where no feature has that
@@ -527,6 +534,9 @@ pub fn grow_by_local_thickness(
     let Some(&(_, widest)) = levels.first() else {
         return out;
     };
+    if rx <= UNLIMITED_TEXELS {
+        return grow(map, threshold, radius, repeat);
+    }
     // The squared distance of every texel to the nearest cut one, up to the widest disc.
     let cut: Vec<bool> = kept.iter().map(|&k| !k).collect();
     let reach = widest + 1.0;
@@ -541,10 +551,15 @@ pub fn grow_by_local_thickness(
         repeat,
     );
     // Per kept texel, the line it allows: the radius of the widest level whose opening
-    // covers it (0: none).
-    let mut growth = vec![0.0f64; w * h];
+    // covers it, and at least the widest level of at most UNLIMITED_TEXELS.
+    let floor = levels
+        .iter()
+        .map(|l| l.0)
+        .find(|&g| g <= UNLIMITED_TEXELS * (1.0 + 1e-9))
+        .unwrap_or(0.0);
+    let mut growth = vec![floor; w * h];
     let mut previous: Option<Vec<bool>> = None;
-    for (g, disc) in levels {
+    for (g, disc) in levels.into_iter().filter(|l| l.0 > floor) {
         // The centres of the discs that fit (a cut texel's centre lies further than the
         // disc's radius) ...
         let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
@@ -562,7 +577,7 @@ pub fn grow_by_local_thickness(
             repeat,
         );
         for (t, o) in growth.iter_mut().zip(opened) {
-            if o && *t == 0.0 {
+            if o && *t < g {
                 *t = g;
             }
         }
@@ -793,20 +808,26 @@ mod tests {
         for y in 4..60 {
             map.alpha[y * 64 + 56] = 255;
         }
-        let plain = grow(&map, 128, [3.5; 2], [false; 2]);
-        let shaped = grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.5);
-        // The disc (20 across) keeps the full radius of 3.5 ...
-        assert_eq!(shaped[32 * 64 + 32 + 12], 255);
-        assert_eq!(plain[32 * 64 + 32 + 12], 255);
-        assert_eq!(shaped[32 * 64 + 32 + 13], 0);
-        // ... the wire (1 thick) is not grown at all, where the plain growth adds 3.
-        assert_eq!(plain[30 * 64 + 53], 255);
-        assert_eq!(shaped[30 * 64 + 53], 0);
-        assert_eq!(shaped[30 * 64 + 56], 255, "the wire itself is kept");
-        // frac 0: every shape by the radius.
+        let plain = grow(&map, 128, [7.0; 2], [false; 2]);
+        let shaped = grow_by_local_thickness(&map, 128, [7.0; 2], [false; 2], 0.5);
+        // The disc (20 across) keeps the full radius of 7 ...
+        assert_eq!(shaped[32 * 64 + 32 + 16], 255);
+        assert_eq!(plain[32 * 64 + 32 + 16], 255);
+        assert_eq!(shaped[32 * 64 + 32 + 17], 0);
+        // ... the wire (1 thick) grows by the least level, 3.5 (7 / sqrt(2)^2, the widest
+        // of at most UNLIMITED_TEXELS), where the plain growth adds 7.
+        assert_eq!(plain[30 * 64 + 50], 255);
+        assert_eq!(shaped[30 * 64 + 50], 0);
+        assert_eq!(shaped[30 * 64 + 53], 255);
+        // frac 0: every shape by the radius; and a line of at most UNLIMITED_TEXELS is the
+        // mask's own resolution, not limited.
         assert_eq!(
-            grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.0),
+            grow_by_local_thickness(&map, 128, [7.0; 2], [false; 2], 0.0),
             plain
+        );
+        assert_eq!(
+            grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.5),
+            grow(&map, 128, [3.5; 2], [false; 2])
         );
     }
 
@@ -817,21 +838,21 @@ mod tests {
 
     #[test]
     fn a_wire_joined_to_a_square_grows_by_its_own_thickness() {
-        // A square 24 texels across (x and y 8..32) with a wire one texel wide from its
-        // right side to x = 60 along row 20, and one three texels wide hanging below it
-        // (x 19..22, down to y = 60).
-        let size = 64usize;
+        // A square 48 texels across (x and y 8..56) with a wire one texel wide from its
+        // right side to x = 120 along row 30, and a stem 14 texels wide hanging below it
+        // (x 24..38, down to y = 120).
+        let size = 128usize;
         let mut alpha = vec![0u8; size * size];
-        for y in 8..32 {
-            for x in 8..32 {
+        for y in 8..56 {
+            for x in 8..56 {
                 alpha[y * size + x] = 255;
             }
         }
-        for x in 32..60 {
-            alpha[20 * size + x] = 255;
+        for x in 56..120 {
+            alpha[30 * size + x] = 255;
         }
-        for y in 32..60 {
-            for x in 19..22 {
+        for y in 56..120 {
+            for x in 24..38 {
                 alpha[y * size + x] = 255;
             }
         }
@@ -840,30 +861,25 @@ mod tests {
             height: size as u32,
             alpha,
         };
-        let radius = 4.0;
+        let radius = 16.0;
         let shaped = grow_by_local_thickness(&map, 128, [radius; 2], [false; 2], 0.5);
         let plain = grow(&map, 128, [radius; 2], [false; 2]);
-        // The square grows by the full radius, as in the plain growth: along row 14 (away
-        // from the wire) from x 4 to 35.
-        assert_eq!(row(&shaped, size, 14), (4..36).collect::<Vec<_>>());
-        assert_eq!(row(&plain, size, 14), row(&shaped, size, 14));
-        // The 1-texel wire grows by at most half a texel (nothing), away from the square
-        // ...
-        for y in [16, 17, 18, 19, 21, 22, 23, 24] {
-            assert!(
-                row(&shaped, size, y).iter().all(|&x| x < 36),
-                "row {y}: {:?}",
-                row(&shaped, size, y)
-            );
-            assert!(row(&plain, size, y).contains(&50), "plain growth, row {y}");
-        }
-        assert!(row(&shaped, size, 20).contains(&59), "the wire is kept");
-        // ... and the 3-texel wire by at most 1.5 (its level: 4 / sqrt(2)^3 = 1.41), where
-        // the plain growth adds 4.
-        assert_eq!(row(&shaped, size, 50), (18..23).collect::<Vec<_>>());
-        assert_eq!(row(&plain, size, 50), (15..26).collect::<Vec<_>>());
-        // The wire's end grows by as much (one texel, to y = 60).
-        assert!(shaped[60 * size + 20] == 255 && shaped[61 * size + 20] == 0);
+        // The square grows by the full radius, as in the plain growth: along row 36 (away
+        // from the wire and from the corners, which the opening rounds) from the image's
+        // edge to x = 71.
+        assert_eq!(row(&shaped, size, 36), (0..72).collect::<Vec<_>>());
+        assert!((0..72).all(|x| plain[36 * size + x] == 255));
+        // The wire grows by far less than the radius: by the least level, 4 (16 / sqrt(2)^4),
+        // away from the square (at x = 100, rows 26..35 only), where the plain growth adds 16.
+        let column = |g: &[u8], x: usize| -> Vec<usize> {
+            (0..size).filter(|&y| g[y * size + x] == 255).collect()
+        };
+        assert_eq!(column(&shaped, 100), (26..35).collect::<Vec<_>>());
+        assert_eq!(column(&plain, 100), (14..47).collect::<Vec<_>>());
+        // The stem (14 thick) by at most half its thickness, 7: its level is 5.66, where the
+        // plain growth adds 16.
+        assert_eq!(row(&shaped, size, 100), (19..43).collect::<Vec<_>>());
+        assert_eq!(row(&plain, size, 100), (8..54).collect::<Vec<_>>());
     }
 
     #[test]
