@@ -486,9 +486,8 @@ fn visible_sizes(
         .map(|c| {
             let part = &s.parts[part_of[c].flatten()?];
             let cutout = part.cutout.as_ref()?;
-            if reach.get(c).copied().unwrap_or(0.0).partial_cmp(&0.0)
-                != Some(std::cmp::Ordering::Greater)
-            {
+            let r = reach.get(c).copied().unwrap_or(0.0);
+            if r.is_nan() || r <= 0.0 {
                 return None;
             }
             let uv = s.uvs.get(cutout.set)?;
