@@ -414,8 +414,10 @@ pub fn glass_of(doc: &Document, m: Option<usize>) -> Option<&'static str> {
 }
 
 /// Squared Euclidean distance transform in one dimension (Felzenszwalb and Huttenlocher,
-/// the lower envelope of parabolas): `f` holds 0 at seeds and [`FAR`] elsewhere; on return,
-/// the squared distance to the nearest seed. `v`, `z` and `out` are scratch (`z` one longer).
+/// the lower envelope of parabolas): on return, `f[q]` is the least of `f[p]` plus the squared
+/// distance from p to q (with `f` 0 at seeds and [`FAR`] elsewhere, the squared distance to
+/// the nearest seed; it is exact for any values). `v`, `z` and `out` are scratch (`z` one
+/// longer).
 ///
 /// Distances along the line are scaled by `scale` (texels of an axis stretched to a common
 /// unit), so that two passes give an elliptical distance.
@@ -472,17 +474,33 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
         .collect()
 }
 
-/// Like [`grow`], but each connected shape the cutout keeps (a strand, a wire, a tick mark)
-/// is grown by at most `frac` times its own visible thickness (see [`visible_thickness`]:
-/// twice its area over its contour, measured with texels `radius[1] / radius[0]` as tall as
-/// they are wide, as on the surface), so that thin shapes get a thin line, as small parts do.
-/// Radii are rounded to `radius` divided by a power of sqrt(2) (within 19% of what `frac`
-/// allows; a few distance transforms serve every shape); one below half a texel grows
-/// nothing. `frac` 0 grows every shape by `radius`.
+/// A line at most this many texels wide (along x) is not limited by the local thickness:
+/// it is at the mask's own resolution, where a feature's texels are its detail (bilinear
+/// filtering and mipmaps blur them anyway). A low-resolution mask (a hair card's strands,
+/// one texel wide for their last few rows) keeps its line to the tips.
+pub const UNLIMITED_TEXELS: f64 = 4.0;
+
+/// Like [`grow`], but each feature of the cutout (a strand, a wire, a frame one texel wide,
+/// the stem of a sign) is grown by at most `frac` times its own local thickness, so that thin
+/// features get a thin line, as small parts do, also where they are joined to a big shape
+/// (which keeps its full line). The local thickness at a texel is the diameter of the largest
+/// disc inside the kept texels that covers it (a strip's width, a disc's diameter), measured
+/// with texels `radius[1] / radius[0]` as tall as they are wide, as on the surface.
 ///
-/// Cost: labelling the shapes (one pass, 4 bytes a texel), then one distance transform per
-/// radius in use (at most about 2 log2 of the radius in texels).
-pub fn grow_by_shape(
+/// Growth radii are quantised to levels: `radius` divided by powers of sqrt(2), down to the
+/// nearest texel's distance (a feature that allows less is not grown). For each level g, the kept
+/// texels that survive an opening (an erosion, then a dilation) by a disc of diameter g /
+/// `frac` are grown by g; the result is the union of the levels and the kept texels. So a
+/// texel's line is at most `frac` times its local thickness, and at most 29% less (one level)
+/// than that where it is below `radius`; but never less than the widest level of at most
+/// [`UNLIMITED_TEXELS`]. `frac` 0 grows every texel by `radius`.
+///
+/// Cost: exact distance transforms, O(texels) each: one of the cut texels, one per level in
+/// use (at most about 2 log2 of the radius in texels, fewer where no feature has that
+/// thickness) for its opening, and one for the growth of all levels at once (a distance
+/// transform that starts each kept texel at minus its line squared): O(texels x levels) in
+/// all, 8 bytes a texel.
+pub fn grow_by_local_thickness(
     map: &AlphaMap,
     threshold: u8,
     radius: [f32; 2],
@@ -494,93 +512,97 @@ pub fn grow_by_shape(
     }
     let (w, h) = (map.width as usize, map.height as usize);
     let kept: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
-    let neighbour = |i: usize, dx: isize, dy: isize| -> Option<usize> {
-        let (x, y) = ((i % w) as isize + dx, (i / w) as isize + dy);
-        let pick = |c: isize, n: usize, wrap: bool| {
-            if wrap {
-                Some(c.rem_euclid(n as isize) as usize)
-            } else {
-                (0..n as isize).contains(&c).then_some(c as usize)
-            }
-        };
-        Some(pick(y, h, repeat[1])? * w + pick(x, w, repeat[0])?)
+    let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
+    let rx = f64::from(radius[0]);
+    if w == 0 || h == 0 || rx.is_nan() || rx <= 0.0 || radius[1].is_nan() || radius[1] <= 0.0 {
+        return out;
+    }
+    // Distances are measured in texels along x; a texel is `sy` of those tall.
+    let sy = rx / f64::from(radius[1]);
+    // Texel centres meet a disc one texel wider than the shape it fits in (the centres of
+    // a strip W texels wide lie within (W + 1) / 2 of a cut texel's centre): an opening by
+    // a disc of diameter D keeps the features at least D - 1 texels thick; its radius is
+    // widened by half a texel (along the coarser axis, so that no feature grows more).
+    let half = 0.5 * sy.max(1.0);
+    let levels: Vec<(f64, f64)> = (0..)
+        .map(|k| rx * std::f64::consts::FRAC_1_SQRT_2.powi(k))
+        // A line shorter than the nearest texel grows nothing.
+        .take_while(|&g| g >= sy.min(1.0))
+        .take(64)
+        .map(|g| (g, g / (2.0 * f64::from(frac)) + half))
+        .collect();
+    let Some(&(_, widest)) = levels.first() else {
+        return out;
     };
-    // Shapes: 4-connected kept texels, numbered in scan order; per shape its texels and the
-    // texel edges of its contour across x and across y.
-    let mut label = vec![u32::MAX; w * h];
-    let mut shapes: Vec<[u64; 3]> = Vec::new();
-    let mut stack = Vec::new();
-    for start in 0..w * h {
-        if !kept[start] || label[start] != u32::MAX {
+    if rx <= UNLIMITED_TEXELS {
+        return grow(map, threshold, radius, repeat);
+    }
+    // The squared distance of every texel to the nearest cut one, up to the widest disc.
+    let cut: Vec<bool> = kept.iter().map(|&k| !k).collect();
+    let reach = widest + 1.0;
+    let to_cut = squared_distances(
+        map.width,
+        map.height,
+        &cut.iter()
+            .map(|&c| if c { 0.0 } else { FAR })
+            .collect::<Vec<_>>(),
+        [1.0, sy],
+        [reach, reach / sy],
+        repeat,
+    );
+    // Per kept texel, the line it allows: the radius of the widest level whose opening
+    // covers it, and at least the widest level of at most UNLIMITED_TEXELS.
+    let floor = levels
+        .iter()
+        .map(|l| l.0)
+        .find(|&g| g <= UNLIMITED_TEXELS * (1.0 + 1e-9))
+        .unwrap_or(0.0);
+    let mut growth = vec![floor; w * h];
+    let mut previous: Option<Vec<bool>> = None;
+    for (g, disc) in levels.into_iter().filter(|l| l.0 > floor) {
+        // The centres of the discs that fit (a cut texel's centre lies further than the
+        // disc's radius) ...
+        let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
+        if !centres.contains(&true) || previous.as_ref() == Some(&centres) {
+            // Nothing fits, or the same as at the level above, which allows more.
+            previous = Some(centres);
             continue;
         }
-        let id = shapes.len() as u32;
-        let mut counts = [0u64; 3];
-        label[start] = id;
-        stack.push(start);
-        while let Some(i) = stack.pop() {
-            counts[0] += 1;
-            for (k, (dx, dy)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {
-                match neighbour(i, dx, dy) {
-                    Some(j) if kept[j] && label[j] == u32::MAX => {
-                        label[j] = id;
-                        stack.push(j);
-                    }
-                    Some(j) if kept[j] => {}
-                    Some(_) => counts[1 + k / 2] += 1,
-                    None => {} // beyond a clamped border: no contour
-                }
-            }
-        }
-        shapes.push(counts);
-    }
-    let aspect = if radius[0] > 0.0 {
-        f64::from(radius[1] / radius[0])
-    } else {
-        1.0
-    };
-    let rx = f64::from(radius[0]);
-    // Each shape's radius along x, as a number of divisions of `radius` by sqrt(2) (u8::MAX:
-    // none).
-    let steps: Vec<u8> = shapes
-        .iter()
-        .map(|&[n, across_x, across_y]| {
-            let contour = across_x as f64 + across_y as f64 / aspect.max(1e-6);
-            let limit = if contour > 0.0 {
-                f64::from(frac) * 2.0 * n as f64 / contour
-            } else {
-                f64::INFINITY
-            };
-            if limit >= rx {
-                return 0;
-            }
-            // the nearest power of sqrt(2) (at most 19% off what frac allows)
-            let k = (2.0 * (rx / limit).log2()).round().min(64.0) as u8;
-            let r = rx * std::f64::consts::FRAC_1_SQRT_2.powi(i32::from(k));
-            if r < 0.5 { u8::MAX } else { k }
-        })
-        .collect();
-    let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
-    let mut used: Vec<u8> = steps.iter().copied().filter(|&k| k != u8::MAX).collect();
-    used.sort_unstable();
-    used.dedup();
-    for k in used {
-        let seeds: Vec<bool> = label
-            .iter()
-            .map(|&l| l != u32::MAX && steps[l as usize] == k)
-            .collect();
-        let scale = std::f32::consts::FRAC_1_SQRT_2.powi(i32::from(k));
-        let g = grown(
+        // ... and the texels they cover (the opening).
+        let opened = grown(
             map.width,
             map.height,
-            &seeds,
-            radius.map(|r| r * scale),
+            &centres,
+            [disc as f32, (disc / sy) as f32],
             repeat,
         );
-        for (o, g) in out.iter_mut().zip(g) {
-            if g {
-                *o = 255;
+        for (t, o) in growth.iter_mut().zip(opened) {
+            if o && *t < g {
+                *t = g;
             }
+        }
+        previous = Some(centres);
+    }
+    // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
+    // kept texels c is at most 0, one distance transform for all levels (it takes any
+    // values at the seeds).
+    let start: Vec<f64> = kept
+        .iter()
+        .zip(&growth)
+        .map(|(&k, &g)| if k { -g * g } else { FAR })
+        .collect();
+    let power = squared_distances(
+        map.width,
+        map.height,
+        &start,
+        [1.0, sy],
+        [rx, rx / sy],
+        repeat,
+    );
+    let tolerance = 1e-9 * rx * rx; // texels exactly a line away are inside
+    for (o, d) in out.iter_mut().zip(power) {
+        if d <= tolerance {
+            *o = 255;
         }
     }
     out
@@ -594,13 +616,50 @@ fn grown(
     radius: [f32; 2],
     repeat: [bool; 2],
 ) -> Vec<bool> {
+    let [rx, ry] = radius.map(|r| f64::from(r.max(1e-3)));
+    // Distances are in units of the radius: inside the ellipse is within 1.
+    let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
+    let start: Vec<f64> = seeds.iter().map(|&s| if s { 0.0 } else { FAR }).collect();
+    squared_distances(
+        width,
+        height,
+        &start,
+        [1.0 / rx, 1.0 / ry],
+        [rx, ry],
+        repeat,
+    )
+    .into_iter()
+    .map(|d| d <= r2)
+    .collect()
+}
+
+/// The least, over texels c, of `start[c]` plus the squared distance to c, with one texel
+/// `unit[0]` long along x and `unit[1]` along y: with `start` 0 at seeds and [`FAR`]
+/// elsewhere, the squared distance to the nearest seed. Exact up to `reach` texels along x
+/// and y. The image is padded by `reach` on every side (wrapped where `repeat`
+/// says so, its edge texels repeated otherwise), so that distances cross the edges as the
+/// sampler does; a reach beyond the image size adds nothing more.
+///
+/// Cost: two passes of [`edt_1d`], O(texels) time, over the padded image.
+fn squared_distances(
+    width: u32,
+    height: u32,
+    start: &[f64],
+    unit: [f64; 2],
+    reach: [f64; 2],
+    repeat: [bool; 2],
+) -> Vec<f64> {
     let (w, h) = (width as usize, height as usize);
-    let [rx, ry] = radius.map(|r| r.max(1e-3));
-    // Pad by the radius on every side (wrapped or clamped), so that growth crosses the edges
-    // as the sampler does; a radius beyond the image size adds nothing more.
-    let (px, py) = ((rx.ceil() as usize).min(w), (ry.ceil() as usize).min(h));
+    let pad = |r: f64, n: usize| {
+        if r.is_finite() && r > 0.0 {
+            (r.ceil() as usize).min(n)
+        } else {
+            0
+        }
+    };
+    let (px, py) = (pad(reach[0], w), pad(reach[1], h));
     let (pw, ph) = (w + 2 * px, h + 2 * py);
-    let src = |x: isize, y: isize| -> bool {
+    let src = |x: isize, y: isize| -> f64 {
         let pick = |c: isize, n: usize, wrap: bool| -> usize {
             if wrap {
                 c.rem_euclid(n as isize) as usize
@@ -610,14 +669,12 @@ fn grown(
         };
         let xs = pick(x, w, repeat[0]);
         let ys = pick(y, h, repeat[1]);
-        seeds[ys * w + xs]
+        start[ys * w + xs]
     };
     let mut grid = vec![FAR; pw * ph];
     for y in 0..ph {
         for x in 0..pw {
-            if src(x as isize - px as isize, y as isize - py as isize) {
-                grid[y * pw + x] = 0.0;
-            }
+            grid[y * pw + x] = src(x as isize - px as isize, y as isize - py as isize);
         }
     }
     let n = pw.max(ph);
@@ -636,7 +693,7 @@ fn grown(
             &mut v[..ph],
             &mut z[..=ph],
             &mut out[..ph],
-            1.0 / f64::from(ry),
+            unit[1],
         );
         for y in 0..ph {
             grid[y * pw + x] = f[y];
@@ -650,19 +707,15 @@ fn grown(
             &mut v[..pw],
             &mut z[..=pw],
             &mut out[..pw],
-            1.0 / f64::from(rx),
+            unit[0],
         );
         row.copy_from_slice(&f[..pw]);
     }
-    // Distances are in units of the radius: inside the ellipse is within 1.
-    let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
-    let mut mask = Vec::with_capacity(w * h);
+    let mut cropped = Vec::with_capacity(w * h);
     for y in 0..h {
-        for x in 0..w {
-            mask.push(grid[(y + py) * pw + x + px] <= r2);
-        }
+        cropped.extend_from_slice(&grid[(y + py) * pw + px..(y + py) * pw + px + w]);
     }
-    mask
+    cropped
 }
 
 /// A grey-and-alpha PNG of white texels with `alpha`: a derived cutout image (white, so that
@@ -755,19 +808,78 @@ mod tests {
         for y in 4..60 {
             map.alpha[y * 64 + 56] = 255;
         }
-        let plain = grow(&map, 128, [3.5; 2], [false; 2]);
-        let shaped = grow_by_shape(&map, 128, [3.5; 2], [false; 2], 0.5);
-        // The disc (thickness about 8: 2 x area over its contour counted in texel edges)
-        // keeps the full radius of 3.5 ...
-        assert_eq!(shaped[32 * 64 + 32 + 12], 255);
-        assert_eq!(plain[32 * 64 + 32 + 12], 255);
-        assert_eq!(shaped[32 * 64 + 32 + 13], 0);
-        // ... the wire (thickness about 1) is not grown at all, where the plain growth adds 3.
-        assert_eq!(plain[30 * 64 + 53], 255);
-        assert_eq!(shaped[30 * 64 + 53], 0);
-        assert_eq!(shaped[30 * 64 + 56], 255, "the wire itself is kept");
-        // frac 0: every shape by the radius.
-        assert_eq!(grow_by_shape(&map, 128, [3.5; 2], [false; 2], 0.0), plain);
+        let plain = grow(&map, 128, [7.0; 2], [false; 2]);
+        let shaped = grow_by_local_thickness(&map, 128, [7.0; 2], [false; 2], 0.5);
+        // The disc (20 across) keeps the full radius of 7 ...
+        assert_eq!(shaped[32 * 64 + 32 + 16], 255);
+        assert_eq!(plain[32 * 64 + 32 + 16], 255);
+        assert_eq!(shaped[32 * 64 + 32 + 17], 0);
+        // ... the wire (1 thick) grows by the least level, 3.5 (7 / sqrt(2)^2, the widest
+        // of at most UNLIMITED_TEXELS), where the plain growth adds 7.
+        assert_eq!(plain[30 * 64 + 50], 255);
+        assert_eq!(shaped[30 * 64 + 50], 0);
+        assert_eq!(shaped[30 * 64 + 53], 255);
+        // frac 0: every shape by the radius; and a line of at most UNLIMITED_TEXELS is the
+        // mask's own resolution, not limited.
+        assert_eq!(
+            grow_by_local_thickness(&map, 128, [7.0; 2], [false; 2], 0.0),
+            plain
+        );
+        assert_eq!(
+            grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.5),
+            grow(&map, 128, [3.5; 2], [false; 2])
+        );
+    }
+
+    /// The kept texels of `grown` in row `y` (as x ranges).
+    fn row(grown: &[u8], size: usize, y: usize) -> Vec<usize> {
+        (0..size).filter(|&x| grown[y * size + x] == 255).collect()
+    }
+
+    #[test]
+    fn a_wire_joined_to_a_square_grows_by_its_own_thickness() {
+        // A square 48 texels across (x and y 8..56) with a wire one texel wide from its
+        // right side to x = 120 along row 30, and a stem 14 texels wide hanging below it
+        // (x 24..38, down to y = 120).
+        let size = 128usize;
+        let mut alpha = vec![0u8; size * size];
+        for y in 8..56 {
+            for x in 8..56 {
+                alpha[y * size + x] = 255;
+            }
+        }
+        for x in 56..120 {
+            alpha[30 * size + x] = 255;
+        }
+        for y in 56..120 {
+            for x in 24..38 {
+                alpha[y * size + x] = 255;
+            }
+        }
+        let map = AlphaMap {
+            width: size as u32,
+            height: size as u32,
+            alpha,
+        };
+        let radius = 16.0;
+        let shaped = grow_by_local_thickness(&map, 128, [radius; 2], [false; 2], 0.5);
+        let plain = grow(&map, 128, [radius; 2], [false; 2]);
+        // The square grows by the full radius, as in the plain growth: along row 36 (away
+        // from the wire and from the corners, which the opening rounds) from the image's
+        // edge to x = 71.
+        assert_eq!(row(&shaped, size, 36), (0..72).collect::<Vec<_>>());
+        assert!((0..72).all(|x| plain[36 * size + x] == 255));
+        // The wire grows by far less than the radius: by the least level, 4 (16 / sqrt(2)^4),
+        // away from the square (at x = 100, rows 26..35 only), where the plain growth adds 16.
+        let column = |g: &[u8], x: usize| -> Vec<usize> {
+            (0..size).filter(|&y| g[y * size + x] == 255).collect()
+        };
+        assert_eq!(column(&shaped, 100), (26..35).collect::<Vec<_>>());
+        assert_eq!(column(&plain, 100), (14..47).collect::<Vec<_>>());
+        // The stem (14 thick) by at most half its thickness, 7: its level is 5.66, where the
+        // plain growth adds 16.
+        assert_eq!(row(&shaped, size, 100), (19..43).collect::<Vec<_>>());
+        assert_eq!(row(&plain, size, 100), (8..54).collect::<Vec<_>>());
     }
 
     #[test]

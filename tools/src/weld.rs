@@ -180,7 +180,7 @@ pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
             }
         }
     }
-    for (i, p) in paired.iter_mut().enumerate().take(triangles.len()) {
+    for (i, p) in paired.iter_mut().enumerate() {
         if *p {
             let root = find(&mut parent, i as u32);
             *p = closed.get(&root).copied().unwrap_or(false);
