@@ -69,18 +69,31 @@ def register_panel():
 def _before_render(scene, *_):
     # final renders cull the hull for the scene's camera, which may have changed since setup
     outline.point_at_camera(scene)
+    outline.opaque_for_render(scene)
+
+
+@persistent
+def _after_render(scene, *_):
+    outline.restore_after_render()
+
+
+_HANDLERS = (("render_pre", _before_render), ("render_post", _after_render), ("render_cancel", _after_render))
 
 
 def register():
-    """Registers the add-on's classes, properties and render handler."""
+    """Registers the add-on's classes, properties and render handlers."""
     compat.restore_numpy_aliases()
     ui.register()
-    if _before_render not in bpy.app.handlers.render_pre:
-        bpy.app.handlers.render_pre.append(_before_render)
+    for name, fn in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if fn not in handlers:
+            handlers.append(fn)
 
 
 def unregister():
     """Undoes register(); the outlines already set up stay as they are."""
-    if _before_render in bpy.app.handlers.render_pre:
-        bpy.app.handlers.render_pre.remove(_before_render)
+    for name, fn in _HANDLERS:
+        handlers = getattr(bpy.app.handlers, name)
+        if fn in handlers:
+            handlers.remove(fn)
     ui.unregister()

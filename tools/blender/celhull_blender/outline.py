@@ -492,6 +492,58 @@ def point_at_camera(scene, objects=None):
             obj.update_tag()
 
 
+def _replaced_in_renders(scene):
+    """The outline materials that no face of this scene keeps in a final render: every object
+    that has one in a slot has an enabled (show_render) outline modifier for it, which gives its
+    faces the render twin, Culled or Hidden instead."""
+    group = bpy.data.node_groups.get(GROUP_NAME)
+    if group is None:
+        return []
+    ids = _inputs(group)
+    replaced, kept = set(), set()
+    for obj in scene.objects:
+        for mat in outline_materials_of(obj):
+            if any(m.show_render and m.get(ids["Outline"]) == mat for m in outline_modifiers(obj)):
+                replaced.add(mat)
+            else:
+                kept.add(mat)
+    return sorted(replaced - kept, key=lambda m: m.name)
+
+
+def opaque_for_render(scene):
+    """Makes the outline materials that final renders replace opaque in Workbench until
+    restore_after_render (called before each render).
+
+    Their Workbench alpha is 0 so that Solid mode draws no shell; a final render draws none of
+    their faces (the modifier gave them other materials), but Blender 3.4's Workbench render,
+    given an object whose material slots hold such a fully transparent material beside the
+    opaque render twin, now and then draws none of the twin's faces: about one render in 40
+    in a session that moves the camera between renders showed no outline at all, though its
+    depsgraph had every hull face on the right material (tools/blender/tests/solid_cameras.py).
+    With the unused slot opaque, none in thousands."""
+    done = []
+    for mat in _replaced_in_renders(scene):
+        color = tuple(mat.diffuse_color)
+        if color[3] < 1.0:
+            mat[_VIEWPORT_ALPHA] = color[3]
+            mat.diffuse_color = (*color[:3], 1.0)
+            done.append(mat)
+    return done
+
+
+#: Custom property holding an outline material's viewport alpha while a render runs.
+_VIEWPORT_ALPHA = "celhull_blender_viewport_alpha"
+
+
+def restore_after_render():
+    """Gives the outline materials opaque_for_render changed their viewport alpha back."""
+    for mat in bpy.data.materials:
+        alpha = mat.get(_VIEWPORT_ALPHA)
+        if alpha is not None:
+            del mat[_VIEWPORT_ALPHA]
+            mat.diffuse_color = (*tuple(mat.diffuse_color)[:3], float(alpha))
+
+
 # ------------------------------------------------------------------ objects
 def _hull_object_settings(obj, cast):
     # Cycles (and Eevee Next): seen by the camera, by no other ray, casting no shadow

@@ -8,6 +8,7 @@
 import argparse
 import math
 import os
+import struct
 import subprocess
 import sys
 import time
@@ -211,6 +212,7 @@ def enabling_restores_numpy_aliases_and_registers():
     assert info["blender"] <= bpy.app.version, info
     assert hasattr(bpy.types, "CELHULL_PT_sidebar") and hasattr(bpy.types.Scene, "celhull")
     assert addon()._before_render in bpy.app.handlers.render_pre
+    assert addon()._after_render in bpy.app.handlers.render_post and addon()._after_render in bpy.app.handlers.render_cancel
 
 
 @test
@@ -602,11 +604,56 @@ def camera_changes_before_render_are_followed():
     assert mod[ids["Camera"]] == other
 
 
+def read_tga(path):
+    """RGBA (0..1, top row first) of an uncompressed 32-bit TGA, read from the file itself."""
+    with open(path, "rb") as f:
+        data = f.read()
+    w, h, bpp, desc = struct.unpack("<HHBB", data[12:18])
+    assert data[2] == 2 and bpp == 32, f"{path}: not an uncompressed 32-bit TGA"
+    px = np.frombuffer(data[18 + data[0]:18 + data[0] + w * h * 4], dtype=np.uint8).reshape(h, w, 4)
+    return (px if desc & 0x20 else px[::-1])[..., [2, 1, 0, 3]].astype(np.float32) / 255
+
+
+@test
+def solid_renders_one_after_another_all_show_the_outline():
+    # A session that moves the camera before every Solid render (as the conformance suite, or a
+    # user pressing F12 again): Workbench renders are deterministic, so every render from one
+    # camera must show as many outline pixels as the best of them. Before the fix about one in
+    # 70 showed none (tools/blender/tests/solid_cameras.py is the long version of this).
+    small_parts = bake(os.path.join(os.path.dirname(ARGS.knot), "small-parts.glb"), os.path.join(ARGS.work, "small-parts.glb"))
+    views = [(0.55, -1.0, 0.45), (-0.6, 0.7, 0.6), (1.0, 0.0, -0.2), (-0.4, -0.3, 1.0), (0.1, 1.0, 0.1), (-1.0, -0.5, -0.5)]
+    seen = {}
+    n = 0
+    for _ in range(5):
+        for path in (files()["primitive"], small_parts):
+            scene = fresh()
+            import_gltf(path)
+            scene.render.engine = "BLENDER_WORKBENCH"
+            scene.render.resolution_x = scene.render.resolution_y = 256  # (seen at 256 px, never at 96)
+            scene.render.image_settings.file_format = "TARGA_RAW"
+            scene.render.image_settings.color_mode = "RGBA"
+            for k in list(range(len(views))) * 2:
+                frame(views[k])
+                scene.render.filepath = os.path.join(ARGS.work, "solid-run.tga")
+                bpy.ops.render.render(write_still=True)
+                px = read_tga(scene.render.filepath)
+                luma = 0.2126 * px[..., 0] + 0.7152 * px[..., 1] + 0.0722 * px[..., 2]
+                seen.setdefault((path, k), []).append(int(((px[..., 3] > 0.5) & (luma < 0.05)).sum()))
+                n += 1
+                alpha = [m.diffuse_color[3] for m in bpy.data.materials if addon().outline.is_outline_material(m)]
+                assert alpha and max(alpha) == 0.0, f"viewport alpha of the outline materials after a render: {alpha}"
+    bad = [(os.path.basename(p), k, d) for (p, k), ds in seen.items() for d in ds if d < 0.8 * max(ds)]
+    assert all(max(ds) > 20 for ds in seen.values()), f"a view with no outline in any render: {seen}"
+    print(f"   {n} Solid renders, {len(bad)} without their outline")
+    assert not bad, f"{len(bad)} of {n} renders lost their outline (file, view, outline px): {bad[:5]}"
+
+
 @test
 def disabling_unregisters():
     addon_utils.disable(ADDON, default_set=True)
     assert not hasattr(bpy.types.Scene, "celhull")
-    assert not any(getattr(h, "__module__", "").startswith(ADDON) for h in bpy.app.handlers.render_pre)
+    for handlers in (bpy.app.handlers.render_pre, bpy.app.handlers.render_post, bpy.app.handlers.render_cancel):
+        assert not any(getattr(h, "__module__", "").startswith(ADDON) for h in handlers)
     addon_utils.enable(ADDON, default_set=True)
 
 
