@@ -77,7 +77,8 @@ def _after_render(scene, *_):
     outline.restore_after_render()
 
 
-_HANDLERS = (("render_pre", _before_render), ("render_post", _after_render), ("render_cancel", _after_render))
+# (after a file load too: one saved while a render ran keeps no black shell in Solid mode)
+_HANDLERS = (("render_pre", _before_render), ("render_post", _after_render), ("render_cancel", _after_render), ("load_post", _after_render))
 
 
 def register():
