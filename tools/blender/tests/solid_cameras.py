@@ -15,7 +15,6 @@ import struct
 import sys
 import time
 import warnings
-import zlib
 
 import numpy as np
 
