@@ -333,3 +333,126 @@ fn an_open_lid_is_a_solid_and_a_leaf_is_a_card() {
         String::from_utf8_lossy(&shown.stdout).contains("follows the alpha cutout of material 0")
     );
 }
+
+/// An RGBA PNG of `n` x `n` texels, kept everywhere but for one-texel holes every third texel
+/// (a perforated sheet: what it shows is 4 texels wide on average, twice its area over its
+/// contour, though most of it is solid).
+fn perforated_png(n: u32) -> Vec<u8> {
+    let mut rgba = Vec::new();
+    for y in 0..n {
+        for x in 0..n {
+            let hole = x % 3 == 1 && y % 3 == 1;
+            rgba.extend([230, 230, 230, if hole { 0 } else { 255 }]);
+        }
+    }
+    let mut out = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut out),
+        &rgba,
+        n,
+        n,
+        image::ExtendedColorType::Rgba8,
+    )
+    .unwrap();
+    out
+}
+
+#[test]
+fn a_cutout_solid_keeps_its_silhouette_line_where_a_cutout_card_is_thinned_to_what_it_shows() {
+    // One perforated MASK material (48 texels a unit) on a closed unit box and on a unit quad
+    // (a card) beside it. The card is as thin as what it shows (4 texels, 0.083 units: half of
+    // that is under the line). The box is a solid: its silhouette is the box's, and many small
+    // holes must not thin it (AnimationPointerCutout's noise-cut sphere lost its line so).
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("holes.png"), perforated_png(48)).unwrap();
+    let mut b = Builder::new();
+    b.json["images"] = json!([{"uri": "holes.png"}]);
+    b.json["samplers"] = json!([{"wrapS": 33071, "wrapT": 33071}]);
+    b.json["textures"] = json!([{"sampler": 0, "source": 0}]);
+    let mat = b.material(json!({
+        "name": "perforated", "alphaMode": "MASK", "doubleSided": true,
+        "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}
+    }));
+    // The box: six faces, each mapping the whole image, wound outward.
+    let (mut pos, mut uv, mut idx) = (Vec::new(), Vec::new(), Vec::new());
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let n = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
+            let u = Vec3::from_array(std::array::from_fn(|k| {
+                if k == (axis + 1) % 3 { 1.0 } else { 0.0 }
+            }));
+            let v = n.cross(u);
+            let first = (pos.len() / 3) as u16;
+            for (cu, cv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                pos.extend((0.5 * (n + u * cu + v * cv)).to_array());
+                uv.extend([(cu + 1.0) / 2.0, (cv + 1.0) / 2.0]);
+            }
+            idx.extend([0, 1, 2, 0, 2, 3].map(|k| first + k));
+        }
+    }
+    let (pos, uv, idx) = (b.floats(&pos, 3), b.floats(&uv, 2), b.indices(&idx));
+    let cube = b.mesh(
+        "box",
+        vec![json!({"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": mat})],
+    );
+    let pos = b.floats(
+        &[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0],
+        3,
+    );
+    let uv = b.floats(&[0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0], 2);
+    let idx = b.indices(&[0, 1, 2, 0, 2, 3]);
+    let quad = b.mesh(
+        "card",
+        vec![json!({"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": mat})],
+    );
+    let nodes = [
+        b.node(json!({"mesh": cube})),
+        b.node(json!({"mesh": quad, "translation": [2.0, -0.5, 0.0]})),
+    ];
+    let input = b.write(&dir.path().join("perforated.gltf"), &nodes);
+    let (g, stderr) = bake(
+        &input,
+        &dir.path().join("out.glb"),
+        &["--width-frac", "0.015", "-v"],
+    );
+    assert!(
+        stderr.contains("mesh 1: 4 vertices belong to cards"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(
+            "mesh 1: 1 of its 1 parts are small: their line is thinned to a fraction of their thickness (down to"
+        ) && stderr.contains("1 of them by the width of what their alpha cutout shows"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("mesh 0: 1 of its 1 parts are small"),
+        "{stderr}"
+    );
+    let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap();
+    let range = |m: usize| -> Vec<Option<Value>> {
+        hull_pairs(&g.json, m)
+            .iter()
+            .map(|&(_, h)| {
+                g.json["meshes"][m]["primitives"][h]
+                    .pointer("/extras/celhull/widthRange")
+                    .cloned()
+            })
+            .collect()
+    };
+    let (solid, card) = (range(0), range(1));
+    assert!(
+        !solid.is_empty() && solid.iter().all(Option::is_none),
+        "{solid:?}"
+    );
+    assert!(!card.is_empty());
+    for r in &card {
+        let r = r.as_ref().expect("the card's line is thinned");
+        let hi = r[1].as_f64().unwrap();
+        // Half of what it shows: 4 texels of 48 a unit.
+        assert!(
+            (hi - 0.5 * 4.0 / 48.0).abs() < 0.002 && hi < width,
+            "{r} against the width {width}"
+        );
+    }
+}

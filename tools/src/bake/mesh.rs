@@ -383,10 +383,20 @@ fn limit_to_part_size(
         })
         .collect();
     let sizes = parts::sizes(&world, &s.triangles, components, &reach);
-    // A cut-out part is as thin as what it shows: its alpha-cut shape (a hair card's strands),
-    // not its quad.
+    // A cut-out card is as thin as what it shows: its alpha-cut shape (a hair card's strands),
+    // not its quad. A cut-out solid is not: its silhouette is the solid's, and the lines round
+    // its holes are limited feature by feature where its mask grows (`cutout::grow`); the mean
+    // width of what it shows, which many small holes make tiny, would thin its silhouette line
+    // under a pixel (a noise-perforated sphere's, to 0.24x).
     let shown = corners.map_or_else(Vec::new, |c| {
-        visible_sizes(s, c, components, placement.mean_scale(), &reach)
+        let mut shown = visible_sizes(s, c, components, placement.mean_scale(), &reach);
+        let cards = card_components(&welded.positions, &s.triangles, components);
+        for (size, card) in shown.iter_mut().zip(cards) {
+            if !card {
+                *size = None;
+            }
+        }
+        shown
     });
     let limits: Vec<Option<f32>> = sizes
         .iter()
@@ -446,6 +456,48 @@ fn uv_classes(s: &Surface, welded: &Welded) -> Vec<u32> {
             *first.entry(key).or_insert(v)
         })
         .collect()
+}
+
+/// For each component, whether it is a card (see [`cards::card_vertices`]), its open boundary
+/// found from the edges used by one triangle only (degenerate triangles, such as removed
+/// internal walls, have none).
+///
+/// Cost: one hash-map entry per edge, then the card test (a pass over triangles and vertices).
+fn card_components(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    components: &Components,
+) -> Vec<bool> {
+    let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
+    for &[a, b, c] in triangles {
+        if a == b || b == c || c == a {
+            continue;
+        }
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            *uses.entry((p.min(q), p.max(q))).or_insert(0) += 1;
+        }
+    }
+    let mut open: Vec<u32> = uses
+        .iter()
+        .filter(|(_, n)| **n == 1)
+        .flat_map(|(&(p, q), _)| [p, q])
+        .collect();
+    // Sorted: the card test sums positions, and the map's order is not deterministic.
+    open.sort_unstable();
+    open.dedup();
+    let mut card = vec![false; components.count];
+    if open.is_empty() {
+        return card;
+    }
+    for (w, is_card) in cards::card_vertices(positions, triangles, &open, components)
+        .into_iter()
+        .enumerate()
+    {
+        if is_card {
+            card[components.of[w] as usize] = true;
+        }
+    }
+    card
 }
 
 /// The visible thickness (see [`cutout::visible_thickness`](crate::cutout::visible_thickness))
