@@ -96,7 +96,8 @@ fn near_remap(positions: &[Vec3], indices: &[u32], epsilon: f32) -> (usize, Vec<
 /// the sides), so it is left out of the hull. A two-sided card made of a face and its copy
 /// turned over is not one: its outline is open.
 ///
-/// Cost: one hash map of the triangles by their vertex set, one of edge uses.
+/// Cost: one sort of the triangles by their vertex set; where some set repeats, hash maps of
+/// edge uses.
 pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
     // A triangle's vertex set, and its winding relative to the sorted order.
     let key = |t: &[u32; 3]| -> ([u32; 3], bool) {
@@ -104,25 +105,29 @@ pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
         let (a, b, c) = (t[m], t[(m + 1) % 3], t[(m + 2) % 3]);
         ([a, b.min(c), b.max(c)], b < c)
     };
-    let mut by_set: HashMap<[u32; 3], (Vec<u32>, Vec<u32>)> = HashMap::new();
-    for (i, t) in triangles.iter().enumerate() {
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-            continue;
-        }
-        let (set, up) = key(t);
-        let e = by_set.entry(set).or_default();
-        if up {
-            e.0.push(i as u32)
-        } else {
-            e.1.push(i as u32)
-        }
-    }
+    // Sorted by vertex set, then winding, then index: each run of one set holds its
+    // triangles of one winding, then of the other, each in index order (a sort, not a map of
+    // vectors: no allocation per triangle, and most surfaces have no repeated set at all).
+    let mut keys: Vec<([u32; 3], bool, u32)> = triangles
+        .iter()
+        .enumerate()
+        .filter(|(_, t)| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+        .map(|(i, t)| {
+            let (set, up) = key(t);
+            (set, up, i as u32)
+        })
+        .collect();
+    keys.sort_unstable();
     let mut paired = vec![false; triangles.len()];
     let mut any = false;
-    for (up, down) in by_set.values() {
-        for (&a, &b) in up.iter().zip(down) {
-            paired[a as usize] = true;
-            paired[b as usize] = true;
+    for run in keys.chunk_by(|a, b| a.0 == b.0).filter(|r| r.len() > 1) {
+        // `false` sorts first: the down-wound triangles, then the up-wound ones, paired in
+        // index order.
+        let split = run.partition_point(|k| !k.1);
+        let (down, up) = run.split_at(split);
+        for (a, b) in up.iter().zip(down) {
+            paired[a.2 as usize] = true;
+            paired[b.2 as usize] = true;
             any = true;
         }
     }

@@ -142,19 +142,67 @@ impl MeshNotes {
     }
 }
 
-/// Weld, direct and offset one mesh's surface, then cut it into hull primitives.
+/// One mesh's surface welded, directed and offset, its cards found: what [`finish`] cuts
+/// into hull primitives once it is known what its cards may lie on.
+pub(super) struct Prepared<'a> {
+    s: Surface,
+    placement: &'a Placement,
+    width: f32,
+    notes: MeshNotes,
+    corners: Option<Vec<[u32; 3]>>,
+    welded: Welded,
+    components: Components,
+    joints: Vec<Vec<[u16; 4]>>,
+    weights: Vec<Vec<[f32; 4]>>,
+    part_widths: Vec<f32>,
+    factors: Option<Vec<f32>>,
+    base: Offsets,
+    cards: Vec<bool>,
+    deltas: Vec<Option<PerKind<Vec<Vec3>>>>,
+}
+
+impl Prepared<'_> {
+    /// Whether some part draws rims on a card, so that whether the card is a decal matters.
+    pub(super) fn has_rimmed_cards(&self) -> bool {
+        self.cards.contains(&true) && self.s.parts.iter().any(|p| p.options.stretch_edges > 0.0)
+    }
+
+    /// The surface's triangles (in their order, internal walls degenerate) in world space.
+    pub(super) fn world_triangles(&self) -> Vec<[Vec3; 3]> {
+        let world = super::place::world_positions(
+            self.placement,
+            &self.welded.positions,
+            &self.joints,
+            &self.weights,
+        );
+        self.s
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| world.get(v as usize).copied().unwrap_or(Vec3::NAN)))
+            .collect()
+    }
+
+    /// The number of triangles of the surface.
+    pub(super) fn triangle_count(&self) -> usize {
+        self.s.triangles.len()
+    }
+
+    /// Each part's line width in world units.
+    pub(super) fn part_widths(&self) -> &[f32] {
+        &self.part_widths
+    }
+}
+
+/// Weld, direct and offset one mesh's surface and find its cards (see [`finish`]).
 ///
 /// `width` is the file's world-space width and `diagonal` the scene's (for parts whose width is
 /// a fraction of it).
-/// `ground` is what a card may lie on (every outlined triangle of the file, in world space)
-/// with the index of this surface's first triangle in it.
-pub(super) fn build(
+pub(super) fn prepare(
     mut s: Surface,
     placement: &Placement,
     width: f32,
     diagonal: f32,
-    ground: Option<(&Ground, u32)>,
-) -> MeshHulls {
+) -> Prepared<'_> {
     let mut notes = MeshNotes {
         mesh: s.mesh,
         ..Default::default()
@@ -228,6 +276,44 @@ pub(super) fn build(
     let (base, cards, behind) =
         base_offsets(&s, &setup, &welded.positions, &components, &mut notes);
     let deltas = target_deltas(&s, &welded, &setup, &base, &behind);
+    Prepared {
+        s,
+        placement,
+        width,
+        notes,
+        corners,
+        welded,
+        components,
+        joints,
+        weights,
+        part_widths,
+        factors,
+        base,
+        cards,
+        deltas,
+    }
+}
+
+/// Cut a prepared mesh into hull primitives. `ground` is what a card may lie on (every
+/// outlined triangle of the file, in world space) with the index of this surface's first
+/// triangle in it; a card lying on it is a decal and gets no rim.
+pub(super) fn finish(m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHulls {
+    let Prepared {
+        s,
+        placement,
+        width,
+        mut notes,
+        corners,
+        welded,
+        components,
+        joints,
+        weights,
+        part_widths,
+        factors,
+        base,
+        cards,
+        deltas,
+    } = m;
     let decals = match ground {
         Some((ground, first)) if cards.contains(&true) => {
             let world =

@@ -122,25 +122,27 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     report.width = file_options.width.resolve(diagonal);
 
     // 3. Build every mesh's hulls, in parallel; a card lying on another surface (a decal)
-    // gets no rim, so where rims are drawn, every outlined triangle is what it may lie on.
+    // gets no rim, so where a card draws rims, every outlined triangle is what it may lie on
+    // (found between the two steps, only then).
     let width = report.width;
-    let ground = ground(&surfaces, &placements, width, diagonal);
-    let firsts: Vec<u32> = surfaces
+    let prepared: Vec<mesh::Prepared> = surfaces
+        .into_par_iter()
+        .zip(placements.par_iter())
+        .map(|(s, p)| mesh::prepare(s, p, width, diagonal))
+        .collect();
+    let ground = ground(&prepared, width);
+    let firsts: Vec<u32> = prepared
         .iter()
-        .scan(0u32, |n, s| {
+        .scan(0u32, |n, m| {
             let first = *n;
-            *n = n.saturating_add(s.triangles.len() as u32);
+            *n = n.saturating_add(m.triangle_count() as u32);
             Some(first)
         })
         .collect();
-    let hulls: Vec<mesh::MeshHulls> = surfaces
+    let hulls: Vec<mesh::MeshHulls> = prepared
         .into_par_iter()
-        .zip(placements.into_par_iter())
         .zip(firsts.into_par_iter())
-        .map(|((s, p), first)| {
-            let ground = ground.as_ref().map(|g| (g, first));
-            mesh::build(s, &p, width, diagonal, ground)
-        })
+        .map(|(m, first)| mesh::finish(m, ground.as_ref().map(|g| (g, first))))
         .collect();
 
     // 4. Append them, in mesh order.
@@ -148,34 +150,21 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     Ok(report)
 }
 
-/// Every triangle of `surfaces` in world space, on a grid with cells twice the widest line
-/// (see [`decals`](crate::decals)); `None` where no part draws rims (or the triangles are
-/// too many to number).
-fn ground(
-    surfaces: &[surface::Surface],
-    placements: &[Placement],
-    width: f32,
-    diagonal: f32,
-) -> Option<crate::decals::Ground> {
-    let rims = surfaces
-        .iter()
-        .any(|s| s.parts.iter().any(|p| p.options.stretch_edges > 0.0));
-    let total: usize = surfaces.iter().map(|s| s.triangles.len()).sum();
-    if !rims || total >= u32::MAX as usize {
+/// Every triangle of the prepared meshes in world space, on a grid with cells twice the
+/// widest line (see [`decals`](crate::decals)); `None` where no card draws rims (or the
+/// triangles are too many to number).
+fn ground(prepared: &[mesh::Prepared], width: f32) -> Option<crate::decals::Ground> {
+    let total: usize = prepared.iter().map(|m| m.triangle_count()).sum();
+    if !prepared.iter().any(|m| m.has_rimmed_cards()) || total >= u32::MAX as usize {
         return None;
     }
-    let widest = surfaces
+    let widest = prepared
         .iter()
-        .flat_map(|s| s.parts.iter().map(|p| p.options.width.resolve(diagonal)))
+        .flat_map(|m| m.part_widths().iter().copied())
         .fold(width, f32::max);
     let mut triangles = Vec::with_capacity(total);
-    for (s, p) in surfaces.iter().zip(placements) {
-        let world = place::world_positions(p, &s.positions, &s.joints, &s.weights);
-        triangles.extend(
-            s.triangles
-                .iter()
-                .map(|t| t.map(|v| world.get(v as usize).copied().unwrap_or(glam::Vec3::NAN))),
-        );
+    for m in prepared {
+        triangles.extend(m.world_triangles());
     }
     Some(crate::decals::Ground::new(triangles, 2.0 * widest))
 }
