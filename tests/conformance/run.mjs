@@ -549,6 +549,8 @@ async function main() {
         writeFileSync(`${base}.detector.png`, bufs.diag);
         if (process.env.CONFORMANCE_DEBUG && m.depth) writeFileSync(`${base}.depth.f32`, Buffer.from(m.depth[i].buffer));
         if (process.env.CONFORMANCE_DEBUG) writeFileSync(`${base}.originalB.png`, pngBuffer(r.origB.rgba, r.origB.width, r.origB.height));
+        if (process.env.CONFORMANCE_DEBUG && r.hulledA) writeFileSync(`${base}.hulledA.png`, pngBuffer(r.hulledA.rgba, r.hulledA.width, r.hulledA.height));
+        if (process.env.CONFORMANCE_DEBUG && r.hulledB) writeFileSync(`${base}.hulledB.png`, pngBuffer(r.hulledB.rgba, r.hulledB.width, r.hulledB.height));
         if (process.env.CONFORMANCE_DEBUG) writeFileSync(path.join(m.dir, 'meta.json'), JSON.stringify({ widthWorld: m.widthWorld, cams: m.cams, box: m.box }));
         m.rows.push({ viewer, view: cam.name, status, note, result: res, ...bufs });
       });

@@ -191,8 +191,9 @@ function distanceFromMask(mask, w, h, limit) {
 // the occluding edge lies between the two depths), so shallow steps have full-width lines too:
 // PalmTree's stacked trunk segments (ledges of about half the width), the milk truck's door and
 // grille recesses. Not lower: steps of a few percent of the width are what quantized positions and
-// coplanar layers produce, and they are no occlusion.
-export const CONTOUR = { jumpFrac: 0.25, steep: 4 };
+// coplanar layers produce, and they are no occlusion. Past a slanted near surface a step is also a
+// contour when it is slant times its slope and slantStep hull widths beyond its continuation.
+export const CONTOUR = { jumpFrac: 0.25, steep: 4, slant: 2, slantStep: 0.5 };
 
 /**
  * Inner contours: mask pixels next to a depth step (a near part in front of a farther surface, see
@@ -221,7 +222,13 @@ export function contourBand(mask, depth, w, h, { widthWorld, fovDeg, jumpFrac = 
     // pixel wide, such as the back lip of a window frame's glass groove seen past the front
     // lip, is still a far surface). With neither side known it is not counted.
     if (Number.isNaN(before) && Number.isNaN(after)) return false;
-    return dq - dp > steep * Math.max(Number.isNaN(before) ? 0 : before, Number.isNaN(after) ? 0 : after);
+    const slope = Math.max(Number.isNaN(before) ? 0 : before, Number.isNaN(after) ? 0 : after);
+    // On a slanted surface (a frame's face seen at 50°, whose depth changes by a third of the hull
+    // width a pixel) a step of one hull width is only three times the slope: it is an occlusion
+    // too when it exceeds the surface's own continuation (its slope) by slantStep hull widths and
+    // is at least slant times the slope (a surface curving away, whose slope grows pixel to pixel,
+    // is no occlusion: its far side's slope is as large as the step).
+    return dq - dp > steep * slope || (dq - dp > CONTOUR.slant * slope && dq - dp - slope > CONTOUR.slantStep * widthWorld);
   };
   // A contour-sized step either way between neighbours a and a + e (for the flood below; a side
   // whose slope is unknown counts as flat, so that more steps block).

@@ -109,6 +109,25 @@ test('inner-contour band: a step of a fifth of the hull width is not a contour',
   assert.ok(!res.pass, 'a line at a 0.2-width step passed');
 });
 
+test('inner-contour band: a step of one hull width past a slanted near part is a contour', () => {
+  // GlassBrokenWindow's glass groove seen at 50°: the frame's face recedes by a third of the hull
+  // width a pixel, and its lip steps down to the far wall by about one width more: the step is only
+  // three times the slope, but far more than the face's own continuation
+  const slant = 0.035;
+  const res = bandCase((x) => (x < 32 ? 5 - slant * (31 - x) : 5 + 3 * slant + slant * (x - 32)), farLine);
+  assert.ok(res.interiorChangedRaw > 0.02, `raw ${res.interiorChangedRaw}`);
+  assert.equal(res.interiorChanged, 0);
+  assert.ok(res.pass, res.reasons.join());
+});
+
+test('inner-contour band: a slanted or curving surface without a step is no contour', () => {
+  // the same slope with no step, and a surface curving away (its slope grows pixel to pixel)
+  const plane = bandCase((x) => 5 + 0.035 * (x - 31), farLine);
+  assert.ok(!plane.pass, 'a line on a slanted plane passed');
+  const curve = bandCase((x) => 5 + 0.002 * (x - 12) ** 2, farLine);
+  assert.ok(!curve.pass, 'a line on a curving surface passed');
+});
+
 test('inner-contour band: a line wider than the hull can draw is counted beyond its reach', () => {
   const res = bandCase((x) => (x < 32 ? 5 : 9), (x) => x >= 32 && x < 41);
   assert.ok(res.interiorChanged > 0.02, `changed ${res.interiorChanged}`);
