@@ -162,8 +162,8 @@ impl Ground {
 }
 
 /// The point of triangle (a, b, c) nearest to `p` (Ericson, Real-Time Collision Detection,
-/// 5.1.5).
-fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> Vec3 {
+/// 5.1.5); `a` for a degenerate triangle. Cost: a few dot products.
+pub fn closest_on_triangle(p: Vec3, [a, b, c]: [Vec3; 3]) -> Vec3 {
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {
