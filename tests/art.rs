@@ -30,10 +30,15 @@ fn disk_png(n: u32, r: f32) -> Vec<u8> {
             rgba.extend([40, 160, 60, if d <= r { 255 } else { 0 }]);
         }
     }
+    rgba_png(&rgba, n)
+}
+
+/// An n x n RGBA image as PNG bytes.
+fn rgba_png(rgba: &[u8], n: u32) -> Vec<u8> {
     let mut out = Vec::new();
     image::ImageEncoder::write_image(
         image::codecs::png::PngEncoder::new(&mut out),
-        &rgba,
+        rgba,
         n,
         n,
         image::ExtendedColorType::Rgba8,
@@ -345,16 +350,7 @@ fn perforated_png(n: u32) -> Vec<u8> {
             rgba.extend([230, 230, 230, if hole { 0 } else { 255 }]);
         }
     }
-    let mut out = Vec::new();
-    image::ImageEncoder::write_image(
-        image::codecs::png::PngEncoder::new(&mut out),
-        &rgba,
-        n,
-        n,
-        image::ExtendedColorType::Rgba8,
-    )
-    .unwrap();
-    out
+    rgba_png(&rgba, n)
 }
 
 #[test]
