@@ -672,15 +672,7 @@ fn morphed_and_skinned_normals_shade_like_the_shape_they_give() {
     };
     let (a, b) = (render(&morphed), render(&reference));
     assert_eq!(morphed.bounds, reference.bounds, "exact posed bounds");
-    let off = (0..96 * 96)
-        .filter(|i| {
-            let (x, y) = (i % 96, i / 96);
-            a.at(x, y)
-                .iter()
-                .zip(b.at(x, y))
-                .any(|(p, q)| (*p as i32 - q as i32).abs() > 3)
-        })
-        .count();
+    let off = a.differing(&b, 3);
     assert!(a.count(Class::Lit) > 1000);
     assert!(off < 40, "morphed normals: {off} pixels differ");
 
@@ -710,15 +702,7 @@ fn morphed_and_skinned_normals_shade_like_the_shape_they_give() {
             .unwrap(),
     };
     let (a, b) = (render(&skinned), render(&rigid));
-    let off = (0..96 * 96)
-        .filter(|i| {
-            let (x, y) = (i % 96, i / 96);
-            a.at(x, y)
-                .iter()
-                .zip(b.at(x, y))
-                .any(|(p, q)| (*p as i32 - q as i32).abs() > 3)
-        })
-        .count();
+    let off = a.differing(&b, 3);
     assert!(a.count(Class::Lit) > 1000);
     assert!(off < 40, "skinned normals: {off} pixels differ");
 }

@@ -298,15 +298,7 @@ fn mirrored_node_culls_correctly() {
     assert_eq!(img.class(S / 2, S / 2), Class::Lit);
     // The mirror image of a mirror-symmetric sphere: the same picture as the plain node.
     let reference = shot(&gpu, &sphere_with_hull(true), S, Vec3::Z, &plain());
-    let differing = (0..S * S)
-        .filter(|i| {
-            let (x, y) = (i % S, i / S);
-            let (p, q) = (img.at(x, y), reference.at(x, y));
-            p.iter()
-                .zip(q)
-                .any(|(a, b)| (*a as i32 - b as i32).abs() > 8)
-        })
-        .count();
+    let differing = img.differing(&reference, 8);
     assert!(
         differing < (S * S / 50) as usize,
         "{differing} pixels differ from the plain node"
@@ -466,15 +458,7 @@ fn quantized_attributes_render_like_floats() {
         shot(&gpu, &q, S, Vec3::Z, &plain()),
         shot(&gpu, &f, S, Vec3::Z, &plain()),
     );
-    let differing = (0..S * S)
-        .filter(|i| {
-            let (x, y) = (i % S, i / S);
-            iq.at(x, y)
-                .iter()
-                .zip(ifl.at(x, y))
-                .any(|(a, b)| (*a as i32 - b as i32).abs() > 6)
-        })
-        .count();
+    let differing = iq.differing(&ifl, 6);
     assert!(iq.count(Class::Lit) > 1000);
     assert!(
         differing < (S * S / 100) as usize,

@@ -6,8 +6,11 @@ use serde_json::{Map, Value};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod corpus;
 pub mod gltf;
 pub mod pose;
+
+pub use corpus::corpus;
 
 pub use self::gltf::*;
 
@@ -43,25 +46,6 @@ pub fn bake(input: &Path, out: &Path, extra: &[&str]) -> (Gltf, String) {
     args.extend(extra);
     let stderr = celhull_ok(&args);
     (read_gltf(out), stderr)
-}
-
-/// The shared third-party corpus (`CELHULL_MODELS`). Without it: under CI a failure, else a
-/// loud note and `None`.
-pub fn corpus() -> Option<PathBuf> {
-    match std::env::var_os("CELHULL_MODELS").map(PathBuf::from) {
-        Some(dir) if dir.join("MODELS.md").is_file() => Some(dir),
-        other => {
-            let message = format!(
-                "\n*** CORPUS NOT FOUND: CELHULL_MODELS={other:?} does not point at the shared models \
-                 (a folder with MODELS.md); the corpus tests are NOT being run. ***\n"
-            );
-            if std::env::var_os("CI").is_some() {
-                panic!("{message}");
-            }
-            eprintln!("{message}");
-            None
-        }
-    }
 }
 
 /// Every .gltf, .glb, .vrm and .obj under `dir`, sorted.

@@ -3,17 +3,21 @@
 //! checked against.
 #![allow(dead_code)]
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use celhull_player::gpu::Gpu;
 use celhull_player::model::{self, Model};
 use celhull_player::{Settings, render_model};
 use glam::{Mat4, Vec3};
 
+#[path = "../../../tests/common/corpus.rs"]
+mod corpus;
 #[path = "../../../tests/common/gltf.rs"]
 pub mod gltf;
 #[path = "../../../tests/common/pose.rs"]
 pub mod pose;
+#[allow(unused_imports)] // not every test binary reads the corpus
+pub use corpus::corpus;
 
 /// A headless device, or `None` (with a loud message) outside CI when there is no adapter.
 /// Under CI a missing adapter fails the test.
@@ -39,25 +43,6 @@ pub fn load(glb: &[u8], name: &str) -> Model {
 pub fn load_doc(doc: &celhull::Document) -> Model {
     let name = doc.path.display().to_string();
     load(&doc.to_glb().expect("GLB"), &name)
-}
-
-/// The shared third-party corpus (`CELHULL_MODELS`). Without it: under CI a failure, else a
-/// loud note and `None`.
-pub fn corpus() -> Option<PathBuf> {
-    match std::env::var_os("CELHULL_MODELS").map(PathBuf::from) {
-        Some(dir) if dir.join("MODELS.md").is_file() => Some(dir),
-        other => {
-            let message = format!(
-                "\n*** CORPUS NOT FOUND: CELHULL_MODELS={other:?} does not point at the shared models \
-                 (a folder with MODELS.md); the corpus tests are NOT being run. ***\n"
-            );
-            if std::env::var_os("CI").is_some() {
-                panic!("{message}");
-            }
-            eprintln!("{message}");
-            None
-        }
-    }
 }
 
 /// Renders and returns an image.
@@ -169,6 +154,20 @@ impl Img {
         (0..self.h)
             .flat_map(|y| (0..self.w).map(move |x| (x, y)))
             .filter(|&(x, y)| self.class(x, y) == c)
+            .count()
+    }
+
+    /// How many pixels differ from `other`'s (same size) by more than `tolerance` in some
+    /// channel.
+    pub fn differing(&self, other: &Img, tolerance: i32) -> usize {
+        (0..self.h)
+            .flat_map(|y| (0..self.w).map(move |x| (x, y)))
+            .filter(|&(x, y)| {
+                self.at(x, y)
+                    .iter()
+                    .zip(other.at(x, y))
+                    .any(|(p, q)| (*p as i32 - q as i32).abs() > tolerance)
+            })
             .count()
     }
 
