@@ -45,6 +45,15 @@ fi
 mkdir -p -m 700 /tmp/celhull-xdg
 export XDG_RUNTIME_DIR=/tmp/celhull-xdg WGPU_BACKEND=vulkan
 
+# A cold build of both crates with their tests takes about 3.5 GB of target/; say so up front
+# rather than failing mid-link with "No space left on device".
+target_dir="${CARGO_TARGET_DIR:-target}"
+mkdir -p "$target_dir"
+free_kb=$(df -Pk "$target_dir" | awk 'NR == 2 { print $4 }')
+if [ "${free_kb:-0}" -lt 4000000 ]; then
+  echo "WARNING: only $((free_kb / 1024)) MiB free under $target_dir; a cold build needs about 3.5 GB"
+fi
+
 say "format and lint"
 cargo fmt --all --check
 cargo clippy --workspace --all-targets -q -- -D warnings
@@ -53,8 +62,8 @@ say "Rust tests (celhull and celhull-player)"
 cargo test --workspace -q
 
 # The binaries the tests just built (debug: a release build would double CI's compile time).
-bin="${CARGO_TARGET_DIR:-target}/debug"
-work="${CARGO_TARGET_DIR:-target}/run-all"
+bin="$target_dir/debug"
+work="$target_dir/run-all"
 mkdir -p "$work"
 "$bin/celhull" bake assets/knot.glb -o "$work/knot.outlined.glb" -q
 
@@ -85,6 +94,6 @@ say "real viewers: three.js, the Khronos Sample Renderer, Babylon.js and Blender
 node --test tests/conformance/test/
 t0=$SECONDS
 node tests/conformance/run.mjs --celhull "$bin/celhull"
-echo "conformance suite: $((SECONDS - t0)) s (per viewer: ${CARGO_TARGET_DIR:-target}/conformance/summary.md)"
+echo "conformance suite: $((SECONDS - t0)) s (per viewer: $target_dir/conformance/summary.md)"
 
 say "all tests passed"
