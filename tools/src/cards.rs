@@ -97,26 +97,17 @@ mod tests {
 
     /// A unit cube's faces without its top (+z), facing `outward` or inward.
     fn lidless_box(outward: bool) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p: Vec<Vec3> = (0..8)
-            .map(|i| Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32))
+        use crate::test_shapes::{CUBE_TRIANGLES, cube_corners};
+        let p = cube_corners()
+            .into_iter()
+            .map(|v| (v + 1.0) * 0.5)
             .collect();
-        let mut t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        if !outward {
-            for tri in &mut t {
-                tri.swap(1, 2);
-            }
-        }
+        let t = CUBE_TRIANGLES
+            .iter()
+            // The top face's triangles have all three corners at z = +1 (bit 2).
+            .filter(|t| t.iter().any(|&i| i & 4 == 0))
+            .map(|&[a, b, c]| if outward { [a, b, c] } else { [a, c, b] })
+            .collect();
         (p, t)
     }
 

@@ -363,28 +363,12 @@ pub fn directions(
 mod tests {
     use super::*;
 
-    /// A unit cube, welded (8 vertices), each face split along a different diagonal.
+    /// The cube [-1, 1]³, welded (8 vertices), each face split along a different diagonal.
     fn cube() -> (Vec<Vec3>, Vec<[u32; 3]>) {
-        let p = (0..8)
-            .map(|i| {
-                Vec3::new((i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32) * 2.0 - 1.0
-            })
-            .collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3], // z-
-            [4, 5, 6],
-            [5, 7, 6], // z+
-            [0, 1, 4],
-            [1, 5, 4], // y-
-            [2, 6, 3],
-            [3, 6, 7], // y+
-            [0, 4, 2],
-            [2, 4, 6], // x-
-            [1, 3, 5],
-            [3, 7, 5], // x+
-        ];
-        (p, t)
+        (
+            crate::test_shapes::cube_corners(),
+            crate::test_shapes::CUBE_TRIANGLES.to_vec(),
+        )
     }
 
     #[test]

@@ -109,6 +109,8 @@ pub mod samples;
 pub mod scene;
 pub mod strip;
 pub mod surface;
+#[cfg(test)]
+mod test_shapes;
 pub mod uri;
 pub mod vrm;
 pub mod weld;

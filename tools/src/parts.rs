@@ -282,30 +282,14 @@ mod tests {
 
     /// A closed box of half sizes `h` centred at `c` (8 vertices, 12 triangles, outward).
     fn cuboid(c: Vec3, h: Vec3) -> Vec<[Vec3; 3]> {
-        let p: Vec<Vec3> = (0..8)
-            .map(|i| {
-                c + h * Vec3::new(
-                    if i & 1 == 0 { -1.0 } else { 1.0 },
-                    if i & 2 == 0 { -1.0 } else { 1.0 },
-                    if i & 4 == 0 { -1.0 } else { 1.0 },
-                )
-            })
+        let p: Vec<Vec3> = crate::test_shapes::cube_corners()
+            .into_iter()
+            .map(|v| c + h * v)
             .collect();
-        let t = [
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        t.iter().map(|t| t.map(|i| p[i])).collect()
+        crate::test_shapes::CUBE_TRIANGLES
+            .iter()
+            .map(|t| t.map(|i| p[i as usize]))
+            .collect()
     }
 
     #[test]
