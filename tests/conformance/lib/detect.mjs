@@ -159,31 +159,6 @@ function nearestMask(mask, w, h, limit) {
   return { dist, from };
 }
 
-/** Distance (chessboard, in px) from the mask, up to limit; limit+1 beyond. */
-function distanceFromMask(mask, w, h, limit) {
-  const dist = new Uint8Array(w * h).fill(limit + 1);
-  let frontier = [];
-  for (let p = 0; p < w * h; p++) if (mask[p]) { dist[p] = 0; frontier.push(p); }
-  for (let d = 1; d <= limit && frontier.length; d++) {
-    const next = [];
-    for (const p of frontier) {
-      const x = p % w;
-      const y = (p - x) / w;
-      for (let dy = -1; dy <= 1; dy++) {
-        for (let dx = -1; dx <= 1; dx++) {
-          const xx = x + dx;
-          const yy = y + dy;
-          if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-          const q = yy * w + xx;
-          if (dist[q] > d) { dist[q] = d; next.push(q); }
-        }
-      }
-    }
-    frontier = next;
-  }
-  return dist;
-}
-
 // The inner-contour band (see contourBand). A contour is a depth step between neighbouring pixels
 // of at least CONTOUR.jumpFrac hull widths that is CONTOUR.steep times steeper than the surface on
 // either side. A quarter of the hull width, not a whole one: where a near part occludes a farther
@@ -315,7 +290,7 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
   // The contour of a see-through surface (a glass's rim, which a viewer may render opaque where
   // it reflects at a grazing angle): silhouette pixels within GLASS_EDGE px of see-through pixels.
   // A ring pixel all of whose silhouette neighbours are such is the glass's own contour: no line.
-  const nearGlass = distanceFromMask(seeThrough, w, h, GLASS_EDGE);
+  const nearGlass = nearestMask(seeThrough, w, h, GLASS_EDGE).dist;
   for (let p = 0; p < w * h; p++) {
     if (!ring[p]) continue;
     if (seeThrough[p]) { ring[p] = 0; continue; }
@@ -376,7 +351,7 @@ export function detect({ origA, origB, baked, width: w, height: h, depth = null,
   const runs = componentSizes(open, w, h);
   const gaps = runs.filter((n) => n >= THRESHOLDS.gapRun).length;
   const longestGap = runs.length ? Math.max(...runs) : 0;
-  const dist = distanceFromMask(mask, w, h, RIM_SEARCH);
+  const dist = nearestMask(mask, w, h, RIM_SEARCH).dist;
   let rimDark = 0;
   for (let p = 0, i = 0; p < w * h; p++, i += 4) {
     if (mask[p] || luma(baked, i) >= DARK_LUMA) continue;
