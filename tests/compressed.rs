@@ -76,7 +76,7 @@ fn compress(input: &Path, output: &Path) {
     json["extensionsRequired"] = json!(["EXT_meshopt_compression"]);
     let text = serde_json::to_vec(&json).unwrap();
     let mut glb = Vec::new();
-    celhull::glb::write(&mut glb, &text, &[&compressed]).unwrap();
+    celhull::asset::glb::write(&mut glb, &text, &[&compressed]).unwrap();
     std::fs::write(output, glb).unwrap();
 }
 

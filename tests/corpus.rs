@@ -274,7 +274,7 @@ fn every_model_bakes_validates_keeps_its_json_strips_back_and_is_deterministic()
 #[test]
 fn bundled_assets_are_what_the_generator_makes() {
     let tmp = tempfile::tempdir().unwrap();
-    let written = celhull::samples::write_assets(tmp.path()).unwrap();
+    let written = celhull::frontend::samples::write_assets(tmp.path()).unwrap();
     let names = |dir: &Path| -> Vec<String> {
         let mut n: Vec<String> = std::fs::read_dir(dir)
             .unwrap()

@@ -22,7 +22,7 @@ fn replay(target: &str, data: &[u8]) -> Result<(), String> {
         "gltf" => celhull::Document::from_slice(data, &dir.path().join("input.gltf")),
         _ => {
             let split = data.iter().position(|&b| b == 0).unwrap_or(data.len());
-            celhull::obj::import_with_mtl(
+            celhull::asset::obj::import_with_mtl(
                 &data[..split],
                 data.get(split + 1..).unwrap_or(&[]),
                 &dir.path().join("input.obj"),
@@ -41,7 +41,8 @@ fn replay(target: &str, data: &[u8]) -> Result<(), String> {
     let mut again = celhull::Document::from_slice(&bytes, Path::new("baked.glb"))
         .map_err(|e| format!("its own output does not read back: {e}"))?;
     celhull::strip(&mut again).map_err(|e| format!("its own output does not strip: {e}"))?;
-    celhull::inspect::inspect(&again).map_err(|e| format!("cannot inspect its output: {e}"))?;
+    celhull::frontend::inspect::inspect(&again)
+        .map_err(|e| format!("cannot inspect its output: {e}"))?;
     Ok(())
 }
 

@@ -7,10 +7,11 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use celhull::animation::{Animation, Pose, default_weights};
-use celhull::document::{Role, role_of};
-use celhull::scene::{Bounds, Scene};
-use celhull::{Document, accessor};
+use celhull::Document;
+use celhull::asset::accessor;
+use celhull::asset::animation::{Animation, Pose, default_weights};
+use celhull::asset::document::{Role, role_of};
+use celhull::asset::scene::{Bounds, Scene};
 use glam::{Mat4, Vec3};
 
 use crate::error::{Error, Result};

@@ -1,7 +1,7 @@
 //! Procedural scenes for tests and the bench presets, built as `celhull` documents and baked by
 //! the real bake (`celhull::bake`), so they take the same path as a user's baked file.
 
-use celhull::document::component;
+use celhull::asset::document::component;
 use celhull::{BakeOptions, Document, Width};
 use glam::{Mat4, Quat, Vec3};
 use serde_json::{Value, json};
@@ -99,10 +99,10 @@ pub fn torus(u: u32, v: u32) -> Mesh {
     m
 }
 
-/// celhull's (2,3) torus knot tube (`celhull::samples::torus_knot`): `2 * segments * sides`
+/// celhull's (2,3) torus knot tube (`celhull::frontend::samples::torus_knot`): `2 * segments * sides`
 /// triangles.
 pub fn torus_knot(segments: usize, sides: usize) -> Mesh {
-    let k = celhull::samples::torus_knot(segments, sides);
+    let k = celhull::frontend::samples::torus_knot(segments, sides);
     Mesh {
         positions: k.positions,
         normals: k.normals,

@@ -409,7 +409,7 @@ fn the_avatar_sample_waves_with_its_outline() {
     // Its MToon materials draw their own outline in VRM viewers; here celhull's hull draws it.
     let options = BakeOptions {
         width: Width::Fraction(WIDTH),
-        vrm_outline: celhull::options::VrmOutline::Bake,
+        vrm_outline: celhull::settings::options::VrmOutline::Bake,
         ..Default::default()
     };
     let baked = bake_with(doc, dir.path(), "avatar", options);
@@ -556,10 +556,10 @@ fn split_into_two_sets(doc: &mut Document) {
     let typed = doc.typed().unwrap();
     let prim = typed.meshes().next().unwrap().primitives().next().unwrap();
     let w = prim.get(&::gltf::mesh::Semantic::Weights(0)).unwrap();
-    let weights = celhull::accessor::read_vec4(doc, &w, "WEIGHTS_0").unwrap();
+    let weights = celhull::asset::accessor::read_vec4(doc, &w, "WEIGHTS_0").unwrap();
     let half: Vec<[f32; 4]> = weights.iter().map(|w| w.map(|c| c * 0.5)).collect();
-    let a = doc.push_vec4(&half, celhull::document::component::F32, false, None);
-    let b = doc.push_vec4(&half, celhull::document::component::F32, false, None);
+    let a = doc.push_vec4(&half, celhull::asset::document::component::F32, false, None);
+    let b = doc.push_vec4(&half, celhull::asset::document::component::F32, false, None);
     let attributes = &mut doc.array_mut("meshes")[0]["primitives"][0]["attributes"];
     attributes["JOINTS_1"] = attributes["JOINTS_0"].clone();
     attributes["WEIGHTS_0"] = json!(a);
@@ -616,13 +616,13 @@ fn sphere_rigs() -> (Document, Document) {
     let n = sphere.positions.len();
     let joints = skin.push_vec4(
         &vec![[0.0; 4]; n],
-        celhull::document::component::U8,
+        celhull::asset::document::component::U8,
         false,
         None,
     );
     let weights = skin.push_vec4(
         &vec![[1.0, 0.0, 0.0, 0.0]; n],
-        celhull::document::component::F32,
+        celhull::asset::document::component::F32,
         false,
         None,
     );

@@ -540,5 +540,5 @@ pub fn closest_on_triangle(
     b: glam::Vec3,
     c: glam::Vec3,
 ) -> glam::Vec3 {
-    celhull::decals::closest_on_triangle(p, [a, b, c])
+    celhull::hull::decals::closest_on_triangle(p, [a, b, c])
 }

@@ -6,8 +6,8 @@
 //! cargo run -p celhull --example build_step -- assets build/outlined [celhull.toml]
 //! ```
 
-use celhull::batch::{self, Settings};
-use celhull::config::Config;
+use celhull::frontend::batch::{self, Settings};
+use celhull::settings::config::Config;
 use celhull::{BakeOptions, OptionSet};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -55,7 +55,7 @@ fn main() -> ExitCode {
         eprintln!("error: {}", f.error.as_deref().unwrap_or("failed"));
     }
     if let Err(e) =
-        celhull::write::atomic_write(&out.join("report.json"), report.to_json().as_bytes())
+        celhull::asset::write::atomic_write(&out.join("report.json"), report.to_json().as_bytes())
     {
         eprintln!("{e}");
         return ExitCode::from(1);

@@ -1,8 +1,21 @@
 //! celhull: bake inverted-hull cel outlines into glTF assets, losslessly.
 //!
-//! The bake is a short pipeline of passes over a lossless [`Document`]: [`load`], then per
-//! mesh [`surface`] (decode), [`weld`], [`directions`], [`offset`], then [`emit`] and [`write`](mod@write).
-//! [`strip`](mod@strip) undoes it; [`inspect`] reports.
+//! The bake is a short pipeline of passes over a lossless [`Document`]: load, then per mesh
+//! surface (decode), weld, directions, offset, then emit and write. `strip` undoes it;
+//! `inspect` reports. The crate's folders are its layers, and every arrow points down:
+//!
+//! | layer | what it holds |
+//! |---|---|
+//! | [`frontend`] | what a user runs: [`batch`](frontend::batch), [`bench`](frontend::bench), [`inspect`](frontend::inspect), [`samples`](frontend::samples) |
+//! | [`bake`](mod@bake) | the pipeline ([`bake()`]) and its named steps; [`strip`](mod@bake::strip), its inverse |
+//! | [`hull`] | the geometry passes: [`surface`](hull::surface), [`weld`](hull::weld), [`directions`](hull::directions), [`offset`](hull::offset), [`emit`](hull::emit), and parts, cards, decals, cutouts |
+//! | [`asset`] | the lossless document and its I/O: [`load`](asset::load), [`write`](mod@asset::write), [`obj`](asset::obj), GLB, URIs, accessors, scenes, animations, VRM |
+//! | [`settings`] | the bake options, the `celhull.toml` config, outline colours |
+//! | [`error`] | one error type: a file and one line |
+//!
+//! `hull` reads `asset` and `settings`; `asset` and `settings` know nothing of each other or of
+//! anything above them. The README's "Architecture" section says where a new pass, input format
+//! or front end goes.
 //!
 //! # From Rust: a build script, an asset processor, a game's tools
 //!
@@ -17,7 +30,7 @@
 //!
 //! let dir = tempfile::tempdir()?;
 //! let input = dir.path().join("robot.glb");
-//! std::fs::write(&input, celhull::samples::robot_document().to_glb()?)?;
+//! std::fs::write(&input, celhull::frontend::samples::robot_document().to_glb()?)?;
 //!
 //! let mut doc = Document::load(&input)?;
 //! let options = BakeOptions { width: Width::Absolute(0.01), ..Default::default() };
@@ -32,7 +45,7 @@
 //! given, which names the asset in errors.
 //!
 //! ```
-//! # let glb = celhull::samples::robot_document().to_glb()?;
+//! # let glb = celhull::frontend::samples::robot_document().to_glb()?;
 //! let mut doc = celhull::Document::from_slice(&glb, std::path::Path::new("robot.glb"))?;
 //! celhull::bake(&mut doc, &celhull::BakeOptions::default())?;
 //! let baked: Vec<u8> = doc.to_glb()?;
@@ -45,14 +58,14 @@
 //! finds the file the command line would use; [`config::Config::parse`] takes text.
 //!
 //! ```
-//! use celhull::batch::{self, Settings, Status};
-//! use celhull::config::Config;
+//! use celhull::frontend::batch::{self, Settings, Status};
+//! use celhull::settings::config::Config;
 //! use celhull::{BakeOptions, OptionSet};
 //!
 //! let dir = tempfile::tempdir()?;
 //! let assets = dir.path().join("assets");
 //! std::fs::create_dir_all(assets.join("props"))?;
-//! std::fs::write(assets.join("props/robot.glb"), celhull::samples::robot_document().to_glb()?)?;
+//! std::fs::write(assets.join("props/robot.glb"), celhull::frontend::samples::robot_document().to_glb()?)?;
 //! let config = Config::parse(
 //!     "width = 0.02\n[[rule]]\nmaterials = \"eye*\"\nexclude = true\n",
 //!     &dir.path().join("celhull.toml"),
@@ -83,67 +96,17 @@
 //! (`cargo run -p celhull --example build_step -- assets build`), and a Makefile recipe in
 //! `tools/examples/pipeline/Makefile`.
 
-pub mod accessor;
-pub mod animation;
+pub mod asset;
 pub mod bake;
-pub mod batch;
-pub mod bench;
-pub mod cards;
-pub mod config;
-pub mod cutout;
-pub mod decals;
-pub mod directions;
-pub mod document;
-pub mod emit;
 pub mod error;
-pub mod glb;
-pub mod inspect;
-pub mod load;
-pub mod meshopt_decode;
-pub mod obj;
-pub mod offset;
-pub mod options;
-pub mod parts;
-pub mod refs;
-pub mod samples;
-pub mod scene;
-pub mod strip;
-pub mod surface;
-#[cfg(test)]
-mod test_shapes;
-pub mod uri;
-pub mod vrm;
-pub mod weld;
-pub mod write;
+pub mod frontend;
+pub mod hull;
+pub mod settings;
 
+pub use asset::document::Document;
+pub use asset::read::LoadOptions;
+pub use asset::write::SaveOptions;
+pub use bake::strip::{StripReport, strip};
 pub use bake::{BakeReport, bake};
-pub use document::Document;
 pub use error::{Error, ErrorKind, Result};
-pub use load::LoadOptions;
-pub use options::{BakeOptions, HullAs, OptionSet, OutlineColor, Width};
-pub use strip::{StripReport, strip};
-pub use write::SaveOptions;
-
-use std::path::Path;
-
-impl Document {
-    /// Read a .gltf, .glb or .obj file with default options.
-    pub fn load(path: &Path) -> Result<Document> {
-        load::load(path, &LoadOptions::default())
-    }
-
-    /// Parse .gltf JSON or .glb bytes; `path` names them and anchors relative URIs.
-    pub fn from_slice(bytes: &[u8], path: &Path) -> Result<Document> {
-        load::from_slice(bytes, path, &LoadOptions::default())
-    }
-
-    /// This document as self-contained GLB bytes.
-    pub fn to_glb(&self) -> Result<Vec<u8>> {
-        write::to_glb(self)
-    }
-
-    /// Write to `path` (.glb or .gltf), atomically; returns the files written.
-    pub fn save(&self, path: &Path, options: &SaveOptions) -> Result<Vec<std::path::PathBuf>> {
-        write::save(self, path, options)
-    }
-}
+pub use settings::options::{BakeOptions, HullAs, OptionSet, OutlineColor, Width};

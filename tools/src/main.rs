@@ -1,16 +1,17 @@
 //! The `celhull` command line: a thin layer over the library.
 
-use celhull::batch::console::{Console, Verbosity};
-use celhull::batch::{self, Freshness, Job, Settings};
-use celhull::config::{self, Config};
-use celhull::{BakeOptions, ErrorKind, LoadOptions, OptionSet, SaveOptions, load};
+use celhull::asset::{load, read};
+use celhull::frontend::batch::console::{Console, Verbosity};
+use celhull::frontend::batch::{self, Freshness, Job, Settings};
+use celhull::settings::config::{self, Config};
+use celhull::{BakeOptions, ErrorKind, LoadOptions, OptionSet, SaveOptions};
 use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[global_allocator]
-static ALLOC: celhull::bench::CountingAlloc = celhull::bench::CountingAlloc;
+static ALLOC: celhull::frontend::bench::CountingAlloc = celhull::frontend::bench::CountingAlloc;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -276,8 +277,8 @@ fn output_path(input: &Path, output: &Output) -> Result<PathBuf, Failure> {
     } else {
         output.output.clone().unwrap_or_default()
     };
-    let container = celhull::load::sniff(input)?;
-    if celhull::write::Format::for_output(&path, input, container).is_none() {
+    let container = load::sniff(input)?;
+    if celhull::asset::write::Format::for_output(&path, input, container).is_none() {
         return Err(Failure::Usage(format!(
             "{}: output must end in .glb, .vrm or .gltf",
             path.display()
@@ -351,10 +352,10 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
         };
         // The input's container decides what another extension means (a missing or
         // unreadable input fails when it is baked, with the reason).
-        let plain = matches!(load::extension(&output).as_str(), "glb" | "gltf" | "vrm");
+        let plain = matches!(read::extension(&output).as_str(), "glb" | "gltf" | "vrm");
         if !plain
             && let Ok(container) = load::sniff(&f.path)
-            && celhull::write::Format::for_output(&output, &f.path, container).is_none()
+            && celhull::asset::write::Format::for_output(&output, &f.path, container).is_none()
         {
             return Err(Failure::Usage(format!(
                 "{}: output must end in .glb, .vrm or .gltf",
@@ -409,14 +410,14 @@ fn bake(args: BakeArgs, verbosity: Verbosity) -> Result<(), Failure> {
     }
     let console = Console::new(jobs.len(), verbosity, std::io::stderr().is_terminal());
     let mut report = batch::run(&jobs, &settings, &console);
-    report.summary.peak_heap_bytes = Some(celhull::bench::peak_heap() as u64);
+    report.summary.peak_heap_bytes = Some(celhull::frontend::bench::peak_heap() as u64);
     console.finish(&report);
     if let Some(path) = &args.report {
         let text = match args.report_format {
             ReportFormat::Json => report.to_json(),
             ReportFormat::Md => report.to_markdown(),
         };
-        celhull::write::atomic_write(path, text.as_bytes())?;
+        celhull::asset::write::atomic_write(path, text.as_bytes())?;
     }
     if report.summary.failed > 0 {
         return Err(Failure::Reported);
@@ -484,12 +485,12 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
         }
     };
     let file = options.for_file();
-    let file_keys: Vec<&str> = celhull::options::FILE_KEYS
+    let file_keys: Vec<&str> = celhull::settings::options::FILE_KEYS
         .iter()
         .copied()
         .chain(["width"])
         .collect();
-    let all = celhull::options::explain(&file, &options.file_set_by());
+    let all = celhull::settings::options::explain(&file, &options.file_set_by());
     let _ = writeln!(out, "  file");
     settings(
         &mut out,
@@ -509,7 +510,11 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
             let _ = writeln!(out, "    no hull: {why}");
             continue;
         }
-        settings(&mut out, "    ", celhull::options::explain(&m, &m.set_by));
+        settings(
+            &mut out,
+            "    ",
+            celhull::settings::options::explain(&m, &m.set_by),
+        );
         let mut seen = std::collections::BTreeSet::new();
         for prim in mesh.primitives() {
             let material = prim.material();
@@ -526,7 +531,11 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
                 Some(why) => {
                     let _ = writeln!(out, "      no hull: {why}");
                 }
-                None => settings(&mut out, "      ", celhull::options::explain(&p, &p.set_by)),
+                None => settings(
+                    &mut out,
+                    "      ",
+                    celhull::settings::options::explain(&p, &p.set_by),
+                ),
             }
         }
     }
@@ -618,14 +627,14 @@ fn inspect(args: InspectArgs) -> Result<(), Failure> {
             allow_external: args.allow_external,
         },
     )?;
-    let summary = celhull::inspect::inspect(&doc)?;
+    let summary = celhull::frontend::inspect::inspect(&doc)?;
     if args.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&summary).unwrap_or_default()
         );
     } else {
-        print!("{}", celhull::inspect::to_text(&summary));
+        print!("{}", celhull::frontend::inspect::to_text(&summary));
     }
     Ok(())
 }
@@ -639,9 +648,13 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         }
         let exe = std::env::current_exe()
             .map_err(|e| Failure::Usage(format!("cannot find the celhull binary: {e}")))?;
-        let result =
-            celhull::bench::batch::run(&exe, args.files, args.file_triangles, args.threads)?;
-        print!("{}", celhull::bench::batch::to_table(&result));
+        let result = celhull::frontend::bench::batch::run(
+            &exe,
+            args.files,
+            args.file_triangles,
+            args.threads,
+        )?;
+        print!("{}", celhull::frontend::bench::batch::to_table(&result));
         return Ok(());
     }
     if args.runs == 0 || args.triangles.iter().any(|&t| t < 8) {
@@ -649,14 +662,15 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             "--runs must be at least 1 and --triangles at least 8".into(),
         ));
     }
-    let rows = celhull::bench::run(&args.triangles, args.runs)?;
+    let rows = celhull::frontend::bench::run(&args.triangles, args.runs)?;
     if args.json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&celhull::bench::to_json(&rows)).unwrap_or_default()
+            serde_json::to_string_pretty(&celhull::frontend::bench::to_json(&rows))
+                .unwrap_or_default()
         );
     } else {
-        print!("{}", celhull::bench::to_table(&rows));
+        print!("{}", celhull::frontend::bench::to_table(&rows));
     }
     Ok(())
 }

@@ -475,7 +475,7 @@ impl ScenePass {
             instances[d.instance as usize] = instance(d.world);
             if md.deforms(model) {
                 let pts = model.hull_points(md, posed);
-                let b = celhull::scene::Bounds::of(&pts);
+                let b = celhull::asset::scene::Bounds::of(&pts);
                 d.center = if b.is_empty() {
                     world.transform_point3(glam::Vec3::ZERO)
                 } else {

@@ -32,7 +32,7 @@ pub fn run(format: Format, data: &[u8]) {
         Format::Obj => {
             let split = data.iter().position(|&b| b == 0).unwrap_or(data.len());
             let (obj, mtl) = (&data[..split], data.get(split + 1..).unwrap_or(&[]));
-            celhull::obj::import_with_mtl(obj, mtl, &dir.join("input.obj"), &LoadOptions::default())
+            celhull::asset::obj::import_with_mtl(obj, mtl, &dir.join("input.obj"), &LoadOptions::default())
         }
     };
     let mut doc = match result {
@@ -54,7 +54,7 @@ pub fn run(format: Format, data: &[u8]) {
     if let Err(e) = celhull::strip(&mut again) {
         panic!("celhull cannot strip its own output: {e}");
     }
-    if let Err(e) = celhull::inspect::inspect(&again) {
+    if let Err(e) = celhull::frontend::inspect::inspect(&again) {
         panic!("celhull cannot inspect its own output: {e}");
     }
 }

@@ -3,13 +3,14 @@
 
 use super::BakeReport;
 use super::mesh::{MeshHulls, PartCutout};
-use crate::cutout;
-use crate::document::{
+use crate::asset::document::{
     BakeRecord, Document, ImageSource, MARK, Role, SkipReason, Skipped, mark, mark_of,
 };
-use crate::emit::{self, Color};
 use crate::error::Result;
-use crate::options::{AUTO_DARKEN, BakeOptions, HullAs, OutlineColor};
+use crate::hull::cutout;
+use crate::hull::emit;
+use crate::settings::color::Color;
+use crate::settings::options::{AUTO_DARKEN, BakeOptions, HullAs, OutlineColor};
 use serde_json::{Map, Value, json};
 use std::collections::BTreeMap;
 

@@ -2,16 +2,16 @@
 //! cards), follow its morph targets, then cut the hull into one primitive per body primitive.
 //! Each step is a function; [`build`] runs them in order.
 
-use crate::cards;
-use crate::cutout::Cutout;
-use crate::decals::{self, Ground};
-use crate::directions::{DirectionOptions, PerVertex};
-use crate::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
-use crate::offset::{self, MeshSetup, Offsets, Placement, SkinWeights};
-use crate::options::OutlineColor;
-use crate::parts::{self, Components, Size};
-use crate::surface::{Part, Surface};
-use crate::weld::{self, Welded};
+use crate::hull::cards;
+use crate::hull::cutout::Cutout;
+use crate::hull::decals::{self, Ground};
+use crate::hull::directions::{DirectionOptions, PerVertex};
+use crate::hull::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
+use crate::hull::offset::{self, MeshSetup, Offsets, Placement, SkinWeights};
+use crate::hull::parts::{self, Components, Size};
+use crate::hull::surface::{Part, Surface};
+use crate::hull::weld::{self, Welded};
+use crate::settings::options::OutlineColor;
 use glam::Vec3;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -47,7 +47,7 @@ pub(super) struct PartCutout {
     pub grow_texels: Option<[f32; 2]>,
     /// The line of each feature the cutout keeps is at most this share of the feature's own
     /// local thickness (`--max-width-frac-of-part`; 0: no limit; see
-    /// [`grow_by_local_thickness`](crate::cutout::grow_by_local_thickness)).
+    /// [`grow_by_local_thickness`](crate::hull::cutout::grow_by_local_thickness)).
     pub shape_frac: f32,
 }
 
@@ -586,7 +586,7 @@ fn card_components(
     card
 }
 
-/// The visible thickness (see [`cutout::visible_thickness`](crate::cutout::visible_thickness))
+/// The visible thickness (see [`cutout::visible_thickness`](crate::hull::cutout::visible_thickness))
 /// of every component whose triangles all belong to cut-out parts with one cutout, in world
 /// units; `None` for the others, and for those whose `reach` (the size that could still limit
 /// their line) is not positive.
@@ -633,7 +633,7 @@ fn visible_sizes(
             let density = texel_density(s, &body, cutout, scale)?;
             let uv_tris: Vec<[[f32; 2]; 3]> =
                 body.iter().map(|t| t.map(|v| uv[v as usize])).collect();
-            crate::cutout::visible_thickness(
+            crate::hull::cutout::visible_thickness(
                 cutout,
                 &uv_tris,
                 density.map(|d| 1.0 / d),
@@ -1128,7 +1128,7 @@ fn hull_target(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::emit::VertexKind;
+    use crate::hull::emit::VertexKind;
 
     #[test]
     fn notes_say_what_was_counted() {

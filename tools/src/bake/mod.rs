@@ -1,21 +1,22 @@
 //! `bake`: the pipeline that adds an outline hull to every selected triangle primitive of a
-//! document. Per mesh, in parallel: [`surface`](mod@crate::surface) decodes the selected
+//! document. Per mesh, in parallel: [`surface`](mod@crate::hull::surface) decodes the selected
 //! primitives, then `mesh::build` welds, directs, offsets and cuts the hull into primitives;
 //! `assemble` appends them in mesh order, so the output is the same for any thread count.
 
 mod assemble;
 mod mesh;
 mod place;
+pub mod strip;
 
-use crate::document::Document;
+use crate::asset::document::Document;
+use crate::asset::scene::Scene;
 use crate::error::Result;
-use crate::offset::Placement;
-use crate::scene::Scene;
-use crate::strip::{self, StripReport};
-use crate::surface;
+use crate::hull::offset::Placement;
+use crate::hull::surface;
 use rayon::prelude::*;
+use strip::StripReport;
 
-pub use crate::options::{
+pub use crate::settings::options::{
     AUTO_DARKEN, BakeOptions, DEFAULT_STRETCH_EDGES, DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor,
     Width,
 };
@@ -44,7 +45,7 @@ pub struct BakeReport {
     /// What an earlier bake had added and this one replaced.
     pub replaced: StripReport,
     /// The body primitives that got no hull, and why (recorded in the output's bake record).
-    pub skipped: Vec<crate::document::Skipped>,
+    pub skipped: Vec<crate::asset::document::Skipped>,
     /// Details shown with -v.
     pub notes: Vec<String>,
     /// Things the user should know (shown unless -q).
@@ -69,16 +70,18 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     // 1. Gather: which materials cut anything out (images decoded once), then decode the
     // selected primitives of every mesh.
     // (Decoded when any part may follow its cutout: the file's setting, or a config rule's.)
-    let follow = |a: crate::options::AlphaCutout| a == crate::options::AlphaCutout::Follow;
+    let follow = |a: crate::settings::options::AlphaCutout| {
+        a == crate::settings::options::AlphaCutout::Follow
+    };
     let cutouts = if follow(file_options.alpha_cutout)
         || options
             .layers
             .iter()
             .any(|l| l.set.alpha_cutout.is_some_and(follow))
     {
-        crate::cutout::analyse(doc)
+        crate::hull::cutout::analyse(doc)
     } else {
-        crate::cutout::Cutouts::default()
+        crate::hull::cutout::Cutouts::default()
     };
     report.warnings.extend(cutouts.warnings.iter().cloned());
     let mut surfaces = Vec::new();
@@ -151,9 +154,9 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
 }
 
 /// Every triangle of the prepared meshes in world space, on a grid with cells twice the
-/// widest line (see [`decals`](crate::decals)); `None` where no card draws rims (or the
+/// widest line (see [`decals`](crate::hull::decals)); `None` where no card draws rims (or the
 /// triangles are too many to number).
-fn ground(prepared: &[mesh::Prepared], width: f32) -> Option<crate::decals::Ground> {
+fn ground(prepared: &[mesh::Prepared], width: f32) -> Option<crate::hull::decals::Ground> {
     let total: usize = prepared.iter().map(|m| m.triangle_count()).sum();
     if !prepared.iter().any(|m| m.has_rimmed_cards()) || total >= u32::MAX as usize {
         return None;
@@ -166,5 +169,5 @@ fn ground(prepared: &[mesh::Prepared], width: f32) -> Option<crate::decals::Grou
     for m in prepared {
         triangles.extend(m.world_triangles());
     }
-    Some(crate::decals::Ground::new(triangles, 2.0 * widest))
+    Some(crate::hull::decals::Ground::new(triangles, 2.0 * widest))
 }

@@ -1,11 +1,11 @@
 //! Where each mesh is in the world: the node (or skin) that places it, for world-space widths,
 //! and the default scene's bounds, for widths given as a fraction of its diagonal.
 
-use crate::document::{Document, mark_of};
+use crate::asset::document::{Document, mark_of};
+use crate::asset::scene::{Bounds, Scene};
 use crate::error::Result;
-use crate::offset::{self, Placement};
-use crate::scene::{Bounds, Scene};
-use crate::surface::{self, Surface};
+use crate::hull::offset::{self, Placement};
+use crate::hull::surface::{self, Surface};
 use glam::{Mat4, Vec3};
 use std::collections::BTreeMap;
 
@@ -35,7 +35,7 @@ pub(super) fn placement(
         match skin_of(i) {
             Some(skin) => {
                 let ibm = match skin.inverse_bind_matrices() {
-                    Some(acc) => crate::accessor::read_mat4(
+                    Some(acc) => crate::asset::accessor::read_mat4(
                         doc,
                         &acc,
                         &format!("skins[{}] inverseBindMatrices", skin.index()),
@@ -183,7 +183,7 @@ fn mesh_bounds(doc: &Document, mesh: &gltf::Mesh, skip: &[usize]) -> Result<Boun
             continue;
         }
         if let Some(acc) = prim.get(&gltf::Semantic::Positions) {
-            b = b.union(&Bounds::of(&crate::accessor::read_vec3(
+            b = b.union(&Bounds::of(&crate::asset::accessor::read_vec3(
                 doc, &acc, "POSITION",
             )?));
         }

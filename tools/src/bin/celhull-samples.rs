@@ -9,7 +9,7 @@ fn main() -> ExitCode {
         .nth(1)
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets"));
-    match celhull::samples::write_assets(&dir) {
+    match celhull::frontend::samples::write_assets(&dir) {
         Ok(files) => {
             for f in files {
                 println!("{}", f.display());

@@ -1,0 +1,9 @@
+//! Settings: what a bake is asked to do. [`options`] holds every bake setting with its default
+//! and its check, and lays the command line's and a config's [`OptionSet`](options::OptionSet)s
+//! over them; [`config`] reads `celhull.toml`; [`color`] parses and converts outline colours.
+//!
+//! Plain data and parsing only: nothing here reads a model or imports the layers above.
+
+pub mod color;
+pub mod config;
+pub mod options;

@@ -1,0 +1,746 @@
+//! Bake options: the default and the check of every setting, in one place. The command line
+//! and a `celhull.toml` fill [`OptionSet`]s (every field optional); each is a [`Layer`] laid over
+//! the base values of [`BakeOptions`] (its defaults, or what code set) where it matches, the
+//! later one winning. The bake asks [`BakeOptions::for_file`], [`BakeOptions::for_mesh`] and
+//! [`BakeOptions::for_part`] what applies where, and each answer says which layer set what.
+//!
+//! Adding a setting: a field in [`OptionSet`] (the flag and the config key), one in
+//! [`BakeOptions`] with its default, its line in [`BakeOptions::apply`] and, where it is read,
+//! in [`MeshOptions`] or [`PartOptions`]. Config rules, provenance, the options digest and
+//! `--dry-run` pick it up from there. A setting that applies to whole meshes or files (not to
+//! one material) is also named in [`MESH_KEYS`] or [`FILE_KEYS`].
+
+use crate::settings::color::{self, Color};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::PathBuf;
+use std::str::FromStr;
+
+/// Default outline width: this fraction of the scene's bounding-box diagonal.
+pub const DEFAULT_WIDTH_FRACTION: f32 = 0.005;
+/// Default tilt at open boundaries (1 = 45 degrees).
+pub const DEFAULT_STRETCH_EDGES: f32 = 1.0;
+/// How much `--color auto` darkens a base colour (linear factor; about a third in sRGB).
+pub const AUTO_DARKEN: f32 = 0.1;
+/// Default limit of the line on a connected part: this fraction of the part's thickness.
+pub const DEFAULT_MAX_WIDTH_FRAC_OF_PART: f32 = 0.5;
+
+/// Outline width.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Width {
+    /// In scene units (metres), in world space.
+    Absolute(f32),
+    /// As a fraction of the diagonal of the default scene's bounding box.
+    Fraction(f32),
+}
+
+impl Width {
+    /// The width in world units for a scene whose bounding-box diagonal is `diagonal`.
+    pub fn resolve(self, diagonal: f32) -> f32 {
+        match self {
+            Width::Absolute(w) => w,
+            Width::Fraction(f) => f * diagonal,
+        }
+    }
+}
+
+/// Outline colour.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OutlineColor {
+    /// One colour (linear RGB) for every hull.
+    Fixed(Color),
+    /// Each body material's base colour, darkened by [`AUTO_DARKEN`].
+    Auto,
+}
+
+impl FromStr for OutlineColor {
+    type Err = String;
+
+    /// `#RRGGBB` (sRGB, the `#` optional) or `auto`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        if text.eq_ignore_ascii_case("auto") {
+            return Ok(OutlineColor::Auto);
+        }
+        let hex = text.strip_prefix('#').unwrap_or(text);
+        let bad = || format!("{text:?} is not a colour: expected #RRGGBB or auto");
+        if hex.len() != 6 || !hex.chars().all(|c| c.is_ascii_hexdigit()) {
+            return Err(bad());
+        }
+        let byte = |i: usize| u8::from_str_radix(&hex[i..i + 2], 16).map_err(|_| bad());
+        let srgb = [byte(0)?, byte(2)?, byte(4)?];
+        Ok(OutlineColor::Fixed(
+            srgb.map(|c| color::srgb_to_linear(c as f32 / 255.0)),
+        ))
+    }
+}
+
+impl fmt::Display for OutlineColor {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            OutlineColor::Auto => f.write_str("auto"),
+            OutlineColor::Fixed(c) => f.write_str(&color::hex_color(*c)),
+        }
+    }
+}
+
+impl Serialize for OutlineColor {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for OutlineColor {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        String::deserialize(d)?
+            .parse()
+            .map_err(serde::de::Error::custom)
+    }
+}
+
+/// Where hull primitives go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HullAs {
+    /// Into the body's own mesh: node transforms, instancing, skins and morph weights apply
+    /// to the hull exactly as to the body.
+    #[default]
+    Primitive,
+    /// Into a mesh of its own on a new child node of every node that shows the body (Blender
+    /// then shows the outline as an object of its own).
+    Mesh,
+}
+
+/// How each face around a vertex counts in the vertex's outline direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Weighting {
+    /// By the face's angle at the vertex: independent of how the surface is triangulated, so a
+    /// cube corner points along its diagonal however its faces are split.
+    #[default]
+    Angle,
+    /// By the face's area: cheaper, but biased towards finely split faces.
+    Area,
+}
+
+/// What to do with VRM materials whose MToon outline is on (VRM viewers draw that outline).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VrmOutline {
+    /// No hull for them: two lines would show in VRM viewers.
+    #[default]
+    Skip,
+    /// A hull for them too (for viewers that ignore MToon).
+    Bake,
+}
+
+/// A channel of COLOR_0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Channel {
+    /// Red.
+    R,
+    /// Green.
+    G,
+    /// Blue.
+    B,
+    /// Alpha.
+    A,
+}
+
+impl Channel {
+    /// The component index (0..=3).
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// What the hull of an alpha-cutout (alphaMode MASK) material does with the cutout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AlphaCutout {
+    /// The hull is cut away where the body is (a MASK outline material with the body's alpha),
+    /// and a card's line follows the alpha contour (its mask grown by the width).
+    #[default]
+    Follow,
+    /// The hull ignores the cutout and is opaque (the whole quad of a leaf card gets a line).
+    Ignore,
+}
+
+/// Everything `bake` can be asked to do, with its defaults (`BakeOptions::default()`).
+///
+/// The plain fields are the base values; [`layers`](BakeOptions::layers) are laid over them,
+/// in order, for the meshes and materials each one matches (a `celhull.toml`'s defaults and
+/// rules, then the command line). Serialized, it is what the options digest of the cache key
+/// hashes (the layers without their sources).
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub struct BakeOptions {
+    /// Outline width.
+    pub width: Width,
+    /// Outline colour.
+    pub color: OutlineColor,
+    /// Where hull primitives go.
+    pub hull_as: HullAs,
+    /// Weld positions closer than this, in scene units (0: exact matches only).
+    pub weld_epsilon: f32,
+    /// How faces weigh in a vertex's outline direction.
+    pub weighting: Weighting,
+    /// Lines at open edges: the tilt of solids' directions at boundaries (1 = 45 degrees) and
+    /// whether cards get a rim; 0 turns both off.
+    pub stretch_edges: f32,
+    /// Read this COLOR_0 channel as a per-vertex width factor (0 = no line there).
+    pub width_channel: Option<Channel>,
+    /// Give transparent materials (BLEND, and glass: KHR_materials_transmission, _volume,
+    /// _diffuse_transmission) a hull too; by default they get none, since the hull would show
+    /// through them.
+    pub include_transparent: bool,
+    /// What hulls of alpha-cutout (MASK) materials do with the cutout.
+    pub alpha_cutout: AlphaCutout,
+    /// The line on a connected part is at most this fraction of the part's thickness (0: no
+    /// limit).
+    pub max_width_frac_of_part: f32,
+    /// VRM materials with MToon's own outline on: skipped or baked.
+    pub vrm_outline: VrmOutline,
+    /// Skip materials whose name matches one of these.
+    #[serde(serialize_with = "patterns")]
+    pub exclude_materials: Vec<glob::Pattern>,
+    /// Skip meshes whose name matches one of these.
+    #[serde(serialize_with = "patterns")]
+    pub exclude_meshes: Vec<glob::Pattern>,
+    /// Settings laid over these values where they match, later ones winning.
+    pub layers: Vec<Layer>,
+}
+
+fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Error> {
+    s.collect_seq(list.iter().map(glob::Pattern::as_str))
+}
+
+/// Settings that apply to a whole mesh (the weld and the directions see all of its primitives
+/// together): a rule that matches materials cannot set them.
+pub const MESH_KEYS: &[&str] = &["weld-epsilon", "weighting", "width-channel"];
+/// Settings that apply to a whole file: a rule that matches meshes or materials cannot set them.
+pub const FILE_KEYS: &[&str] = &["hull-as"];
+
+/// Where a setting's value came from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Source {
+    /// [`BakeOptions`]' own value (its default, or what code set).
+    Default,
+    /// The top-level settings of a config file, at this line.
+    ConfigDefaults {
+        /// The config file.
+        file: PathBuf,
+        /// Its line (1-based) of the first setting.
+        line: usize,
+    },
+    /// The `[[rule]]` number `index` (1-based) of a config file, at this line.
+    Rule {
+        /// The config file.
+        file: PathBuf,
+        /// Which rule (1-based, in file order).
+        index: usize,
+        /// The line of its `[[rule]]` header.
+        line: usize,
+    },
+    /// A command-line flag.
+    CommandLine,
+}
+
+impl fmt::Display for Source {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Source::Default => f.write_str("default"),
+            Source::ConfigDefaults { file, line } => {
+                write!(f, "{}:{line} (defaults)", file.display())
+            }
+            Source::Rule { file, index, line } => {
+                write!(f, "{}:{line} (rule {index})", file.display())
+            }
+            Source::CommandLine => f.write_str("command line"),
+        }
+    }
+}
+
+/// A set of settings laid over [`BakeOptions`]' base values for the meshes and materials it
+/// matches (a config file's defaults, one of its rules, or the command line). Which files it
+/// applies to was decided when the options for a file were put together.
+#[derive(Debug, Clone, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub struct Layer {
+    /// Where it comes from (not part of the options digest: moving a rule changes no output).
+    #[serde(skip)]
+    pub source: Source,
+    /// Only meshes whose name matches one of these (any mesh when empty).
+    #[serde(serialize_with = "patterns")]
+    pub meshes: Vec<glob::Pattern>,
+    /// Only primitives whose material's name matches one of these (any when empty).
+    #[serde(serialize_with = "patterns")]
+    pub materials: Vec<glob::Pattern>,
+    /// `Some(true)`: what it matches gets no hull; `Some(false)` undoes an earlier exclusion.
+    pub exclude: Option<bool>,
+    /// The settings it gives.
+    pub set: OptionSet,
+}
+
+impl Layer {
+    /// A layer that applies everywhere.
+    pub fn everywhere(source: Source, set: OptionSet) -> Layer {
+        Layer {
+            source,
+            meshes: Vec::new(),
+            materials: Vec::new(),
+            exclude: None,
+            set,
+        }
+    }
+
+    /// Whether the layer applies at `at`.
+    fn matches(&self, at: &Level) -> bool {
+        let name_matches = |patterns: &[glob::Pattern], name: Option<Option<&str>>| match name {
+            _ if patterns.is_empty() => true,
+            // A selector never matches at a level above the one it selects.
+            None => false,
+            Some(n) => n.is_some_and(|n| patterns.iter().any(|p| p.matches(n))),
+        };
+        let (mesh, material) = match *at {
+            Level::File => (None, None),
+            Level::Mesh(m) => (Some(m), None),
+            Level::Part(m, p) => (Some(m), Some(p)),
+        };
+        name_matches(&self.meshes, mesh) && name_matches(&self.materials, material)
+    }
+}
+
+/// Where options are asked for.
+#[derive(Debug, Clone, Copy)]
+enum Level<'a> {
+    File,
+    Mesh(Option<&'a str>),
+    Part(Option<&'a str>, Option<&'a str>),
+}
+
+/// Which source set each setting, by config key (settings not named: [`Source::Default`]).
+pub type SetBy = BTreeMap<String, Source>;
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        BakeOptions {
+            width: Width::Fraction(DEFAULT_WIDTH_FRACTION),
+            color: OutlineColor::Fixed([0.0; 3]),
+            hull_as: HullAs::Primitive,
+            weld_epsilon: 0.0,
+            weighting: Weighting::Angle,
+            stretch_edges: DEFAULT_STRETCH_EDGES,
+            width_channel: None,
+            include_transparent: false,
+            alpha_cutout: AlphaCutout::Follow,
+            max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
+            vrm_outline: VrmOutline::Skip,
+            exclude_materials: Vec::new(),
+            exclude_meshes: Vec::new(),
+            layers: Vec::new(),
+        }
+    }
+}
+
+/// Settings given one by one, any of them absent: what the command line sets. Merged over
+/// [`BakeOptions`] by [`BakeOptions::apply`]; the field names are the flags' (and, in
+/// kebab-case, the config keys').
+#[derive(Debug, Clone, Default, PartialEq, clap::Args, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct OptionSet {
+    /// Outline width in scene units (metres), in world space.
+    #[arg(long, conflicts_with = "width_frac")]
+    pub width: Option<f32>,
+    /// Outline width as a fraction of the scene's bounding-box diagonal.
+    #[arg(long)]
+    pub width_frac: Option<f32>,
+    /// Outline colour: #RRGGBB (sRGB), or `auto` for each body material's base colour, darkened.
+    #[arg(long)]
+    pub color: Option<OutlineColor>,
+    /// Where hulls go: primitives of the body mesh, or a mesh of their own on a child node.
+    #[arg(long, value_enum)]
+    pub hull_as: Option<HullAs>,
+    /// Weld positions closer than this, in scene units (world space, through the mesh's node
+    /// scale); 0 welds exact matches only.
+    #[arg(long)]
+    pub weld_epsilon: Option<f32>,
+    /// How faces weigh in a vertex's outline direction.
+    #[arg(long, value_enum)]
+    pub weighting: Option<Weighting>,
+    /// Lines at open edges: tilt outline directions outward at the boundaries of solids (1 = 45
+    /// degrees) and give cards (open sheets) a rim; 0 turns both off.
+    #[arg(long)]
+    pub stretch_edges: Option<f32>,
+    /// Scale the width per vertex by this COLOR_0 channel (0 = no outline there).
+    #[arg(long, value_enum)]
+    pub width_channel: Option<Channel>,
+    /// Also give a hull to transparent materials: BLEND, and glass (KHR_materials_transmission,
+    /// _volume, _diffuse_transmission).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", require_equals = true)]
+    pub include_transparent: Option<bool>,
+    /// Alpha cutouts (alphaMode MASK): `follow` cuts the hull where the body is cut and draws a
+    /// card's line along its alpha contour; `ignore` gives an opaque hull.
+    #[arg(long, value_enum)]
+    pub alpha_cutout: Option<AlphaCutout>,
+    /// Thin the line on small parts: on each connected part it is at most this fraction of the
+    /// part's thickness (0 = no limit).
+    #[arg(long, value_name = "F")]
+    pub max_width_frac_of_part: Option<f32>,
+    /// VRM materials whose MToon outline is on (VRM viewers draw it): `skip` gives them no
+    /// hull, `bake` gives them one too.
+    #[arg(long, value_enum)]
+    pub vrm_outline: Option<VrmOutline>,
+}
+
+impl OptionSet {
+    /// The config keys this set gives, in declaration order.
+    pub fn keys(&self) -> Vec<String> {
+        match serde_json::to_value(self) {
+            Ok(Value::Object(map)) => map
+                .into_iter()
+                .filter(|(_, v)| !v.is_null())
+                .map(|(k, _)| k)
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// A set with only `key` of this one (empty if it does not give it).
+    pub fn only(&self, key: &str) -> OptionSet {
+        let Ok(Value::Object(map)) = serde_json::to_value(self) else {
+            return OptionSet::default();
+        };
+        let one: serde_json::Map<String, Value> =
+            map.into_iter().filter(|(k, _)| k == key).collect();
+        serde_json::from_value(Value::Object(one)).unwrap_or_default()
+    }
+
+    /// Whether it gives no setting at all.
+    pub fn is_empty(&self) -> bool {
+        self.keys().is_empty()
+    }
+}
+
+/// The setting of [`MeshOptions`] or [`PartOptions`] a config key sets (`width-frac` sets the
+/// width).
+fn target_key(key: &str) -> &str {
+    match key {
+        "width-frac" => "width",
+        other => other,
+    }
+}
+
+impl BakeOptions {
+    /// These options with every setting `set` gives replaced.
+    pub fn apply(mut self, set: &OptionSet) -> BakeOptions {
+        if let Some(w) = set.width {
+            self.width = Width::Absolute(w);
+        } else if let Some(f) = set.width_frac {
+            self.width = Width::Fraction(f);
+        }
+        if let Some(c) = set.color {
+            self.color = c;
+        }
+        if let Some(h) = set.hull_as {
+            self.hull_as = h;
+        }
+        if let Some(e) = set.weld_epsilon {
+            self.weld_epsilon = e;
+        }
+        if let Some(w) = set.weighting {
+            self.weighting = w;
+        }
+        if let Some(s) = set.stretch_edges {
+            self.stretch_edges = s;
+        }
+        if let Some(c) = set.width_channel {
+            self.width_channel = Some(c);
+        }
+        if let Some(t) = set.include_transparent {
+            self.include_transparent = t;
+        }
+        if let Some(a) = set.alpha_cutout {
+            self.alpha_cutout = a;
+        }
+        if let Some(f) = set.max_width_frac_of_part {
+            self.max_width_frac_of_part = f;
+        }
+        if let Some(v) = set.vrm_outline {
+            self.vrm_outline = v;
+        }
+        self
+    }
+
+    /// Check every setting; the message names the setting as a flag.
+    pub fn check(&self) -> Result<(), String> {
+        match self.width {
+            Width::Absolute(w) if !(w.is_finite() && w > 0.0) => {
+                return Err(format!("--width {w}: the width must be a positive number"));
+            }
+            Width::Fraction(f) if !(f.is_finite() && f > 0.0) => {
+                return Err(format!(
+                    "--width-frac {f}: the width fraction must be a positive number"
+                ));
+            }
+            _ => {}
+        }
+        if !(self.weld_epsilon.is_finite() && self.weld_epsilon >= 0.0) {
+            return Err(format!(
+                "--weld-epsilon {}: must be 0 or more",
+                self.weld_epsilon
+            ));
+        }
+        if !(self.stretch_edges.is_finite() && self.stretch_edges >= 0.0) {
+            return Err(format!(
+                "--stretch-edges {}: must be 0 or more",
+                self.stretch_edges
+            ));
+        }
+        let f = self.max_width_frac_of_part;
+        if !(f.is_finite() && f >= 0.0) {
+            return Err(format!(
+                "--max-width-frac-of-part {f}: must be 0 (no limit) or more"
+            ));
+        }
+        for layer in &self.layers {
+            if layer.set.width.is_some() && layer.set.width_frac.is_some() {
+                return Err(format!(
+                    "{}: width and width-frac both given; give one",
+                    layer.source
+                ));
+            }
+            BakeOptions::default().apply(&layer.set).check()?;
+        }
+        Ok(())
+    }
+
+    /// These values with the layers that apply at `at` laid over them, which source set each
+    /// setting, and the exclusion that applies, if any.
+    fn resolve(&self, at: Level) -> (BakeOptions, SetBy, Option<String>) {
+        let mut values = BakeOptions {
+            layers: Vec::new(),
+            ..self.clone()
+        };
+        let mut set_by = SetBy::new();
+        let mut excluded = None;
+        for layer in self.layers.iter().filter(|l| l.matches(&at)) {
+            values = values.apply(&layer.set);
+            for key in layer.set.keys() {
+                set_by.insert(target_key(&key).to_string(), layer.source.clone());
+            }
+            if let Some(exclude) = layer.exclude {
+                excluded = exclude.then(|| format!("excluded by {}", layer.source));
+            }
+        }
+        (values, set_by, excluded)
+    }
+
+    /// The options that apply to the whole file (the hull placement, the width that the report
+    /// gives): the base values with the layers that match every mesh and material, no layers.
+    pub fn for_file(&self) -> BakeOptions {
+        self.resolve(Level::File).0
+    }
+
+    /// Which source set each file-wide setting.
+    pub fn file_set_by(&self) -> SetBy {
+        self.resolve(Level::File).1
+    }
+
+    /// The default of each setting, as the command line spells it (for help texts).
+    pub fn defaults_for_help() -> Vec<(&'static str, String)> {
+        let d = BakeOptions::default();
+        let width_frac = match d.width {
+            Width::Fraction(f) => f.to_string(),
+            Width::Absolute(_) => "none".into(),
+        };
+        vec![
+            ("width_frac", width_frac),
+            ("color", d.color.to_string()),
+            ("hull_as", value_name(d.hull_as)),
+            ("weld_epsilon", d.weld_epsilon.to_string()),
+            ("weighting", value_name(d.weighting)),
+            ("stretch_edges", d.stretch_edges.to_string()),
+            ("include_transparent", d.include_transparent.to_string()),
+            ("alpha_cutout", value_name(d.alpha_cutout)),
+            (
+                "max_width_frac_of_part",
+                d.max_width_frac_of_part.to_string(),
+            ),
+            ("vrm_outline", value_name(d.vrm_outline)),
+        ]
+    }
+
+    /// What applies to the whole of mesh `mesh` (named `name`): the weld and the directions
+    /// see all of its primitives together.
+    pub fn for_mesh(&self, name: Option<&str>) -> MeshOptions {
+        let (values, set_by, by_layer) = self.resolve(Level::Mesh(name));
+        let excluded = name
+            .and_then(|n| {
+                self.exclude_meshes
+                    .iter()
+                    .find(|p| p.matches(n))
+                    .map(|p| format!("excluded by --exclude-mesh {:?}", p.as_str()))
+            })
+            .or(by_layer);
+        MeshOptions {
+            excluded,
+            weld_epsilon: values.weld_epsilon,
+            weighting: values.weighting,
+            width_channel: values.width_channel,
+            set_by,
+        }
+    }
+
+    /// What applies to a primitive of mesh `mesh` whose material is named `material`.
+    pub fn for_part(&self, mesh: Option<&str>, material: Option<&str>) -> PartOptions {
+        let (values, set_by, by_layer) = self.resolve(Level::Part(mesh, material));
+        let excluded = material
+            .and_then(|n| {
+                self.exclude_materials
+                    .iter()
+                    .find(|p| p.matches(n))
+                    .map(|p| format!("excluded by --exclude-material {:?}", p.as_str()))
+            })
+            .or(by_layer);
+        PartOptions {
+            excluded,
+            width: values.width,
+            color: values.color,
+            stretch_edges: values.stretch_edges,
+            include_transparent: values.include_transparent,
+            alpha_cutout: values.alpha_cutout,
+            max_width_frac_of_part: values.max_width_frac_of_part,
+            vrm_outline: values.vrm_outline,
+            set_by,
+        }
+    }
+
+    /// A digest of everything these options ask for (base values and layers, not where they
+    /// came from): part of the cache key.
+    pub fn digest(&self) -> String {
+        let json = serde_json::to_vec(self).unwrap_or_default();
+        blake3::hash(&json).to_hex()[..32].to_string()
+    }
+}
+
+fn value_name(v: impl clap::ValueEnum) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
+/// The settings of one mesh (see [`BakeOptions::for_mesh`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub struct MeshOptions {
+    /// Why the mesh gets no hull, if it gets none.
+    pub excluded: Option<String>,
+    /// Weld positions closer than this, in scene units.
+    pub weld_epsilon: f32,
+    /// Face weighting of the directions.
+    pub weighting: Weighting,
+    /// The COLOR_0 channel read as a width factor.
+    pub width_channel: Option<Channel>,
+    /// Which source set each of these settings (by config key).
+    #[serde(skip)]
+    pub set_by: SetBy,
+}
+
+/// The settings of one primitive (see [`BakeOptions::for_part`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub struct PartOptions {
+    /// Why the primitive gets no hull, if it gets none.
+    pub excluded: Option<String>,
+    /// Its outline width.
+    pub width: Width,
+    /// Its outline colour.
+    pub color: OutlineColor,
+    /// Lines at its open edges (0: none).
+    pub stretch_edges: f32,
+    /// Whether a transparent (BLEND or glass) material gets a hull.
+    pub include_transparent: bool,
+    /// What its hull does with an alpha cutout.
+    pub alpha_cutout: AlphaCutout,
+    /// The line on each connected part is at most this fraction of the part's thickness (0:
+    /// no limit).
+    pub max_width_frac_of_part: f32,
+    /// Whether a VRM material with MToon's own outline gets a hull.
+    pub vrm_outline: VrmOutline,
+    /// Which source set each of these settings (by config key).
+    #[serde(skip)]
+    pub set_by: SetBy,
+}
+
+/// Each setting of `options` (a [`MeshOptions`] or [`PartOptions`]) with its value as text and
+/// the source that set it, for `--dry-run -v`.
+pub fn explain(options: &impl Serialize, set_by: &SetBy) -> Vec<(String, String, String)> {
+    // Through text, so that an f32 prints as written (0.004, not its f64 widening).
+    let text = serde_json::to_string(options).unwrap_or_default();
+    let Ok(Value::Object(map)) = serde_json::from_str(&text) else {
+        return Vec::new();
+    };
+    map.into_iter()
+        .filter(|(k, _)| k != "excluded")
+        .map(|(k, v)| {
+            let text = match &v {
+                Value::Null => "none".to_string(),
+                Value::String(s) => s.clone(),
+                Value::Object(o) if o.len() == 1 => {
+                    o.iter().map(|(kind, x)| format!("{x} ({kind})")).collect()
+                }
+                other => other.to_string(),
+            };
+            let source = set_by.get(&k).cloned().unwrap_or(Source::Default);
+            (k, text, source.to_string())
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colours_parse_and_print() {
+        assert_eq!("auto".parse::<OutlineColor>(), Ok(OutlineColor::Auto));
+        let c: OutlineColor = "#FF8000".parse().unwrap();
+        assert_eq!(c.to_string(), "#FF8000");
+        assert!("#FF80".parse::<OutlineColor>().is_err());
+        assert!("red".parse::<OutlineColor>().is_err());
+    }
+
+    #[test]
+    fn a_set_overrides_only_what_it_names() {
+        let set = OptionSet {
+            width: Some(0.02),
+            stretch_edges: Some(0.0),
+            ..Default::default()
+        };
+        let o = BakeOptions::default().apply(&set);
+        assert_eq!(o.width, Width::Absolute(0.02));
+        assert_eq!(o.stretch_edges, 0.0);
+        assert_eq!(o.color, BakeOptions::default().color);
+        assert!(o.check().is_ok());
+        let bad = BakeOptions::default().apply(&OptionSet {
+            width_frac: Some(-1.0),
+            ..Default::default()
+        });
+        assert!(bad.check().unwrap_err().contains("--width-frac"));
+    }
+
+    #[test]
+    fn exclusions_say_which_pattern() {
+        let o = BakeOptions {
+            exclude_materials: vec![glob::Pattern::new("Eye*").unwrap()],
+            ..Default::default()
+        };
+        let p = o.for_part(None, Some("EyeLeft"));
+        assert!(p.excluded.unwrap().contains("Eye*"));
+        assert!(o.for_part(None, Some("Skin")).excluded.is_none());
+    }
+}
