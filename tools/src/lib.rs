@@ -54,8 +54,8 @@
 //! ```
 //!
 //! **Many files, options from a `celhull.toml`**, each skipped when its output is current, with
-//! a [`batch::Report`] returned (the same one `--report` writes). [`config::Config::find`]
-//! finds the file the command line would use; [`config::Config::parse`] takes text.
+//! a [`Report`](frontend::batch::Report) returned (the same one `--report` writes). [`Config::find`](settings::config::Config::find)
+//! finds the file the command line would use; [`Config::parse`](settings::config::Config::parse) takes text.
 //!
 //! ```
 //! use celhull::frontend::batch::{self, Settings, Status};

@@ -2,7 +2,7 @@
 //! decides where), their outline materials, and the bake record that `strip` reads.
 
 use super::BakeReport;
-use super::mesh::{MeshHulls, PartCutout};
+use super::finish::{MeshHulls, PartCutout};
 use crate::asset::document::{
     BakeRecord, Document, ImageSource, MARK, Role, SkipReason, Skipped, mark, mark_of,
 };

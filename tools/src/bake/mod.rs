@@ -1,12 +1,22 @@
 //! `bake`: the pipeline that adds an outline hull to every selected triangle primitive of a
-//! document. Per mesh, in parallel: [`surface`](mod@crate::hull::surface) decodes the selected
-//! primitives, then `mesh::build` welds, directs, offsets and cuts the hull into primitives;
-//! `assemble` appends them in mesh order, so the output is the same for any thread count.
+//! document, and [`strip`](mod@strip), its inverse and its first step. [`bake()`] runs the steps
+//! in order, one file each:
+//!
+//! 1. gather: [`surface`](mod@crate::hull::surface) decodes the selected primitives of every mesh;
+//! 2. `place`: how each mesh reaches world space, and the scene's size;
+//! 3. per mesh, in parallel: `prepare` (weld, internal walls, each vertex's width from
+//!    `widths`, offsets, cards, morph deltas), then `finish` (decals, rims, one hull primitive
+//!    per body primitive); `notes` counts what they noticed, for `-v`;
+//! 4. `assemble`: append the hulls, their outline materials and the bake record, in mesh
+//!    order, so that the output is the same for any thread count.
 
 mod assemble;
-mod mesh;
+mod finish;
+mod notes;
 mod place;
+mod prepare;
 pub mod strip;
+mod widths;
 
 use crate::asset::document::Document;
 use crate::asset::scene::Scene;
@@ -128,10 +138,10 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     // gets no rim, so where a card draws rims, every outlined triangle is what it may lie on
     // (found between the two steps, only then).
     let width = report.width;
-    let prepared: Vec<mesh::Prepared> = surfaces
+    let prepared: Vec<prepare::Prepared> = surfaces
         .into_par_iter()
         .zip(placements.par_iter())
-        .map(|(s, p)| mesh::prepare(s, p, width, diagonal))
+        .map(|(s, p)| prepare::prepare(s, p, width, diagonal))
         .collect();
     let ground = ground(&prepared, width);
     let firsts: Vec<u32> = prepared
@@ -142,10 +152,10 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
             Some(first)
         })
         .collect();
-    let hulls: Vec<mesh::MeshHulls> = prepared
+    let hulls: Vec<finish::MeshHulls> = prepared
         .into_par_iter()
         .zip(firsts.into_par_iter())
-        .map(|(m, first)| mesh::finish(m, ground.as_ref().map(|g| (g, first))))
+        .map(|(m, first)| finish::finish(m, ground.as_ref().map(|g| (g, first))))
         .collect();
 
     // 4. Append them, in mesh order.
@@ -156,7 +166,7 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
 /// Every triangle of the prepared meshes in world space, on a grid with cells twice the
 /// widest line (see [`decals`](crate::hull::decals)); `None` where no card draws rims (or the
 /// triangles are too many to number).
-fn ground(prepared: &[mesh::Prepared], width: f32) -> Option<crate::hull::decals::Ground> {
+fn ground(prepared: &[prepare::Prepared], width: f32) -> Option<crate::hull::decals::Ground> {
     let total: usize = prepared.iter().map(|m| m.triangle_count()).sum();
     if !prepared.iter().any(|m| m.has_rimmed_cards()) || total >= u32::MAX as usize {
         return None;

@@ -1,0 +1,447 @@
+//! Step 3b of a bake, per mesh: cut a prepared mesh into one hull primitive per body primitive
+//! (two for a cut-out one): which triangles and layers each gets, the rims along its cards'
+//! open edges, the decals that get none, and the mask a cut-out hull follows.
+
+use super::notes::MeshNotes;
+use super::prepare::Prepared;
+use super::widths::{grow_texels, median_width};
+use crate::hull::cutout::Cutout;
+use crate::hull::decals::{self, Ground};
+use crate::hull::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
+use crate::hull::parts::Components;
+use crate::hull::surface::{Part, Surface};
+use crate::hull::weld::Welded;
+use crate::settings::options::OutlineColor;
+use glam::Vec3;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// One mesh's hulls, computed in parallel and appended in mesh order.
+pub(super) struct MeshHulls {
+    /// The mesh.
+    pub mesh: usize,
+    /// One hull per body primitive that has one.
+    pub parts: Vec<PartHull>,
+    /// What `-v` says about this mesh.
+    pub notes: MeshNotes,
+}
+
+/// The hull of one body primitive, with what decides its outline material.
+pub(super) struct PartHull {
+    /// The hull, its material still unset.
+    pub hull: HullPrimitive,
+    /// The body primitive's material.
+    pub body_material: Option<usize>,
+    /// The outline colour asked for it.
+    pub color: OutlineColor,
+    /// The alpha cutout its hull follows, if any.
+    pub cutout: Option<PartCutout>,
+}
+
+/// How the hull of a cutout part follows the cutout.
+pub(super) struct PartCutout {
+    /// The body material's cutout.
+    pub cutout: Arc<Cutout>,
+    /// The outline width in texels of the cutout's image along x and y: the mask is grown by
+    /// it, so that the line follows the alpha contour (`None`: cut exactly as the body is).
+    pub grow_texels: Option<[f32; 2]>,
+    /// The line of each feature the cutout keeps is at most this share of the feature's own
+    /// local thickness (`--max-width-frac-of-part`; 0: no limit; see
+    /// [`grow_by_local_thickness`](crate::hull::cutout::grow_by_local_thickness)).
+    pub shape_frac: f32,
+}
+
+/// Cut a prepared mesh into hull primitives. `ground` is what a card may lie on (every
+/// outlined triangle of the file, in world space) with the index of this surface's first
+/// triangle in it; a card lying on it is a decal and gets no rim.
+pub(super) fn finish(m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHulls {
+    let Prepared {
+        s,
+        placement,
+        width,
+        mut notes,
+        corners,
+        welded,
+        components,
+        joints,
+        weights,
+        part_widths,
+        factors,
+        base,
+        cards,
+        deltas,
+    } = m;
+    let decals = match ground {
+        Some((ground, first)) if cards.contains(&true) => {
+            let world =
+                super::place::world_positions(placement, &welded.positions, &joints, &weights);
+            // A decal lies within its own line's width of the surface below it.
+            let mut reach = vec![0.0f32; components.count];
+            for (w, _) in cards.iter().enumerate().filter(|c| *c.1) {
+                let c = components.of[w] as usize;
+                let factor = factors.as_ref().map_or(1.0, |f| f[w]);
+                reach[c] = reach[c].max(width * factor);
+            }
+            decals::decal_components(
+                &world,
+                &s.triangles,
+                &cards,
+                &components,
+                &reach,
+                ground,
+                first,
+            )
+        }
+        _ => Vec::new(),
+    };
+    notes.decals = decals.iter().filter(|&&d| d).count();
+    let card_edges = card_boundary_edges(&s.triangles, &cards, &components, &decals);
+    let uv_classes = corners.as_ref().map(|_| uv_classes(&s, &welded));
+
+    let mut parts = Vec::with_capacity(s.parts.len());
+    for (p, part) in s.parts.iter().enumerate() {
+        let rims = part.options.stretch_edges > 0.0;
+        let split = match (&corners, &uv_classes, &part.cutout) {
+            (Some(c), Some(classes), Some(_)) => Some(UvSplit {
+                corners: &c[part.triangles.clone()],
+                classes,
+            }),
+            _ => None,
+        };
+        let inputs = HullInputs {
+            offsets: &base.offsets,
+            cards: &cards,
+            card_edges: rims.then_some(&card_edges),
+            factors: factors.as_deref(),
+            joints: &joints,
+            weights: &weights,
+            deltas: &deltas,
+            width: part_widths[p],
+            file_width: width,
+            split,
+        };
+        // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
+        // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
+        // the mask grown by the width.
+        let passes: &[Pass] = if part.cutout.is_some() {
+            &[Pass::CutoutSolidHull, Pass::Rest]
+        } else {
+            &[Pass::All]
+        };
+        let mut any = false;
+        for &pass in passes {
+            let Some(hull) = part_hull(&s, part, &welded, &inputs, pass) else {
+                continue;
+            };
+            any = true;
+            let cutout = part.cutout.as_ref().map(|c| PartCutout {
+                cutout: c.clone(),
+                shape_frac: part.options.max_width_frac_of_part.max(0.0),
+                grow_texels: Some({
+                    let line = median_width(&s, part, factors.as_deref(), part_widths[p], width);
+                    let body = corners
+                        .as_deref()
+                        .map_or(&[][..], |c| &c[part.triangles.clone()]);
+                    let growth = match pass {
+                        Pass::CutoutSolidHull => SOLID_CUTOUT_GROWTH,
+                        _ => 1.0,
+                    };
+                    grow_texels(&s, body, c, placement.mean_scale(), line * growth)
+                }),
+            });
+            parts.push(PartHull {
+                hull,
+                body_material: part.material,
+                color: part.options.color,
+                cutout,
+            });
+        }
+        if !any {
+            notes.empty_primitives.push(part.primitive);
+        }
+    }
+    MeshHulls {
+        mesh: s.mesh,
+        parts,
+        notes,
+    }
+}
+
+/// For each body vertex, the first body vertex at the same welded position with the same
+/// texture coordinates in every carried set (hull vertices of cutout parts are split by it).
+fn uv_classes(s: &Surface, welded: &Welded) -> Vec<u32> {
+    let mut first: HashMap<(u32, Vec<[u32; 2]>), u32> = HashMap::new();
+    (0..s.positions.len() as u32)
+        .map(|v| {
+            let key = (
+                welded.remap[v as usize],
+                s.uvs
+                    .iter()
+                    .map(|set| set[v as usize].map(|c| (c + 0.0).to_bits()))
+                    .collect::<Vec<_>>(),
+            );
+            *first.entry(key).or_insert(v)
+        })
+        .collect()
+}
+
+/// The edges a card's rim runs along: each card edge with the number of card triangles that
+/// use it (a boundary edge has one). Decals (per component) have none.
+fn card_boundary_edges(
+    triangles: &[[u32; 3]],
+    cards: &[bool],
+    components: &Components,
+    decals: &[bool],
+) -> HashMap<(u32, u32), u32> {
+    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    if cards.is_empty() {
+        return edges;
+    }
+    let decal = |t: &[u32; 3]| decals.get(components.of[t[0] as usize] as usize) == Some(&true);
+    for t in triangles
+        .iter()
+        .filter(|t| cards[t[0] as usize] && !decal(t))
+    {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    edges
+}
+
+/// What [`part_hull`] reads besides the surface.
+struct HullInputs<'a> {
+    offsets: &'a PerKind<Vec<Vec3>>,
+    cards: &'a [bool],
+    /// The card edges, when this part draws rims (`--stretch-edges` above 0).
+    card_edges: Option<&'a HashMap<(u32, u32), u32>>,
+    factors: Option<&'a [f32]>,
+    joints: &'a [Vec<[u16; 4]>],
+    weights: &'a [Vec<[f32; 4]>],
+    deltas: &'a [Option<PerKind<Vec<Vec3>>>],
+    width: f32,
+    /// The file's width (the factors are shares of it).
+    file_width: f32,
+    /// For a cutout part: where its hull vertices split by texture coordinates.
+    split: Option<UvSplit<'a>>,
+}
+
+/// Hull vertices split by texture coordinates (a cutout part's hull carries the body's UVs).
+struct UvSplit<'a> {
+    /// The part's triangles in body vertex ids (before welding).
+    corners: &'a [[u32; 3]],
+    /// Per body vertex, the body vertex whose UVs its hull vertex takes (see `uv_classes`).
+    classes: &'a [u32],
+}
+
+/// How much further than the width a cut-out solid's inverted hull grows its mask. Seen at
+/// the silhouette, the rim of an inverted hull is the hull's far side, which lies up to about
+/// sqrt(2 w R) along a surface curved with radius R from where the body turns away (6 widths on
+/// a sphere 19 widths across): a mask grown by the width there is cut where a hole is
+/// nearby, and the silhouette line breaks at every hole that reaches it. Grown by twice the
+/// width (and each shape by at most its share of its own thickness, as every cutout mask),
+/// holes narrower than four widths are closed in the inverted hull, so the silhouette line
+/// runs across their ends; seen through both walls they show the far wall's hull, black, as
+/// any gap narrower than the line fills. Wider holes keep their see-through.
+pub const SOLID_CUTOUT_GROWTH: f32 = 2.0;
+
+/// Which hull triangles of a body primitive a [`part_hull`] call makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pass {
+    /// Everything (a body without a cutout).
+    All,
+    /// The inverted hull of a cut-out body's solids.
+    CutoutSolidHull,
+    /// Everything else of a cut-out body: its solids' layers behind the surface, its cards.
+    Rest,
+}
+
+/// The hull primitive of one body primitive, or the part of it `pass` names (`None` when
+/// nothing of it is left to outline).
+fn part_hull(
+    s: &Surface,
+    part: &Part,
+    welded: &Welded,
+    inputs: &HullInputs,
+    pass: Pass,
+) -> Option<HullPrimitive> {
+    let tris = &s.triangles[part.triangles.clone()];
+    let card = |t: &[u32; 3]| inputs.cards.get(t[0] as usize) == Some(&true);
+    let keep = |t: &[u32; 3]| {
+        inputs
+            .factors
+            .is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
+            && (pass != Pass::CutoutSolidHull || !card(t))
+    };
+    let layers = |t: &[u32; 3]| match pass {
+        _ if card(t) => Layers::Card {
+            two_sided: part.double_sided,
+        },
+        Pass::Rest => Layers::Back,
+        Pass::All | Pass::CutoutSolidHull => Layers::Front,
+    };
+    let boundary = |a: u32, b: u32| {
+        inputs
+            .card_edges
+            .is_some_and(|e| e.get(&(a.min(b), a.max(b))) == Some(&1))
+    };
+    let split = inputs.split.as_ref().map(|u| emit::Split {
+        corners: u.corners,
+        classes: u.classes,
+    });
+    let (used, indices) = emit::compact(
+        tris,
+        welded.positions.len(),
+        s.parts.len() == 1 && inputs.cards.is_empty(),
+        split.as_ref(),
+        keep,
+        layers,
+        boundary,
+    );
+    if indices.is_empty() {
+        return None;
+    }
+    let skin = part
+        .skin_types
+        .iter()
+        .enumerate()
+        .map(|(set, &types)| emit::SkinSet {
+            joints: used
+                .iter()
+                .map(|u| inputs.joints[set][u.vertex as usize].map(f32::from))
+                .collect(),
+            weights: used
+                .iter()
+                .map(|u| inputs.weights[set][u.vertex as usize])
+                .collect(),
+            types,
+        })
+        .collect();
+    // A cut-out part's layers behind its surface (and both layers of a cut-out card) sit just
+    // behind it: the line along its cut edges comes from the grown mask, and a layer a whole
+    // width behind would slide to one side of a leaf or a hole seen at an angle.
+    let depth = |u: &HullVertex| -> f32 {
+        let card = inputs.cards.get(u.vertex as usize) == Some(&true);
+        match u.kind {
+            emit::VertexKind::Back if part.cutout.is_some() => CUTOUT_CARD_DEPTH,
+            emit::VertexKind::Front if part.cutout.is_some() && card => CUTOUT_CARD_DEPTH,
+            _ => 1.0,
+        }
+    };
+    let targets = inputs
+        .deltas
+        .iter()
+        .map(|d| d.as_ref().and_then(|d| hull_target(&used, d, &depth)))
+        .collect();
+    let uvs = match &part.cutout {
+        Some(c) => (0..c.sets)
+            .map(|set| used.iter().map(|u| s.uvs[set][u.source as usize]).collect())
+            .collect(),
+        None => Vec::new(),
+    };
+    // The widths its vertices got (rim inner edges stay on the body and have none).
+    let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+    for u in used
+        .iter()
+        .filter(|u| u.kind.placed_as() != emit::VertexKind::Inner)
+    {
+        let w = inputs
+            .factors
+            .map_or(inputs.width, |f| f[u.vertex as usize] * inputs.file_width);
+        lo = lo.min(w);
+        hi = hi.max(w);
+    }
+    Some(HullPrimitive {
+        body_primitive: part.primitive,
+        positions: used
+            .iter()
+            .map(|u| {
+                let p = welded.positions[u.vertex as usize];
+                // The flat bands of a two-sided card's two rims lie in one plane: each outer
+                // edge sits a hair towards the side its rim faces, so that a ray tracer
+                // (Cycles) meets the one that faces it first rather than either at random. The
+                // inner edges stay exactly on the card's edge (off it, a sliver of background
+                // opens between the card and its line), as does a single-sided card's whole
+                // rim (out of the plane, it would face a viewer just behind the card).
+                let behind = inputs.offsets.at(emit::VertexKind::Back, u.vertex);
+                let side = match u.kind {
+                    emit::VertexKind::Outer if part.double_sided => -RIM_SIDE_GAP,
+                    emit::VertexKind::OuterOther => RIM_SIDE_GAP,
+                    _ => 0.0,
+                };
+                (p + inputs.offsets.at(u.kind, u.vertex) * depth(u) + behind * side).to_array()
+            })
+            .collect(),
+        indices,
+        skin,
+        targets,
+        uvs,
+        material: 0,
+        width: inputs.width,
+        width_range: if lo <= hi { [lo, hi] } else { [0.0, 0.0] },
+    })
+}
+
+/// How far towards the side it faces a two-sided card's flat rim band's outer edge sits off the
+/// card's plane, as a share of the distance of the card's layer behind it.
+pub const RIM_SIDE_GAP: f32 = 0.01;
+
+/// How far behind a cutout card its hull layers sit, as a share of the width.
+pub const CUTOUT_CARD_DEPTH: f32 = 0.1;
+
+/// One target's deltas at the hull's vertices (`None` when they are all zero); `depth` scales
+/// the change of a vertex's offset (see [`CUTOUT_CARD_DEPTH`]).
+fn hull_target(
+    used: &[HullVertex],
+    deltas: &PerKind<Vec<Vec3>>,
+    depth: &dyn Fn(&HullVertex) -> f32,
+) -> Option<Vec<[f32; 3]>> {
+    let out: Vec<[f32; 3]> = used
+        .iter()
+        .map(|u| {
+            let d = deltas.at(u.kind, u.vertex);
+            let k = depth(u);
+            if k == 1.0 {
+                return d.to_array();
+            }
+            // The body's own delta plus k times the change of the offset.
+            let moved = deltas.at(emit::VertexKind::Inner, u.vertex);
+            (moved + (d - moved) * k).to_array()
+        })
+        .collect();
+    out.iter().any(|d| *d != [0.0; 3]).then_some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hull::emit::VertexKind;
+
+    #[test]
+    fn unused_kinds_read_as_zero() {
+        let d = PerKind {
+            front: vec![Vec3::X],
+            back: Vec::new(),
+            inner: Vec::new(),
+            outer: Vec::new(),
+            fold: Vec::new(),
+            fold_other: Vec::new(),
+        };
+        let used = [
+            HullVertex {
+                vertex: 0,
+                kind: VertexKind::Front,
+                source: u32::MAX,
+            },
+            HullVertex {
+                vertex: 0,
+                kind: VertexKind::Back,
+                source: u32::MAX,
+            },
+        ];
+        assert_eq!(
+            hull_target(&used, &d, &|_| 1.0),
+            Some(vec![[1.0, 0.0, 0.0], [0.0; 3]])
+        );
+    }
+}

@@ -1,0 +1,457 @@
+//! Growing a cutout's mask by the outline width (exactly, with distance transforms), at most
+//! a share of each feature's own local thickness, so that a card's hull follows the alpha
+//! contour with a line that fits every strand.
+
+use super::AlphaMap;
+
+/// Squared Euclidean distance transform in one dimension (Felzenszwalb and Huttenlocher,
+/// the lower envelope of parabolas): on return, `f[q]` is the least of `f[p]` plus the squared
+/// distance from p to q (with `f` 0 at seeds and [`FAR`] elsewhere, the squared distance to
+/// the nearest seed; it is exact for any values). `v`, `z` and `out` are scratch (`z` one
+/// longer).
+///
+/// Distances along the line are scaled by `scale` (texels of an axis stretched to a common
+/// unit), so that two passes give an elliptical distance.
+fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], out: &mut [f64], scale: f64) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let s2 = scale * scale;
+    let meet = |f: &[f64], q: usize, p: usize| {
+        ((f[q] + s2 * (q * q) as f64) - (f[p] + s2 * (p * p) as f64))
+            / (2.0 * s2 * (q as f64 - p as f64))
+    };
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    for q in 1..n {
+        let mut s = meet(f, q, v[k]);
+        while s <= z[k] {
+            k -= 1;
+            s = meet(f, q, v[k]);
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for (q, o) in out.iter_mut().enumerate() {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let d = q as f64 - v[k] as f64;
+        *o = s2 * d * d + f[v[k]];
+    }
+    f.copy_from_slice(out);
+}
+
+/// "No seed here" for [`edt_1d`]: far beyond any squared distance in an image, and small
+/// enough that differences of such values stay exact next to squared texel indices.
+const FAR: f64 = 1e18;
+
+/// The mask of the texels whose alpha is at least `threshold` (0..=255), grown by `radius`
+/// texels along x and y (an ellipse: texels need not be square on the surface): 255 inside,
+/// 0 outside. Tiles wrap around where `repeat` says so, and clamp to the edge otherwise.
+///
+/// Cost: an exact distance transform, O(texels) time, over the image padded by `radius`.
+pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) -> Vec<u8> {
+    let seeds: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
+    grown(map.width, map.height, &seeds, radius, repeat)
+        .into_iter()
+        .map(|g| if g { 255 } else { 0 })
+        .collect()
+}
+
+/// A line at most this many texels wide (along x) is not limited by the local thickness:
+/// it is at the mask's own resolution, where a feature's texels are its detail (bilinear
+/// filtering and mipmaps blur them anyway). A low-resolution mask (a hair card's strands,
+/// one texel wide for their last few rows) keeps its line to the tips.
+pub const UNLIMITED_TEXELS: f64 = 4.0;
+
+/// Like [`grow`], but each feature of the cutout (a strand, a wire, a frame one texel wide,
+/// the stem of a sign) is grown by at most `frac` times its own local thickness, so that thin
+/// features get a thin line, as small parts do, also where they are joined to a big shape
+/// (which keeps its full line). The local thickness at a texel is the diameter of the largest
+/// disc inside the kept texels that covers it (a strip's width, a disc's diameter), measured
+/// with texels `radius[1] / radius[0]` as tall as they are wide, as on the surface.
+///
+/// Growth radii are quantised to levels: `radius` divided by powers of sqrt(2), down to the
+/// nearest texel's distance (a feature that allows less is not grown). For each level g, the kept
+/// texels that survive an opening (an erosion, then a dilation) by a disc of diameter g /
+/// `frac` are grown by g; the result is the union of the levels and the kept texels. So a
+/// texel's line is at most `frac` times its local thickness, and at most 29% less (one level)
+/// than that where it is below `radius`; but never less than the widest level of at most
+/// [`UNLIMITED_TEXELS`]. `frac` 0 grows every texel by `radius`.
+///
+/// Cost: exact distance transforms, O(texels) each: one of the cut texels, one per level in
+/// use (at most about 2 log2 of the radius in texels, fewer where no feature has that
+/// thickness) for its opening, and one for the growth of all levels at once (a distance
+/// transform that starts each kept texel at minus its line squared): O(texels x levels) in
+/// all, 8 bytes a texel.
+pub fn grow_by_local_thickness(
+    map: &AlphaMap,
+    threshold: u8,
+    radius: [f32; 2],
+    repeat: [bool; 2],
+    frac: f32,
+) -> Vec<u8> {
+    if frac.is_nan() || frac <= 0.0 {
+        return grow(map, threshold, radius, repeat);
+    }
+    let (w, h) = (map.width as usize, map.height as usize);
+    let kept: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
+    let mut out: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
+    let rx = f64::from(radius[0]);
+    if w == 0 || h == 0 || rx.is_nan() || rx <= 0.0 || radius[1].is_nan() || radius[1] <= 0.0 {
+        return out;
+    }
+    // Distances are measured in texels along x; a texel is `sy` of those tall.
+    let sy = rx / f64::from(radius[1]);
+    // Texel centres meet a disc one texel wider than the shape it fits in (the centres of
+    // a strip W texels wide lie within (W + 1) / 2 of a cut texel's centre): an opening by
+    // a disc of diameter D keeps the features at least D - 1 texels thick; its radius is
+    // widened by half a texel (along the coarser axis, so that no feature grows more).
+    let half = 0.5 * sy.max(1.0);
+    let levels: Vec<(f64, f64)> = (0..)
+        .map(|k| rx * std::f64::consts::FRAC_1_SQRT_2.powi(k))
+        // A line shorter than the nearest texel grows nothing.
+        .take_while(|&g| g >= sy.min(1.0))
+        .take(64)
+        .map(|g| (g, g / (2.0 * f64::from(frac)) + half))
+        .collect();
+    let Some(&(_, widest)) = levels.first() else {
+        return out;
+    };
+    if rx <= UNLIMITED_TEXELS {
+        return grow(map, threshold, radius, repeat);
+    }
+    // The squared distance of every texel to the nearest cut one, up to the widest disc.
+    let cut: Vec<bool> = kept.iter().map(|&k| !k).collect();
+    let reach = widest + 1.0;
+    let to_cut = squared_distances(
+        map.width,
+        map.height,
+        &cut.iter()
+            .map(|&c| if c { 0.0 } else { FAR })
+            .collect::<Vec<_>>(),
+        [1.0, sy],
+        [reach, reach / sy],
+        repeat,
+    );
+    // Per kept texel, the line it allows: the radius of the widest level whose opening
+    // covers it, and at least the widest level of at most UNLIMITED_TEXELS.
+    let floor = levels
+        .iter()
+        .map(|l| l.0)
+        .find(|&g| g <= UNLIMITED_TEXELS * (1.0 + 1e-9))
+        .unwrap_or(0.0);
+    let mut growth = vec![floor; w * h];
+    let mut previous: Option<Vec<bool>> = None;
+    for (g, disc) in levels.into_iter().filter(|l| l.0 > floor) {
+        // The centres of the discs that fit (a cut texel's centre lies further than the
+        // disc's radius) ...
+        let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
+        if !centres.contains(&true) || previous.as_ref() == Some(&centres) {
+            // Nothing fits, or the same as at the level above, which allows more.
+            previous = Some(centres);
+            continue;
+        }
+        // ... and the texels they cover (the opening).
+        let opened = grown(
+            map.width,
+            map.height,
+            &centres,
+            [disc as f32, (disc / sy) as f32],
+            repeat,
+        );
+        for (t, o) in growth.iter_mut().zip(opened) {
+            if o && *t < g {
+                *t = g;
+            }
+        }
+        previous = Some(centres);
+    }
+    // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
+    // kept texels c is at most 0, one distance transform for all levels (it takes any
+    // values at the seeds).
+    let start: Vec<f64> = kept
+        .iter()
+        .zip(&growth)
+        .map(|(&k, &g)| if k { -g * g } else { FAR })
+        .collect();
+    let power = squared_distances(
+        map.width,
+        map.height,
+        &start,
+        [1.0, sy],
+        [rx, rx / sy],
+        repeat,
+    );
+    let tolerance = 1e-9 * rx * rx; // texels exactly a line away are inside
+    for (o, d) in out.iter_mut().zip(power) {
+        if d <= tolerance {
+            *o = 255;
+        }
+    }
+    out
+}
+
+/// The texels within `radius` (an ellipse, in texels along x and y) of a seed.
+fn grown(
+    width: u32,
+    height: u32,
+    seeds: &[bool],
+    radius: [f32; 2],
+    repeat: [bool; 2],
+) -> Vec<bool> {
+    let [rx, ry] = radius.map(|r| f64::from(r.max(1e-3)));
+    // Distances are in units of the radius: inside the ellipse is within 1.
+    let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
+    let start: Vec<f64> = seeds.iter().map(|&s| if s { 0.0 } else { FAR }).collect();
+    squared_distances(
+        width,
+        height,
+        &start,
+        [1.0 / rx, 1.0 / ry],
+        [rx, ry],
+        repeat,
+    )
+    .into_iter()
+    .map(|d| d <= r2)
+    .collect()
+}
+
+/// The least, over texels c, of `start[c]` plus the squared distance to c, with one texel
+/// `unit[0]` long along x and `unit[1]` along y: with `start` 0 at seeds and [`FAR`]
+/// elsewhere, the squared distance to the nearest seed. Exact up to `reach` texels along x
+/// and y. The image is padded by `reach` on every side (wrapped where `repeat`
+/// says so, its edge texels repeated otherwise), so that distances cross the edges as the
+/// sampler does; a reach beyond the image size adds nothing more.
+///
+/// Cost: two passes of [`edt_1d`], O(texels) time, over the padded image.
+fn squared_distances(
+    width: u32,
+    height: u32,
+    start: &[f64],
+    unit: [f64; 2],
+    reach: [f64; 2],
+    repeat: [bool; 2],
+) -> Vec<f64> {
+    let (w, h) = (width as usize, height as usize);
+    let pad = |r: f64, n: usize| {
+        if r.is_finite() && r > 0.0 {
+            (r.ceil() as usize).min(n)
+        } else {
+            0
+        }
+    };
+    let (px, py) = (pad(reach[0], w), pad(reach[1], h));
+    let (pw, ph) = (w + 2 * px, h + 2 * py);
+    let src = |x: isize, y: isize| -> f64 {
+        let pick = |c: isize, n: usize, wrap: bool| -> usize {
+            if wrap {
+                c.rem_euclid(n as isize) as usize
+            } else {
+                c.clamp(0, n as isize - 1) as usize
+            }
+        };
+        let xs = pick(x, w, repeat[0]);
+        let ys = pick(y, h, repeat[1]);
+        start[ys * w + xs]
+    };
+    let mut grid = vec![FAR; pw * ph];
+    for y in 0..ph {
+        for x in 0..pw {
+            grid[y * pw + x] = src(x as isize - px as isize, y as isize - py as isize);
+        }
+    }
+    let n = pw.max(ph);
+    let (mut f, mut v, mut z, mut out) = (
+        vec![0.0f64; n],
+        vec![0usize; n],
+        vec![0.0f64; n + 1],
+        vec![0.0f64; n],
+    );
+    for x in 0..pw {
+        for y in 0..ph {
+            f[y] = grid[y * pw + x];
+        }
+        edt_1d(
+            &mut f[..ph],
+            &mut v[..ph],
+            &mut z[..=ph],
+            &mut out[..ph],
+            unit[1],
+        );
+        for y in 0..ph {
+            grid[y * pw + x] = f[y];
+        }
+    }
+    for y in 0..ph {
+        let row = &mut grid[y * pw..(y + 1) * pw];
+        f[..pw].copy_from_slice(row);
+        edt_1d(
+            &mut f[..pw],
+            &mut v[..pw],
+            &mut z[..=pw],
+            &mut out[..pw],
+            unit[0],
+        );
+        row.copy_from_slice(&f[..pw]);
+    }
+    let mut cropped = Vec::with_capacity(w * h);
+    for y in 0..h {
+        cropped.extend_from_slice(&grid[(y + py) * pw + px..(y + py) * pw + px + w]);
+    }
+    cropped
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disk_map(size: u32, r: f32) -> AlphaMap {
+        let c = size as f32 / 2.0;
+        let alpha = (0..size * size)
+            .map(|i| {
+                let (x, y) = ((i % size) as f32 + 0.5, (i / size) as f32 + 0.5);
+                if (x - c).hypot(y - c) <= r { 255 } else { 0 }
+            })
+            .collect();
+        AlphaMap {
+            width: size,
+            height: size,
+            alpha,
+        }
+    }
+
+    #[test]
+    fn growing_a_disk_gives_a_bigger_disk() {
+        let map = disk_map(64, 10.0);
+        let grown = grow(&map, 128, [5.0; 2], [false; 2]);
+        let area = grown.iter().filter(|&&a| a == 255).count() as f32;
+        let expected = std::f32::consts::PI * 15.0 * 15.0;
+        assert!(
+            (area - expected).abs() / expected < 0.06,
+            "{area} vs {expected}"
+        );
+        // Everything of the original is kept.
+        for (g, a) in grown.iter().zip(&map.alpha) {
+            assert!(*a == 0 || *g == 255);
+        }
+    }
+
+    #[test]
+    fn growth_is_elliptical_for_stretched_texels() {
+        let mut map = AlphaMap {
+            width: 32,
+            height: 32,
+            alpha: vec![0; 1024],
+        };
+        map.alpha[16 * 32 + 16] = 255;
+        let grown = grow(&map, 128, [6.0, 2.0], [false; 2]);
+        assert_eq!(grown[16 * 32 + 22], 255, "6 along x");
+        assert_eq!(grown[16 * 32 + 23], 0);
+        assert_eq!(grown[18 * 32 + 16], 255, "2 along y");
+        assert_eq!(grown[19 * 32 + 16], 0);
+    }
+
+    #[test]
+    fn growth_wraps_on_repeating_textures_only() {
+        let mut map = AlphaMap {
+            width: 16,
+            height: 16,
+            alpha: vec![0; 256],
+        };
+        map.alpha[8 * 16] = 255; // x = 0, y = 8
+        let wrapped = grow(&map, 128, [2.0; 2], [true, true]);
+        let clamped = grow(&map, 128, [2.0; 2], [false, false]);
+        assert_eq!(wrapped[8 * 16 + 15], 255, "wraps to the right edge");
+        assert_eq!(clamped[8 * 16 + 15], 0);
+        assert_eq!(clamped[8 * 16 + 2], 255);
+    }
+
+    #[test]
+    fn thin_shapes_grow_less_than_thick_ones() {
+        // A disc of radius 10 and a wire one texel wide, 14 texels from it.
+        let mut map = disk_map(64, 10.0);
+        for y in 4..60 {
+            map.alpha[y * 64 + 56] = 255;
+        }
+        let plain = grow(&map, 128, [7.0; 2], [false; 2]);
+        let shaped = grow_by_local_thickness(&map, 128, [7.0; 2], [false; 2], 0.5);
+        // The disc (20 across) keeps the full radius of 7 ...
+        assert_eq!(shaped[32 * 64 + 32 + 16], 255);
+        assert_eq!(plain[32 * 64 + 32 + 16], 255);
+        assert_eq!(shaped[32 * 64 + 32 + 17], 0);
+        // ... the wire (1 thick) grows by the least level, 3.5 (7 / sqrt(2)^2, the widest
+        // of at most UNLIMITED_TEXELS), where the plain growth adds 7.
+        assert_eq!(plain[30 * 64 + 50], 255);
+        assert_eq!(shaped[30 * 64 + 50], 0);
+        assert_eq!(shaped[30 * 64 + 53], 255);
+        // frac 0: every shape by the radius; and a line of at most UNLIMITED_TEXELS is the
+        // mask's own resolution, not limited.
+        assert_eq!(
+            grow_by_local_thickness(&map, 128, [7.0; 2], [false; 2], 0.0),
+            plain
+        );
+        assert_eq!(
+            grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.5),
+            grow(&map, 128, [3.5; 2], [false; 2])
+        );
+    }
+
+    /// The kept texels of `grown` in row `y` (as x ranges).
+    fn row(grown: &[u8], size: usize, y: usize) -> Vec<usize> {
+        (0..size).filter(|&x| grown[y * size + x] == 255).collect()
+    }
+
+    #[test]
+    fn a_wire_joined_to_a_square_grows_by_its_own_thickness() {
+        // A square 48 texels across (x and y 8..56) with a wire one texel wide from its
+        // right side to x = 120 along row 30, and a stem 14 texels wide hanging below it
+        // (x 24..38, down to y = 120).
+        let size = 128usize;
+        let mut alpha = vec![0u8; size * size];
+        for y in 8..56 {
+            for x in 8..56 {
+                alpha[y * size + x] = 255;
+            }
+        }
+        for x in 56..120 {
+            alpha[30 * size + x] = 255;
+        }
+        for y in 56..120 {
+            for x in 24..38 {
+                alpha[y * size + x] = 255;
+            }
+        }
+        let map = AlphaMap {
+            width: size as u32,
+            height: size as u32,
+            alpha,
+        };
+        let radius = 16.0;
+        let shaped = grow_by_local_thickness(&map, 128, [radius; 2], [false; 2], 0.5);
+        let plain = grow(&map, 128, [radius; 2], [false; 2]);
+        // The square grows by the full radius, as in the plain growth: along row 36 (away
+        // from the wire and from the corners, which the opening rounds) from the image's
+        // edge to x = 71.
+        assert_eq!(row(&shaped, size, 36), (0..72).collect::<Vec<_>>());
+        assert!((0..72).all(|x| plain[36 * size + x] == 255));
+        // The wire grows by far less than the radius: by the least level, 4 (16 / sqrt(2)^4),
+        // away from the square (at x = 100, rows 26..35 only), where the plain growth adds 16.
+        let column = |g: &[u8], x: usize| -> Vec<usize> {
+            (0..size).filter(|&y| g[y * size + x] == 255).collect()
+        };
+        assert_eq!(column(&shaped, 100), (26..35).collect::<Vec<_>>());
+        assert_eq!(column(&plain, 100), (14..47).collect::<Vec<_>>());
+        // The stem (14 thick) by at most half its thickness, 7: its level is 5.66, where the
+        // plain growth adds 16.
+        assert_eq!(row(&shaped, size, 100), (19..43).collect::<Vec<_>>());
+        assert_eq!(row(&plain, size, 100), (8..54).collect::<Vec<_>>());
+    }
+}
