@@ -2,13 +2,16 @@
 //! Deforming draws (skins, morph targets) read the pose pass's outputs instead of their
 //! primitive's vertices.
 
+mod materials;
+mod upload;
+
 use std::collections::HashMap;
 
 use glam::Mat4;
-use wgpu::util::DeviceExt;
 
 use super::pose::{PosePass, Stream};
-use crate::model::{AlphaMode, Model, Posed, SamplerDesc, Wrap};
+use crate::model::{AlphaMode, Model, Posed};
+use upload::{GpuPrim, instance};
 
 /// Depth format of the scene pass.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -32,22 +35,6 @@ struct FrameUniform {
     params: [f32; 4],
 }
 
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct InstanceData {
-    model: [[f32; 4]; 4],
-    normal: [[f32; 4]; 4],
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct MaterialUniform {
-    base_color: [f32; 4],
-    uv_row0: [f32; 4],
-    uv_row1: [f32; 4],
-    params: [f32; 4],
-}
-
 /// How a draw is rasterized; one pipeline per distinct key and target format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipeKey {
@@ -58,61 +45,6 @@ struct PipeKey {
     cull: bool,
     cw: bool,
     alpha: AlphaMode,
-}
-
-struct GpuPrim {
-    /// Static vertex streams (absent when every draw of the primitive deforms).
-    positions: Option<Stream>,
-    normals: Option<Stream>,
-    attrs: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    count: u32,
-    /// Object-space points whose convex hull holds every vertex (see [`bound_points`]).
-    bound_points: Vec<glam::Vec3>,
-}
-
-/// Primitives with at most this many vertices bound themselves with their vertices.
-const EXACT_BOUND_VERTICES: usize = 4096;
-/// Cells per axis of the grid that bounds larger primitives.
-const BOUND_GRID: usize = 16;
-
-/// Points whose convex hull holds every vertex of `positions`, for the per-frame screen
-/// rectangle: the vertices themselves for small primitives; for larger ones, the corners of the
-/// bounding box of the vertices in each occupied cell of a 16^3 grid over the primitive's box
-/// (some ten thousand points for a million vertices, at most a cell's size looser than exact),
-/// unless that gives more points than vertices.
-fn bound_points(positions: &[[f32; 3]]) -> Vec<glam::Vec3> {
-    use glam::Vec3;
-    if positions.len() <= EXACT_BOUND_VERTICES {
-        return positions.iter().map(|p| Vec3::from(*p)).collect();
-    }
-    let (lo, hi) = crate::model::bounds_of(positions);
-    let n = BOUND_GRID as f32;
-    let scale = (hi - lo).max(Vec3::splat(1e-30)).recip() * n;
-    let mut cells: HashMap<(usize, usize, usize), (Vec3, Vec3)> = HashMap::new();
-    for p in positions {
-        let p = Vec3::from(*p);
-        let c = ((p - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(n - 1.0));
-        let e = cells
-            .entry((c.x as usize, c.y as usize, c.z as usize))
-            .or_insert((p, p));
-        e.0 = e.0.min(p);
-        e.1 = e.1.max(p);
-    }
-    if cells.len() * 8 >= positions.len() {
-        return positions.iter().map(|p| Vec3::from(*p)).collect();
-    }
-    let mut out = Vec::with_capacity(cells.len() * 8);
-    for (a, b) in cells.into_values() {
-        for i in 0..8 {
-            out.push(Vec3::new(
-                if i & 1 == 0 { a.x } else { b.x },
-                if i & 2 == 0 { a.y } else { b.y },
-                if i & 4 == 0 { a.z } else { b.z },
-            ));
-        }
-    }
-    out
 }
 
 struct GpuDraw {
@@ -230,222 +162,10 @@ impl ScenePass {
             bind_group_layouts: &[Some(&frame_layout), Some(&mat_layout)],
             immediate_size: 0,
         });
-
-        // Textures (sRGB, as glTF base colour is) and one sampler per distinct setting.
-        let textures: Vec<wgpu::TextureView> = model
-            .images
-            .iter()
-            .map(|img| texture_srgb(device, queue, img.width, img.height, &img.rgba))
-            .collect();
-        let white = texture_srgb(device, queue, 1, 1, &[255; 4]);
-        let mut samplers: HashMap<SamplerDesc, wgpu::Sampler> = HashMap::new();
-        let default_sampler = SamplerDesc {
-            mag_linear: true,
-            min_linear: true,
-            wrap_u: Wrap::Repeat,
-            wrap_v: Wrap::Repeat,
-        };
-        let mut sampler_for = |d: SamplerDesc| -> wgpu::Sampler {
-            samplers
-                .entry(d)
-                .or_insert_with(|| {
-                    let mode = |w| match w {
-                        Wrap::Repeat => wgpu::AddressMode::Repeat,
-                        Wrap::Mirror => wgpu::AddressMode::MirrorRepeat,
-                        Wrap::Clamp => wgpu::AddressMode::ClampToEdge,
-                    };
-                    let filt = |l| {
-                        if l {
-                            wgpu::FilterMode::Linear
-                        } else {
-                            wgpu::FilterMode::Nearest
-                        }
-                    };
-                    device.create_sampler(&wgpu::SamplerDescriptor {
-                        label: Some("base colour"),
-                        address_mode_u: mode(d.wrap_u),
-                        address_mode_v: mode(d.wrap_v),
-                        mag_filter: filt(d.mag_linear),
-                        min_filter: filt(d.min_linear),
-                        ..Default::default()
-                    })
-                })
-                .clone()
-        };
-        let materials = model
-            .materials
-            .iter()
-            .map(|m| {
-                let (view, smp, uv) = match &m.base_texture {
-                    Some(t) => {
-                        let tex = &model.textures[t.texture];
-                        (&textures[tex.image], sampler_for(tex.sampler), t.transform)
-                    }
-                    None => (
-                        &white,
-                        sampler_for(default_sampler),
-                        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
-                    ),
-                };
-                let u = MaterialUniform {
-                    base_color: m.base_color,
-                    uv_row0: [uv[0][0], uv[0][1], uv[0][2], 0.0],
-                    uv_row1: [uv[1][0], uv[1][1], uv[1][2], 0.0],
-                    params: [
-                        m.alpha_cutoff,
-                        m.base_texture.is_some() as u32 as f32,
-                        m.unlit as u32 as f32,
-                        (m.alpha_mode == AlphaMode::Blend) as u32 as f32,
-                    ],
-                };
-                let buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("material"),
-                    contents: bytemuck::bytes_of(&u),
-                    usage: wgpu::BufferUsages::UNIFORM,
-                });
-                device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("material"),
-                    layout: &mat_layout,
-                    entries: &[
-                        wgpu::BindGroupEntry {
-                            binding: 0,
-                            resource: buf.as_entire_binding(),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 1,
-                            resource: wgpu::BindingResource::TextureView(view),
-                        },
-                        wgpu::BindGroupEntry {
-                            binding: 2,
-                            resource: wgpu::BindingResource::Sampler(&smp),
-                        },
-                    ],
-                })
-            })
-            .collect();
-
-        let mut rigid_use = vec![false; model.primitives.len()];
-        for d in &model.draws {
-            rigid_use[d.primitive] |= !d.deforms(model);
-        }
-        let gpu_prims: Vec<GpuPrim> = model
-            .primitives
-            .iter()
-            .zip(&rigid_use)
-            .map(|(p, &rigid)| {
-                let mk = |label, contents: &[u8], usage| {
-                    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some(label),
-                        // wgpu refuses empty buffers; a 4-byte dummy keeps empty primitives legal.
-                        contents: if contents.is_empty() {
-                            &[0; 4]
-                        } else {
-                            contents
-                        },
-                        usage,
-                    })
-                };
-                GpuPrim {
-                    positions: rigid.then(|| {
-                        Stream::whole(mk(
-                            "positions",
-                            bytemuck::cast_slice(&p.positions),
-                            wgpu::BufferUsages::VERTEX,
-                        ))
-                    }),
-                    normals: p.normals.as_ref().filter(|_| rigid).map(|n| {
-                        Stream::whole(mk(
-                            "normals",
-                            bytemuck::cast_slice(n),
-                            wgpu::BufferUsages::VERTEX,
-                        ))
-                    }),
-                    attrs: mk(
-                        "attrs",
-                        bytemuck::cast_slice(&p.attrs),
-                        wgpu::BufferUsages::VERTEX,
-                    ),
-                    indices: mk(
-                        "indices",
-                        bytemuck::cast_slice(&p.indices),
-                        wgpu::BufferUsages::INDEX,
-                    ),
-                    count: p.indices.len() as u32,
-                    bound_points: bound_points(&p.positions),
-                }
-            })
-            .collect();
-
-        let mut instances = Vec::with_capacity(model.draws.len());
-        let mut draws = Vec::with_capacity(model.draws.len());
-        for (i, d) in model.draws.iter().enumerate() {
-            let p = &model.primitives[d.primitive];
-            let m = &model.materials[p.material];
-            let flat = m.unlit
-                && m.base_texture.is_none()
-                && m.alpha_mode == AlphaMode::Opaque
-                && p.attrs.iter().all(|a| a.color == [255; 4]);
-            let skinned = d.skin.is_some();
-            instances.push(instance(if skinned { Mat4::IDENTITY } else { d.world }));
-            let (positions, normals) = match pose.outputs(i) {
-                Some(o) => (Some(o.positions.clone()), o.normals.clone()),
-                None => {
-                    let g = &gpu_prims[d.primitive];
-                    (g.positions.clone(), g.normals.clone())
-                }
-            };
-            draws.push(GpuDraw {
-                index: i,
-                prim: d.primitive,
-                material: p.material,
-                instance: i as u32,
-                key: PipeKey {
-                    flat,
-                    normals: p.normals.is_some(),
-                    cull: !m.double_sided,
-                    cw: d.mirrored,
-                    alpha: m.alpha_mode,
-                },
-                hull: p.hull,
-                center: d.world.transform_point3((p.bounds.0 + p.bounds.1) * 0.5),
-                world: d.world,
-                positions,
-                normals,
-                skinned,
-                points: None,
-            });
-        }
-        // Opaque first, hulls after bodies (their fragments then fail the depth test early),
-        // blended last.
-        draws.sort_by_key(|d| (d.key.alpha == AlphaMode::Blend, d.hull, d.key.flat));
-        if instances.is_empty() {
-            instances.push(instance(Mat4::IDENTITY));
-        }
-        let inst_buf = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("instances"),
-            contents: bytemuck::cast_slice(&instances),
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-        });
-        let frame_buf = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("frame"),
-            size: std::mem::size_of::<FrameUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let frame_bg = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame"),
-            layout: &frame_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: frame_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: inst_buf.as_entire_binding(),
-                },
-            ],
-        });
+        let materials = materials::bind_groups(device, queue, model, &mat_layout);
+        let gpu_prims = upload::prims(device, model);
+        let (instances, draws) = upload::draws(model, pose, &gpu_prims);
+        let (frame_buf, inst_buf, frame_bg) = upload::frame(device, &frame_layout, &instances);
         let mut pass = ScenePass {
             module,
             layout,
@@ -488,7 +208,7 @@ impl ScenePass {
         }
         queue.write_buffer(&self.instances, 0, bytemuck::cast_slice(&instances));
     }
-
+    /// The pipeline that draws `key` into `format`, created on first use.
     fn pipeline(
         &mut self,
         device: &wgpu::Device,
@@ -497,31 +217,7 @@ impl ScenePass {
     ) -> &wgpu::RenderPipeline {
         let (module, layout) = (&self.module, &self.layout);
         self.pipelines.entry((key, format)).or_insert_with(|| {
-            let pos = wgpu::VertexBufferLayout {
-                array_stride: 12,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3],
-            };
-            let nrm = wgpu::VertexBufferLayout {
-                array_stride: 12,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![1 => Float32x3],
-            };
-            let attrs = wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<crate::model::VertexAttrs>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Unorm8x4],
-            };
-            let with_normals = [Some(pos.clone()), Some(nrm), Some(attrs.clone())];
-            let without_normals = [Some(pos.clone()), Some(attrs)];
-            let only_pos = [Some(pos)];
-            let (vs, buffers): (&str, &[Option<wgpu::VertexBufferLayout>]) = if key.flat {
-                ("vs_flat", &only_pos)
-            } else if key.normals {
-                ("vs_main", &with_normals)
-            } else {
-                ("vs_no_normals", &without_normals)
-            };
+            let (vs, buffers) = vertex_stage(key);
             let fs = if key.flat {
                 "fs_flat"
             } else if key.alpha == AlphaMode::Mask {
@@ -531,19 +227,7 @@ impl ScenePass {
             };
             // Without NORMALs the fragment shader shades each posed triangle flat.
             let constants = [("FLAT_NORMALS", (!key.normals) as u32 as f64)];
-            let blend = (key.alpha == AlphaMode::Blend).then_some(wgpu::BlendState {
-                color: wgpu::BlendComponent {
-                    src_factor: wgpu::BlendFactor::SrcAlpha,
-                    dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-                    operation: wgpu::BlendOperation::Add,
-                },
-                // Alpha holds the lit flag or lighting term of what lies behind: keep it.
-                alpha: wgpu::BlendComponent {
-                    src_factor: wgpu::BlendFactor::Zero,
-                    dst_factor: wgpu::BlendFactor::One,
-                    operation: wgpu::BlendOperation::Add,
-                },
-            });
+            let blend = blend_state(key.alpha);
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some("scene"),
                 layout: Some(layout),
@@ -731,94 +415,54 @@ impl ScenePass {
     }
 }
 
-fn instance(world: Mat4) -> InstanceData {
-    InstanceData {
-        model: world.to_cols_array_2d(),
-        normal: world.inverse().transpose().to_cols_array_2d(),
-    }
-}
+/// Vertex stream of positions (location 0).
+const POSITIONS: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 12,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![0 => Float32x3],
+};
+/// Vertex stream of normals (location 1).
+const NORMALS: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 12,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![1 => Float32x3],
+};
+/// Vertex stream of UVs and colours (locations 2 and 3).
+const ATTRS: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: std::mem::size_of::<crate::model::VertexAttrs>() as u64,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Unorm8x4],
+};
 
-/// An sRGB texture holding `rgba`.
-fn texture_srgb(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    width: u32,
-    height: u32,
-    rgba: &[u8],
-) -> wgpu::TextureView {
-    // Images beyond the device's limit would be a validation error (a panic): shrink them.
-    let max = device.limits().max_texture_dimension_2d;
-    let shrunk;
-    let (width, height, rgba) = if width > max || height > max {
-        let scale = max as f32 / width.max(height) as f32;
-        let (w, h) = (
-            ((width as f32 * scale) as u32).clamp(1, max),
-            ((height as f32 * scale) as u32).clamp(1, max),
-        );
-        shrunk = image::RgbaImage::from_raw(width, height, rgba.to_vec())
-            .map(|img| image::imageops::resize(&img, w, h, image::imageops::FilterType::Triangle))
-            .map(|img| img.into_raw())
-            .unwrap_or_else(|| vec![255; (w * h * 4) as usize]);
-        (w, h, &shrunk[..])
+/// The vertex entry point of `key` and the vertex streams it reads.
+fn vertex_stage(
+    key: PipeKey,
+) -> (
+    &'static str,
+    &'static [Option<wgpu::VertexBufferLayout<'static>>],
+) {
+    if key.flat {
+        ("vs_flat", &[Some(POSITIONS)])
+    } else if key.normals {
+        ("vs_main", &[Some(POSITIONS), Some(NORMALS), Some(ATTRS)])
     } else {
-        (width, height, rgba)
-    };
-    let size = wgpu::Extent3d {
-        width,
-        height,
-        depth_or_array_layers: 1,
-    };
-    let tex = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("base colour"),
-        size,
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba8UnormSrgb,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-        view_formats: &[],
-    });
-    queue.write_texture(
-        wgpu::TexelCopyTextureInfo {
-            texture: &tex,
-            mip_level: 0,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        rgba,
-        wgpu::TexelCopyBufferLayout {
-            offset: 0,
-            bytes_per_row: Some(4 * width),
-            rows_per_image: Some(height),
-        },
-        size,
-    );
-    tex.create_view(&Default::default())
+        ("vs_no_normals", &[Some(POSITIONS), Some(ATTRS)])
+    }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn bound_points_hold_every_vertex() {
-        let small = crate::synth::torus(8, 8).positions;
-        assert_eq!(bound_points(&small).len(), small.len());
-        let big = crate::synth::torus_knot(300, 100).positions;
-        assert!(big.len() > EXACT_BOUND_VERTICES);
-        let pts = bound_points(&big);
-        assert!(pts.len() < big.len(), "{} points", pts.len());
-        // The points are box corners, 8 per occupied cell: every vertex lies in one of the boxes.
-        let boxes: Vec<(glam::Vec3, glam::Vec3)> =
-            pts.chunks_exact(8).map(|c| (c[0], c[7])).collect();
-        for v in &big {
-            let v = glam::Vec3::from(*v);
-            assert!(
-                boxes
-                    .iter()
-                    .any(|(a, b)| v.cmpge(*a).all() && v.cmple(*b).all()),
-                "vertex {v} outside every box"
-            );
-        }
-    }
+/// How `alpha` blends into the target: not at all but for [`AlphaMode::Blend`].
+fn blend_state(alpha: AlphaMode) -> Option<wgpu::BlendState> {
+    (alpha == AlphaMode::Blend).then_some(wgpu::BlendState {
+        color: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::SrcAlpha,
+            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+            operation: wgpu::BlendOperation::Add,
+        },
+        // Alpha holds the lit flag or lighting term of what lies behind: keep it.
+        alpha: wgpu::BlendComponent {
+            src_factor: wgpu::BlendFactor::Zero,
+            dst_factor: wgpu::BlendFactor::One,
+            operation: wgpu::BlendOperation::Add,
+        },
+    })
 }
