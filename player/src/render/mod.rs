@@ -247,25 +247,11 @@ impl Renderer {
         self.scene
             .update(queue, camera.view(), camera.proj(aspect), mode);
         self.scene.sort_blended(camera.eye());
-        let render_ts = |k: u32| {
-            timestamps.map(|(q, base)| wgpu::RenderPassTimestampWrites {
-                query_set: q,
-                beginning_of_pass_write_index: Some(base + 2 * k),
-                end_of_pass_write_index: Some(base + 2 * k + 1),
-            })
-        };
-
-        let compute_ts = |k: u32| {
-            timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
-                query_set: q,
-                beginning_of_pass_write_index: Some(base + 2 * k),
-                end_of_pass_write_index: Some(base + 2 * k + 1),
-            })
-        };
 
         // Before the steps: skin and morph what deforms.
         if pose && !self.pose.is_empty() {
-            self.pose.record(encoder, settings.hulls, compute_ts(3));
+            self.pose
+                .record(encoder, settings.hulls, compute_ts(timestamps, 3));
         }
 
         // Step 1: the scene.
@@ -278,10 +264,38 @@ impl Renderer {
                 &self.depth_view,
                 BACKGROUND,
                 settings.hulls,
-                render_ts(0),
+                render_ts(timestamps, 0),
             );
             return;
         }
+        let rect = self.write_band_params(queue, camera, aspect, settings);
+        let clear = wgpu::Color {
+            a: 0.0,
+            ..BACKGROUND
+        };
+        self.scene.record(
+            device,
+            encoder,
+            &self.scene_view,
+            SCENE_FORMAT,
+            &self.depth_view,
+            clear,
+            settings.hulls,
+            render_ts(timestamps, 0),
+        );
+        self.frame += 1;
+        self.record_bands(device, encoder, output, settings, rect, timestamps);
+    }
+
+    /// Writes the band parameters (thresholds, mode, and the rectangle of the target the drawn
+    /// geometry can reach) for steps 2 and 3, and returns that rectangle.
+    fn write_band_params(
+        &self,
+        queue: &wgpu::Queue,
+        camera: &Camera,
+        aspect: f32,
+        settings: &Settings,
+    ) -> scene::Rect {
         let t1 = settings.t1.clamp(0.0, 1.0);
         let t2 = settings.t2.clamp(t1, 1.0);
         let shading = (settings.bands == Bands::Shading) as u32 as f32;
@@ -296,22 +310,20 @@ impl Renderer {
         p[..4].copy_from_slice(&[t1, t2, shading, 0.0f32].map(f32::to_bits));
         p[4..].copy_from_slice(&[rect.x0, rect.y0, rect.x1, rect.y1]);
         queue.write_buffer(&self.params, 0, bytemuck::cast_slice(&p));
-        let clear = wgpu::Color {
-            a: 0.0,
-            ..BACKGROUND
-        };
-        self.scene.record(
-            device,
-            encoder,
-            &self.scene_view,
-            SCENE_FORMAT,
-            &self.depth_view,
-            clear,
-            settings.hulls,
-            render_ts(0),
-        );
-        self.frame += 1;
+        rect
+    }
 
+    /// Steps 2 and 3 after the scene pass: the exact min/max and the quantize, or in fast mode
+    /// both fused into one compute pass.
+    fn record_bands(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        output: &Output<'_>,
+        settings: &Settings,
+        rect: scene::Rect,
+        timestamps: Option<(&wgpu::QuerySet, u32)>,
+    ) {
         if let (true, Some(storage)) = (settings.previous_minmax, output.storage) {
             // Fast mode, steps 2+3 fused: quantize with last frame's min/max, measure this one's.
             let (prev, next) = if self.frame.is_multiple_of(2) {
@@ -328,8 +340,14 @@ impl Renderer {
                 output: storage,
                 output_view: output.view,
             };
-            self.quantize
-                .record_compute(device, encoder, &b, true, rect, compute_ts(2));
+            self.quantize.record_compute(
+                device,
+                encoder,
+                &b,
+                true,
+                rect,
+                compute_ts(timestamps, 2),
+            );
             return;
         }
 
@@ -339,7 +357,7 @@ impl Renderer {
             &self.reduce_bg,
             &self.minmax[0],
             rect,
-            compute_ts(1),
+            compute_ts(timestamps, 1),
         );
 
         // Step 3: quantize into the output.
@@ -354,8 +372,14 @@ impl Renderer {
                     output: storage,
                     output_view: output.view,
                 };
-                self.quantize
-                    .record_compute(device, encoder, &b, false, rect, compute_ts(2));
+                self.quantize.record_compute(
+                    device,
+                    encoder,
+                    &b,
+                    false,
+                    rect,
+                    compute_ts(timestamps, 2),
+                );
             }
             None => self.quantize.record(
                 device,
@@ -364,10 +388,34 @@ impl Renderer {
                 output.view,
                 output.format,
                 rect,
-                render_ts(2),
+                render_ts(timestamps, 2),
             ),
         }
     }
+}
+
+/// Render-pass timestamp writes for step `k`: slots `2k` and `2k + 1` after the frame's first.
+fn render_ts(
+    timestamps: Option<(&wgpu::QuerySet, u32)>,
+    k: u32,
+) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+    timestamps.map(|(q, base)| wgpu::RenderPassTimestampWrites {
+        query_set: q,
+        beginning_of_pass_write_index: Some(base + 2 * k),
+        end_of_pass_write_index: Some(base + 2 * k + 1),
+    })
+}
+
+/// Compute-pass timestamp writes for step `k`, as [`render_ts`].
+fn compute_ts(
+    timestamps: Option<(&wgpu::QuerySet, u32)>,
+    k: u32,
+) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+    timestamps.map(|(q, base)| wgpu::ComputePassTimestampWrites {
+        query_set: q,
+        beginning_of_pass_write_index: Some(base + 2 * k),
+        end_of_pass_write_index: Some(base + 2 * k + 1),
+    })
 }
 
 /// Scene target (sRGB view and raw view) and depth.
