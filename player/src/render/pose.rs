@@ -16,7 +16,7 @@ use glam::Mat4;
 use wgpu::util::DeviceExt;
 
 use crate::error::{Error, Result};
-use crate::model::{Model, Posed};
+use crate::model::{Model, Posed, Primitive};
 
 /// Invocations per workgroup (pose.wgsl).
 const WORKGROUP: u32 = 64;
@@ -133,177 +133,43 @@ impl PosePass {
     /// Uploads what posing needs for every deforming draw of `model` and allocates its outputs;
     /// an error when that is more than the device's storage buffers hold.
     pub fn new(device: &wgpu::Device, model: &Model) -> Result<PosePass> {
-        // Bodies first, then hulls: a frame without outlines runs the first part alone.
-        let mut order: Vec<usize> = (0..model.draws.len())
-            .filter(|&i| {
-                let d = &model.draws[i];
-                d.deforms(model) && !model.primitives[d.primitive].positions.is_empty()
-            })
-            .collect();
-        order.sort_by_key(|&i| model.primitives[model.draws[i].primitive].hull);
-
-        let (mut base, mut influences, mut deltas) =
-            (Vec::<f32>::new(), Vec::<u32>::new(), Vec::<f32>::new());
-        let mut prims: HashMap<usize, PrimAt> = HashMap::new();
-        let mut joint_at: HashMap<usize, u32> = HashMap::new();
-        let (mut joint_count, mut joint_draws) = (0usize, Vec::new());
-        let (mut morph_slots, mut morph_draws) = (0usize, Vec::new());
-        let mut records = Vec::with_capacity(order.len());
-        let mut table = Vec::new();
-        let mut vertices = 0usize;
-        let mut body_groups = 0usize;
-        for &i in &order {
-            let d = &model.draws[i];
-            let p = &model.primitives[d.primitive];
-            let n = p.positions.len();
-            let at = match prims.get(&d.primitive) {
-                Some(&at) => at,
-                None => {
-                    let base_at = to_u32(base.len(), "vertex data")?;
-                    base.extend_from_slice(p.positions.as_flattened());
-                    if let Some(normals) = &p.normals {
-                        base.extend_from_slice(normals.as_flattened());
-                    }
-                    let infl_at = to_u32(influences.len(), "skin data")?;
-                    if let Some(s) = &p.skinning {
-                        for (j, w) in s.joints.iter().zip(&s.weights) {
-                            influences.extend_from_slice(j);
-                            influences.extend(w.map(f32::to_bits));
-                        }
-                    }
-                    let target_normals =
-                        p.normals.is_some() && p.targets.iter().any(|t| t.normals.is_some());
-                    let stride = if target_normals { 6 * n } else { 3 * n };
-                    let delta_at = to_u32(deltas.len(), "morph data")?;
-                    for target in &p.targets {
-                        let start = deltas.len();
-                        deltas.resize(start + stride, 0.0);
-                        if let Some(dp) = &target.positions {
-                            deltas[start..start + 3 * n].copy_from_slice(dp.as_flattened());
-                        }
-                        if let (true, Some(dn)) = (target_normals, &target.normals) {
-                            deltas[start + 3 * n..start + 6 * n].copy_from_slice(dn.as_flattened());
-                        }
-                    }
-                    let at = PrimAt {
-                        base_at,
-                        infl_at,
-                        delta_at,
-                        stride: to_u32(stride, "morph data")?,
-                    };
-                    prims.insert(d.primitive, at);
-                    at
-                }
-            };
-            let joints_of_node = match d.skin {
-                Some(s) => *joint_at.entry(d.node).or_insert_with(|| {
-                    let first = joint_count;
-                    joint_count += model.rig.skins[s].joints.len();
-                    joint_draws.push(i);
-                    first as u32
-                }),
-                None => 0,
-            };
-            let morph_at = morph_slots;
-            if !p.targets.is_empty() {
-                morph_slots += 1 + p.targets.len();
-                morph_draws.push((i, 1 + p.targets.len()));
-            }
-            let groups = n.div_ceil(WORKGROUP as usize);
-            let record = Record {
-                first_group: to_u32(table.len(), "vertices")?,
-                count: to_u32(n, "vertices")?,
-                out_at: to_u32(vertices, "vertices")?,
-                sets: p.skinning.as_ref().map_or(0, |s| s.sets) as u32,
-                base_at: at.base_at,
-                normals: p.normals.is_some() as u32,
-                infl_at: at.infl_at,
-                joint_at: joints_of_node,
-                delta_at: at.delta_at,
-                stride: at.stride,
-                morph_at: to_u32(morph_at, "morph targets")?,
-                pad: 0,
-            };
-            table.extend(std::iter::repeat_n(records.len() as u32, groups));
-            if !p.hull {
-                body_groups = table.len();
-            }
-            records.push((i, record));
-            vertices += n;
-        }
-        let any_normals = records.iter().any(|(_, r)| r.normals != 0);
-        let out_floats = 3 * vertices * if any_normals { 2 } else { 1 };
-        // Everything must fit the device's storage buffers (a validation error would panic).
-        let limit = device.limits().max_storage_buffer_binding_size;
-        let sizes = [
-            ("vertex data", 4 * base.len() as u64),
-            ("skin data", 4 * influences.len() as u64),
-            ("morph targets", 4 * deltas.len() as u64),
-            ("posed vertices", 4 * out_floats as u64),
-        ];
-        if let Some((what, size)) = sizes.iter().find(|(_, s)| *s > limit) {
-            return Err(Error::msg(format!(
-                "the model's {what} for GPU skinning and morphing ({} MiB) is over this GPU's storage buffer limit ({} MiB)",
-                size >> 20,
-                limit >> 20
-            )));
-        }
-        let total_vertices = to_u32(vertices, "vertices")?;
-
-        let c = wgpu::ShaderStages::COMPUTE;
-        use super::{storage_entry, uniform_entry};
-        let mut entries: Vec<_> = (0..7).map(|b| storage_entry(b, c, true)).collect();
-        entries.extend([storage_entry(7, c, false), uniform_entry(8, c)]);
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("pose"),
-            entries: &entries,
-        });
-        let module = device.create_shader_module(wgpu::include_wgsl!("pose.wgsl"));
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("pose"),
-            layout: Some(
-                &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some("pose"),
-                    bind_group_layouts: &[Some(&layout)],
-                    immediate_size: 0,
-                }),
-            ),
-            module: &module,
-            entry_point: Some("pose"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let k = Packed::new(model)?;
+        let any_normals = k.records.iter().any(|(_, r)| r.normals != 0);
+        let out_floats = 3 * k.vertices * if any_normals { 2 } else { 1 };
+        k.check_limits(device, out_floats)?;
+        let total_vertices = to_u32(k.vertices, "vertices")?;
+        let (layout, pipeline) = pipeline(device);
 
         let none = wgpu::BufferUsages::empty();
         let dst = wgpu::BufferUsages::COPY_DST;
-        let record_list: Vec<Record> = records.iter().map(|(_, r)| *r).collect();
+        let record_list: Vec<Record> = k.records.iter().map(|(_, r)| *r).collect();
         let draws_buf = storage(
             device,
             "pose draws",
             bytemuck::cast_slice(&record_list),
             none,
         );
-        let base_buf = storage(device, "pose base", bytemuck::cast_slice(&base), none);
+        let base_buf = storage(device, "pose base", bytemuck::cast_slice(&k.base), none);
         let infl_buf = storage(
             device,
             "pose influences",
-            bytemuck::cast_slice(&influences),
+            bytemuck::cast_slice(&k.influences),
             none,
         );
-        let delta_buf = storage(device, "pose deltas", bytemuck::cast_slice(&deltas), none);
+        let delta_buf = storage(device, "pose deltas", bytemuck::cast_slice(&k.deltas), none);
         let joints = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("joint matrices"),
-            size: 64 * joint_count.max(1) as u64,
+            size: 64 * k.joint_count.max(1) as u64,
             usage: wgpu::BufferUsages::STORAGE | dst,
             mapped_at_creation: false,
         });
         let morph = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("morph weights"),
-            size: 8 * morph_slots.max(2) as u64,
+            size: 8 * k.morph_slots.max(2) as u64,
             usage: wgpu::BufferUsages::STORAGE | dst,
             mapped_at_creation: false,
         });
-        let table_buf = storage(device, "pose table", bytemuck::cast_slice(&table), none);
+        let table_buf = storage(device, "pose table", bytemuck::cast_slice(&k.table), none);
         let out = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("posed vertices"),
             size: (4 * out_floats as u64).max(64),
@@ -312,7 +178,7 @@ impl PosePass {
                 | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let groups = [table.len() as u32, body_groups as u32];
+        let groups = [k.table.len() as u32, k.body_groups as u32];
         let bind = groups.map(|g| {
             let limit = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("pose limit"),
@@ -335,31 +201,15 @@ impl PosePass {
                 ],
             })
         });
-        let mut outputs = HashMap::new();
-        for (i, r) in &records {
-            let stream = |at: u64| Stream {
-                buffer: out.clone(),
-                offset: at,
-                size: 12 * r.count as u64,
-            };
-            outputs.insert(
-                *i,
-                Outputs {
-                    positions: stream(12 * r.out_at as u64),
-                    normals: (r.normals != 0)
-                        .then(|| stream(12 * (vertices as u64 + r.out_at as u64))),
-                },
-            );
-        }
         Ok(PosePass {
             pipeline,
             bind,
             groups,
-            outputs,
+            outputs: k.outputs(&out),
             joints,
-            joint_draws,
+            joint_draws: k.joint_draws,
             morph,
-            morph_draws,
+            morph_draws: k.morph_draws,
         })
     }
 
@@ -422,4 +272,216 @@ impl PosePass {
         let x = groups.min(65535);
         pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
     }
+}
+
+/// The pose pass's layout: the contents of its shared buffers and one record per deforming
+/// draw, in dispatch order.
+#[derive(Default)]
+struct Packed {
+    /// Rest positions, then normals, of every deforming primitive.
+    base: Vec<f32>,
+    /// Joint indices and weight bits of every influence.
+    influences: Vec<u32>,
+    /// Morph target deltas.
+    deltas: Vec<f32>,
+    /// Where each primitive's data starts.
+    prims: HashMap<usize, PrimAt>,
+    /// The first joint matrix of each skinned node.
+    joint_at: HashMap<usize, u32>,
+    joint_count: usize,
+    /// Per skinned node, in joint matrix order: a draw that shows it.
+    joint_draws: Vec<usize>,
+    morph_slots: usize,
+    /// Per morphing draw, in morph weight order: the draw and its slot count (1 + targets).
+    morph_draws: Vec<(usize, usize)>,
+    /// The draw and its record, in dispatch order.
+    records: Vec<(usize, Record)>,
+    /// Per workgroup, its record.
+    table: Vec<u32>,
+    /// Posed vertices of all records.
+    vertices: usize,
+    /// Workgroups of the bodies (the hulls' follow).
+    body_groups: usize,
+}
+
+impl Packed {
+    /// Lays out every deforming draw of `model` that has vertices.
+    fn new(model: &Model) -> Result<Packed> {
+        // Bodies first, then hulls: a frame without outlines runs the first part alone.
+        let mut order: Vec<usize> = (0..model.draws.len())
+            .filter(|&i| {
+                let d = &model.draws[i];
+                d.deforms(model) && !model.primitives[d.primitive].positions.is_empty()
+            })
+            .collect();
+        order.sort_by_key(|&i| model.primitives[model.draws[i].primitive].hull);
+        let mut k = Packed::default();
+        for &i in &order {
+            k.push_draw(model, i)?;
+        }
+        Ok(k)
+    }
+
+    /// Adds draw `i`: its primitive's data (once per primitive), joint and morph slots, its
+    /// record and workgroups.
+    fn push_draw(&mut self, model: &Model, i: usize) -> Result<()> {
+        let d = &model.draws[i];
+        let p = &model.primitives[d.primitive];
+        let n = p.positions.len();
+        let at = match self.prims.get(&d.primitive) {
+            Some(&at) => at,
+            None => {
+                let at = self.push_prim(p)?;
+                self.prims.insert(d.primitive, at);
+                at
+            }
+        };
+        let joints_of_node = match d.skin {
+            Some(s) => *self.joint_at.entry(d.node).or_insert_with(|| {
+                let first = self.joint_count;
+                self.joint_count += model.rig.skins[s].joints.len();
+                self.joint_draws.push(i);
+                first as u32
+            }),
+            None => 0,
+        };
+        let morph_at = self.morph_slots;
+        if !p.targets.is_empty() {
+            self.morph_slots += 1 + p.targets.len();
+            self.morph_draws.push((i, 1 + p.targets.len()));
+        }
+        let groups = n.div_ceil(WORKGROUP as usize);
+        let record = Record {
+            first_group: to_u32(self.table.len(), "vertices")?,
+            count: to_u32(n, "vertices")?,
+            out_at: to_u32(self.vertices, "vertices")?,
+            sets: p.skinning.as_ref().map_or(0, |s| s.sets) as u32,
+            base_at: at.base_at,
+            normals: p.normals.is_some() as u32,
+            infl_at: at.infl_at,
+            joint_at: joints_of_node,
+            delta_at: at.delta_at,
+            stride: at.stride,
+            morph_at: to_u32(morph_at, "morph targets")?,
+            pad: 0,
+        };
+        self.table
+            .extend(std::iter::repeat_n(self.records.len() as u32, groups));
+        if !p.hull {
+            self.body_groups = self.table.len();
+        }
+        self.records.push((i, record));
+        self.vertices += n;
+        Ok(())
+    }
+
+    /// Appends primitive `p`'s rest vertices, influences and morph deltas.
+    fn push_prim(&mut self, p: &Primitive) -> Result<PrimAt> {
+        let n = p.positions.len();
+        let (base, influences, deltas) = (&mut self.base, &mut self.influences, &mut self.deltas);
+        let base_at = to_u32(base.len(), "vertex data")?;
+        base.extend_from_slice(p.positions.as_flattened());
+        if let Some(normals) = &p.normals {
+            base.extend_from_slice(normals.as_flattened());
+        }
+        let infl_at = to_u32(influences.len(), "skin data")?;
+        if let Some(s) = &p.skinning {
+            for (j, w) in s.joints.iter().zip(&s.weights) {
+                influences.extend_from_slice(j);
+                influences.extend(w.map(f32::to_bits));
+            }
+        }
+        let target_normals = p.normals.is_some() && p.targets.iter().any(|t| t.normals.is_some());
+        let stride = if target_normals { 6 * n } else { 3 * n };
+        let delta_at = to_u32(deltas.len(), "morph data")?;
+        for target in &p.targets {
+            let start = deltas.len();
+            deltas.resize(start + stride, 0.0);
+            if let Some(dp) = &target.positions {
+                deltas[start..start + 3 * n].copy_from_slice(dp.as_flattened());
+            }
+            if let (true, Some(dn)) = (target_normals, &target.normals) {
+                deltas[start + 3 * n..start + 6 * n].copy_from_slice(dn.as_flattened());
+            }
+        }
+        let at = PrimAt {
+            base_at,
+            infl_at,
+            delta_at,
+            stride: to_u32(stride, "morph data")?,
+        };
+        Ok(at)
+    }
+
+    /// An error unless everything fits the device's storage buffers, `out_floats` posed floats
+    /// included.
+    fn check_limits(&self, device: &wgpu::Device, out_floats: usize) -> Result<()> {
+        let (base, influences, deltas) = (&self.base, &self.influences, &self.deltas);
+        // Everything must fit the device's storage buffers (a validation error would panic).
+        let limit = device.limits().max_storage_buffer_binding_size;
+        let sizes = [
+            ("vertex data", 4 * base.len() as u64),
+            ("skin data", 4 * influences.len() as u64),
+            ("morph targets", 4 * deltas.len() as u64),
+            ("posed vertices", 4 * out_floats as u64),
+        ];
+        if let Some((what, size)) = sizes.iter().find(|(_, s)| *s > limit) {
+            return Err(Error::msg(format!(
+                "the model's {what} for GPU skinning and morphing ({} MiB) is over this GPU's storage buffer limit ({} MiB)",
+                size >> 20,
+                limit >> 20
+            )));
+        }
+        Ok(())
+    }
+
+    /// Each record's posed streams: slices of `out`, positions first, then normals.
+    fn outputs(&self, out: &wgpu::Buffer) -> HashMap<usize, Outputs> {
+        let (records, vertices) = (&self.records, self.vertices);
+        let mut outputs = HashMap::new();
+        for (i, r) in records {
+            let stream = |at: u64| Stream {
+                buffer: out.clone(),
+                offset: at,
+                size: 12 * r.count as u64,
+            };
+            outputs.insert(
+                *i,
+                Outputs {
+                    positions: stream(12 * r.out_at as u64),
+                    normals: (r.normals != 0)
+                        .then(|| stream(12 * (vertices as u64 + r.out_at as u64))),
+                },
+            );
+        }
+        outputs
+    }
+}
+
+/// The pose pass's bind group layout and compute pipeline.
+fn pipeline(device: &wgpu::Device) -> (wgpu::BindGroupLayout, wgpu::ComputePipeline) {
+    let c = wgpu::ShaderStages::COMPUTE;
+    use super::{storage_entry, uniform_entry};
+    let mut entries: Vec<_> = (0..7).map(|b| storage_entry(b, c, true)).collect();
+    entries.extend([storage_entry(7, c, false), uniform_entry(8, c)]);
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("pose"),
+        entries: &entries,
+    });
+    let module = device.create_shader_module(wgpu::include_wgsl!("pose.wgsl"));
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("pose"),
+        layout: Some(
+            &device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("pose"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            }),
+        ),
+        module: &module,
+        entry_point: Some("pose"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    (layout, pipeline)
 }
