@@ -171,6 +171,7 @@ pub fn run(
     frames: u32,
     animation: Option<usize>,
 ) -> Result<BenchResult> {
+    // Long because the schedule (rounds, modes in turn, profiled rounds) reads best in one place.
     let dev = &gpu.device;
     let out = Offscreen::new(dev, size);
     let mut r = Renderer::new(dev, &gpu.queue, model, size)?;
@@ -178,18 +179,7 @@ pub fn run(
     let end = animation
         .and_then(|a| model.rig.animations.get(a))
         .map_or(0.0, |a| a.end);
-    let base = Settings::default();
-    let plain = Settings {
-        bands: Bands::Off,
-        hulls: false,
-        ..base
-    };
-    let cel = base;
-    let fast = Settings {
-        previous_minmax: true,
-        ..base
-    };
-    let modes = [plain, cel, fast];
+    let modes = modes();
     let timed = frames.min(MAX_TIMED_FRAMES);
     let timers: Option<Vec<Timer>> = gpu
         .timestamps
@@ -224,30 +214,7 @@ pub fn run(
                     };
                     r.set_pose(&gpu.queue, model, &model.pose(animation, t));
                 }
-                let mut enc = dev.create_command_encoder(&Default::default());
-                // Exact cel uses the full-screen-draw quantize (faster on lavapipe than the
-                // compute one); the fast mode needs the storage output for its fused pass.
-                let output = out.output(modes[m].previous_minmax);
-                match ts {
-                    // The pose pass is profiled by the wall time of a submission of its own,
-                    // waited for: on lavapipe its timestamps read near zero whenever they are
-                    // resolved later than right after it (they agree with wall time when the
-                    // same command buffer resolves them at once).
-                    Some(_) if !r.pose.is_empty() => {
-                        let pose_start = Instant::now();
-                        let mut pe = dev.create_command_encoder(&Default::default());
-                        r.pose.record(&mut pe, modes[m].hulls, None);
-                        gpu.queue.submit([pe.finish()]);
-                        dev.poll(wgpu::PollType::wait_indefinitely())
-                            .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
-                        pose_ms[m].push(pose_start.elapsed().as_secs_f64() * 1000.0);
-                        r.render_steps(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts);
-                    }
-                    _ => r.render(dev, &gpu.queue, &mut enc, &output, &cam, &modes[m], ts),
-                }
-                gpu.queue.submit([enc.finish()]);
-                dev.poll(wgpu::PollType::wait_indefinitely())
-                    .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
+                frame(gpu, &mut r, &out, &cam, &modes[m], ts, &mut pose_ms[m])?;
                 if f.is_some() && !ts_round {
                     times[m].push(start.elapsed().as_secs_f64() * 1000.0);
                 }
@@ -284,6 +251,61 @@ pub fn run(
         deformed: model.deformed_vertices(),
         gpu_pose_ms,
     })
+}
+
+/// Records one frame of `settings` into `out`, submits it and waits for it. A profiled frame
+/// (`ts`) runs the pose pass in a submission of its own, its wall time pushed onto `pose_ms`.
+fn frame(
+    gpu: &Gpu,
+    r: &mut Renderer,
+    out: &Offscreen,
+    cam: &Camera,
+    settings: &Settings,
+    ts: Option<(&wgpu::QuerySet, u32)>,
+    pose_ms: &mut Vec<f64>,
+) -> Result<()> {
+    let dev = &gpu.device;
+    let mut enc = dev.create_command_encoder(&Default::default());
+    // Exact cel uses the full-screen-draw quantize (faster on lavapipe than the
+    // compute one); the fast mode needs the storage output for its fused pass.
+    let output = out.output(settings.previous_minmax);
+    match ts {
+        // The pose pass is profiled by the wall time of a submission of its own,
+        // waited for: on lavapipe its timestamps read near zero whenever they are
+        // resolved later than right after it (they agree with wall time when the
+        // same command buffer resolves them at once).
+        Some(_) if !r.pose.is_empty() => {
+            let pose_start = Instant::now();
+            let mut pe = dev.create_command_encoder(&Default::default());
+            r.pose.record(&mut pe, settings.hulls, None);
+            gpu.queue.submit([pe.finish()]);
+            dev.poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
+            pose_ms.push(pose_start.elapsed().as_secs_f64() * 1000.0);
+            r.render_steps(dev, &gpu.queue, &mut enc, &output, cam, settings, ts);
+        }
+        _ => r.render(dev, &gpu.queue, &mut enc, &output, cam, settings, ts),
+    }
+    gpu.queue.submit([enc.finish()]);
+    dev.poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
+    Ok(())
+}
+
+/// The measured modes: plain, cel, cel fast.
+fn modes() -> [Settings; 3] {
+    let base = Settings::default();
+    let plain = Settings {
+        bands: Bands::Off,
+        hulls: false,
+        ..base
+    };
+    let cel = base;
+    let fast = Settings {
+        previous_minmax: true,
+        ..base
+    };
+    [plain, cel, fast]
 }
 
 /// The method-style table (markdown), plus a second table of GPU time per pass.

@@ -295,6 +295,34 @@ fn blend(a: u8, b: u8, y0: f32, y1: f32) -> impl Fn(f32) -> ([u8; 2], f32) {
 /// on a 12-joint skeleton, weights blended across every joint) with a one-second walk cycle
 /// (animation 0, "walk": legs, knees, arms and elbows swing, the hips bob and turn), not baked.
 pub fn walker(triangles: usize, name: &str) -> Document {
+    let m = walker_mesh(triangles);
+    let normals = smooth_normals(&m.positions, &m.indices);
+
+    let mut doc = document(name);
+    let material = doc.push("materials", lit_material([0.75, 0.55, 0.4, 1.0]));
+    let position = doc.push_vec3(&m.positions, None);
+    let normal = doc.push_vec3(&normals, None);
+    let joints = doc.push_vec4(&m.joints, component::U8, false, None);
+    let weights = doc.push_vec4(&m.weights, component::F32, false, None);
+    let indices = doc.push_indices(&m.indices, m.positions.len(), None);
+    doc.push(
+        "meshes",
+        json!({"name": "walker", "primitives": [{
+            "attributes": {"POSITION": position, "NORMAL": normal, "JOINTS_0": joints, "WEIGHTS_0": weights},
+            "indices": indices, "material": material}]}),
+    );
+    // Joints: nodes 0..12 (bind pose: translations only), then the mesh node.
+    walker_skeleton(&mut doc);
+    let mesh_node = doc.push("nodes", json!({"name": "walker", "mesh": 0, "skin": 0}));
+    scene(&mut doc, &[0, mesh_node]);
+    walk_cycle(&mut doc);
+    doc
+}
+
+/// The walker's body (torso, head, arms and legs as skinned tubes) in about `triangles`
+/// triangles.
+fn walker_mesh(triangles: usize) -> SkinnedMesh {
+    // Long because it is a table: one tube per body part, with its profile and joint blend.
     // Share the triangles by each part's surface: sides and rings with rings ~ 2 x sides.
     let scale = (triangles as f32 / 120_000.0).sqrt();
     let res = |sides: f32, rings: f32| {
@@ -374,22 +402,11 @@ pub fn walker(triangles: usize, name: &str) -> Document {
             },
         );
     }
-    let normals = smooth_normals(&m.positions, &m.indices);
+    m
+}
 
-    let mut doc = document(name);
-    let material = doc.push("materials", lit_material([0.75, 0.55, 0.4, 1.0]));
-    let position = doc.push_vec3(&m.positions, None);
-    let normal = doc.push_vec3(&normals, None);
-    let joints = doc.push_vec4(&m.joints, component::U8, false, None);
-    let weights = doc.push_vec4(&m.weights, component::F32, false, None);
-    let indices = doc.push_indices(&m.indices, m.positions.len(), None);
-    doc.push(
-        "meshes",
-        json!({"name": "walker", "primitives": [{
-            "attributes": {"POSITION": position, "NORMAL": normal, "JOINTS_0": joints, "WEIGHTS_0": weights},
-            "indices": indices, "material": material}]}),
-    );
-    // Joints: nodes 0..12 (bind pose: translations only), then the mesh node.
+/// The walker's joints, nodes 0..12 (bind pose: translations only), and its skin.
+fn walker_skeleton(doc: &mut Document) {
     for (i, (bone, parent, at)) in BONES.iter().enumerate() {
         let local = match parent {
             Some(p) => Vec3::from(*at) - Vec3::from(BONES[*p].2),
@@ -417,10 +434,6 @@ pub fn walker(triangles: usize, name: &str) -> Document {
         "skins",
         json!({"name": "walker", "joints": (0..BONES.len()).collect::<Vec<_>>(), "inverseBindMatrices": ibm, "skeleton": 0}),
     );
-    let mesh_node = doc.push("nodes", json!({"name": "walker", "mesh": 0, "skin": 0}));
-    scene(&mut doc, &[0, mesh_node]);
-    walk_cycle(&mut doc);
-    doc
 }
 
 /// The walk: 17 keyframes over one second, LINEAR (rotations slerped).
