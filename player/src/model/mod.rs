@@ -70,6 +70,8 @@ pub struct Material {
     /// Cutoff for [`AlphaMode::Mask`].
     pub alpha_cutoff: f32,
     /// Marked by celhull as an outline material ([`Role::Outline`]).
+    ///
+    /// [`Role::Outline`]: celhull::document::Role::Outline
     pub outline: bool,
 }
 
@@ -176,6 +178,8 @@ pub struct Primitive {
     /// Index into [`Model::materials`].
     pub material: usize,
     /// A celhull hull primitive (outline material or [`Role::Hull`]).
+    ///
+    /// [`Role::Hull`]: celhull::document::Role::Hull
     pub hull: bool,
     /// Object-space bounds (min, max).
     pub bounds: (Vec3, Vec3),
