@@ -54,54 +54,18 @@ pub(super) struct PartCutout {
 /// Cut a prepared mesh into hull primitives. `ground` is what a card may lie on (every
 /// outlined triangle of the file, in world space) with the index of this surface's first
 /// triangle in it; a card lying on it is a decal and gets no rim.
-pub(super) fn finish(m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHulls {
-    let Prepared {
-        s,
-        placement,
-        width,
-        mut notes,
-        corners,
-        welded,
-        components,
-        joints,
-        weights,
-        part_widths,
-        factors,
-        base,
-        cards,
-        deltas,
-    } = m;
-    let decals = match ground {
-        Some((ground, first)) if cards.contains(&true) => {
-            let world =
-                super::place::world_positions(placement, &welded.positions, &joints, &weights);
-            // A decal lies within its own line's width of the surface below it.
-            let mut reach = vec![0.0f32; components.count];
-            for (w, _) in cards.iter().enumerate().filter(|c| *c.1) {
-                let c = components.of[w] as usize;
-                let factor = factors.as_ref().map_or(1.0, |f| f[w]);
-                reach[c] = reach[c].max(width * factor);
-            }
-            decals::decal_components(
-                &world,
-                &s.triangles,
-                &cards,
-                &components,
-                &reach,
-                ground,
-                first,
-            )
-        }
-        _ => Vec::new(),
-    };
-    notes.decals = decals.iter().filter(|&&d| d).count();
-    let card_edges = card_boundary_edges(&s.triangles, &cards, &components, &decals);
-    let uv_classes = corners.as_ref().map(|_| uv_classes(&s, &welded));
+pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHulls {
+    let decals = find_decals(&m, ground);
+    m.notes.decals = decals.iter().filter(|&&d| d).count();
+    let card_edges = card_boundary_edges(&m.s.triangles, &m.cards, &m.components, &decals);
+    let uv_classes = m.corners.as_ref().map(|_| uv_classes(&m.s, &m.welded));
 
+    let s = &m.s;
     let mut parts = Vec::with_capacity(s.parts.len());
+    let mut empty = Vec::new();
     for (p, part) in s.parts.iter().enumerate() {
         let rims = part.options.stretch_edges > 0.0;
-        let split = match (&corners, &uv_classes, &part.cutout) {
+        let split = match (&m.corners, &uv_classes, &part.cutout) {
             (Some(c), Some(classes), Some(_)) => Some(UvSplit {
                 corners: &c[part.triangles.clone()],
                 classes,
@@ -109,15 +73,15 @@ pub(super) fn finish(m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHulls {
             _ => None,
         };
         let inputs = HullInputs {
-            offsets: &base.offsets,
-            cards: &cards,
+            offsets: &m.base.offsets,
+            cards: &m.cards,
             card_edges: rims.then_some(&card_edges),
-            factors: factors.as_deref(),
-            joints: &joints,
-            weights: &weights,
-            deltas: &deltas,
-            width: part_widths[p],
-            file_width: width,
+            factors: m.factors.as_deref(),
+            joints: &m.joints,
+            weights: &m.weights,
+            deltas: &m.deltas,
+            width: m.part_widths[p],
+            file_width: m.width,
             split,
         };
         // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
@@ -130,40 +94,79 @@ pub(super) fn finish(m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHulls {
         };
         let mut any = false;
         for &pass in passes {
-            let Some(hull) = part_hull(&s, part, &welded, &inputs, pass) else {
+            let Some(hull) = part_hull(s, part, &m.welded, &inputs, pass) else {
                 continue;
             };
             any = true;
-            let cutout = part.cutout.as_ref().map(|c| PartCutout {
-                cutout: c.clone(),
-                shape_frac: part.options.max_width_frac_of_part.max(0.0),
-                grow_texels: Some({
-                    let line = median_width(&s, part, factors.as_deref(), part_widths[p], width);
-                    let body = corners
-                        .as_deref()
-                        .map_or(&[][..], |c| &c[part.triangles.clone()]);
-                    let growth = match pass {
-                        Pass::CutoutSolidHull => SOLID_CUTOUT_GROWTH,
-                        _ => 1.0,
-                    };
-                    grow_texels(&s, body, c, placement.mean_scale(), line * growth)
-                }),
-            });
             parts.push(PartHull {
                 hull,
                 body_material: part.material,
                 color: part.options.color,
-                cutout,
+                cutout: part.cutout.as_ref().map(|c| part_cutout(&m, p, pass, c)),
             });
         }
         if !any {
-            notes.empty_primitives.push(part.primitive);
+            empty.push(part.primitive);
         }
     }
+    m.notes.empty_primitives.extend(empty);
     MeshHulls {
-        mesh: s.mesh,
+        mesh: m.s.mesh,
         parts,
-        notes,
+        notes: m.notes,
+    }
+}
+
+/// Which components of a prepared mesh are decals: cards lying on `ground` (with the index of
+/// this surface's first triangle in it) within their own line's width. None without a ground.
+fn find_decals(m: &Prepared, ground: Option<(&Ground, u32)>) -> Vec<bool> {
+    let Some((ground, first)) = ground.filter(|_| m.cards.contains(&true)) else {
+        return Vec::new();
+    };
+    let world =
+        super::place::world_positions(m.placement, &m.welded.positions, &m.joints, &m.weights);
+    // A decal lies within its own line's width of the surface below it.
+    let mut reach = vec![0.0f32; m.components.count];
+    for (w, _) in m.cards.iter().enumerate().filter(|c| *c.1) {
+        let c = m.components.of[w] as usize;
+        let factor = m.factors.as_ref().map_or(1.0, |f| f[w]);
+        reach[c] = reach[c].max(m.width * factor);
+    }
+    decals::decal_components(
+        &world,
+        &m.s.triangles,
+        &m.cards,
+        &m.components,
+        &reach,
+        ground,
+        first,
+    )
+}
+
+/// How the hull of part `p` (made in `pass`) follows the part's cutout `c`: the mask grown by
+/// the part's median line in texels (twice that for a cut-out solid's inverted hull).
+fn part_cutout(m: &Prepared, p: usize, pass: Pass, c: &Arc<Cutout>) -> PartCutout {
+    let s = &m.s;
+    let part = &s.parts[p];
+    let line = median_width(s, part, m.factors.as_deref(), m.part_widths[p], m.width);
+    let body = m
+        .corners
+        .as_deref()
+        .map_or(&[][..], |c| &c[part.triangles.clone()]);
+    let growth = match pass {
+        Pass::CutoutSolidHull => SOLID_CUTOUT_GROWTH,
+        _ => 1.0,
+    };
+    PartCutout {
+        cutout: c.clone(),
+        shape_frac: part.options.max_width_frac_of_part.max(0.0),
+        grow_texels: Some(grow_texels(
+            s,
+            body,
+            c,
+            m.placement.mean_scale(),
+            line * growth,
+        )),
     }
 }
 
@@ -265,6 +268,44 @@ fn part_hull(
     inputs: &HullInputs,
     pass: Pass,
 ) -> Option<HullPrimitive> {
+    let (used, indices) = hull_triangles(s, part, welded, inputs, pass);
+    if indices.is_empty() {
+        return None;
+    }
+    let depth = |u: &HullVertex| layer_depth(part, inputs, u);
+    let targets = inputs
+        .deltas
+        .iter()
+        .map(|d| d.as_ref().and_then(|d| hull_target(&used, d, &depth)))
+        .collect();
+    let uvs = match &part.cutout {
+        Some(c) => (0..c.sets)
+            .map(|set| used.iter().map(|u| s.uvs[set][u.source as usize]).collect())
+            .collect(),
+        None => Vec::new(),
+    };
+    Some(HullPrimitive {
+        body_primitive: part.primitive,
+        positions: hull_positions(part, welded, inputs, &used),
+        indices,
+        skin: skin_sets(part, inputs, &used),
+        targets,
+        uvs,
+        material: 0,
+        width: inputs.width,
+        width_range: width_range(inputs, &used),
+    })
+}
+
+/// The hull vertices and triangles of `part` that `pass` makes (see [`emit::compact`]): which
+/// triangles keep a line, which layers each gets, and where its cards' rims run.
+fn hull_triangles(
+    s: &Surface,
+    part: &Part,
+    welded: &Welded,
+    inputs: &HullInputs,
+    pass: Pass,
+) -> (Vec<HullVertex>, Vec<u32>) {
     let tris = &s.triangles[part.triangles.clone()];
     let card = |t: &[u32; 3]| inputs.cards.get(t[0] as usize) == Some(&true);
     let keep = |t: &[u32; 3]| {
@@ -289,7 +330,7 @@ fn part_hull(
         corners: u.corners,
         classes: u.classes,
     });
-    let (used, indices) = emit::compact(
+    emit::compact(
         tris,
         welded.positions.len(),
         s.parts.len() == 1 && inputs.cards.is_empty(),
@@ -297,12 +338,12 @@ fn part_hull(
         keep,
         layers,
         boundary,
-    );
-    if indices.is_empty() {
-        return None;
-    }
-    let skin = part
-        .skin_types
+    )
+}
+
+/// The hull vertices' JOINTS_n and WEIGHTS_n, one set per body set, in the body's types.
+fn skin_sets(part: &Part, inputs: &HullInputs, used: &[HullVertex]) -> Vec<emit::SkinSet> {
+    part.skin_types
         .iter()
         .enumerate()
         .map(|(set, &types)| emit::SkinSet {
@@ -316,30 +357,53 @@ fn part_hull(
                 .collect(),
             types,
         })
-        .collect();
-    // A cut-out part's layers behind its surface (and both layers of a cut-out card) sit just
-    // behind it: the line along its cut edges comes from the grown mask, and a layer a whole
-    // width behind would slide to one side of a leaf or a hole seen at an angle.
-    let depth = |u: &HullVertex| -> f32 {
-        let card = inputs.cards.get(u.vertex as usize) == Some(&true);
-        match u.kind {
-            emit::VertexKind::Back if part.cutout.is_some() => CUTOUT_CARD_DEPTH,
-            emit::VertexKind::Front if part.cutout.is_some() && card => CUTOUT_CARD_DEPTH,
-            _ => 1.0,
-        }
-    };
-    let targets = inputs
-        .deltas
-        .iter()
-        .map(|d| d.as_ref().and_then(|d| hull_target(&used, d, &depth)))
-        .collect();
-    let uvs = match &part.cutout {
-        Some(c) => (0..c.sets)
-            .map(|set| used.iter().map(|u| s.uvs[set][u.source as usize]).collect())
-            .collect(),
-        None => Vec::new(),
-    };
-    // The widths its vertices got (rim inner edges stay on the body and have none).
+        .collect()
+}
+
+/// The share of its offset a hull vertex takes. A cut-out part's layers behind its surface (and
+/// both layers of a cut-out card) sit just behind it: the line along its cut edges comes from
+/// the grown mask, and a layer a whole width behind would slide to one side of a leaf or a
+/// hole seen at an angle.
+fn layer_depth(part: &Part, inputs: &HullInputs, u: &HullVertex) -> f32 {
+    let card = inputs.cards.get(u.vertex as usize) == Some(&true);
+    match u.kind {
+        emit::VertexKind::Back if part.cutout.is_some() => CUTOUT_CARD_DEPTH,
+        emit::VertexKind::Front if part.cutout.is_some() && card => CUTOUT_CARD_DEPTH,
+        _ => 1.0,
+    }
+}
+
+/// The hull vertices' positions: each welded position pushed out by its kind's offset.
+fn hull_positions(
+    part: &Part,
+    welded: &Welded,
+    inputs: &HullInputs,
+    used: &[HullVertex],
+) -> Vec<[f32; 3]> {
+    used.iter()
+        .map(|u| {
+            let p = welded.positions[u.vertex as usize];
+            // The flat bands of a two-sided card's two rims lie in one plane: each outer
+            // edge sits a hair towards the side its rim faces, so that a ray tracer
+            // (Cycles) meets the one that faces it first rather than either at random. The
+            // inner edges stay exactly on the card's edge (off it, a sliver of background
+            // opens between the card and its line), as does a single-sided card's whole
+            // rim (out of the plane, it would face a viewer just behind the card).
+            let behind = inputs.offsets.at(emit::VertexKind::Back, u.vertex);
+            let side = match u.kind {
+                emit::VertexKind::Outer if part.double_sided => -RIM_SIDE_GAP,
+                emit::VertexKind::OuterOther => RIM_SIDE_GAP,
+                _ => 0.0,
+            };
+            (p + inputs.offsets.at(u.kind, u.vertex) * layer_depth(part, inputs, u) + behind * side)
+                .to_array()
+        })
+        .collect()
+}
+
+/// The least and greatest line width of the hull's vertices (rim inner edges stay on the body
+/// and have none); `[0, 0]` when no vertex has one.
+fn width_range(inputs: &HullInputs, used: &[HullVertex]) -> [f32; 2] {
     let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
     for u in used
         .iter()
@@ -351,35 +415,7 @@ fn part_hull(
         lo = lo.min(w);
         hi = hi.max(w);
     }
-    Some(HullPrimitive {
-        body_primitive: part.primitive,
-        positions: used
-            .iter()
-            .map(|u| {
-                let p = welded.positions[u.vertex as usize];
-                // The flat bands of a two-sided card's two rims lie in one plane: each outer
-                // edge sits a hair towards the side its rim faces, so that a ray tracer
-                // (Cycles) meets the one that faces it first rather than either at random. The
-                // inner edges stay exactly on the card's edge (off it, a sliver of background
-                // opens between the card and its line), as does a single-sided card's whole
-                // rim (out of the plane, it would face a viewer just behind the card).
-                let behind = inputs.offsets.at(emit::VertexKind::Back, u.vertex);
-                let side = match u.kind {
-                    emit::VertexKind::Outer if part.double_sided => -RIM_SIDE_GAP,
-                    emit::VertexKind::OuterOther => RIM_SIDE_GAP,
-                    _ => 0.0,
-                };
-                (p + inputs.offsets.at(u.kind, u.vertex) * depth(u) + behind * side).to_array()
-            })
-            .collect(),
-        indices,
-        skin,
-        targets,
-        uvs,
-        material: 0,
-        width: inputs.width,
-        width_range: if lo <= hi { [lo, hi] } else { [0.0, 0.0] },
-    })
+    if lo <= hi { [lo, hi] } else { [0.0, 0.0] }
 }
 
 /// How far towards the side it faces a two-sided card's flat rim band's outer edge sits off the

@@ -79,34 +79,7 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
 
     // 1. Gather: which materials cut anything out (images decoded once), then decode the
     // selected primitives of every mesh.
-    // (Decoded when any part may follow its cutout: the file's setting, or a config rule's.)
-    let follow = |a: crate::settings::options::AlphaCutout| {
-        a == crate::settings::options::AlphaCutout::Follow
-    };
-    let cutouts = if follow(file_options.alpha_cutout)
-        || options
-            .layers
-            .iter()
-            .any(|l| l.set.alpha_cutout.is_some_and(follow))
-    {
-        crate::hull::cutout::analyse(doc)
-    } else {
-        crate::hull::cutout::Cutouts::default()
-    };
-    report.warnings.extend(cutouts.warnings.iter().cloned());
-    let mut surfaces = Vec::new();
-    for mesh in typed.meshes() {
-        if let Some(s) = surface::collect(
-            doc,
-            &mesh,
-            options,
-            &cutouts,
-            &mut report.notes,
-            &mut report.skipped,
-        )? {
-            surfaces.push(s);
-        }
-    }
+    let surfaces = gather(doc, &typed, options, &file_options, &mut report)?;
     report.triangles = surfaces.iter().map(|s| s.triangles.len()).sum();
     // 2. Place: how each mesh reaches world space, and the scene's size where a width is a
     // fraction of it.
@@ -114,24 +87,7 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
         .iter()
         .map(|s| place::placement(doc, &typed, &scene, s.mesh, &mut report.warnings))
         .collect::<Result<_>>()?;
-    let fractions = std::iter::once(file_options.width)
-        .chain(
-            surfaces
-                .iter()
-                .flat_map(|s| s.parts.iter().map(|p| p.options.width)),
-        )
-        .any(|w| matches!(w, Width::Fraction(_)));
-    let diagonal = if fractions {
-        let d = place::scene_bounds(doc, &typed, &scene, &surfaces, &placements)?.diagonal();
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(
-                doc.error("the scene has no extent to take a width fraction of; pass --width")
-            );
-        }
-        d
-    } else {
-        0.0
-    };
+    let diagonal = diagonal(doc, &typed, &scene, &surfaces, &placements, &file_options)?;
     report.width = file_options.width.resolve(diagonal);
 
     // 3. Build every mesh's hulls, in parallel; a card lying on another surface (a decal)
@@ -161,6 +117,76 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     // 4. Append them, in mesh order.
     assemble::append(doc, &typed, hulls, &file_options, &mut report)?;
     Ok(report)
+}
+
+/// Step 1, gather: which materials cut anything out (their images decoded once, and only when
+/// some part may follow its cutout: the file's setting, or a config rule's), then the selected
+/// primitives of every mesh, decoded.
+fn gather(
+    doc: &Document,
+    typed: &gltf::Document,
+    options: &BakeOptions,
+    file_options: &BakeOptions,
+    report: &mut BakeReport,
+) -> Result<Vec<surface::Surface>> {
+    let follow = |a: crate::settings::options::AlphaCutout| {
+        a == crate::settings::options::AlphaCutout::Follow
+    };
+    let cutouts = if follow(file_options.alpha_cutout)
+        || options
+            .layers
+            .iter()
+            .any(|l| l.set.alpha_cutout.is_some_and(follow))
+    {
+        crate::hull::cutout::analyse(doc)
+    } else {
+        crate::hull::cutout::Cutouts::default()
+    };
+    report.warnings.extend(cutouts.warnings.iter().cloned());
+    let mut surfaces = Vec::new();
+    for mesh in typed.meshes() {
+        if let Some(s) = surface::collect(
+            doc,
+            &mesh,
+            options,
+            &cutouts,
+            &mut report.notes,
+            &mut report.skipped,
+        )? {
+            surfaces.push(s);
+        }
+    }
+    Ok(surfaces)
+}
+
+/// The diagonal of the default scene's bounds, where some width is a fraction of it (0 where
+/// none is); an error where the scene has no extent to take a fraction of.
+fn diagonal(
+    doc: &Document,
+    typed: &gltf::Document,
+    scene: &Scene,
+    surfaces: &[surface::Surface],
+    placements: &[Placement],
+    file_options: &BakeOptions,
+) -> Result<f32> {
+    let fractions = std::iter::once(file_options.width)
+        .chain(
+            surfaces
+                .iter()
+                .flat_map(|s| s.parts.iter().map(|p| p.options.width)),
+        )
+        .any(|w| matches!(w, Width::Fraction(_)));
+    if fractions {
+        let d = place::scene_bounds(doc, typed, scene, surfaces, placements)?.diagonal();
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(
+                doc.error("the scene has no extent to take a width fraction of; pass --width")
+            );
+        }
+        Ok(d)
+    } else {
+        Ok(0.0)
+    }
 }
 
 /// Every triangle of the prepared meshes in world space, on a grid with cells twice the

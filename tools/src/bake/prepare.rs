@@ -66,6 +66,9 @@ impl Prepared<'_> {
 
 /// Weld, direct and offset one mesh's surface and find its cards (see [`finish`](super::finish::finish)).
 ///
+/// Long because it is the list of steps itself: each statement is one named step, whose
+/// results the later ones borrow.
+///
 /// `width` is the file's world-space width and `diagonal` the scene's (for parts whose width is
 /// a fraction of it).
 pub(super) fn prepare(
@@ -84,19 +87,7 @@ pub(super) fn prepare(
         .iter()
         .any(|p| p.cutout.is_some())
         .then(|| s.triangles.clone());
-    // The epsilon is given in scene units; the weld works in the mesh's own.
-    let epsilon = s.options.weld_epsilon / placement.mean_scale();
-    let welded = weld::weld(&mut s.positions, &mut s.triangles, epsilon);
-    // Internal walls (two parts' touching caps) get no hull: they become degenerate triangles,
-    // which every later step skips, so that the body's triangle ranges stay as they are.
-    let walls = weld::internal_walls(&s.triangles);
-    for (t, &wall) in s.triangles.iter_mut().zip(&walls) {
-        if wall {
-            *t = [t[0]; 3];
-            notes.wall_triangles += 1;
-        }
-    }
-    notes.skin_conflicts = skin_conflicts(&s, &welded);
+    let welded = weld_surface(&mut s, placement, &mut notes);
     let components = parts::components(welded.positions.len(), &s.triangles);
     notes.parts = components.count;
 
@@ -163,6 +154,24 @@ pub(super) fn prepare(
         cards,
         deltas,
     }
+}
+
+/// Weld the surface (in place: its positions become the welded ones, its triangles index them)
+/// and make its internal walls (two parts' touching caps) degenerate: they get no hull, every
+/// later step skips them, and the body's triangle ranges stay as they are.
+fn weld_surface(s: &mut Surface, placement: &Placement, notes: &mut MeshNotes) -> Welded {
+    // The epsilon is given in scene units; the weld works in the mesh's own.
+    let epsilon = s.options.weld_epsilon / placement.mean_scale();
+    let welded = weld::weld(&mut s.positions, &mut s.triangles, epsilon);
+    let walls = weld::internal_walls(&s.triangles);
+    for (t, &wall) in s.triangles.iter_mut().zip(&walls) {
+        if wall {
+            *t = [t[0]; 3];
+            notes.wall_triangles += 1;
+        }
+    }
+    notes.skin_conflicts = skin_conflicts(s, &welded);
+    welded
 }
 
 /// `data` (one value per body vertex) for each welded vertex, from the first body vertex

@@ -65,19 +65,7 @@ pub(super) fn limit_to_part_size(
     {
         return;
     }
-    // Sizes are measured in world units: positions through the node (or, for skins, their
-    // mean scale).
-    let world: Vec<Vec3> = match placement {
-        Placement::Rigid(m) => welded
-            .positions
-            .iter()
-            .map(|p| m.transform_point3(*p))
-            .collect(),
-        Placement::Skinned(_) => {
-            let k = placement.mean_scale();
-            welded.positions.iter().map(|p| *p * k).collect()
-        }
-    };
+    let world = sizing_positions(welded, placement);
     let factor = |w: usize| factors.as_ref().map_or(1.0, |f| f[w]);
     // Only parts whose widest line is more than the smallest size that could limit it.
     let mut widest = vec![0.0f32; components.count];
@@ -113,7 +101,34 @@ pub(super) fn limit_to_part_size(
         }
         shown
     });
-    let limits: Vec<Option<f32>> = sizes
+    let limits = part_limits(&sizes, &shown, &frac, &widest);
+    let thinned = limits.iter().filter(|l| l.is_some()).count();
+    if thinned == 0 {
+        return;
+    }
+    notes.thinned = thinned;
+    notes.thinned_by_shape = thinned_by_shape(&limits, &shown, &sizes);
+    notes.thinnest = 1.0;
+    let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
+    for (w, factor) in f.iter_mut().enumerate() {
+        let c = components.of[w] as usize;
+        if let Some(limit) = limits[c] {
+            let scaled = (limit / width).min(*factor);
+            *factor = scaled;
+            notes.thinnest = notes.thinnest.min(scaled);
+        }
+    }
+}
+
+/// Per component, the widest line its size allows (`frac` of the smaller of its thickness
+/// and what its cutout shows), where that is less than its widest line; else `None`.
+fn part_limits(
+    sizes: &[Option<Size>],
+    shown: &[Option<f32>],
+    frac: &[f32],
+    widest: &[f32],
+) -> Vec<Option<f32>> {
+    sizes
         .iter()
         .enumerate()
         .map(|(c, size)| {
@@ -125,13 +140,33 @@ pub(super) fn limit_to_part_size(
             let limit = frac[c] * size;
             (limit < widest[c]).then_some(limit)
         })
-        .collect();
-    let thinned = limits.iter().filter(|l| l.is_some()).count();
-    if thinned == 0 {
-        return;
+        .collect()
+}
+
+/// The welded positions in world units, as sizes are measured: through the node (or, for
+/// skins, their mean scale).
+fn sizing_positions(welded: &Welded, placement: &Placement) -> Vec<Vec3> {
+    match placement {
+        Placement::Rigid(m) => welded
+            .positions
+            .iter()
+            .map(|p| m.transform_point3(*p))
+            .collect(),
+        Placement::Skinned(_) => {
+            let k = placement.mean_scale();
+            welded.positions.iter().map(|p| *p * k).collect()
+        }
     }
-    notes.thinned = thinned;
-    notes.thinned_by_shape = limits
+}
+
+/// How many of the limited components were limited by what their cutout shows rather than
+/// by their geometry.
+fn thinned_by_shape(
+    limits: &[Option<f32>],
+    shown: &[Option<f32>],
+    sizes: &[Option<Size>],
+) -> usize {
+    limits
         .iter()
         .enumerate()
         .filter(|(c, l)| {
@@ -142,17 +177,7 @@ pub(super) fn limit_to_part_size(
                     .flatten()
                     .is_some_and(|b| sizes[*c].is_none_or(|a| b < a.value()))
         })
-        .count();
-    notes.thinnest = 1.0;
-    let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
-    for (w, factor) in f.iter_mut().enumerate() {
-        let c = components.of[w] as usize;
-        if let Some(limit) = limits[c] {
-            let scaled = (limit / width).min(*factor);
-            *factor = scaled;
-            notes.thinnest = notes.thinnest.min(scaled);
-        }
-    }
+        .count()
 }
 
 /// For each component, whether it is a card (see [`cards::card_vertices`]), its open boundary

@@ -1,4 +1,5 @@
-//! Settings: what a bake is asked to do. [`options`] holds every bake setting with its default
+//! Settings: what a bake is asked to do. [`values`] holds the values of the settings (the
+//! width, the colour, the option enums); [`options`] holds every bake setting with its default
 //! and its check, and lays the command line's and a config's [`OptionSet`](options::OptionSet)s
 //! over them; [`config`] reads `celhull.toml`; [`color`] parses and converts outline colours.
 //!
@@ -7,3 +8,4 @@
 pub mod color;
 pub mod config;
 pub mod options;
+pub mod values;

@@ -114,14 +114,7 @@ pub fn grow_by_local_thickness(
     // a strip W texels wide lie within (W + 1) / 2 of a cut texel's centre): an opening by
     // a disc of diameter D keeps the features at least D - 1 texels thick; its radius is
     // widened by half a texel (along the coarser axis, so that no feature grows more).
-    let half = 0.5 * sy.max(1.0);
-    let levels: Vec<(f64, f64)> = (0..)
-        .map(|k| rx * std::f64::consts::FRAC_1_SQRT_2.powi(k))
-        // A line shorter than the nearest texel grows nothing.
-        .take_while(|&g| g >= sy.min(1.0))
-        .take(64)
-        .map(|g| (g, g / (2.0 * f64::from(frac)) + half))
-        .collect();
+    let levels = growth_levels(rx, sy, frac);
     let Some(&(_, widest)) = levels.first() else {
         return out;
     };
@@ -148,32 +141,7 @@ pub fn grow_by_local_thickness(
         .map(|l| l.0)
         .find(|&g| g <= UNLIMITED_TEXELS * (1.0 + 1e-9))
         .unwrap_or(0.0);
-    let mut growth = vec![floor; w * h];
-    let mut previous: Option<Vec<bool>> = None;
-    for (g, disc) in levels.into_iter().filter(|l| l.0 > floor) {
-        // The centres of the discs that fit (a cut texel's centre lies further than the
-        // disc's radius) ...
-        let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
-        if !centres.contains(&true) || previous.as_ref() == Some(&centres) {
-            // Nothing fits, or the same as at the level above, which allows more.
-            previous = Some(centres);
-            continue;
-        }
-        // ... and the texels they cover (the opening).
-        let opened = grown(
-            map.width,
-            map.height,
-            &centres,
-            [disc as f32, (disc / sy) as f32],
-            repeat,
-        );
-        for (t, o) in growth.iter_mut().zip(opened) {
-            if o && *t < g {
-                *t = g;
-            }
-        }
-        previous = Some(centres);
-    }
+    let growth = allowed_growth(map, &to_cut, &levels, floor, sy, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
     // kept texels c is at most 0, one distance transform for all levels (it takes any
     // values at the seeds).
@@ -197,6 +165,64 @@ pub fn grow_by_local_thickness(
         }
     }
     out
+}
+
+/// The growth levels of [`grow_by_local_thickness`] for a line of `rx` texels along x, with
+/// texels `sy` of those tall: each level's growth radius (`rx` over powers of sqrt(2), down to
+/// the nearest texel's distance) and the radius of the disc whose opening allows it.
+fn growth_levels(rx: f64, sy: f64, frac: f32) -> Vec<(f64, f64)> {
+    // Texel centres meet a disc one texel wider than the shape it fits in (the centres of
+    // a strip W texels wide lie within (W + 1) / 2 of a cut texel's centre): an opening by
+    // a disc of diameter D keeps the features at least D - 1 texels thick; its radius is
+    // widened by half a texel (along the coarser axis, so that no feature grows more).
+    let half = 0.5 * sy.max(1.0);
+    (0..)
+        .map(|k| rx * std::f64::consts::FRAC_1_SQRT_2.powi(k))
+        // A line shorter than the nearest texel grows nothing.
+        .take_while(|&g| g >= sy.min(1.0))
+        .take(64)
+        .map(|g| (g, g / (2.0 * f64::from(frac)) + half))
+        .collect()
+}
+
+/// Per texel, the growth its feature allows: the radius of the widest level (above `floor`,
+/// which every texel keeps) whose opening covers it. `to_cut` is each texel's squared
+/// distance to the nearest cut texel.
+fn allowed_growth(
+    map: &AlphaMap,
+    to_cut: &[f64],
+    levels: &[(f64, f64)],
+    floor: f64,
+    sy: f64,
+    repeat: [bool; 2],
+) -> Vec<f64> {
+    let mut growth = vec![floor; map.width as usize * map.height as usize];
+    let mut previous: Option<Vec<bool>> = None;
+    for &(g, disc) in levels.iter().filter(|l| l.0 > floor) {
+        // The centres of the discs that fit (a cut texel's centre lies further than the
+        // disc's radius) ...
+        let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
+        if !centres.contains(&true) || previous.as_ref() == Some(&centres) {
+            // Nothing fits, or the same as at the level above, which allows more.
+            previous = Some(centres);
+            continue;
+        }
+        // ... and the texels they cover (the opening).
+        let opened = grown(
+            map.width,
+            map.height,
+            &centres,
+            [disc as f32, (disc / sy) as f32],
+            repeat,
+        );
+        for (t, o) in growth.iter_mut().zip(opened) {
+            if o && *t < g {
+                *t = g;
+            }
+        }
+        previous = Some(centres);
+    }
+    growth
 }
 
 /// The texels within `radius` (an ellipse, in texels along x and y) of a seed.

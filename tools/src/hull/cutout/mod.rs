@@ -172,6 +172,11 @@ pub fn analyse(doc: &Document) -> Cutouts {
     out
 }
 
+/// What material `m`'s alpha does to its hull (see [`Verdict`]), its image decoded into
+/// `decoded` once per file.
+///
+/// Long because it reads every field of the material, its texture, sampler and texture
+/// transform that the cutout depends on, in the order the verdicts need them.
 fn verdict(
     doc: &Document,
     m: usize,
@@ -243,27 +248,9 @@ fn verdict(
             .clone(),
         None => Err("the texture has no image celhull can read".into()),
     };
-    let alpha = match alpha {
-        Ok(None) => {
-            return Verdict::Opaque(Some(format!(
-                "{name} is MASK but its texture has no alpha channel: it cuts nothing, an opaque hull"
-            )));
-        }
-        Ok(Some(a)) => {
-            let lowest = a.alpha.iter().copied().min().unwrap_or(255);
-            if f32::from(lowest) / 255.0 * factor_alpha >= cutoff {
-                return Verdict::Opaque(Some(format!(
-                    "{name} is MASK but no texel is below the cutoff: it cuts nothing, an opaque hull"
-                )));
-            }
-            Some(a)
-        }
-        Err(why) => {
-            warnings.push(format!(
-                "{name}: the cutout's image cannot be decoded ({why}); its hull follows the cutout with the body's own texture, so a card's line does not follow its alpha contour and a coloured outline is tinted by the texture"
-            ));
-            None
-        }
+    let alpha = match cut_alpha(&name, alpha, factor_alpha, cutoff, warnings) {
+        Ok(alpha) => alpha,
+        Err(opaque) => return opaque,
     };
     Verdict::Cut(Arc::new(Cutout {
         material: m,
@@ -280,6 +267,38 @@ fn verdict(
         uv_rotation,
         alpha,
     }))
+}
+
+/// The decoded alpha a MASK material `name` cuts with: `Err` with its opaque verdict where the
+/// image has no alpha channel or no texel below the cutoff; `Ok(None)` (and a warning) where it
+/// cannot be decoded, so that the hull follows the body's own texture.
+fn cut_alpha(
+    name: &str,
+    alpha: Result<Option<Arc<AlphaMap>>, String>,
+    factor_alpha: f32,
+    cutoff: f32,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Arc<AlphaMap>>, Verdict> {
+    match alpha {
+        Ok(None) => Err(Verdict::Opaque(Some(format!(
+            "{name} is MASK but its texture has no alpha channel: it cuts nothing, an opaque hull"
+        )))),
+        Ok(Some(a)) => {
+            let lowest = a.alpha.iter().copied().min().unwrap_or(255);
+            if f32::from(lowest) / 255.0 * factor_alpha >= cutoff {
+                return Err(Verdict::Opaque(Some(format!(
+                    "{name} is MASK but no texel is below the cutoff: it cuts nothing, an opaque hull"
+                ))));
+            }
+            Ok(Some(a))
+        }
+        Err(why) => {
+            warnings.push(format!(
+                "{name}: the cutout's image cannot be decoded ({why}); its hull follows the cutout with the body's own texture, so a card's line does not follow its alpha contour and a coloured outline is tinted by the texture"
+            ));
+            Ok(None)
+        }
+    }
 }
 
 impl Cutout {
