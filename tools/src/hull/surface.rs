@@ -127,243 +127,369 @@ pub fn collect(
     for prim in mesh.primitives() {
         let label = format!("{mesh_label} primitive {}", prim.index());
         let json_prim = &json_mesh["primitives"][prim.index()];
-        if crate::asset::document::mark_of(json_prim).is_some() {
-            continue; // a hull of an earlier bake (strip removes these first)
-        }
-        if is_draco(json_prim) {
-            return Err(doc.error(format!(
-                "{label} is Draco-compressed (KHR_draco_mesh_compression), which celhull cannot decode; \
-                 decompress it first, e.g. `npx @gltf-transform/cli copy in.glb plain.glb` \
-                 (glTF-Transform decodes Draco on read and writes it uncompressed unless asked to encode)"
-            )));
-        }
-        match prim.mode() {
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
-            other => {
-                notes.push(format!("{label}: mode {other:?} has no surface, no hull"));
-                skip(prim.index(), SkipReason::Mode);
-                continue;
-            }
-        }
-        let material = prim.material();
-        let part_options = options.for_part(mesh.name(), material.name());
-        if let Some(why) = &part_options.excluded {
-            notes.push(format!(
-                "{label}: material {} {why}",
-                name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
-            ));
-            skip(prim.index(), SkipReason::Excluded);
-            continue;
-        }
-        let material_label = name_or_index(material.name(), "", material.index().unwrap_or(0));
-        let material_label = material_label.trim();
-        if material.alpha_mode() == gltf::material::AlphaMode::Blend
-            && !part_options.include_transparent
-        {
-            notes.push(format!(
-                "{label}: material {material_label} is transparent (BLEND), no hull (--include-transparent to add one)"
-            ));
-            skip(prim.index(), SkipReason::Transparent);
-            continue;
-        }
-        if part_options.vrm_outline == VrmOutline::Skip
-            && let Some(why) = material
-                .index()
-                .and_then(|m| crate::asset::vrm::own_outline(doc, m))
-        {
-            notes.push(format!(
-                "{label}: material {} has its own MToon outline ({why}), which VRM viewers draw: no hull (--vrm-outline bake to add one)",
-                name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
-            ));
-            skip(prim.index(), SkipReason::VrmOutline);
-            continue;
-        }
-        if let Some(glass) = crate::hull::cutout::glass_of(doc, material.index())
-            && !part_options.include_transparent
-        {
-            notes.push(format!(
-                "{label}: material {material_label} is see-through glass ({glass}), no hull (--include-transparent to add one)"
-            ));
-            skip(prim.index(), SkipReason::Glass);
-            continue;
-        }
-        let cutout = match (part_options.alpha_cutout, cutouts.of(material.index())) {
-            (crate::settings::options::AlphaCutout::Ignore, _) | (_, Verdict::Opaque(None)) => None,
-            (_, Verdict::Opaque(Some(why))) => {
-                notes.push(format!("{label}: {why}"));
-                None
-            }
-            (_, Verdict::Invisible(why)) => {
-                notes.push(format!("{label}: {why}"));
-                skip(prim.index(), SkipReason::Invisible);
-                continue;
-            }
-            (_, Verdict::Cut(c)) => Some(c.clone()),
-        };
-        let Some(position) = prim.get(&gltf::Semantic::Positions) else {
-            notes.push(format!("{label}: no POSITION, no hull"));
-            skip(prim.index(), SkipReason::Empty);
+        let Some(selected) = select(
+            doc, mesh, &prim, json_prim, options, cutouts, &label, notes, &mut skip,
+        )?
+        else {
             continue;
         };
-        let positions = accessor::read_vec3(doc, &position, &format!("{label} POSITION"))?;
-        let count = positions.len();
-        let indices = match prim.indices() {
-            Some(acc) => {
-                let indices = accessor::read_indices(doc, &acc, &format!("{label} indices"))?;
-                if let Some(bad) = indices.iter().find(|&&i| i as usize >= count) {
-                    return Err(doc.error(format!(
-                        "{label}: index {bad} is beyond its {count} vertices (accessors[{}])",
-                        acc.index()
-                    )));
-                }
-                indices
-            }
-            None => (0..count as u32).collect(),
-        };
-        let base = surface.positions.len() as u32;
-        let first_triangle = surface.triangles.len();
-        let before = surface.triangles.len();
-        push_triangles(&mut surface.triangles, &indices, prim.mode(), base);
-        if prim.mode() == Mode::Triangles && indices.len() % 3 != 0 {
-            notes.push(format!(
-                "{label}: {} trailing indices ignored (count not a multiple of 3)",
-                indices.len() % 3
-            ));
-        }
-        if surface.triangles.len() == before {
-            notes.push(format!("{label}: no triangles"));
-            skip(prim.index(), SkipReason::Empty);
-            continue;
-        }
-        // Width factors, skins and morph deltas, aligned with the positions.
-        if let Some(channel) = surface.options.width_channel {
-            let factors = match prim.get(&gltf::Semantic::Colors(0)) {
-                Some(acc) => accessor::read_vec4(doc, &acc, &format!("{label} COLOR_0"))?
-                    .into_iter()
-                    .map(|c| c[channel.index()].clamp(0.0, 1.0))
-                    .collect(),
-                None => {
-                    notes.push(format!("{label}: no COLOR_0, full width everywhere"));
-                    vec![1.0; count]
-                }
-            };
-            surface
-                .width_factor
-                .get_or_insert_with(|| vec![1.0; base as usize])
-                .extend(factors);
-        }
-        let mut skin_types = Vec::new();
-        for set in 0.. {
-            let (Some(j), Some(w)) = (
-                prim.get(&gltf::Semantic::Joints(set)),
-                prim.get(&gltf::Semantic::Weights(set)),
-            ) else {
-                break;
-            };
-            let joints = accessor::read_joints(doc, &j, &format!("{label} JOINTS_{set}"))?;
-            let weights = accessor::read_vec4(doc, &w, &format!("{label} WEIGHTS_{set}"))?;
-            if joints.len() != count || weights.len() != count {
-                return Err(doc.error(format!(
-                    "{label}: JOINTS_{set}/WEIGHTS_{set} count differs from POSITION"
-                )));
-            }
-            let set = set as usize;
-            if surface.joints.len() <= set {
-                surface.joints.push(vec![[0; 4]; base as usize]);
-                surface.weights.push(vec![[0.0; 4]; base as usize]);
-            }
-            surface.joints[set].extend(joints);
-            surface.weights[set].extend(weights);
-            skin_types.push(SkinTypes {
-                joints: j.data_type().as_gl_enum() as u64,
-                weights: w.data_type().as_gl_enum() as u64,
-                normalized: w.normalized(),
-            });
-        }
-        for (t, target) in prim.morph_targets().enumerate() {
-            let deltas = match target.positions() {
-                Some(acc) => {
-                    let d =
-                        accessor::read_vec3(doc, &acc, &format!("{label} target {t} POSITION"))?;
-                    if d.len() != count {
-                        return Err(doc.error(format!(
-                            "{label}: morph target {t} count differs from POSITION"
-                        )));
-                    }
-                    d
-                }
-                None => vec![Vec3::ZERO; count],
-            };
-            let slot = &mut surface.targets[t];
-            slot.resize(base as usize, Vec3::ZERO);
-            slot.extend(deltas);
-        }
-        let mut cutout = cutout;
-        if let Some(c) = &cutout {
-            let mut sets = Vec::with_capacity(c.sets);
-            for set in 0..c.sets as u32 {
-                match prim.get(&gltf::Semantic::TexCoords(set)) {
-                    Some(acc) => {
-                        let uv =
-                            accessor::read_vec2(doc, &acc, &format!("{label} TEXCOORD_{set}"))?;
-                        if uv.len() != count {
-                            return Err(doc.error(format!(
-                                "{label}: TEXCOORD_{set} count differs from POSITION"
-                            )));
-                        }
-                        sets.push(uv);
-                    }
-                    None => break,
-                }
-            }
-            if sets.len() < c.sets {
-                notes.push(format!(
-                    "{label}: its MASK texture reads TEXCOORD_{}, which the primitive lacks: an opaque hull",
-                    c.sets - 1
-                ));
-                cutout = None;
-            } else {
-                while surface.uvs.len() < sets.len() {
-                    surface.uvs.push(vec![[0.0; 2]; base as usize]);
-                }
-                for (list, uv) in surface.uvs.iter_mut().zip(sets) {
-                    list.resize(base as usize, [0.0; 2]);
-                    list.extend(uv);
-                }
-            }
-        }
-        surface.positions.extend(positions);
-        let end = surface.positions.len();
-        for list in surface.uvs.iter_mut() {
-            list.resize(end, [0.0; 2]);
-        }
-        for list in surface.joints.iter_mut() {
-            list.resize(end, [0; 4]);
-        }
-        for list in surface.weights.iter_mut() {
-            list.resize(end, [0.0; 4]);
-        }
-        for list in surface.targets.iter_mut() {
-            list.resize(end, Vec3::ZERO);
-        }
-        if let Some(f) = surface.width_factor.as_mut() {
-            f.resize(end, 1.0);
-        }
-        surface.parts.push(Part {
-            primitive: prim.index(),
-            material: material.index(),
-            double_sided: material.double_sided(),
-            vertices: base as usize..end,
-            triangles: first_triangle..surface.triangles.len(),
-            skin_types,
-            options: part_options,
-            cutout,
-        });
+        decode_primitive(doc, &prim, &label, selected, &mut surface, notes, &mut skip)?;
     }
     if surface.parts.is_empty() {
         return Ok(None);
     }
     Ok(Some(surface))
+}
+
+/// What [`select`] keeps of a primitive it outlines: its settings, its cutout and its POSITION.
+struct Selected<'a> {
+    /// The settings that apply to the primitive.
+    options: PartOptions,
+    /// The alpha cutout its hull follows, if any.
+    cutout: Option<Arc<Cutout>>,
+    /// Its POSITION accessor.
+    position: gltf::Accessor<'a>,
+}
+
+/// Decide whether `prim` is outlined: an earlier hull, a mode without a surface, an excluded,
+/// transparent or glass material, an own MToon outline, an invisible cutout or no POSITION
+/// leave it without a hull (the reason in `notes` and `skip`); a Draco primitive is an error.
+#[allow(clippy::too_many_arguments)]
+fn select<'a>(
+    doc: &Document,
+    mesh: &gltf::Mesh,
+    prim: &gltf::Primitive<'a>,
+    json_prim: &serde_json::Value,
+    options: &BakeOptions,
+    cutouts: &Cutouts,
+    label: &str,
+    notes: &mut Vec<String>,
+    skip: &mut impl FnMut(usize, SkipReason),
+) -> Result<Option<Selected<'a>>> {
+    if crate::asset::document::mark_of(json_prim).is_some() {
+        return Ok(None); // a hull of an earlier bake (strip removes these first)
+    }
+    if is_draco(json_prim) {
+        return Err(doc.error(format!(
+            "{label} is Draco-compressed (KHR_draco_mesh_compression), which celhull cannot decode; \
+             decompress it first, e.g. `npx @gltf-transform/cli copy in.glb plain.glb` \
+             (glTF-Transform decodes Draco on read and writes it uncompressed unless asked to encode)"
+        )));
+    }
+    match prim.mode() {
+        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan => {}
+        other => {
+            notes.push(format!("{label}: mode {other:?} has no surface, no hull"));
+            skip(prim.index(), SkipReason::Mode);
+            return Ok(None);
+        }
+    }
+    let material = prim.material();
+    let part_options = options.for_part(mesh.name(), material.name());
+    if let Some((note, why)) = material_skip(doc, &material, &part_options, label) {
+        notes.push(note);
+        skip(prim.index(), why);
+        return Ok(None);
+    }
+    let cutout = match (part_options.alpha_cutout, cutouts.of(material.index())) {
+        (crate::settings::options::AlphaCutout::Ignore, _) | (_, Verdict::Opaque(None)) => None,
+        (_, Verdict::Opaque(Some(why))) => {
+            notes.push(format!("{label}: {why}"));
+            None
+        }
+        (_, Verdict::Invisible(why)) => {
+            notes.push(format!("{label}: {why}"));
+            skip(prim.index(), SkipReason::Invisible);
+            return Ok(None);
+        }
+        (_, Verdict::Cut(c)) => Some(c.clone()),
+    };
+    let Some(position) = prim.get(&gltf::Semantic::Positions) else {
+        notes.push(format!("{label}: no POSITION, no hull"));
+        skip(prim.index(), SkipReason::Empty);
+        return Ok(None);
+    };
+    Ok(Some(Selected {
+        options: part_options,
+        cutout,
+        position,
+    }))
+}
+
+/// Why `material` leaves its primitive (`label`) without a hull under `options`, if it does,
+/// with the note that says so: excluded, transparent (BLEND), its own MToon outline, or glass.
+fn material_skip(
+    doc: &Document,
+    material: &gltf::Material,
+    options: &PartOptions,
+    label: &str,
+) -> Option<(String, SkipReason)> {
+    if let Some(why) = &options.excluded {
+        return Some((
+            format!(
+                "{label}: material {} {why}",
+                name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
+            ),
+            SkipReason::Excluded,
+        ));
+    }
+    let material_label = name_or_index(material.name(), "", material.index().unwrap_or(0));
+    let material_label = material_label.trim();
+    if material.alpha_mode() == gltf::material::AlphaMode::Blend && !options.include_transparent {
+        return Some((
+            format!(
+                "{label}: material {material_label} is transparent (BLEND), no hull (--include-transparent to add one)"
+            ),
+            SkipReason::Transparent,
+        ));
+    }
+    if options.vrm_outline == VrmOutline::Skip
+        && let Some(why) = material
+            .index()
+            .and_then(|m| crate::asset::vrm::own_outline(doc, m))
+    {
+        return Some((
+            format!(
+                "{label}: material {} has its own MToon outline ({why}), which VRM viewers draw: no hull (--vrm-outline bake to add one)",
+                name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
+            ),
+            SkipReason::VrmOutline,
+        ));
+    }
+    if let Some(glass) = crate::hull::cutout::glass_of(doc, material.index())
+        && !options.include_transparent
+    {
+        return Some((
+            format!(
+                "{label}: material {material_label} is see-through glass ({glass}), no hull (--include-transparent to add one)"
+            ),
+            SkipReason::Glass,
+        ));
+    }
+    None
+}
+
+/// Decode one selected primitive (positions, triangles, width factors, skins, morph deltas,
+/// UVs) onto the end of `surface` as a new part; one without triangles is skipped instead.
+fn decode_primitive(
+    doc: &Document,
+    prim: &gltf::Primitive,
+    label: &str,
+    selected: Selected,
+    surface: &mut Surface,
+    notes: &mut Vec<String>,
+    skip: &mut impl FnMut(usize, SkipReason),
+) -> Result<()> {
+    let positions = accessor::read_vec3(doc, &selected.position, &format!("{label} POSITION"))?;
+    let count = positions.len();
+    let indices = read_indices(doc, prim, label, count)?;
+    let base = surface.positions.len() as u32;
+    let first_triangle = surface.triangles.len();
+    let before = surface.triangles.len();
+    push_triangles(&mut surface.triangles, &indices, prim.mode(), base);
+    if prim.mode() == Mode::Triangles && indices.len() % 3 != 0 {
+        notes.push(format!(
+            "{label}: {} trailing indices ignored (count not a multiple of 3)",
+            indices.len() % 3
+        ));
+    }
+    if surface.triangles.len() == before {
+        notes.push(format!("{label}: no triangles"));
+        skip(prim.index(), SkipReason::Empty);
+        return Ok(());
+    }
+    // Width factors, skins and morph deltas, aligned with the positions.
+    if let Some(channel) = surface.options.width_channel {
+        let factors = match prim.get(&gltf::Semantic::Colors(0)) {
+            Some(acc) => accessor::read_vec4(doc, &acc, &format!("{label} COLOR_0"))?
+                .into_iter()
+                .map(|c| c[channel.index()].clamp(0.0, 1.0))
+                .collect(),
+            None => {
+                notes.push(format!("{label}: no COLOR_0, full width everywhere"));
+                vec![1.0; count]
+            }
+        };
+        surface
+            .width_factor
+            .get_or_insert_with(|| vec![1.0; base as usize])
+            .extend(factors);
+    }
+    let skin_types = append_skins(doc, prim, label, count, surface)?;
+    append_targets(doc, prim, label, count, surface)?;
+    let cutout = match selected.cutout {
+        Some(c) => append_uvs(doc, prim, label, count, c, surface, notes)?,
+        None => None,
+    };
+    surface.positions.extend(positions);
+    pad_to_positions(surface);
+    let material = prim.material();
+    surface.parts.push(Part {
+        primitive: prim.index(),
+        material: material.index(),
+        double_sided: material.double_sided(),
+        vertices: base as usize..surface.positions.len(),
+        triangles: first_triangle..surface.triangles.len(),
+        skin_types,
+        options: selected.options,
+        cutout,
+    });
+    Ok(())
+}
+
+/// The primitive's indices, checked against its `count` vertices (0..count when it has none).
+fn read_indices(
+    doc: &Document,
+    prim: &gltf::Primitive,
+    label: &str,
+    count: usize,
+) -> Result<Vec<u32>> {
+    Ok(match prim.indices() {
+        Some(acc) => {
+            let indices = accessor::read_indices(doc, &acc, &format!("{label} indices"))?;
+            if let Some(bad) = indices.iter().find(|&&i| i as usize >= count) {
+                return Err(doc.error(format!(
+                    "{label}: index {bad} is beyond its {count} vertices (accessors[{}])",
+                    acc.index()
+                )));
+            }
+            indices
+        }
+        None => (0..count as u32).collect(),
+    })
+}
+
+/// Append the primitive's JOINTS_n / WEIGHTS_n sets to the surface's and return their types.
+fn append_skins(
+    doc: &Document,
+    prim: &gltf::Primitive,
+    label: &str,
+    count: usize,
+    surface: &mut Surface,
+) -> Result<Vec<SkinTypes>> {
+    let base = surface.positions.len();
+    let mut skin_types = Vec::new();
+    for set in 0.. {
+        let (Some(j), Some(w)) = (
+            prim.get(&gltf::Semantic::Joints(set)),
+            prim.get(&gltf::Semantic::Weights(set)),
+        ) else {
+            break;
+        };
+        let joints = accessor::read_joints(doc, &j, &format!("{label} JOINTS_{set}"))?;
+        let weights = accessor::read_vec4(doc, &w, &format!("{label} WEIGHTS_{set}"))?;
+        if joints.len() != count || weights.len() != count {
+            return Err(doc.error(format!(
+                "{label}: JOINTS_{set}/WEIGHTS_{set} count differs from POSITION"
+            )));
+        }
+        let set = set as usize;
+        if surface.joints.len() <= set {
+            surface.joints.push(vec![[0; 4]; base]);
+            surface.weights.push(vec![[0.0; 4]; base]);
+        }
+        surface.joints[set].extend(joints);
+        surface.weights[set].extend(weights);
+        skin_types.push(SkinTypes {
+            joints: j.data_type().as_gl_enum() as u64,
+            weights: w.data_type().as_gl_enum() as u64,
+            normalized: w.normalized(),
+        });
+    }
+    Ok(skin_types)
+}
+
+/// Append the primitive's morph target POSITION deltas (zero for a target without them).
+fn append_targets(
+    doc: &Document,
+    prim: &gltf::Primitive,
+    label: &str,
+    count: usize,
+    surface: &mut Surface,
+) -> Result<()> {
+    let base = surface.positions.len();
+    for (t, target) in prim.morph_targets().enumerate() {
+        let deltas = match target.positions() {
+            Some(acc) => {
+                let d = accessor::read_vec3(doc, &acc, &format!("{label} target {t} POSITION"))?;
+                if d.len() != count {
+                    return Err(doc.error(format!(
+                        "{label}: morph target {t} count differs from POSITION"
+                    )));
+                }
+                d
+            }
+            None => vec![Vec3::ZERO; count],
+        };
+        let slot = &mut surface.targets[t];
+        slot.resize(base, Vec3::ZERO);
+        slot.extend(deltas);
+    }
+    Ok(())
+}
+
+/// Append the TEXCOORD_n sets that `cutout` reads and return it, or note that the primitive
+/// lacks one and return `None` (an opaque hull).
+fn append_uvs(
+    doc: &Document,
+    prim: &gltf::Primitive,
+    label: &str,
+    count: usize,
+    cutout: Arc<Cutout>,
+    surface: &mut Surface,
+    notes: &mut Vec<String>,
+) -> Result<Option<Arc<Cutout>>> {
+    let base = surface.positions.len();
+    let mut sets = Vec::with_capacity(cutout.sets);
+    for set in 0..cutout.sets as u32 {
+        match prim.get(&gltf::Semantic::TexCoords(set)) {
+            Some(acc) => {
+                let uv = accessor::read_vec2(doc, &acc, &format!("{label} TEXCOORD_{set}"))?;
+                if uv.len() != count {
+                    return Err(doc.error(format!(
+                        "{label}: TEXCOORD_{set} count differs from POSITION"
+                    )));
+                }
+                sets.push(uv);
+            }
+            None => break,
+        }
+    }
+    if sets.len() < cutout.sets {
+        notes.push(format!(
+            "{label}: its MASK texture reads TEXCOORD_{}, which the primitive lacks: an opaque hull",
+            cutout.sets - 1
+        ));
+        return Ok(None);
+    }
+    while surface.uvs.len() < sets.len() {
+        surface.uvs.push(vec![[0.0; 2]; base]);
+    }
+    for (list, uv) in surface.uvs.iter_mut().zip(sets) {
+        list.resize(base, [0.0; 2]);
+        list.extend(uv);
+    }
+    Ok(Some(cutout))
+}
+
+/// Pad every per-vertex list of the surface to its positions' length with its neutral value.
+fn pad_to_positions(surface: &mut Surface) {
+    let end = surface.positions.len();
+    for list in surface.uvs.iter_mut() {
+        list.resize(end, [0.0; 2]);
+    }
+    for list in surface.joints.iter_mut() {
+        list.resize(end, [0; 4]);
+    }
+    for list in surface.weights.iter_mut() {
+        list.resize(end, [0.0; 4]);
+    }
+    for list in surface.targets.iter_mut() {
+        list.resize(end, Vec3::ZERO);
+    }
+    if let Some(f) = surface.width_factor.as_mut() {
+        f.resize(end, 1.0);
+    }
 }
 
 /// Append the triangles of an index list in `mode`, offset by `base`, as a triangle list.
