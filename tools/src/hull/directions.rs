@@ -140,30 +140,32 @@ fn fast_acos(x: f32) -> f32 {
     if x < 0.0 { std::f32::consts::PI - r } else { r }
 }
 
-/// Compute the outline direction of every vertex of the welded surface (`positions`,
-/// `triangles`), in the space the positions are in, and offset lengths for the front and (for
-/// the vertices in `back_for`) the back of the surface.
-///
-/// Cost: O(triangles) time, 16 bytes per triangle of scratch; parallel over vertices and
-/// deterministic (each vertex sums its faces in triangle order, whatever the thread count).
-pub fn directions(
-    positions: &[Vec3],
-    triangles: &[[u32; 3]],
-    options: &DirectionOptions,
-    back_for: &[bool],
-) -> Directions {
-    let inc = incidence(positions.len(), triangles);
-    // Pushed along `dir` by t, a vertex ends up t * c from the faces around it, where c is the
-    // smallest of: 1 (the vertex itself is nearest, as at a convex corner); cos(dir, n) for
-    // each face the point projects into (dir leans over it, as in a fold or concave corner);
-    // sin(dir, e) for each edge that points outward (e . dir > 0). Lengthen the offset by
-    // 1 / c so that the hull stays the full width from the surface.
-    // `flipped`: for the surface seen from behind (faces turned over), as a card's back hull is.
-    let miter = |v: usize, dir: Vec3, flipped: bool| -> f32 {
-        let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
+/// The welded surface and its vertex -> corner incidence, which every step of the pass reads.
+struct Fans<'a> {
+    positions: &'a [Vec3],
+    triangles: &'a [[u32; 3]],
+    inc: Incidence,
+}
+
+impl Fans<'_> {
+    /// The corners around vertex `v`, as triangle * 3 + corner, in triangle order.
+    fn corners(&self, v: usize) -> &[u32] {
+        &self.inc.corners[self.inc.offsets[v] as usize..self.inc.offsets[v + 1] as usize]
+    }
+
+    /// How much longer than the width the offset of vertex `v` along `dir` must be.
+    ///
+    /// Pushed along `dir` by t, a vertex ends up t * c from the faces around it, where c is the
+    /// smallest of: 1 (the vertex itself is nearest, as at a convex corner); cos(dir, n) for
+    /// each face the point projects into (dir leans over it, as in a fold or concave corner);
+    /// sin(dir, e) for each edge that points outward (e . dir > 0). Lengthen the offset by
+    /// 1 / c so that the hull stays the full width from the surface.
+    /// `flipped`: for the surface seen from behind (faces turned over), as a card's back hull is.
+    fn miter(&self, v: usize, dir: Vec3, flipped: bool) -> f32 {
+        let (positions, triangles) = (self.positions, self.triangles);
         let mut c = 1.0f32;
         let mut along2 = 0.0f32;
-        for &code in &inc.corners[range] {
+        for &code in self.corners(v) {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
             let p = positions[t[corner] as usize];
@@ -204,16 +206,18 @@ pub fn directions(
         } else {
             1.0 / c.max(1.0 / MAX_MITER)
         }
-    };
-    // Pass 1, every vertex: the direction, its fold length, and whether its fan of faces is
-    // open (then the length is returned negative, so that the pass needs 16 bytes a vertex).
-    let front = |v: usize| -> (Vec3, f32) {
-        let range = inc.offsets[v] as usize..inc.offsets[v + 1] as usize;
+    }
+
+    /// Pass 1, vertex `v`: the face sum's direction, its fold length, and whether its fan of
+    /// faces is open (then the length is returned negative, so that the pass needs 16 bytes a
+    /// vertex).
+    fn front(&self, v: usize, weighting: Weighting) -> (Vec3, f32) {
+        let (positions, triangles) = (self.positions, self.triangles);
         let mut sum = Vec3::ZERO;
         // Around an interior vertex every neighbour follows v in one face and precedes it in
         // another: equal sums and xors of "next" and "prev" ids say so without sorting.
         let (mut next_sum, mut prev_sum, mut next_xor, mut prev_xor) = (0u64, 0u64, 0u32, 0u32);
-        for &code in &inc.corners[range] {
+        for &code in self.corners(v) {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
             let (a, b, c) = (t[corner], t[(corner + 1) % 3], t[(corner + 2) % 3]);
@@ -229,7 +233,7 @@ pub fn directions(
             if !len.is_finite() || len <= f32::MIN_POSITIVE {
                 continue; // degenerate face: no direction, no NaN
             }
-            sum += match options.weighting {
+            sum += match weighting {
                 Weighting::Area => n,
                 Weighting::Angle => {
                     let denom = (e1.length_squared() * e2.length_squared()).sqrt();
@@ -238,23 +242,17 @@ pub fn directions(
             };
         }
         let dir = sum.normalize_or_zero();
-        let length = miter(v, dir, false);
+        let length = self.miter(v, dir, false);
         let open = next_sum != prev_sum || next_xor != prev_xor;
         (dir, if open { -length } else { length })
-    };
-    let (mut dirs, mut lengths): (Vec<Vec3>, Vec<f32>) = (0..positions.len())
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(front)
-        .unzip();
+    }
 
-    // Pass 2, open fans only (few): which edges are on the boundary, and the outward tilt.
-    let candidates: Vec<u32> = (0..lengths.len() as u32)
-        .filter(|&v| lengths[v as usize] < 0.0)
-        .collect();
-    let boundary = |v: usize, scratch: &mut Vec<(u32, u32)>| -> Option<BoundarySides> {
+    /// Pass 2, an open fan's vertex `v`: its boundary edges' outward directions, or `None`
+    /// when no edge around it is on the boundary.
+    fn boundary(&self, v: usize, scratch: &mut Vec<(u32, u32)>) -> Option<BoundarySides> {
+        let (positions, triangles) = (self.positions, self.triangles);
         scratch.clear();
-        for &code in &inc.corners[inc.offsets[v] as usize..inc.offsets[v + 1] as usize] {
+        for &code in self.corners(v) {
             let t = triangles[code as usize / 3];
             let corner = code as usize % 3;
             scratch.push((t[(corner + 1) % 3], code));
@@ -294,10 +292,71 @@ pub fn directions(
             i = j;
         }
         on_boundary.then_some((outward, sides, side_count.min(4)))
+    }
+}
+
+/// What the boundary step finds: the open vertices with their outward tilt and rim miter, and
+/// the normals of the vertices it tilted.
+struct Boundary {
+    open: Vec<u32>,
+    across: Vec<Vec3>,
+    miters: Vec<f32>,
+    untilted: Vec<(u32, Vec3)>,
+}
+
+/// Compute the outline direction of every vertex of the welded surface (`positions`,
+/// `triangles`), in the space the positions are in, and offset lengths for the front and (for
+/// the vertices in `back_for`) the back of the surface.
+///
+/// Cost: O(triangles) time, 16 bytes per triangle of scratch; parallel over vertices and
+/// deterministic (each vertex sums its faces in triangle order, whatever the thread count).
+pub fn directions(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    options: &DirectionOptions,
+    back_for: &[bool],
+) -> Directions {
+    let fans = Fans {
+        positions,
+        triangles,
+        inc: incidence(positions.len(), triangles),
     };
+    let (mut dirs, mut lengths): (Vec<Vec3>, Vec<f32>) = (0..positions.len())
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|v| fans.front(v, options.weighting))
+        .unzip();
+    let boundary = tilt_boundaries(&fans, options, &mut dirs, &mut lengths);
+    let back_lengths = back_lengths(&fans, &dirs, &boundary.untilted, back_for);
+    let zero = dirs.iter().filter(|d| **d == Vec3::ZERO).count();
+    Directions {
+        directions: dirs,
+        zero,
+        open: boundary.open,
+        lengths,
+        back_lengths,
+        outward: boundary.across,
+        rim_miters: boundary.miters,
+        untilted: boundary.untilted,
+    }
+}
+
+/// Pass 2, open fans only (few): which edges are on the boundary, and the outward tilt. Turns
+/// the negative lengths of pass 1 positive and tilts the directions by `stretch_edges`.
+fn tilt_boundaries(
+    fans: &Fans,
+    options: &DirectionOptions,
+    dirs: &mut [Vec3],
+    lengths: &mut [f32],
+) -> Boundary {
+    let candidates: Vec<u32> = (0..lengths.len() as u32)
+        .filter(|&v| lengths[v as usize] < 0.0)
+        .collect();
     let found: Vec<(u32, Option<BoundarySides>)> = candidates
         .par_iter()
-        .map_init(Vec::new, |scratch, &v| (v, boundary(v as usize, scratch)))
+        .map_init(Vec::new, |scratch, &v| {
+            (v, fans.boundary(v as usize, scratch))
+        })
         .collect();
     let mut open = Vec::new();
     let mut across = Vec::new();
@@ -327,7 +386,23 @@ pub fn directions(
             lengths[v_] = 1.0;
         }
     }
-    let back_lengths = if back_for.iter().any(|&b| b) {
+    Boundary {
+        open,
+        across,
+        miters,
+        untilted,
+    }
+}
+
+/// The fold lengths of the surface seen from behind, for the vertices in `back_for` (1 for the
+/// others; empty when none is asked for), along the untilted normals.
+fn back_lengths(
+    fans: &Fans,
+    dirs: &[Vec3],
+    untilted: &[(u32, Vec3)],
+    back_for: &[bool],
+) -> Vec<f32> {
+    if back_for.iter().any(|&b| b) {
         (0..dirs.len())
             .into_par_iter()
             .with_min_len(4096)
@@ -337,7 +412,7 @@ pub fn directions(
                     Err(_) => dirs[v],
                 };
                 if back_for[v] {
-                    miter(v, -normal, true)
+                    fans.miter(v, -normal, true)
                 } else {
                     1.0
                 }
@@ -345,17 +420,6 @@ pub fn directions(
             .collect()
     } else {
         Vec::new()
-    };
-    let zero = dirs.iter().filter(|d| **d == Vec3::ZERO).count();
-    Directions {
-        directions: dirs,
-        zero,
-        open,
-        lengths,
-        back_lengths,
-        outward: across,
-        rim_miters: miters,
-        untilted,
     }
 }
 
