@@ -289,28 +289,10 @@ pub fn compact(
         return (used, indices);
     }
     // Slots are per welded vertex, or per UV class (a body vertex id) when splitting.
-    let slot_count = split.map_or(welded_count, |s| s.classes.len());
-    let mut slots: [Vec<u32>; 8] = std::array::from_fn(|_| Vec::new());
-    slots[VertexKind::Front as usize] = vec![u32::MAX; slot_count];
-    let mut used = Vec::new();
+    let mut numbering = Numbering::new(split.map_or(welded_count, |s| s.classes.len()));
     let mut indices = Vec::with_capacity(triangles.len() * 3);
-    // `w` a welded vertex, `class` its UV class (or u32::MAX when not splitting).
     let mut push = |w: u32, class: u32, kind: VertexKind, indices: &mut Vec<u32>| {
-        let table = &mut slots[kind as usize];
-        if table.is_empty() {
-            *table = vec![u32::MAX; slot_count];
-        }
-        let key = if class == u32::MAX { w } else { class };
-        let slot = &mut table[key as usize];
-        if *slot == u32::MAX {
-            *slot = used.len() as u32;
-            used.push(HullVertex {
-                vertex: w,
-                kind,
-                source: class,
-            });
-        }
-        indices.push(*slot);
+        numbering.push(w, class, kind, indices)
     };
     let class_of = |i: usize, corner: usize| -> u32 {
         split.map_or(u32::MAX, |s| s.classes[s.corners[i][corner] as usize])
@@ -345,44 +327,94 @@ pub fn compact(
                     // A rim carries the UVs of its edge's corners on both its edges (inner and
                     // outer): a cut-out card's rim shows where the mask at its edge does.
                     let class = |w: u32| if w == a { c[ka] } else { c[kb] };
-                    // A band in the card's plane; a two-sided card's rims also get a band
-                    // folded out of it (see RIM_FOLD_DEGREES), for each side.
-                    use VertexKind::{Fold, FoldOther, Inner, InnerOther, Outer, OuterOther};
-                    let band = |inner, outer| {
-                        [
-                            (a, inner),
-                            (a, outer),
-                            (b, outer),
-                            (a, inner),
-                            (b, outer),
-                            (b, inner),
-                        ]
-                    };
-                    let other = |inner, outer| {
-                        [
-                            (a, inner),
-                            (b, outer),
-                            (a, outer),
-                            (a, inner),
-                            (b, inner),
-                            (b, outer),
-                        ]
-                    };
-                    let mut quad = Vec::with_capacity(24);
-                    quad.extend(band(Inner, Outer));
-                    if two_sided {
-                        quad.extend(band(Inner, Fold));
-                        quad.extend(other(InnerOther, OuterOther));
-                        quad.extend(other(InnerOther, FoldOther));
-                    }
-                    for (w, kind) in quad {
+                    for (w, kind) in rim_corners(a, b, two_sided) {
                         push(w, class(w), kind, &mut indices);
                     }
                 }
             }
         }
     }
-    (used, indices)
+    (numbering.used, indices)
+}
+
+/// Hull vertices numbered in order of first use, one per slot (welded vertex or UV class) and
+/// kind.
+struct Numbering {
+    /// Per kind, per slot: the hull vertex, u32::MAX while there is none (empty while the kind
+    /// has none at all).
+    slots: [Vec<u32>; 8],
+    /// How many slots each kind has.
+    slot_count: usize,
+    /// The hull vertices so far.
+    used: Vec<HullVertex>,
+}
+
+impl Numbering {
+    /// No hull vertex yet, for `slot_count` slots.
+    fn new(slot_count: usize) -> Numbering {
+        let mut slots: [Vec<u32>; 8] = std::array::from_fn(|_| Vec::new());
+        slots[VertexKind::Front as usize] = vec![u32::MAX; slot_count];
+        Numbering {
+            slots,
+            slot_count,
+            used: Vec::new(),
+        }
+    }
+
+    /// Push onto `indices` the hull vertex of welded vertex `w` with UV class `class` (or
+    /// u32::MAX when not splitting) and `kind`, numbering it when it is new.
+    fn push(&mut self, w: u32, class: u32, kind: VertexKind, indices: &mut Vec<u32>) {
+        let table = &mut self.slots[kind as usize];
+        if table.is_empty() {
+            *table = vec![u32::MAX; self.slot_count];
+        }
+        let key = if class == u32::MAX { w } else { class };
+        let slot = &mut table[key as usize];
+        if *slot == u32::MAX {
+            *slot = self.used.len() as u32;
+            self.used.push(HullVertex {
+                vertex: w,
+                kind,
+                source: class,
+            });
+        }
+        indices.push(*slot);
+    }
+}
+
+/// The triangle corners of the rim on card edge (`a`, `b`): a band in the card's plane; a
+/// two-sided card's rims also get a band folded out of it (see RIM_FOLD_DEGREES), for each
+/// side.
+fn rim_corners(a: u32, b: u32, two_sided: bool) -> Vec<(u32, VertexKind)> {
+    use VertexKind::{Fold, FoldOther, Inner, InnerOther, Outer, OuterOther};
+    let band = |inner, outer| {
+        [
+            (a, inner),
+            (a, outer),
+            (b, outer),
+            (a, inner),
+            (b, outer),
+            (b, inner),
+        ]
+    };
+    let other = |inner, outer| {
+        [
+            (a, inner),
+            (b, outer),
+            (a, outer),
+            (a, inner),
+            (b, inner),
+            (b, outer),
+        ]
+    };
+    let mut quad = Vec::with_capacity(24);
+    quad.extend(band(Inner, Outer));
+    if two_sided {
+        quad.extend(band(Inner, Fold));
+        quad.extend(other(InnerOther, OuterOther));
+        quad.extend(other(InnerOther, FoldOther));
+    }
+    quad
 }
 
 /// Hull vertex positions: welded positions plus the offset of their kind.
