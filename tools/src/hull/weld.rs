@@ -99,6 +99,16 @@ fn near_remap(positions: &[Vec3], indices: &[u32], epsilon: f32) -> (usize, Vec<
 /// Cost: one sort of the triangles by their vertex set; where some set repeats, hash maps of
 /// edge uses.
 pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
+    let (mut paired, any) = opposite_pairs(triangles);
+    if any {
+        keep_closed_walls(triangles, &mut paired);
+    }
+    paired
+}
+
+/// Per triangle, whether it is one of a pair on the same three vertices with opposite
+/// windings; and whether there is any such pair.
+fn opposite_pairs(triangles: &[[u32; 3]]) -> (Vec<bool>, bool) {
     // A triangle's vertex set, and its winding relative to the sorted order.
     let key = |t: &[u32; 3]| -> ([u32; 3], bool) {
         let m = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
@@ -131,9 +141,12 @@ pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
             any = true;
         }
     }
-    if !any {
-        return paired;
-    }
+    (paired, any)
+}
+
+/// Keep marked only the pairs of `paired` that make up a wall whose outline carries the
+/// surface on both sides.
+fn keep_closed_walls(triangles: &[[u32; 3]], paired: &mut [bool]) {
     // Edge uses by the other (unpaired) triangles: a pair's edge that no such triangle uses
     // on both sides is an open edge of a flipped copy, not the seam of a wall.
     let edge = |a: u32, b: u32| (a.min(b), a.max(b));
@@ -191,7 +204,6 @@ pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
             *p = closed.get(&root).copied().unwrap_or(false);
         }
     }
-    paired
 }
 
 #[cfg(test)]
