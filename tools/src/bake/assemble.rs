@@ -2,7 +2,7 @@
 //! decides where), their outline materials, and the bake record that `strip` reads.
 
 use super::BakeReport;
-use super::mesh::{MeshHulls, PartCutout};
+use super::mesh::{MeshHulls, PartCutout, PartHull};
 use crate::asset::document::{
     BakeRecord, Document, ImageSource, MARK, Role, SkipReason, Skipped, mark, mark_of,
 };
@@ -40,87 +40,150 @@ pub(super) fn append(
     options: &BakeOptions,
     report: &mut BakeReport,
 ) -> Result<()> {
-    let buffers_before = doc.buffers.len();
-    let lengths: BTreeMap<usize, u64> = doc
-        .buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| (i, b.data.len() as u64))
-        .collect();
-    let created_extras = !doc.json.contains_key("extras");
-    let keys_before: Vec<String> = doc.json.keys().cloned().collect();
+    let before = Before::of(doc);
     let mut materials: BTreeMap<MaterialKey, usize> = BTreeMap::new();
     let mut derived = DerivedImages::default();
-    for mut mesh_hulls in hulls {
-        report.notes.extend(mesh_hulls.notes.lines());
-        report
-            .skipped
-            .extend(mesh_hulls.notes.empty_primitives.iter().map(|&p| Skipped {
-                mesh: mesh_hulls.mesh,
-                primitive: p,
-                why: SkipReason::Empty,
-            }));
-        if mesh_hulls.parts.is_empty() {
-            continue;
-        }
-        report.meshes += 1;
-        let mut prims = Vec::with_capacity(mesh_hulls.parts.len());
-        for part in &mut mesh_hulls.parts {
-            // Coordinates near the f32 limit can overflow when pushed out: refuse them rather
-            // than write a position glTF cannot hold.
-            let finite = |list: &[[f32; 3]]| list.iter().flatten().all(|c| c.is_finite());
-            if !finite(&part.hull.positions)
-                || !part.hull.targets.iter().flatten().all(|t| finite(t))
-            {
-                return Err(doc.error(format!(
-                    "mesh {} primitive {}: the outline's positions overflow (coordinates too close to the 32-bit float limit)",
-                    mesh_hulls.mesh, part.hull.body_primitive
-                )));
-            }
-            let color = outline_color(typed, part.body_material, part.color);
-            let mask = part
-                .cutout
-                .as_ref()
-                .map(|c| derived.mask_for(doc, c, color, &mut report.warnings));
-            let key = MaterialKey {
-                color: color.map(f32::to_bits),
-                mask: mask.as_ref().map(|m| (m.body, m.texture)),
-            };
-            part.hull.material = match materials.get(&key) {
-                Some(&m) => m,
-                None => {
-                    let m = match &mask {
-                        Some(mask) => cutout_material(doc, color, mask),
-                        None => emit::outline_material(doc, color),
-                    };
-                    materials.insert(key, m);
-                    m
-                }
-            };
-            if part.cutout.is_some() {
-                report.cutout_hulls += 1;
-            }
-            report.hulls += 1;
-            report.hull_triangles += part.hull.indices.len() / 3;
-            report.hull_vertices += part.hull.positions.len();
-            prims.push(emit::primitive(doc, &part.hull));
-        }
-        match options.hull_as {
-            HullAs::Primitive => {
-                if let Some(Value::Array(list)) =
-                    doc.array_mut("meshes")[mesh_hulls.mesh].get_mut("primitives")
-                {
-                    list.extend(prims);
-                }
-            }
-            HullAs::Mesh => {
-                add_hull_mesh(doc, mesh_hulls.mesh, prims);
-            }
-        }
+    for mesh_hulls in hulls {
+        append_mesh(
+            doc,
+            typed,
+            mesh_hulls,
+            options,
+            &mut materials,
+            &mut derived,
+            report,
+        )?;
     }
     report.materials = materials.len();
     report.derived_images = derived.count;
     report.skipped.sort_by_key(|s| (s.mesh, s.primitive));
+    record(doc, before, report);
+    Ok(())
+}
+
+/// What the document held before the hulls were appended, which the bake record lists.
+struct Before {
+    /// How many buffers there were.
+    buffers: usize,
+    /// Each buffer's byte length.
+    lengths: BTreeMap<usize, u64>,
+    /// Whether the root had no `extras`.
+    created_extras: bool,
+    /// The root's keys.
+    keys: Vec<String>,
+}
+
+impl Before {
+    /// What `doc` holds now.
+    fn of(doc: &Document) -> Before {
+        Before {
+            buffers: doc.buffers.len(),
+            lengths: doc
+                .buffers
+                .iter()
+                .enumerate()
+                .map(|(i, b)| (i, b.data.len() as u64))
+                .collect(),
+            created_extras: !doc.json.contains_key("extras"),
+            keys: doc.json.keys().cloned().collect(),
+        }
+    }
+}
+
+/// Append one mesh's hull primitives (`--hull-as` decides where), each with its outline
+/// material, and count them and the mesh's notes in `report`.
+fn append_mesh(
+    doc: &mut Document,
+    typed: &gltf::Document,
+    mut mesh_hulls: MeshHulls,
+    options: &BakeOptions,
+    materials: &mut BTreeMap<MaterialKey, usize>,
+    derived: &mut DerivedImages,
+    report: &mut BakeReport,
+) -> Result<()> {
+    report.notes.extend(mesh_hulls.notes.lines());
+    report
+        .skipped
+        .extend(mesh_hulls.notes.empty_primitives.iter().map(|&p| Skipped {
+            mesh: mesh_hulls.mesh,
+            primitive: p,
+            why: SkipReason::Empty,
+        }));
+    if mesh_hulls.parts.is_empty() {
+        return Ok(());
+    }
+    report.meshes += 1;
+    let mut prims = Vec::with_capacity(mesh_hulls.parts.len());
+    for part in &mut mesh_hulls.parts {
+        // Coordinates near the f32 limit can overflow when pushed out: refuse them rather
+        // than write a position glTF cannot hold.
+        let finite = |list: &[[f32; 3]]| list.iter().flatten().all(|c| c.is_finite());
+        if !finite(&part.hull.positions) || !part.hull.targets.iter().flatten().all(|t| finite(t)) {
+            return Err(doc.error(format!(
+                "mesh {} primitive {}: the outline's positions overflow (coordinates too close to the 32-bit float limit)",
+                mesh_hulls.mesh, part.hull.body_primitive
+            )));
+        }
+        part.hull.material =
+            outline_material_of(doc, typed, part, materials, derived, &mut report.warnings);
+        if part.cutout.is_some() {
+            report.cutout_hulls += 1;
+        }
+        report.hulls += 1;
+        report.hull_triangles += part.hull.indices.len() / 3;
+        report.hull_vertices += part.hull.positions.len();
+        prims.push(emit::primitive(doc, &part.hull));
+    }
+    match options.hull_as {
+        HullAs::Primitive => {
+            if let Some(Value::Array(list)) =
+                doc.array_mut("meshes")[mesh_hulls.mesh].get_mut("primitives")
+            {
+                list.extend(prims);
+            }
+        }
+        HullAs::Mesh => {
+            add_hull_mesh(doc, mesh_hulls.mesh, prims);
+        }
+    }
+    Ok(())
+}
+
+/// The outline material of `part`'s hull: the one already made for its colour and mask, or a
+/// new one.
+fn outline_material_of(
+    doc: &mut Document,
+    typed: &gltf::Document,
+    part: &PartHull,
+    materials: &mut BTreeMap<MaterialKey, usize>,
+    derived: &mut DerivedImages,
+    warnings: &mut Vec<String>,
+) -> usize {
+    let color = outline_color(typed, part.body_material, part.color);
+    let mask = part
+        .cutout
+        .as_ref()
+        .map(|c| derived.mask_for(doc, c, color, warnings));
+    let key = MaterialKey {
+        color: color.map(f32::to_bits),
+        mask: mask.as_ref().map(|m| (m.body, m.texture)),
+    };
+    match materials.get(&key) {
+        Some(&m) => m,
+        None => {
+            let m = match &mask {
+                Some(mask) => cutout_material(doc, color, mask),
+                None => emit::outline_material(doc, color),
+            };
+            materials.insert(key, m);
+            m
+        }
+    }
+}
+
+/// Write the bake record into the root `extras`; when nothing got a hull, warn, and record only
+/// what was skipped (if anything was).
+fn record(doc: &mut Document, before: Before, report: &mut BakeReport) {
     if report.hulls == 0 {
         report
             .warnings
@@ -132,21 +195,21 @@ pub(super) fn append(
                 doc,
                 &BakeRecord {
                     version: env!("CARGO_PKG_VERSION").into(),
-                    created_extras,
+                    created_extras: before.created_extras,
                     skipped: report.skipped.clone(),
                     ..Default::default()
                 },
                 report,
             );
         }
-        return Ok(());
+        return;
     }
     let mut record = BakeRecord {
         version: env!("CARGO_PKG_VERSION").into(),
         width: f64::from(report.width),
-        buffer_byte_lengths: lengths,
-        created_buffers: (buffers_before..doc.buffers.len()).collect(),
-        created_extras,
+        buffer_byte_lengths: before.lengths,
+        created_buffers: (before.buffers..doc.buffers.len()).collect(),
+        created_extras: before.created_extras,
         skipped: report.skipped.clone(),
         ..Default::default()
     };
@@ -158,11 +221,10 @@ pub(super) fn append(
     record.created_properties = doc
         .json
         .keys()
-        .filter(|k| !keys_before.contains(k) && *k != "extras")
+        .filter(|k| !before.keys.contains(k) && *k != "extras")
         .cloned()
         .collect();
     write_record(doc, &record, report);
-    Ok(())
 }
 
 /// Put the bake record into the root `extras`.
@@ -356,36 +418,7 @@ impl DerivedImages {
                 return body;
             }
         };
-        let view = doc.push_view(&png, None, Some(emit::data_mark()));
-        let name = if grown {
-            format!(
-                "celhull cutout of images[{image}], grown {}x{} texels",
-                radius[0] as f32 / 2.0,
-                radius[1] as f32 / 2.0
-            )
-        } else {
-            format!("celhull cutout of images[{image}]")
-        };
-        let mut fields = Map::new();
-        fields.insert("source".into(), json!(image));
-        if grown {
-            fields.insert(
-                "grownTexels".into(),
-                json!(radius.map(|r| f64::from(r) / 2.0)),
-            );
-        }
-        let image_index = doc.push(
-            "images",
-            json!({"name": name, "bufferView": view, "mimeType": "image/png", "extras": mark(Role::CutoutImage, fields)}),
-        );
-        doc.images.push(ImageSource::BufferView);
-        let mut texture = Map::new();
-        if let Some(sampler) = c.sampler {
-            texture.insert("sampler".into(), json!(sampler));
-        }
-        texture.insert("source".into(), json!(image_index));
-        texture.insert("extras".into(), mark(Role::CutoutTexture, Map::new()));
-        let t = doc.push("textures", Value::Object(texture));
+        let t = push_derived_texture(doc, &png, image, c.sampler, grown.then_some(radius));
         self.textures.insert(key, t);
         self.count += 1;
         Mask {
@@ -394,6 +427,46 @@ impl DerivedImages {
             grown,
         }
     }
+}
+
+/// Add the derived image `png` of `images[image]` (grown by `grown` half texels, if it is) and
+/// a texture showing it with `sampler`; returns the texture's index.
+fn push_derived_texture(
+    doc: &mut Document,
+    png: &[u8],
+    image: usize,
+    sampler: Option<usize>,
+    grown: Option<[u32; 2]>,
+) -> usize {
+    let view = doc.push_view(png, None, Some(emit::data_mark()));
+    let name = match grown {
+        Some(radius) => format!(
+            "celhull cutout of images[{image}], grown {}x{} texels",
+            radius[0] as f32 / 2.0,
+            radius[1] as f32 / 2.0
+        ),
+        None => format!("celhull cutout of images[{image}]"),
+    };
+    let mut fields = Map::new();
+    fields.insert("source".into(), json!(image));
+    if let Some(radius) = grown {
+        fields.insert(
+            "grownTexels".into(),
+            json!(radius.map(|r| f64::from(r) / 2.0)),
+        );
+    }
+    let image_index = doc.push(
+        "images",
+        json!({"name": name, "bufferView": view, "mimeType": "image/png", "extras": mark(Role::CutoutImage, fields)}),
+    );
+    doc.images.push(ImageSource::BufferView);
+    let mut texture = Map::new();
+    if let Some(sampler) = sampler {
+        texture.insert("sampler".into(), json!(sampler));
+    }
+    texture.insert("source".into(), json!(image_index));
+    texture.insert("extras".into(), mark(Role::CutoutTexture, Map::new()));
+    doc.push("textures", Value::Object(texture))
 }
 
 /// An outline material that is cut out as the body is: MASK, with the body's
