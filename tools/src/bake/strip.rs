@@ -89,8 +89,16 @@ fn remove(doc: &mut Document, kind: Kind, remove: &BTreeSet<usize>) {
 pub fn strip(doc: &mut Document) -> Result<StripReport> {
     let mut report = StripReport::default();
     let record = BakeRecord::of(&doc.json).unwrap_or_default();
+    remove_hull_primitives(doc, &mut report);
+    remove_hull_nodes(doc, &mut report);
+    remove_unused_additions(doc, &record, &mut report);
+    unlist_extensions(doc, &record);
+    remove_created_root(doc, &record);
+    Ok(report)
+}
 
-    // Hull primitives inside body meshes, and copied animation channels.
+/// Remove the hull primitives inside body meshes, and the copied animation channels.
+fn remove_hull_primitives(doc: &mut Document, report: &mut StripReport) {
     for mesh in each_object(&mut doc.json, "meshes") {
         if let Some(prims) = mesh.get_mut("primitives").and_then(Value::as_array_mut) {
             let before = prims.len();
@@ -103,8 +111,10 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
             channels.retain(|c| mark_of(c).is_none());
         }
     }
+}
 
-    // Hull nodes, and the `children` arrays that exist only because of them.
+/// Remove the hull nodes, and the `children` arrays that exist only because of them.
+fn remove_hull_nodes(doc: &mut Document, report: &mut StripReport) {
     let hull_nodes: BTreeSet<usize> = doc
         .array("nodes")
         .iter()
@@ -128,8 +138,11 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
         report.nodes = hull_nodes.len();
         remove(doc, Kind::Node, &hull_nodes);
     }
+}
 
-    // Then each kind of added object that nothing kept still refers to.
+/// Then remove each kind of added object that nothing kept still refers to: meshes, materials,
+/// textures, images, accessors, views (and their bytes) and the buffers celhull created.
+fn remove_unused_additions(doc: &mut Document, record: &BakeRecord, report: &mut StripReport) {
     let mut textures = 0;
     for (kind, role, count) in [
         (Kind::Mesh, Role::Hull, &mut report.meshes as &mut usize),
@@ -157,7 +170,7 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
         .filter(|(i, v)| role_of(v) == Some(Role::HullData) && !used.contains(i))
         .map(|(i, _)| i)
         .collect();
-    report.bytes = compact_buffers(doc, &dropped_views, &record);
+    report.bytes = compact_buffers(doc, &dropped_views, record);
     remove(doc, Kind::BufferView, &dropped_views);
 
     // Buffers celhull created that hold nothing any more.
@@ -169,9 +182,11 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
         .filter(|i| !used.contains(i) && *i < doc.buffers.len())
         .collect();
     remove(doc, Kind::Buffer, &drop);
+}
 
-    unlist_extensions(doc, &record);
-    // Root arrays the bake created ("materials", "bufferViews", ...) go when empty again.
+/// Root arrays the bake created ("materials", "bufferViews", ...) go when empty again; the bake
+/// record goes, and so does an `extras` the bake created once it is empty.
+fn remove_created_root(doc: &mut Document, record: &BakeRecord) {
     for key in &record.created_properties {
         if doc
             .json
@@ -187,7 +202,6 @@ pub fn strip(doc: &mut Document) -> Result<StripReport> {
             doc.json.remove("extras");
         }
     }
-    Ok(report)
 }
 
 /// Drop the bytes of removed views: the original part of each buffer (as recorded at bake
