@@ -22,42 +22,8 @@ pub(super) fn placement(
     let Some(&first) = nodes.first() else {
         return Ok(Placement::Rigid(Mat4::IDENTITY));
     };
-    let node_label = |i: usize| match typed
-        .nodes()
-        .nth(i)
-        .and_then(|n| n.name().map(str::to_string))
-    {
-        Some(name) => format!("nodes[{i}] {name:?}"),
-        None => format!("nodes[{i}]"),
-    };
-    let skin_of = |i: usize| typed.nodes().nth(i).and_then(|n| n.skin());
-    let place = |i: usize| -> Result<Placement> {
-        match skin_of(i) {
-            Some(skin) => {
-                let ibm = match skin.inverse_bind_matrices() {
-                    Some(acc) => crate::asset::accessor::read_mat4(
-                        doc,
-                        &acc,
-                        &format!("skins[{}] inverseBindMatrices", skin.index()),
-                    )?,
-                    None => vec![Mat4::IDENTITY; skin.joints().len()],
-                };
-                if ibm.len() < skin.joints().len() {
-                    return Err(doc.error(format!(
-                        "skins[{}] has fewer inverse bind matrices than joints",
-                        skin.index()
-                    )));
-                }
-                Ok(Placement::Skinned(
-                    skin.joints()
-                        .zip(ibm)
-                        .map(|(j, m)| scene.world[j.index()] * m)
-                        .collect(),
-                ))
-            }
-            None => Ok(Placement::Rigid(scene.world[i])),
-        }
-    };
+    let node_label = |i: usize| node_label(typed, i);
+    let place = |i: usize| place_by(doc, typed, scene, i);
     let chosen = place(first)?;
     let mesh_label = match typed
         .meshes()
@@ -94,6 +60,49 @@ pub(super) fn placement(
         ));
     }
     Ok(chosen)
+}
+
+/// `nodes[i]`, with its name if it has one.
+fn node_label(typed: &gltf::Document, i: usize) -> String {
+    match typed
+        .nodes()
+        .nth(i)
+        .and_then(|n| n.name().map(str::to_string))
+    {
+        Some(name) => format!("nodes[{i}] {name:?}"),
+        None => format!("nodes[{i}]"),
+    }
+}
+
+/// How node `i` places its mesh: its world matrix, or its skin's joint matrices in the bind
+/// pose.
+fn place_by(doc: &Document, typed: &gltf::Document, scene: &Scene, i: usize) -> Result<Placement> {
+    let skin_of = |i: usize| typed.nodes().nth(i).and_then(|n| n.skin());
+    match skin_of(i) {
+        Some(skin) => {
+            let ibm = match skin.inverse_bind_matrices() {
+                Some(acc) => crate::asset::accessor::read_mat4(
+                    doc,
+                    &acc,
+                    &format!("skins[{}] inverseBindMatrices", skin.index()),
+                )?,
+                None => vec![Mat4::IDENTITY; skin.joints().len()],
+            };
+            if ibm.len() < skin.joints().len() {
+                return Err(doc.error(format!(
+                    "skins[{}] has fewer inverse bind matrices than joints",
+                    skin.index()
+                )));
+            }
+            Ok(Placement::Skinned(
+                skin.joints()
+                    .zip(ibm)
+                    .map(|(j, m)| scene.world[j.index()] * m)
+                    .collect(),
+            ))
+        }
+        None => Ok(Placement::Rigid(scene.world[i])),
+    }
 }
 
 /// `positions` in world space as `placement` puts them: through the node's matrix, or in the
