@@ -321,6 +321,9 @@ fn texture_infos(value: &mut Value, f: &mut dyn FnMut(&mut Value)) {
 
 /// Call `f` on every JSON value that holds an index of `kind` (core spec and the extensions
 /// celhull knows to refer to these arrays; pointers are strings, see [`renumber`]).
+///
+/// Long because it is one match over every kind of glTF reference, each arm a list of the
+/// places in the JSON that hold one; split up, the list would be harder to check against the spec.
 pub fn visit(json: &mut Map<String, Value>, kind: Kind, f: &mut dyn FnMut(&mut Value)) {
     for (k, path) in EXTENSION_REFS {
         if *k == kind
