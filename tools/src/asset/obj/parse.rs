@@ -55,21 +55,6 @@ pub fn parse(bytes: &[u8]) -> Result<Obj, String> {
     // checked once everything is read, with the line of the face that used them.
     let mut lines_of: Vec<Vec<usize>> = Vec::new();
     let mut colored = false;
-    let finish = |obj: &mut Obj,
-                  current: &mut Group,
-                  lines_of: &mut Vec<Vec<usize>>,
-                  lines: &mut Vec<usize>| {
-        let next = Group {
-            name: current.name.clone(),
-            material: current.material.clone(),
-            triangles: Vec::new(),
-        };
-        let done = std::mem::replace(current, next);
-        if !done.triangles.is_empty() {
-            obj.groups.push(done);
-            lines_of.push(std::mem::take(lines));
-        }
-    };
     let mut face_lines: Vec<usize> = Vec::new();
     for line in text::lines(bytes) {
         let n = line.number;
@@ -112,16 +97,7 @@ pub fn parse(bytes: &[u8]) -> Result<Obj, String> {
             }
             b"f" | b"fo" => {
                 let counts = [obj.positions.len(), obj.texcoords.len(), obj.normals.len()];
-                let corners: Vec<Corner> = text::tokens(rest)
-                    .map(|t| corner(t, counts))
-                    .collect::<Result<_, _>>()
-                    .map_err(|e| at(format!("f: {e}")))?;
-                if corners.len() < 3 {
-                    return Err(at(format!(
-                        "f: a face needs 3 or more vertices, this one has {}",
-                        corners.len()
-                    )));
-                }
+                let corners = face(rest, counts).map_err(at)?;
                 // n-gons become a fan around their first corner, as exporters mean them.
                 for i in 1..corners.len() - 1 {
                     current
@@ -131,13 +107,13 @@ pub fn parse(bytes: &[u8]) -> Result<Obj, String> {
                 }
             }
             b"o" | b"g" => {
-                finish(&mut obj, &mut current, &mut lines_of, &mut face_lines);
+                finish_group(&mut obj, &mut current, &mut lines_of, &mut face_lines);
                 current.name = decode(rest);
             }
             b"usemtl" => {
                 let name = decode(rest);
                 if current.material.as_deref() != Some(name.as_str()) {
-                    finish(&mut obj, &mut current, &mut lines_of, &mut face_lines);
+                    finish_group(&mut obj, &mut current, &mut lines_of, &mut face_lines);
                     current.material = Some(name);
                 }
             }
@@ -145,7 +121,50 @@ pub fn parse(bytes: &[u8]) -> Result<Obj, String> {
             _ => {} // s, l, p, vp, curves, ...: nothing a surface needs
         }
     }
-    finish(&mut obj, &mut current, &mut lines_of, &mut face_lines);
+    finish_group(&mut obj, &mut current, &mut lines_of, &mut face_lines);
+    check_indices(&obj, &lines_of)?;
+    Ok(obj)
+}
+
+/// End the current group: keep it in `obj` when it has faces (with their lines, moved from
+/// `lines` to `lines_of`), and start the next one with its name and material.
+fn finish_group(
+    obj: &mut Obj,
+    current: &mut Group,
+    lines_of: &mut Vec<Vec<usize>>,
+    lines: &mut Vec<usize>,
+) {
+    let next = Group {
+        name: current.name.clone(),
+        material: current.material.clone(),
+        triangles: Vec::new(),
+    };
+    let done = std::mem::replace(current, next);
+    if !done.triangles.is_empty() {
+        obj.groups.push(done);
+        lines_of.push(std::mem::take(lines));
+    }
+}
+
+/// The corners of an `f` statement, 3 or more (`counts` as for [`corner`]); the error does not
+/// name the line yet.
+fn face(rest: &[u8], counts: [usize; 3]) -> Result<Vec<Corner>, String> {
+    let corners: Vec<Corner> = text::tokens(rest)
+        .map(|t| corner(t, counts))
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("f: {e}"))?;
+    if corners.len() < 3 {
+        return Err(format!(
+            "f: a face needs 3 or more vertices, this one has {}",
+            corners.len()
+        ));
+    }
+    Ok(corners)
+}
+
+/// Check that every face corner's indices are within the elements the whole file defines; the
+/// error names the line of the face (`lines_of`: per group, per triangle).
+fn check_indices(obj: &Obj, lines_of: &[Vec<usize>]) -> Result<(), String> {
     for (g, group) in obj.groups.iter().enumerate() {
         for (t, tri) in group.triangles.iter().enumerate() {
             for c in tri {
@@ -172,7 +191,7 @@ pub fn parse(bytes: &[u8]) -> Result<Obj, String> {
             }
         }
     }
-    Ok(obj)
+    Ok(())
 }
 
 /// One face corner token (`v`, `v/vt`, `v//vn`, `v/vt/vn`); negative indices count back from
