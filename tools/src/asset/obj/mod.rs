@@ -40,6 +40,7 @@ pub fn import_with_mtl(
     import_with(bytes, path, options, Materials::Given(mtl))
 }
 
+/// Import OBJ `bytes` (named `path`) with its materials from `materials`.
 fn import_with(
     bytes: &[u8],
     path: &Path,
@@ -72,34 +73,63 @@ fn import_with(
     };
     let mut images: BTreeMap<PathBuf, usize> = BTreeMap::new();
     for material in &materials {
-        let texture = match &material.diffuse_map {
-            Some(map) => texture_for(&mut doc, &mut images, map, options)?,
-            None => None,
-        };
-        let mut m = Map::new();
-        if !material.name.is_empty() {
-            m.insert("name".into(), json!(material.name));
-        }
-        let [r, g, b] = material
-            .diffuse
-            .unwrap_or([0.8, 0.8, 0.8])
-            .map(|c| c.clamp(0.0, 1.0));
-        let alpha = material.opacity.unwrap_or(1.0).clamp(0.0, 1.0);
-        let mut pbr = Map::new();
-        pbr.insert("baseColorFactor".into(), json!([r, g, b, alpha]));
-        if let Some(texture) = texture {
-            pbr.insert("baseColorTexture".into(), json!({"index": texture}));
-        }
-        // OBJ materials are diffuse: no metal, fully rough.
-        pbr.insert("metallicFactor".into(), json!(0.0));
-        pbr.insert("roughnessFactor".into(), json!(1.0));
-        m.insert("pbrMetallicRoughness".into(), Value::Object(pbr));
-        if alpha < 1.0 {
-            m.insert("alphaMode".into(), json!("BLEND"));
-        }
-        doc.push("materials", Value::Object(m));
+        push_material(&mut doc, &mut images, material, options)?;
     }
+    let primitives = push_primitives(&mut doc, &obj, &materials);
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    doc.push("meshes", json!({"name": name, "primitives": primitives}));
+    doc.push("nodes", json!({"name": name, "mesh": 0}));
+    doc.push("scenes", json!({"nodes": [0]}));
+    doc.json.insert("scene".into(), json!(0));
+    Ok(doc)
+}
 
+/// Add the glTF material of an MTL material (with its diffuse texture, if it has one).
+fn push_material(
+    doc: &mut Document,
+    images: &mut BTreeMap<PathBuf, usize>,
+    material: &mtl::Material,
+    options: &LoadOptions,
+) -> Result<()> {
+    let texture = match &material.diffuse_map {
+        Some(map) => texture_for(doc, images, map, options)?,
+        None => None,
+    };
+    let mut m = Map::new();
+    if !material.name.is_empty() {
+        m.insert("name".into(), json!(material.name));
+    }
+    let [r, g, b] = material
+        .diffuse
+        .unwrap_or([0.8, 0.8, 0.8])
+        .map(|c| c.clamp(0.0, 1.0));
+    let alpha = material.opacity.unwrap_or(1.0).clamp(0.0, 1.0);
+    let mut pbr = Map::new();
+    pbr.insert("baseColorFactor".into(), json!([r, g, b, alpha]));
+    if let Some(texture) = texture {
+        pbr.insert("baseColorTexture".into(), json!({"index": texture}));
+    }
+    // OBJ materials are diffuse: no metal, fully rough.
+    pbr.insert("metallicFactor".into(), json!(0.0));
+    pbr.insert("roughnessFactor".into(), json!(1.0));
+    m.insert("pbrMetallicRoughness".into(), Value::Object(pbr));
+    if alpha < 1.0 {
+        m.insert("alphaMode".into(), json!("BLEND"));
+    }
+    doc.push("materials", Value::Object(m));
+    Ok(())
+}
+
+/// Add the accessors of every face group and return the groups' primitives, with their materials; warns
+/// once about the `usemtl` names no MTL file defines.
+fn push_primitives(
+    doc: &mut Document,
+    obj: &parse::Obj,
+    materials: &[mtl::Material],
+) -> Vec<Value> {
     let mut unknown_materials: Vec<&str> = Vec::new();
     let mut primitives = Vec::new();
     for group in &obj.groups {
@@ -110,7 +140,7 @@ fn import_with(
             }
             found
         });
-        primitives.push(primitive(&mut doc, &obj, group, material));
+        primitives.push(primitive(doc, obj, group, material));
     }
     if !unknown_materials.is_empty() {
         let names: Vec<String> = unknown_materials.iter().map(|n| format!("{n:?}")).collect();
@@ -119,15 +149,7 @@ fn import_with(
             names.join(", ")
         ));
     }
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    doc.push("meshes", json!({"name": name, "primitives": primitives}));
-    doc.push("nodes", json!({"name": name, "mesh": 0}));
-    doc.push("scenes", json!({"nodes": [0]}));
-    doc.json.insert("scene".into(), json!(0));
-    Ok(doc)
+    primitives
 }
 
 /// The materials of every `mtllib`, in order. A missing MTL file is a warning (its materials
