@@ -208,99 +208,17 @@ impl Animation {
     }
 }
 
+/// One animation: its samplers and node channels, read and checked.
 fn read(doc: &Document, a: &gltf::Animation) -> Result<Animation> {
     let at = |s: usize| format!("animations[{}].samplers[{s}]", a.index());
     let mut samplers = Vec::new();
     for s in a.samplers() {
         let what = at(samplers.len());
-        let input = s.input();
-        let times = accessor::read_scalars(doc, &input, &format!("{what}.input"))?;
-        if let Some(k) = times.iter().position(|t| !t.is_finite()) {
-            return Err(doc.error(format!("{what}.input: keyframe {k} is not finite")));
-        }
-        if let Some(k) = times.windows(2).position(|w| w[1] < w[0]) {
-            return Err(doc.error(format!(
-                "{what}.input: keyframe times decrease at keyframe {}",
-                k + 1
-            )));
-        }
-        let output = s.output();
-        let out_what = format!("{what}.output");
-        let values: Vec<f32> = match output.dimensions() {
-            Dimensions::Scalar => accessor::read_scalars(doc, &output, &out_what)?,
-            Dimensions::Vec3 => accessor::read_vec3(doc, &output, &out_what)?
-                .into_iter()
-                .flat_map(|v| v.to_array())
-                .collect(),
-            Dimensions::Vec4 => accessor::read_vec4(doc, &output, &out_what)?.concat(),
-            other => {
-                return Err(doc.error(format!(
-                    "{out_what}: accessors[{}] is {other:?}, expected SCALAR, VEC3 or VEC4",
-                    output.index()
-                )));
-            }
-        };
-        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
-            return Err(doc.error(format!("{out_what}: value {k} is not finite")));
-        }
-        let interpolation = match s.interpolation() {
-            gltf::animation::Interpolation::Linear => Interpolation::Linear,
-            gltf::animation::Interpolation::Step => Interpolation::Step,
-            gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
-        };
-        let groups = if interpolation == Interpolation::CubicSpline {
-            3
-        } else {
-            1
-        };
-        let slots = times.len() * groups;
-        if slots == 0 || values.is_empty() || !values.len().is_multiple_of(slots) {
-            return Err(doc.error(format!(
-                "{out_what}: {} values do not divide into {} keyframes{}",
-                values.len(),
-                times.len(),
-                if groups == 3 {
-                    " of three (in-tangent, value, out-tangent)"
-                } else {
-                    ""
-                }
-            )));
-        }
-        let width = values.len() / slots;
-        samplers.push(Sampler {
-            times,
-            values,
-            width,
-            interpolation,
-        });
+        samplers.push(read_sampler(doc, &s, &what)?);
     }
     let mut channels = Vec::new();
     for (i, c) in a.channels().enumerate() {
-        use gltf::animation::Property as P;
-        let property = match c.target().property() {
-            P::Translation => Property::Translation,
-            P::Rotation => Property::Rotation,
-            P::Scale => Property::Scale,
-            P::MorphTargetWeights => Property::Weights,
-        };
-        let sampler = c.sampler().index();
-        let width = samplers[sampler].width;
-        let expected = match property {
-            Property::Translation | Property::Scale => Some(3),
-            Property::Rotation => Some(4),
-            Property::Weights => None,
-        };
-        if expected.is_some_and(|e| e != width) {
-            return Err(doc.error(format!(
-                "animations[{}].channels[{i}]: a {property:?} sampler has {width} values per keyframe",
-                a.index()
-            )));
-        }
-        channels.push(Channel {
-            node: c.target().node().index(),
-            property,
-            sampler,
-        });
+        channels.push(read_channel(doc, a, i, &c, &samplers)?);
     }
     let end = channels
         .iter()
@@ -311,6 +229,106 @@ fn read(doc: &Document, a: &gltf::Animation) -> Result<Animation> {
         channels,
         samplers,
         end,
+    })
+}
+
+/// One sampler (`what` names it in errors): keyframe times finite and non-decreasing, output
+/// values finite and as many as the interpolation needs.
+fn read_sampler(doc: &Document, s: &gltf::animation::Sampler, what: &str) -> Result<Sampler> {
+    let input = s.input();
+    let times = accessor::read_scalars(doc, &input, &format!("{what}.input"))?;
+    if let Some(k) = times.iter().position(|t| !t.is_finite()) {
+        return Err(doc.error(format!("{what}.input: keyframe {k} is not finite")));
+    }
+    if let Some(k) = times.windows(2).position(|w| w[1] < w[0]) {
+        return Err(doc.error(format!(
+            "{what}.input: keyframe times decrease at keyframe {}",
+            k + 1
+        )));
+    }
+    let output = s.output();
+    let out_what = format!("{what}.output");
+    let values: Vec<f32> = match output.dimensions() {
+        Dimensions::Scalar => accessor::read_scalars(doc, &output, &out_what)?,
+        Dimensions::Vec3 => accessor::read_vec3(doc, &output, &out_what)?
+            .into_iter()
+            .flat_map(|v| v.to_array())
+            .collect(),
+        Dimensions::Vec4 => accessor::read_vec4(doc, &output, &out_what)?.concat(),
+        other => {
+            return Err(doc.error(format!(
+                "{out_what}: accessors[{}] is {other:?}, expected SCALAR, VEC3 or VEC4",
+                output.index()
+            )));
+        }
+    };
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        return Err(doc.error(format!("{out_what}: value {k} is not finite")));
+    }
+    let interpolation = match s.interpolation() {
+        gltf::animation::Interpolation::Linear => Interpolation::Linear,
+        gltf::animation::Interpolation::Step => Interpolation::Step,
+        gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+    };
+    let groups = if interpolation == Interpolation::CubicSpline {
+        3
+    } else {
+        1
+    };
+    let slots = times.len() * groups;
+    if slots == 0 || values.is_empty() || !values.len().is_multiple_of(slots) {
+        return Err(doc.error(format!(
+            "{out_what}: {} values do not divide into {} keyframes{}",
+            values.len(),
+            times.len(),
+            if groups == 3 {
+                " of three (in-tangent, value, out-tangent)"
+            } else {
+                ""
+            }
+        )));
+    }
+    let width = values.len() / slots;
+    Ok(Sampler {
+        times,
+        values,
+        width,
+        interpolation,
+    })
+}
+
+/// Channel `i` of animation `a`, checked against its sampler's values per keyframe.
+fn read_channel(
+    doc: &Document,
+    a: &gltf::Animation,
+    i: usize,
+    c: &gltf::animation::Channel,
+    samplers: &[Sampler],
+) -> Result<Channel> {
+    use gltf::animation::Property as P;
+    let property = match c.target().property() {
+        P::Translation => Property::Translation,
+        P::Rotation => Property::Rotation,
+        P::Scale => Property::Scale,
+        P::MorphTargetWeights => Property::Weights,
+    };
+    let sampler = c.sampler().index();
+    let width = samplers[sampler].width;
+    let expected = match property {
+        Property::Translation | Property::Scale => Some(3),
+        Property::Rotation => Some(4),
+        Property::Weights => None,
+    };
+    if expected.is_some_and(|e| e != width) {
+        return Err(doc.error(format!(
+            "animations[{}].channels[{i}]: a {property:?} sampler has {width} values per keyframe",
+            a.index()
+        )));
+    }
+    Ok(Channel {
+        node: c.target().node().index(),
+        property,
+        sampler,
     })
 }
 
