@@ -92,91 +92,9 @@ impl Bounds {
 impl Scene {
     /// Walk the node hierarchy of `typed`, refusing nodes with two parents and cycles.
     pub fn build(doc: &Document, typed: &gltf::Document) -> Result<Scene> {
-        let n = typed.nodes().len();
-        let mut parent = vec![None; n];
-        for node in typed.nodes() {
-            for child in node.children() {
-                if let Some(other) = parent[child.index()] {
-                    return Err(doc.error(format!(
-                        "nodes[{}] is a child of both nodes[{other}] and nodes[{}]",
-                        child.index(),
-                        node.index()
-                    )));
-                }
-                parent[child.index()] = Some(node.index());
-            }
-        }
-        let local: Vec<Mat4> = typed
-            .nodes()
-            .map(|node| Mat4::from_cols_array_2d(&node.transform().matrix()))
-            .collect();
-        let mut world = vec![Mat4::IDENTITY; n];
-        let mut done = vec![false; n];
-        let mut order = Vec::with_capacity(n);
-        // Roots first, then children: an iterative depth-first walk.
-        let mut stack: Vec<usize> = (0..n).rev().filter(|&i| parent[i].is_none()).collect();
-        while let Some(i) = stack.pop() {
-            done[i] = true;
-            order.push(i);
-            world[i] = match parent[i] {
-                Some(p) => world[p] * local[i],
-                None => local[i],
-            };
-            if let Some(node) = typed.nodes().nth(i) {
-                let children: Vec<usize> = node.children().map(|c| c.index()).collect();
-                stack.extend(children.into_iter().rev());
-            }
-        }
-        if let Some(i) = done.iter().position(|d| !d) {
-            return Err(doc.error(format!(
-                "nodes[{i}] is part of a cycle in the node hierarchy"
-            )));
-        }
-        if world.iter().any(|m| !m.is_finite()) {
-            return Err(doc.error("a node transform is not finite"));
-        }
-
-        let descend = |roots: Vec<usize>, out: &mut Vec<usize>| {
-            let mut stack: Vec<usize> = roots.into_iter().rev().collect();
-            while let Some(i) = stack.pop() {
-                out.push(i);
-                if let Some(node) = typed.nodes().nth(i) {
-                    let children: Vec<usize> = node.children().map(|c| c.index()).collect();
-                    stack.extend(children.into_iter().rev());
-                }
-            }
-        };
-        let default_scene = typed.default_scene().map(|s| s.index());
-        let mut shown = Vec::new();
-        let mut visit_order = Vec::new();
-        for scene in typed.scenes() {
-            let mut nodes = Vec::new();
-            descend(scene.nodes().map(|n| n.index()).collect(), &mut nodes);
-            if Some(scene.index()) == default_scene {
-                shown = nodes.clone();
-                visit_order.splice(0..0, nodes);
-            } else {
-                if default_scene.is_none() {
-                    shown.extend(nodes.iter().copied());
-                }
-                visit_order.extend(nodes);
-            }
-        }
-        if typed.scenes().len() == 0 {
-            // No scene at all: everything a viewer might show starts at the roots.
-            shown = order.clone();
-        }
-        visit_order.extend(order);
-        let mut instances = vec![Vec::new(); typed.meshes().len()];
-        let mut seen = vec![false; n];
-        for i in visit_order {
-            if std::mem::replace(&mut seen[i], true) {
-                continue;
-            }
-            if let Some(mesh) = typed.nodes().nth(i).and_then(|node| node.mesh()) {
-                instances[mesh.index()].push(i);
-            }
-        }
+        let parent = parents(doc, typed)?;
+        let (world, order) = world_transforms(doc, typed, &parent)?;
+        let (shown, instances) = shown_and_instances(typed, order);
         Ok(Scene {
             world,
             parent,
@@ -184,4 +102,116 @@ impl Scene {
             shown,
         })
     }
+}
+
+/// Each node's parent, refusing a node with two.
+fn parents(doc: &Document, typed: &gltf::Document) -> Result<Vec<Option<usize>>> {
+    let n = typed.nodes().len();
+    let mut parent = vec![None; n];
+    for node in typed.nodes() {
+        for child in node.children() {
+            if let Some(other) = parent[child.index()] {
+                return Err(doc.error(format!(
+                    "nodes[{}] is a child of both nodes[{other}] and nodes[{}]",
+                    child.index(),
+                    node.index()
+                )));
+            }
+            parent[child.index()] = Some(node.index());
+        }
+    }
+    Ok(parent)
+}
+
+/// Each node's world transform, and the nodes in walk order (roots first); refuses cycles
+/// and transforms that are not finite.
+fn world_transforms(
+    doc: &Document,
+    typed: &gltf::Document,
+    parent: &[Option<usize>],
+) -> Result<(Vec<Mat4>, Vec<usize>)> {
+    let n = typed.nodes().len();
+    let local: Vec<Mat4> = typed
+        .nodes()
+        .map(|node| Mat4::from_cols_array_2d(&node.transform().matrix()))
+        .collect();
+    let mut world = vec![Mat4::IDENTITY; n];
+    let mut done = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    // Roots first, then children: an iterative depth-first walk.
+    let mut stack: Vec<usize> = (0..n).rev().filter(|&i| parent[i].is_none()).collect();
+    while let Some(i) = stack.pop() {
+        done[i] = true;
+        order.push(i);
+        world[i] = match parent[i] {
+            Some(p) => world[p] * local[i],
+            None => local[i],
+        };
+        if let Some(node) = typed.nodes().nth(i) {
+            let children: Vec<usize> = node.children().map(|c| c.index()).collect();
+            stack.extend(children.into_iter().rev());
+        }
+    }
+    if let Some(i) = done.iter().position(|d| !d) {
+        return Err(doc.error(format!(
+            "nodes[{i}] is part of a cycle in the node hierarchy"
+        )));
+    }
+    if world.iter().any(|m| !m.is_finite()) {
+        return Err(doc.error("a node transform is not finite"));
+    }
+    Ok((world, order))
+}
+
+/// Append `roots` and their descendants to `out`, depth first.
+fn descend(typed: &gltf::Document, roots: Vec<usize>, out: &mut Vec<usize>) {
+    let mut stack: Vec<usize> = roots.into_iter().rev().collect();
+    while let Some(i) = stack.pop() {
+        out.push(i);
+        if let Some(node) = typed.nodes().nth(i) {
+            let children: Vec<usize> = node.children().map(|c| c.index()).collect();
+            stack.extend(children.into_iter().rev());
+        }
+    }
+}
+
+/// The nodes a viewer shows, and each mesh's instances (its nodes, default scene first, then
+/// the other scenes, then the nodes of no scene, in `order`).
+fn shown_and_instances(typed: &gltf::Document, order: Vec<usize>) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let default_scene = typed.default_scene().map(|s| s.index());
+    let mut shown = Vec::new();
+    let mut visit_order = Vec::new();
+    for scene in typed.scenes() {
+        let mut nodes = Vec::new();
+        descend(
+            typed,
+            scene.nodes().map(|n| n.index()).collect(),
+            &mut nodes,
+        );
+        if Some(scene.index()) == default_scene {
+            shown = nodes.clone();
+            visit_order.splice(0..0, nodes);
+        } else {
+            if default_scene.is_none() {
+                shown.extend(nodes.iter().copied());
+            }
+            visit_order.extend(nodes);
+        }
+    }
+    if typed.scenes().len() == 0 {
+        // No scene at all: everything a viewer might show starts at the roots.
+        shown = order.clone();
+    }
+    visit_order.extend(order);
+    let mut instances = vec![Vec::new(); typed.meshes().len()];
+    let mut seen = vec![false; typed.nodes().len()];
+    for i in visit_order {
+        if std::mem::replace(&mut seen[i], true) {
+            continue;
+        }
+        if let Some(mesh) = typed.nodes().nth(i).and_then(|node| node.mesh()) {
+            instances[mesh.index()].push(i);
+        }
+    }
+    (shown, instances)
 }
