@@ -136,14 +136,7 @@ impl Config {
     /// Parse config text; `path` names it in errors and anchors `files` globs.
     pub fn parse(text: &str, path: &Path) -> Result<Config, ConfigError> {
         let at = |span: Range<usize>, key: Option<&str>, message: String| {
-            let (line, column) = line_column(text, span.start);
-            ConfigError {
-                file: path.to_path_buf(),
-                line,
-                column,
-                key: key.map(str::to_string),
-                message,
-            }
+            error_at(text, path, span, key, message)
         };
         let root = DeTable::parse(text).map_err(|e| {
             at(
@@ -156,31 +149,7 @@ impl Config {
             .ok()
             .and_then(|p| p.parent().map(Path::to_path_buf))
             .unwrap_or_default();
-        let mut defaults = DeTable::new();
-        let mut rule_tables = Vec::new();
-        for (key, value) in root.get_ref().iter() {
-            if key.get_ref() != "rule" {
-                defaults.insert(key.clone(), value.clone());
-                continue;
-            }
-            let DeValue::Array(list) = value.get_ref() else {
-                return Err(at(
-                    value.span(),
-                    Some("rule"),
-                    "expected [[rule]] tables".into(),
-                ));
-            };
-            for item in list.iter() {
-                let DeValue::Table(table) = item.get_ref() else {
-                    return Err(at(
-                        item.span(),
-                        Some("rule"),
-                        "expected [[rule]] tables".into(),
-                    ));
-                };
-                rule_tables.push((item.span(), table.clone()));
-            }
-        }
+        let (defaults, rule_tables) = split_rules(root.get_ref(), &at)?;
         let defaults = match defaults.iter().map(|(k, _)| k.span().start).min() {
             None => None,
             Some(first) => {
@@ -195,57 +164,8 @@ impl Config {
             }
         };
         let mut rules = Vec::new();
-        for (i, (span, mut table)) in rule_tables.into_iter().enumerate() {
-            let mut take = |name: &str| {
-                let key = table.iter().find(|(k, _)| k.get_ref() == name)?.0.clone();
-                table.remove(&key).map(|v| (key, v))
-            };
-            let files = take("files");
-            let meshes = take("meshes");
-            let materials = take("materials");
-            let exclude = take("exclude");
-            let header = line_column(text, span.start).0;
-            let source = Source::Rule {
-                file: path.to_path_buf(),
-                index: i + 1,
-                line: header,
-            };
-            let mut selected = Vec::new();
-            let mut globs = |entry: Option<(Spanned<std::borrow::Cow<str>>, Spanned<DeValue>)>| {
-                let Some((key, value)) = entry else {
-                    return Ok(Vec::new());
-                };
-                selected.push(key.get_ref().to_string());
-                patterns(&value).map_err(|(span, m)| at(span, Some(key.get_ref()), m))
-            };
-            let files = globs(files)?;
-            let meshes = globs(meshes)?;
-            let materials = globs(materials)?;
-            let exclude = match exclude {
-                None => None,
-                Some((_, value)) => Some(
-                    bool::deserialize(toml::de::ValueDeserializer::from(value.clone())).map_err(
-                        |e| {
-                            at(
-                                value.span(),
-                                Some("exclude"),
-                                e.message().trim().to_string(),
-                            )
-                        },
-                    )?,
-                ),
-            };
-            let set = settings(text, path, table, &selected)?;
-            rules.push(Rule {
-                files,
-                layer: Layer {
-                    source,
-                    meshes,
-                    materials,
-                    exclude,
-                    set,
-                },
-            });
+        for (i, (span, table)) in rule_tables.into_iter().enumerate() {
+            rules.push(rule(text, path, i, span, table)?);
         }
         Ok(Config {
             path: path.to_path_buf(),
@@ -305,6 +225,121 @@ pub fn options_for(
     options
 }
 
+/// A config error at `span` of `text` (its start gives the line and column).
+fn error_at(
+    text: &str,
+    path: &Path,
+    span: Range<usize>,
+    key: Option<&str>,
+    message: String,
+) -> ConfigError {
+    let (line, column) = line_column(text, span.start);
+    ConfigError {
+        file: path.to_path_buf(),
+        line,
+        column,
+        key: key.map(str::to_string),
+        message,
+    }
+}
+
+/// Split the root table into the top-level defaults and the `[[rule]]` tables (with their
+/// places), in file order.
+#[allow(clippy::type_complexity)]
+fn split_rules<'i>(
+    root: &DeTable<'i>,
+    at: &impl Fn(Range<usize>, Option<&str>, String) -> ConfigError,
+) -> Result<(DeTable<'i>, Vec<(Range<usize>, DeTable<'i>)>), ConfigError> {
+    let mut defaults = DeTable::new();
+    let mut rule_tables = Vec::new();
+    for (key, value) in root.iter() {
+        if key.get_ref() != "rule" {
+            defaults.insert(key.clone(), value.clone());
+            continue;
+        }
+        let DeValue::Array(list) = value.get_ref() else {
+            return Err(at(
+                value.span(),
+                Some("rule"),
+                "expected [[rule]] tables".into(),
+            ));
+        };
+        for item in list.iter() {
+            let DeValue::Table(table) = item.get_ref() else {
+                return Err(at(
+                    item.span(),
+                    Some("rule"),
+                    "expected [[rule]] tables".into(),
+                ));
+            };
+            rule_tables.push((item.span(), table.clone()));
+        }
+    }
+    Ok((defaults, rule_tables))
+}
+
+/// The `i`th `[[rule]]` table (its header at `span`): its selectors taken out and checked, the
+/// rest its settings.
+fn rule(
+    text: &str,
+    path: &Path,
+    i: usize,
+    span: Range<usize>,
+    mut table: DeTable,
+) -> Result<Rule, ConfigError> {
+    let at = |span: Range<usize>, key: Option<&str>, message: String| {
+        error_at(text, path, span, key, message)
+    };
+    let mut take = |name: &str| {
+        let key = table.iter().find(|(k, _)| k.get_ref() == name)?.0.clone();
+        table.remove(&key).map(|v| (key, v))
+    };
+    let files = take("files");
+    let meshes = take("meshes");
+    let materials = take("materials");
+    let exclude = take("exclude");
+    let header = line_column(text, span.start).0;
+    let source = Source::Rule {
+        file: path.to_path_buf(),
+        index: i + 1,
+        line: header,
+    };
+    let mut selected = Vec::new();
+    let mut globs = |entry: Option<(Spanned<std::borrow::Cow<str>>, Spanned<DeValue>)>| {
+        let Some((key, value)) = entry else {
+            return Ok(Vec::new());
+        };
+        selected.push(key.get_ref().to_string());
+        patterns(&value).map_err(|(span, m)| at(span, Some(key.get_ref()), m))
+    };
+    let files = globs(files)?;
+    let meshes = globs(meshes)?;
+    let materials = globs(materials)?;
+    let exclude = match exclude {
+        None => None,
+        Some((_, value)) => Some(
+            bool::deserialize(toml::de::ValueDeserializer::from(value.clone())).map_err(|e| {
+                at(
+                    value.span(),
+                    Some("exclude"),
+                    e.message().trim().to_string(),
+                )
+            })?,
+        ),
+    };
+    let set = settings(text, path, table, &selected)?;
+    Ok(Rule {
+        files,
+        layer: Layer {
+            source,
+            meshes,
+            materials,
+            exclude,
+            set,
+        },
+    })
+}
+
 /// 1-based line and column of byte `at` in `text`.
 fn line_column(text: &str, at: usize) -> (usize, usize) {
     let before = &text[..at.min(text.len())];
@@ -341,14 +376,7 @@ fn settings(
     selectors: &[String],
 ) -> Result<OptionSet, ConfigError> {
     let at = |span: Range<usize>, key: &str, message: String| {
-        let (line, column) = line_column(text, span.start);
-        ConfigError {
-            file: path.to_path_buf(),
-            line,
-            column,
-            key: Some(key.to_string()),
-            message,
-        }
+        error_at(text, path, span, Some(key), message)
     };
     let keys: Vec<(String, Range<usize>, Range<usize>)> = table
         .iter()
@@ -380,38 +408,7 @@ fn settings(
             }
         })?;
     for (key, key_span, value_span) in &keys {
-        let check = BakeOptions::default().apply(&set.only(key)).check();
-        if let Err(message) = check {
-            // The check names the flag and the value first ("--width -1: ..."): keep the reason.
-            let reason = message
-                .split_once(": ")
-                .map_or(message.as_str(), |(_, r)| r);
-            return Err(at(value_span.clone(), key, reason.to_string()));
-        }
-        let scope = if selectors.iter().any(|s| s == "materials") {
-            Some((
-                "materials",
-                MESH_KEYS.iter().chain(FILE_KEYS).collect::<Vec<_>>(),
-            ))
-        } else if selectors.iter().any(|s| s == "meshes") {
-            Some(("meshes", FILE_KEYS.iter().collect()))
-        } else {
-            None
-        };
-        if let Some((selector, whole)) = scope
-            && whole.iter().any(|k| **k == key.as_str())
-        {
-            let what = if FILE_KEYS.contains(&key.as_str()) {
-                "whole files"
-            } else {
-                "whole meshes"
-            };
-            return Err(at(
-                key_span.clone(),
-                key,
-                format!("applies to {what}; a rule with `{selector}` cannot set it"),
-            ));
-        }
+        check_key(&set, key, key_span, value_span, selectors, &at)?;
     }
     if set.width.is_some() && set.width_frac.is_some() {
         let place = keys
@@ -425,6 +422,51 @@ fn settings(
         ));
     }
     Ok(set)
+}
+
+/// Check one key of a table's settings: its value on its own, and that a rule with `meshes`
+/// or `materials` (in `selectors`) does not set a key for whole files or meshes.
+fn check_key(
+    set: &OptionSet,
+    key: &str,
+    key_span: &Range<usize>,
+    value_span: &Range<usize>,
+    selectors: &[String],
+    at: &impl Fn(Range<usize>, &str, String) -> ConfigError,
+) -> Result<(), ConfigError> {
+    let check = BakeOptions::default().apply(&set.only(key)).check();
+    if let Err(message) = check {
+        // The check names the flag and the value first ("--width -1: ..."): keep the reason.
+        let reason = message
+            .split_once(": ")
+            .map_or(message.as_str(), |(_, r)| r);
+        return Err(at(value_span.clone(), key, reason.to_string()));
+    }
+    let scope = if selectors.iter().any(|s| s == "materials") {
+        Some((
+            "materials",
+            MESH_KEYS.iter().chain(FILE_KEYS).collect::<Vec<_>>(),
+        ))
+    } else if selectors.iter().any(|s| s == "meshes") {
+        Some(("meshes", FILE_KEYS.iter().collect()))
+    } else {
+        None
+    };
+    if let Some((selector, whole)) = scope
+        && whole.iter().any(|k| **k == key)
+    {
+        let what = if FILE_KEYS.contains(&key) {
+            "whole files"
+        } else {
+            "whole meshes"
+        };
+        return Err(at(
+            key_span.clone(),
+            key,
+            format!("applies to {what}; a rule with `{selector}` cannot set it"),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
