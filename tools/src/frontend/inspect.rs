@@ -24,66 +24,10 @@ fn triangles(prim: &gltf::Primitive) -> usize {
 pub fn inspect(doc: &Document) -> Result<Value> {
     let typed = doc.typed()?;
     let bake = BakeRecord::of(&doc.json);
-    let skipped = |mesh: usize, primitive: usize| {
-        bake.as_ref()
-            .and_then(|b| {
-                b.skipped
-                    .iter()
-                    .find(|s| s.mesh == mesh && s.primitive == primitive)
-            })
-            .map(|s| s.why.as_str())
-    };
     let mut meshes = Vec::new();
-    let (mut prims_total, mut tris_total, mut hulls, mut hull_tris) = (0, 0, 0, 0);
+    let mut totals = Totals::default();
     for mesh in typed.meshes() {
-        let json_mesh = &doc.array("meshes")[mesh.index()];
-        let mut prims = Vec::new();
-        for prim in mesh.primitives() {
-            let json_prim = &json_mesh["primitives"][prim.index()];
-            let is_hull =
-                role_of(json_prim) == Some(Role::Hull) || role_of(json_mesh) == Some(Role::Hull);
-            let t = triangles(&prim);
-            let vertices = prim
-                .get(&gltf::Semantic::Positions)
-                .map_or(0, |a| a.count());
-            prims_total += 1;
-            if is_hull {
-                hulls += 1;
-                hull_tris += t;
-            } else {
-                tris_total += t;
-            }
-            let mark = mark_of(json_prim);
-            let cutout_of = prim
-                .material()
-                .index()
-                .and_then(|m| doc.array("materials").get(m))
-                .and_then(mark_of)
-                .and_then(|m| m.get("cutoutOf"))
-                .cloned();
-            prims.push(json!({
-                "mode": format!("{:?}", prim.mode()),
-                "triangles": t,
-                "vertices": vertices,
-                "material": prim.material().index(),
-                "hull": is_hull,
-                // a hull: the body primitive it outlines (in this mesh, or in the mesh of the
-                // node's parent for a hull mesh); a body: why it got no hull, if it got none
-                "body": if is_hull { mark.and_then(|m| m.get("body")).cloned() } else { None },
-                "no_hull": if is_hull { None } else { skipped(mesh.index(), prim.index()) },
-                "width": mark.and_then(|m| m.get("width")).cloned(),
-                "width_range": mark.and_then(|m| m.get("widthRange")).cloned(),
-                "cutout_of": cutout_of,
-                "targets": prim.morph_targets().len(),
-                "skinned": prim.get(&gltf::Semantic::Joints(0)).is_some(),
-            }));
-        }
-        meshes.push(json!({
-            "index": mesh.index(),
-            "name": mesh.name(),
-            "hull_mesh": role_of(json_mesh) == Some(Role::Hull),
-            "primitives": prims,
-        }));
+        meshes.push(mesh_summary(doc, bake.as_ref(), &mesh, &mut totals));
     }
     let materials: Vec<Value> = typed
         .materials()
@@ -108,10 +52,10 @@ pub fn inspect(doc: &Document) -> Result<Value> {
         "animations": typed.animations().len(),
         "totals": {
             "meshes": typed.meshes().len(),
-            "primitives": prims_total,
-            "triangles": tris_total,
-            "hulls": hulls,
-            "hull_triangles": hull_tris,
+            "primitives": totals.prims,
+            "triangles": totals.tris,
+            "hulls": totals.hulls,
+            "hull_triangles": totals.hull_tris,
             "materials": materials.len(),
             "outline_materials": outline_materials,
         },
@@ -119,6 +63,85 @@ pub fn inspect(doc: &Document) -> Result<Value> {
         "baked_by": bake.as_ref().map(|b| b.version.clone()),
         "vrm": vrm_summary(doc),
     }))
+}
+
+/// The primitive and triangle counts of a file, body and hull apart.
+#[derive(Default)]
+struct Totals {
+    /// Primitives.
+    prims: usize,
+    /// Body triangles.
+    tris: usize,
+    /// Hull primitives.
+    hulls: usize,
+    /// Hull triangles.
+    hull_tris: usize,
+}
+
+/// The summary of one mesh and its primitives, counted into `totals`; `bake` says why a body
+/// primitive got no hull.
+fn mesh_summary(
+    doc: &Document,
+    bake: Option<&BakeRecord>,
+    mesh: &gltf::Mesh,
+    totals: &mut Totals,
+) -> Value {
+    let skipped = |mesh: usize, primitive: usize| {
+        bake.and_then(|b| {
+            b.skipped
+                .iter()
+                .find(|s| s.mesh == mesh && s.primitive == primitive)
+        })
+        .map(|s| s.why.as_str())
+    };
+    let json_mesh = &doc.array("meshes")[mesh.index()];
+    let mut prims = Vec::new();
+    for prim in mesh.primitives() {
+        let json_prim = &json_mesh["primitives"][prim.index()];
+        let is_hull =
+            role_of(json_prim) == Some(Role::Hull) || role_of(json_mesh) == Some(Role::Hull);
+        let t = triangles(&prim);
+        let vertices = prim
+            .get(&gltf::Semantic::Positions)
+            .map_or(0, |a| a.count());
+        totals.prims += 1;
+        if is_hull {
+            totals.hulls += 1;
+            totals.hull_tris += t;
+        } else {
+            totals.tris += t;
+        }
+        let mark = mark_of(json_prim);
+        let cutout_of = prim
+            .material()
+            .index()
+            .and_then(|m| doc.array("materials").get(m))
+            .and_then(mark_of)
+            .and_then(|m| m.get("cutoutOf"))
+            .cloned();
+        prims.push(json!({
+            "mode": format!("{:?}", prim.mode()),
+            "triangles": t,
+            "vertices": vertices,
+            "material": prim.material().index(),
+            "hull": is_hull,
+            // a hull: the body primitive it outlines (in this mesh, or in the mesh of the
+            // node's parent for a hull mesh); a body: why it got no hull, if it got none
+            "body": if is_hull { mark.and_then(|m| m.get("body")).cloned() } else { None },
+            "no_hull": if is_hull { None } else { skipped(mesh.index(), prim.index()) },
+            "width": mark.and_then(|m| m.get("width")).cloned(),
+            "width_range": mark.and_then(|m| m.get("widthRange")).cloned(),
+            "cutout_of": cutout_of,
+            "targets": prim.morph_targets().len(),
+            "skinned": prim.get(&gltf::Semantic::Joints(0)).is_some(),
+        }));
+    }
+    json!({
+        "index": mesh.index(),
+        "name": mesh.name(),
+        "hull_mesh": role_of(json_mesh) == Some(Role::Hull),
+        "primitives": prims,
+    })
 }
 
 /// For a VRM avatar: its version and the materials that draw their own MToon outline.
@@ -138,6 +161,48 @@ fn vrm_summary(doc: &Document) -> Value {
 /// The same summary as readable text.
 pub fn to_text(summary: &Value) -> String {
     let mut out = String::new();
+    write_header(&mut out, summary);
+    for mesh in summary["meshes"].as_array().into_iter().flatten() {
+        let name = mesh["name"]
+            .as_str()
+            .map(|n| format!(" {n:?}"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            out,
+            "  mesh {}{name}{}",
+            mesh["index"],
+            if mesh["hull_mesh"] == true {
+                " (hull mesh)"
+            } else {
+                ""
+            }
+        );
+        for (i, p) in mesh["primitives"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .enumerate()
+        {
+            let extra = primitive_extra(p);
+            let material = match p["material"].as_u64() {
+                Some(m) => format!("material {m}"),
+                None => "default material".into(),
+            };
+            let _ = writeln!(
+                out,
+                "    primitive {i}: {} {} triangles, {} vertices, {material}{extra}",
+                p["mode"].as_str().unwrap_or(""),
+                p["triangles"],
+                p["vertices"]
+            );
+        }
+    }
+    out
+}
+
+/// The text summary's first lines: the file, its totals, its hulls and (for VRM) its own
+/// outlines.
+fn write_header(out: &mut String, summary: &Value) {
     let t = &summary["totals"];
     let _ = writeln!(out, "{}", summary["file"].as_str().unwrap_or(""));
     let _ = writeln!(
@@ -178,66 +243,35 @@ pub fn to_text(summary: &Value) -> String {
             }
         );
     }
-    for mesh in summary["meshes"].as_array().into_iter().flatten() {
-        let name = mesh["name"]
-            .as_str()
-            .map(|n| format!(" {n:?}"))
-            .unwrap_or_default();
-        let _ = writeln!(
-            out,
-            "  mesh {}{name}{}",
-            mesh["index"],
-            if mesh["hull_mesh"] == true {
-                " (hull mesh)"
-            } else {
-                ""
-            }
-        );
-        for (i, p) in mesh["primitives"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .enumerate()
-        {
-            let mut extra = String::new();
-            if p["hull"] == true {
-                extra.push_str(" HULL");
-                if let Some(w) = p["width"].as_f64() {
-                    let _ = write!(extra, " width {w:.6}");
-                }
-                if let (Some(lo), Some(hi)) =
-                    (p["width_range"][0].as_f64(), p["width_range"][1].as_f64())
-                {
-                    let _ = write!(
-                        extra,
-                        " (from {lo:.6} to {hi:.6}: small parts or width factors)"
-                    );
-                }
-                if let Some(m) = p["cutout_of"].as_u64() {
-                    let _ = write!(extra, "; follows the alpha cutout of material {m}");
-                }
-            }
-            if let Some(why) = p["no_hull"].as_str() {
-                let _ = write!(extra, " (no hull: {why})");
-            }
-            if p["targets"].as_u64().unwrap_or(0) > 0 {
-                let _ = write!(extra, " {} targets", p["targets"]);
-            }
-            if p["skinned"] == true {
-                extra.push_str(" skinned");
-            }
-            let material = match p["material"].as_u64() {
-                Some(m) => format!("material {m}"),
-                None => "default material".into(),
-            };
-            let _ = writeln!(
-                out,
-                "    primitive {i}: {} {} triangles, {} vertices, {material}{extra}",
-                p["mode"].as_str().unwrap_or(""),
-                p["triangles"],
-                p["vertices"]
+}
+
+/// What a primitive's text line says after its material: hull, width, cutout, why it got no
+/// hull, targets, skin.
+fn primitive_extra(p: &Value) -> String {
+    let mut extra = String::new();
+    if p["hull"] == true {
+        extra.push_str(" HULL");
+        if let Some(w) = p["width"].as_f64() {
+            let _ = write!(extra, " width {w:.6}");
+        }
+        if let (Some(lo), Some(hi)) = (p["width_range"][0].as_f64(), p["width_range"][1].as_f64()) {
+            let _ = write!(
+                extra,
+                " (from {lo:.6} to {hi:.6}: small parts or width factors)"
             );
         }
+        if let Some(m) = p["cutout_of"].as_u64() {
+            let _ = write!(extra, "; follows the alpha cutout of material {m}");
+        }
     }
-    out
+    if let Some(why) = p["no_hull"].as_str() {
+        let _ = write!(extra, " (no hull: {why})");
+    }
+    if p["targets"].as_u64().unwrap_or(0) > 0 {
+        let _ = write!(extra, " {} targets", p["targets"]);
+    }
+    if p["skinned"] == true {
+        extra.push_str(" skinned");
+    }
+    extra
 }
