@@ -153,61 +153,38 @@ pub fn run(
             .args(&threads);
         c
     };
-    let heap = || -> Option<u64> {
-        let text = std::fs::read_to_string(&report).ok()?;
-        let v: serde_json::Value = serde_json::from_str(&text).ok()?;
-        v["summary"]["peak_heap_bytes"].as_u64()
-    };
-    let workers_used = || -> usize {
-        std::fs::read_to_string(&report)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .and_then(|v| v["summary"]["workers"].as_u64())
-            .unwrap_or(0) as usize
-    };
     let mut runs = Vec::new();
 
-    let (seconds, cpu_seconds, rss) = timed(&mut batch_cmd())?;
-    runs.push(Run {
-        name: "batch",
-        command: "celhull bake in/ --out-dir batch/ -q".into(),
-        seconds,
-        cpu_seconds,
+    runs.push(measure(
+        "batch",
+        "celhull bake in/ --out-dir batch/ -q",
+        &mut batch_cmd(),
         files,
-        peak_rss: rss,
-        peak_heap: heap(),
-    });
-    let workers = workers_used();
+        Some(&report),
+    )?);
+    let workers = summary_field(&report, "workers").unwrap_or(0) as usize;
 
     // The loop a user of a one-file-per-call tool writes, run by a real shell.
     let script = r#"find "$1" -name '*.glb' | sort | while read -r f; do "$2" bake "$f" -o "$3/${f#"$1"/}" -q --no-config || exit 1; done"#;
-    let (seconds, cpu_seconds, rss) = timed(
+    runs.push(measure(
+        "shell loop of single bakes",
+        "for f in in/**/*.glb; do celhull bake $f -o loop/${f#in/} -q; done",
         Command::new("sh")
             .args(["-c", script, "sh"])
             .arg(&input)
             .arg(exe)
             .arg(&loop_out),
-    )?;
-    runs.push(Run {
-        name: "shell loop of single bakes",
-        command: "for f in in/**/*.glb; do celhull bake $f -o loop/${f#in/} -q; done".into(),
-        seconds,
-        cpu_seconds,
         files,
-        peak_rss: rss,
-        peak_heap: None,
-    });
+        None,
+    )?);
 
-    let (seconds, cpu_seconds, rss) = timed(&mut batch_cmd())?;
-    runs.push(Run {
-        name: "batch, nothing changed",
-        command: "celhull bake in/ --out-dir batch/ -q (again)".into(),
-        seconds,
-        cpu_seconds,
+    runs.push(measure(
+        "batch, nothing changed",
+        "celhull bake in/ --out-dir batch/ -q (again)",
+        &mut batch_cmd(),
         files,
-        peak_rss: rss,
-        peak_heap: heap(),
-    });
+        Some(&report),
+    )?);
     let identical = same_tree(&batch_out, &loop_out, &paths, &input);
     Ok(BatchBench {
         runs,
@@ -217,6 +194,34 @@ pub fn run(
         workers,
         identical,
     })
+}
+
+/// Run and time `command` (shown to users as `shown`) over `files` files; the peak heap comes
+/// from the batch report it writes at `report`, if it writes one.
+fn measure(
+    name: &'static str,
+    shown: &str,
+    command: &mut Command,
+    files: usize,
+    report: Option<&Path>,
+) -> Result<Run> {
+    let (seconds, cpu_seconds, rss) = timed(command)?;
+    Ok(Run {
+        name,
+        command: shown.into(),
+        seconds,
+        cpu_seconds,
+        files,
+        peak_rss: rss,
+        peak_heap: report.and_then(|r| summary_field(r, "peak_heap_bytes")),
+    })
+}
+
+/// A number in the `summary` of the batch report at `report`, if it is there.
+fn summary_field(report: &Path, key: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(report).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v["summary"][key].as_u64()
 }
 
 /// The measurement as a Markdown table with the goals under it.
