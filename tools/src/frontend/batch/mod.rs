@@ -258,17 +258,7 @@ pub fn run(jobs: &[Job], settings: &Settings, progress: &dyn Progress) -> Report
                         let Some(job) = jobs.get(i) else { break };
                         progress.started(job);
                         let began = Instant::now();
-                        // A panic is a bug of ours, but it must not take the other files down.
-                        let prepared = std::panic::catch_unwind(|| prepare(job, settings))
-                            .unwrap_or_else(|_| {
-                                let mut r = FileReport::new(&job.input, &job.output);
-                                r.error = Some(format!(
-                                    "{}: internal error (a bug in celhull; please report it)",
-                                    job.input.display()
-                                ));
-                                (r, None)
-                            });
-                        match prepared {
+                        match prepare_guarded(job, settings) {
                             (report, Some(staged)) => {
                                 if let Err(back) = send.send((i, report, staged, began)) {
                                     let (i, mut report, staged, began) = back.0;
@@ -287,7 +277,26 @@ pub fn run(jobs: &[Job], settings: &Settings, progress: &dyn Progress) -> Report
             let _ = w.join();
         }
     });
-    let files = slots
+    let files = collect_reports(slots, jobs);
+    Report::new(files, start.elapsed().as_secs_f64() * 1e3, workers)
+}
+
+/// [`prepare`], with a panic turned into a failed file's report.
+fn prepare_guarded(job: &Job, settings: &Settings) -> (FileReport, Option<write::Staged>) {
+    // A panic is a bug of ours, but it must not take the other files down.
+    std::panic::catch_unwind(|| prepare(job, settings)).unwrap_or_else(|_| {
+        let mut r = FileReport::new(&job.input, &job.output);
+        r.error = Some(format!(
+            "{}: internal error (a bug in celhull; please report it)",
+            job.input.display()
+        ));
+        (r, None)
+    })
+}
+
+/// The reports in job order; a job whose slot stayed empty is reported as not baked.
+fn collect_reports(slots: Vec<Mutex<Option<FileReport>>>, jobs: &[Job]) -> Vec<FileReport> {
+    slots
         .into_iter()
         .zip(jobs)
         .map(|(slot, job)| {
@@ -297,8 +306,7 @@ pub fn run(jobs: &[Job], settings: &Settings, progress: &dyn Progress) -> Report
                 r
             })
         })
-        .collect();
-    Report::new(files, start.elapsed().as_secs_f64() * 1e3, workers)
+        .collect()
 }
 
 /// Whether each job's output is current, without baking anything (`celhull check`). Jobs are
