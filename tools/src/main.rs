@@ -334,45 +334,7 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
     let single = found.len() == 1 && t.inputs.len() == 1;
     let mut jobs = Vec::new();
     for f in &found {
-        let output = if t.in_place {
-            f.path.clone()
-        } else if let Some(dir) = &t.out_dir {
-            batch::output_path(f, dir, &t.suffix)
-        } else if let Some(o) = &t.output {
-            if !single {
-                return Err(Failure::Usage(
-                    "-o takes a single input; use --out-dir DIR for many".into(),
-                ));
-            }
-            o.clone()
-        } else {
-            return Err(Failure::Usage(
-                "give -o FILE (one input), --out-dir DIR or --in-place".into(),
-            ));
-        };
-        // The input's container decides what another extension means (a missing or
-        // unreadable input fails when it is baked, with the reason).
-        let plain = matches!(read::extension(&output).as_str(), "glb" | "gltf" | "vrm");
-        if !plain
-            && let Ok(container) = load::sniff(&f.path)
-            && celhull::asset::write::Format::for_output(&output, &f.path, container).is_none()
-        {
-            return Err(Failure::Usage(format!(
-                "{}: output must end in .glb, .vrm or .gltf",
-                output.display()
-            )));
-        }
-        if !t.in_place && batch::same_file(&f.path, &output) {
-            return Err(Failure::Usage(format!(
-                "{}: the output is the input; pass --in-place to replace it{}",
-                output.display(),
-                if t.out_dir.is_some() {
-                    ", or give another --out-dir or a --suffix"
-                } else {
-                    ""
-                }
-            )));
-        }
+        let output = output_of(t, f, single)?;
         let options = config::options_for(config.as_ref(), &f.path, &base, &t.options);
         jobs.push(Job {
             input: f.path.clone(),
@@ -380,17 +342,7 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
             options,
         });
     }
-    let mut outputs = std::collections::BTreeMap::new();
-    for j in &jobs {
-        if let Some(other) = outputs.insert(j.output.clone(), j.input.clone()) {
-            return Err(Failure::Usage(format!(
-                "{} and {} would both write {}",
-                other.display(),
-                j.input.display(),
-                j.output.display()
-            )));
-        }
-    }
+    check_distinct_outputs(&jobs)?;
     let settings = Settings {
         load: LoadOptions {
             allow_external: t.allow_external,
@@ -400,6 +352,67 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
         workers: t.threads.unwrap_or(0),
     };
     Ok((jobs, settings))
+}
+
+/// The output of found input `f` (`single`: the call names one file), checked: a format
+/// celhull writes, and not the input itself unless in place.
+fn output_of(t: &Targets, f: &batch::Found, single: bool) -> Result<PathBuf, Failure> {
+    let output = if t.in_place {
+        f.path.clone()
+    } else if let Some(dir) = &t.out_dir {
+        batch::output_path(f, dir, &t.suffix)
+    } else if let Some(o) = &t.output {
+        if !single {
+            return Err(Failure::Usage(
+                "-o takes a single input; use --out-dir DIR for many".into(),
+            ));
+        }
+        o.clone()
+    } else {
+        return Err(Failure::Usage(
+            "give -o FILE (one input), --out-dir DIR or --in-place".into(),
+        ));
+    };
+    // The input's container decides what another extension means (a missing or
+    // unreadable input fails when it is baked, with the reason).
+    let plain = matches!(read::extension(&output).as_str(), "glb" | "gltf" | "vrm");
+    if !plain
+        && let Ok(container) = load::sniff(&f.path)
+        && celhull::asset::write::Format::for_output(&output, &f.path, container).is_none()
+    {
+        return Err(Failure::Usage(format!(
+            "{}: output must end in .glb, .vrm or .gltf",
+            output.display()
+        )));
+    }
+    if !t.in_place && batch::same_file(&f.path, &output) {
+        return Err(Failure::Usage(format!(
+            "{}: the output is the input; pass --in-place to replace it{}",
+            output.display(),
+            if t.out_dir.is_some() {
+                ", or give another --out-dir or a --suffix"
+            } else {
+                ""
+            }
+        )));
+    }
+    Ok(output)
+}
+
+/// Refuse jobs of which two would write the same output.
+fn check_distinct_outputs(jobs: &[Job]) -> Result<(), Failure> {
+    let mut outputs = std::collections::BTreeMap::new();
+    for j in jobs {
+        if let Some(other) = outputs.insert(j.output.clone(), j.input.clone()) {
+            return Err(Failure::Usage(format!(
+                "{} and {} would both write {}",
+                other.display(),
+                j.input.display(),
+                j.output.display()
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn bake(args: BakeArgs, verbosity: Verbosity) -> Result<(), Failure> {
