@@ -230,6 +230,10 @@ fn push_part(doc: &mut Document, part: &Part, material: usize, targets: &[Vec<[f
 }
 
 /// The avatar as a document (VRM 1.0, written as GLB under the name `avatar.vrm`).
+///
+/// Long because it is one generated model written out as data: its tubes, nodes, skin,
+/// animation and VRM extension name the same bones, nodes and materials by index, and are
+/// easiest to check against one another read together.
 pub fn avatar_document() -> Document {
     let mut doc = Document::new(
         Path::new("avatar.vrm"),

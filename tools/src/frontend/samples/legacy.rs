@@ -4,6 +4,9 @@
 //! and an MTL with a `map_Kd` option and `Tr` transparency. The bytes are not valid UTF-8.
 
 /// The OBJ and MTL bytes (`legacy.obj`, `legacy.mtl`).
+///
+/// Long because it is the file itself, line by line: a data table of OBJ statements, each
+/// with the quirk it stands for.
 pub fn legacy_obj() -> (Vec<u8>, Vec<u8>) {
     let mut obj: Vec<u8> = Vec::new();
     let mut line = |text: &[u8]| {
