@@ -7,6 +7,7 @@
 
 use crate::hull::parts::Components;
 use glam::{DMat3, DVec3, Vec3};
+use std::collections::HashMap;
 
 /// A component is a card only when the length of its summed vector area (the mean cosine of
 /// its face normals to their mean) is more than this share of its area (a closed solid sums
@@ -89,6 +90,320 @@ pub fn card_vertices(
         })
         .collect();
     parts.of.iter().map(|&c| card[c as usize]).collect()
+}
+
+/// A double-sided part is turned round when the volume it encloses is below this share of its
+/// area to the power 1.5 (a hemisphere wound inward: -0.13; a flat sheet: about 0).
+pub const TURN_VOLUME: f64 = -0.01;
+
+/// Orient double-sided parts outward by their geometry: turn over the triangles of every
+/// component whose triangles are all `double_sided` and that encloses negative volume,
+/// measured from its area-weighted centre (a lid or a bowl whose exporter wound it inward). A
+/// double-sided material is seen from both sides, so its winding says nothing about which
+/// side is outside; a single-sided part's does (a room's walls face in), and is kept. Returns,
+/// per triangle, whether it was turned, and how many components were.
+///
+/// Cost: two passes over the triangles.
+pub fn orient_double_sided(
+    positions: &[Vec3],
+    triangles: &mut [[u32; 3]],
+    parts: &Components,
+    double_sided: impl Fn(usize) -> bool,
+) -> (Vec<bool>, usize) {
+    let n = parts.count;
+    let mut all_double = vec![true; n];
+    let mut centre = vec![(DVec3::ZERO, 0.0f64); n];
+    for (i, t) in triangles.iter().enumerate() {
+        let c = parts.of[t[0] as usize] as usize;
+        all_double[c] &= double_sided(i);
+        let [a, b, cc] = t.map(|v| positions[v as usize].as_dvec3());
+        let area = (b - a).cross(cc - a).length();
+        if area.is_finite() {
+            centre[c].0 += (a + b + cc) / 3.0 * area;
+            centre[c].1 += area;
+        }
+    }
+    let mut volume = vec![0.0f64; n];
+    for t in triangles.iter() {
+        let c = parts.of[t[0] as usize] as usize;
+        if !all_double[c] || centre[c].1 <= 0.0 {
+            continue;
+        }
+        let o = centre[c].0 / centre[c].1;
+        let [a, b, cc] = t.map(|v| positions[v as usize].as_dvec3() - o);
+        let v = a.dot(b.cross(cc));
+        if v.is_finite() {
+            volume[c] += v / 6.0;
+        }
+    }
+    // Half the summed cross products is the area.
+    let turn: Vec<bool> = (0..n)
+        .map(|c| {
+            all_double[c]
+                && centre[c].1 > 0.0
+                && volume[c] < TURN_VOLUME * (centre[c].1 / 2.0).powf(1.5)
+        })
+        .collect();
+    let mut turned = vec![false; triangles.len()];
+    for (i, t) in triangles.iter_mut().enumerate() {
+        if turn[parts.of[t[0] as usize] as usize] {
+            t.swap(1, 2);
+            turned[i] = true;
+        }
+    }
+    (turned, turn.iter().filter(|&&t| t).count())
+}
+
+/// The most triangles a walk across a card crosses (a bound on bad input's cost).
+const MAX_WALK_STEPS: usize = 512;
+
+/// The width of every card vertex in its card's own plane, between its open edges (a ribbon's
+/// width, a strap's, a grass blade's), measured up to `reach[v]` (`f32::INFINITY` beyond, and
+/// for vertices that are not cards' or have no reach): at a vertex on the boundary, the
+/// distance across the card from it, straight in from its open edges; elsewhere the narrowest
+/// of four chords through it, 45 degrees apart. A walk across the card goes from triangle to
+/// triangle over their shared edges (unfolded at folds, so a bent strip measures along its
+/// surface) until it leaves through an open edge.
+///
+/// Cost: a hash of the cards' edges, then per card vertex up to eight walks, each as long as
+/// the triangles it crosses within the reach.
+pub fn card_widths(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    cards: &[bool],
+    reach: &[f32],
+) -> Vec<f32> {
+    let mut widths = vec![f32::INFINITY; positions.len()];
+    let card = |v: u32| cards.get(v as usize).copied().unwrap_or(false);
+    let tris: Vec<u32> = (0..triangles.len() as u32)
+        .filter(|&t| {
+            let [a, b, c] = triangles[t as usize];
+            card(a) && a != b && b != c && c != a
+        })
+        .collect();
+    if tris.is_empty() {
+        return widths;
+    }
+    let sheet = Sheet::new(positions, triangles, &tris);
+    let measured: Vec<u32> = (0..positions.len() as u32)
+        .filter(|&v| card(v) && reach[v as usize] > 0.0 && !sheet.around(v).is_empty())
+        .collect();
+    let found: Vec<f32> = measured
+        .iter()
+        .map(|&v| sheet.width_at(v, reach[v as usize]))
+        .collect();
+    for (&v, w) in measured.iter().zip(found) {
+        widths[v as usize] = w;
+    }
+    widths
+}
+
+/// The cards' triangles with what a walk across them needs: each triangle's neighbour across
+/// each edge, and each vertex's triangles.
+struct Sheet<'a> {
+    positions: &'a [Vec3],
+    triangles: &'a [[u32; 3]],
+    /// Per triangle (surface index) and edge k (corner k to k + 1): the triangle across it,
+    /// `u32::MAX` on an open edge.
+    across: HashMap<u32, [u32; 3]>,
+    /// Per vertex, its card triangles (compressed rows).
+    start: Vec<u32>,
+    fan: Vec<u32>,
+}
+
+impl<'a> Sheet<'a> {
+    fn new(positions: &'a [Vec3], triangles: &'a [[u32; 3]], tris: &[u32]) -> Sheet<'a> {
+        let mut edges: HashMap<(u32, u32), Vec<(u32, usize)>> = HashMap::new();
+        for &t in tris {
+            let tri = triangles[t as usize];
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                edges.entry((a.min(b), a.max(b))).or_default().push((t, k));
+            }
+        }
+        let mut across: HashMap<u32, [u32; 3]> = tris.iter().map(|&t| (t, [u32::MAX; 3])).collect();
+        for users in edges.values() {
+            // Two triangles share an ordinary edge; where more do (a non-manifold fin), each
+            // goes on to the next one round the list.
+            if users.len() < 2 {
+                continue;
+            }
+            for (i, &(t, k)) in users.iter().enumerate() {
+                let next = users[(i + 1) % users.len()].0;
+                if let Some(a) = across.get_mut(&t) {
+                    a[k] = next;
+                }
+            }
+        }
+        let mut start = vec![0u32; positions.len() + 1];
+        for &t in tris {
+            for &v in &triangles[t as usize] {
+                start[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..positions.len() {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut fan = vec![0u32; start[positions.len()] as usize];
+        for &t in tris {
+            for &v in &triangles[t as usize] {
+                fan[fill[v as usize] as usize] = t;
+                fill[v as usize] += 1;
+            }
+        }
+        Sheet {
+            positions,
+            triangles,
+            across,
+            start,
+            fan,
+        }
+    }
+
+    fn around(&self, v: u32) -> &[u32] {
+        &self.fan[self.start[v as usize] as usize..self.start[v as usize + 1] as usize]
+    }
+
+    fn corners(&self, t: u32) -> [Vec3; 3] {
+        self.triangles[t as usize].map(|i| self.positions[i as usize])
+    }
+
+    /// The card's width at vertex `v`, up to `reach` (see [`card_widths`]).
+    fn width_at(&self, v: u32, reach: f32) -> f32 {
+        let p = self.positions[v as usize];
+        let mut normal = Vec3::ZERO;
+        let mut outward = Vec3::ZERO;
+        for &t in self.around(v) {
+            let tri = self.triangles[t as usize];
+            let c = self.corners(t);
+            normal += (c[1] - c[0]).cross(c[2] - c[0]);
+            let k = tri.iter().position(|&x| x == v).unwrap_or(0);
+            // The triangle's two edges at v: an open one pushes `outward` away from the
+            // triangle's third corner.
+            for (edge, other, third) in [
+                (k, (k + 1) % 3, (k + 2) % 3),
+                ((k + 2) % 3, (k + 2) % 3, (k + 1) % 3),
+            ] {
+                if self.across.get(&t).is_some_and(|a| a[edge] == u32::MAX) {
+                    let along = (c[other] - p).normalize_or_zero();
+                    let away = p - c[third];
+                    outward += (away - along * away.dot(along)).normalize_or_zero();
+                }
+            }
+        }
+        let normal = normal.normalize_or_zero();
+        if normal == Vec3::ZERO {
+            return f32::INFINITY;
+        }
+        let inward = -(outward - normal * outward.dot(normal)).normalize_or_zero();
+        let width = if inward != Vec3::ZERO {
+            self.walk(v, inward, reach)
+        } else {
+            let t1 = normal.any_orthonormal_vector();
+            let t2 = normal.cross(t1);
+            (0..4)
+                .map(|k| {
+                    let (s, c) = (k as f32 * std::f32::consts::FRAC_PI_4).sin_cos();
+                    let d = t1 * c + t2 * s;
+                    self.walk(v, d, reach) + self.walk(v, -d, reach)
+                })
+                .fold(f32::INFINITY, f32::min)
+        };
+        if width >= reach { f32::INFINITY } else { width }
+    }
+
+    /// How far from vertex `v` along `dir` (projected into the card) the card goes before an
+    /// open edge, up to `reach` (0 where `dir` leaves the card at `v`).
+    fn walk(&self, v: u32, dir: Vec3, reach: f32) -> f32 {
+        let p = self.positions[v as usize];
+        // The triangle at v whose corner holds `dir`.
+        let Some((mut t, mut d, opposite)) =
+            self.around(v).iter().find_map(|&t| {
+                let c = self.corners(t);
+                let k = self.triangles[t as usize].iter().position(|&x| x == v)?;
+                let (a, b) = (c[(k + 1) % 3] - p, c[(k + 2) % 3] - p);
+                let n = a.cross(b).normalize_or_zero();
+                let d = (dir - n * n.dot(dir)).normalize_or_zero();
+                (d != Vec3::ZERO && n.dot(a.cross(d)) >= 0.0 && n.dot(d.cross(b)) >= 0.0)
+                    .then_some((t, d, (k + 1) % 3))
+            })
+        else {
+            return 0.0;
+        };
+        // From the vertex, the walk leaves its first triangle through the opposite edge.
+        let (mut at, mut from, mut only, mut total) = (p, usize::MAX, Some(opposite), 0.0f32);
+        for _ in 0..MAX_WALK_STEPS {
+            let c = self.corners(t);
+            let Some((edge, step)) = exit_edge(c, at, d, from, only.take()) else {
+                return total;
+            };
+            total += step;
+            if total >= reach {
+                return reach;
+            }
+            let next = self.across.get(&t).map_or(u32::MAX, |a| a[edge]);
+            if next == u32::MAX {
+                return total;
+            }
+            at += d * step;
+            // Unfold the direction over the shared edge into the next triangle's plane.
+            let (q0, q1) = (c[edge], c[(edge + 1) % 3]);
+            let axis = (q1 - q0).normalize_or_zero();
+            let across_part = (d - axis * axis.dot(d)).length();
+            let nc = self.corners(next);
+            let tri = self.triangles[next as usize];
+            let e0 = self.triangles[t as usize][edge];
+            let e1 = self.triangles[t as usize][(edge + 1) % 3];
+            let Some(third) = (0..3).find(|&k| tri[k] != e0 && tri[k] != e1) else {
+                return total;
+            };
+            let into = nc[third] - q0;
+            let into = (into - axis * axis.dot(into)).normalize_or_zero();
+            d = (axis * axis.dot(d) + into * across_part).normalize_or_zero();
+            from = (0..3)
+                .find(|&k| {
+                    let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                    (a == e0 && b == e1) || (a == e1 && b == e0)
+                })
+                .unwrap_or(usize::MAX);
+            t = next;
+            if d == Vec3::ZERO {
+                return total;
+            }
+        }
+        total
+    }
+}
+
+/// Where a walk from `at` along `d` (in the triangle's plane) leaves triangle `c`: the edge (k:
+/// corner k to k + 1, never `from`; `only` that one, when given) and the distance to it.
+fn exit_edge(
+    c: [Vec3; 3],
+    at: Vec3,
+    d: Vec3,
+    from: usize,
+    only: Option<usize>,
+) -> Option<(usize, f32)> {
+    let n = (c[1] - c[0]).cross(c[2] - c[0]);
+    let mut best: Option<(usize, f32)> = None;
+    for k in (0..3).filter(|&k| k != from && only.is_none_or(|o| o == k)) {
+        let (q0, q1) = (c[k], c[(k + 1) % 3]);
+        let e = q1 - q0;
+        // at + t d = q0 + s e, in the plane: cross both sides with e and with d.
+        let denom = d.cross(e).dot(n);
+        if denom.abs() <= f32::MIN_POSITIVE {
+            continue;
+        }
+        let w = q0 - at;
+        let t = w.cross(e).dot(n) / denom;
+        let s = w.cross(d).dot(n) / denom;
+        let inside = (-1e-5..=1.0 + 1e-5).contains(&s);
+        if t > 1e-7 && inside && best.is_none_or(|b| t < b.1) {
+            best = Some((k, t));
+        }
+    }
+    best
 }
 
 #[cfg(test)]
@@ -238,5 +553,44 @@ mod tests {
         ];
         let t = [[0, 2, 1], [0, 1, 3]];
         assert!(is_card(&p, &t));
+    }
+
+    /// A straight ribbon `width` wide and 2 long along x, `n` quads, in the z = 0 plane, bent
+    /// up by `bend` radians along its length (0: flat).
+    fn ribbon(width: f32, n: u32, bend: f32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut p = Vec::new();
+        for i in 0..=n {
+            let a = bend * (i as f32 / n as f32 - 0.5);
+            let (x, z) = if bend == 0.0 {
+                (2.0 * (i as f32 / n as f32 - 0.5), 0.0)
+            } else {
+                let r = 2.0 / bend;
+                (r * a.sin(), r * (1.0 - a.cos()))
+            };
+            p.push(Vec3::new(x, -width / 2.0, z));
+            p.push(Vec3::new(x, width / 2.0, z));
+        }
+        let t = (0..n)
+            .flat_map(|i| [[2 * i, 2 * i + 2, 2 * i + 3], [2 * i, 2 * i + 3, 2 * i + 1]])
+            .collect();
+        (p, t)
+    }
+
+    #[test]
+    fn a_ribbon_is_as_wide_as_it_is() {
+        for bend in [0.0, 1.5] {
+            let (p, t) = ribbon(0.05, 20, bend);
+            let w = card_widths(&p, &t, &vec![true; p.len()], &vec![1.0; p.len()]);
+            // Every vertex but the four corners (whose walk goes in along the bisector).
+            for (v, w) in w.iter().enumerate().take(p.len() - 2).skip(2) {
+                assert!((w - 0.05).abs() < 1e-4, "bend {bend}, vertex {v}: {w}");
+            }
+        }
+        // A wide card is not thin within its reach; a vertex that is no card's is not measured.
+        let (p, t) = ribbon(3.0, 4, 0.0);
+        let mut cards = vec![true; p.len()];
+        cards[0] = false;
+        let w = card_widths(&p, &t, &cards, &vec![1.0; p.len()]);
+        assert!(w.iter().all(|w| w.is_infinite()), "{w:?}");
     }
 }

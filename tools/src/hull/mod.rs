@@ -8,8 +8,8 @@
 //! 4. [`offset`]: push it out by the width, in world space, lengthened in folds;
 //! 5. [`emit`]: append the hull primitives and outline materials to the document.
 //!
-//! Beside them, what decides the shape of the line: [`parts`] (connected components and their
-//! thickness), [`cards`] (open sheets, whose hull goes behind them), [`decals`] (cards lying on
+//! Beside them, what decides the shape of the line: [`parts`] (connected components and the
+//! local size of their solids, through [`rays`]), [`cards`] (open sheets, whose hull goes behind them), [`decals`] (cards lying on
 //! another surface) and [`cutout`] (alpha cutouts the hull follows).
 //!
 //! A new pass is a module here with one entry function whose doc says its contract and cost;
@@ -23,6 +23,7 @@ pub mod directions;
 pub mod emit;
 pub mod offset;
 pub mod parts;
+pub mod rays;
 pub mod surface;
 #[cfg(test)]
 mod test_shapes;

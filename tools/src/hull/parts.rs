@@ -1,19 +1,26 @@
-//! Parts: the connected components of a welded surface, and how big each is. An artist thins
-//! the line on small parts (a window frame, a railing, a hose); celhull limits the line on
-//! every part to a fraction of the part's thickness (`--max-width-frac-of-part`).
+//! Parts: the connected components of a welded surface, and the local feature size of its
+//! solids. An artist thins the line on thin features (a window frame, a railing, a hose, a
+//! rope, a handle's neck); celhull limits the line at every vertex to a share of the local size
+//! there (`--max-width-frac-of-part`, see `bake::widths`).
 //!
-//! Thickness is measured where it can be, from a sample of the part's triangles: the distance
-//! through the part along the inward face normal to the first face of the same part behind
-//! (a rail's depth, a hose's diameter, a wall's thickness), and, from the middle of that
-//! span, the narrowest chord through the part within the surface's plane (a rail's width, the
-//! hose's diameter again, but a long way through a bowl's or a plate's wall). A part's
-//! thickness at a sample is the larger of the two: a part is thin where it is thin in two
-//! directions (rails, frames, hoses, trims) or in all three (knobs, bolts), not where only its
-//! wall is (a cup, a bowl, a shell). Where most normal rays leave the part without meeting it
-//! (an open sheet, a dome), its size is the middle extent of its bounding box (a leaf's width).
+//! The local size of a solid at a vertex is its *shape diameter* (Shapiro's shape diameter
+//! function): the median length of a cone of rays cast inward, against the vertex normal, to
+//! the far side of the part (a rail's depth, a rope's diameter, a wall's thickness). Where
+//! that is thin, the narrowest chord through the part in the surface's plane, from the middle
+//! of that span, counts too, and the size is the larger of the two: a feature is thin where it
+//! is thin in two directions (rails, ropes, straps, necks) or in all three (knobs), not where
+//! only its wall is (a cup, a bowl, a shell seen from outside, whose line is drawn against
+//! what lies beyond it, not across the wall). Rays only look as far as the size that could
+//! still limit the line (the vertex's reach), so a thick part costs one short ray a sample.
+//!
+//! Samples: one vertex per cell of a grid half a reach wide (and per part) is measured, and
+//! every vertex of the cell takes its size; the line is then tapered along the surface (see
+//! `bake::widths`), so the cells do not show.
 
+use super::rays::SurfaceRays;
 use glam::Vec3;
 use rayon::prelude::*;
+use std::collections::HashMap;
 
 /// The connected components of a welded surface (vertices joined by triangles).
 #[derive(Debug, Clone)]
@@ -65,215 +72,209 @@ pub fn components(vertex_count: usize, triangles: &[[u32; 3]]) -> Components {
     }
 }
 
-/// Triangles sampled per part for its thickness (a part with fewer uses all of them).
-pub const THICKNESS_SAMPLES: usize = 32;
+/// Samples are taken on a grid of cells this share of the largest reach wide.
+pub const SAMPLE_SPACING: f32 = 0.5;
 
-/// How a part's size was measured.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Size {
-    /// The area-weighted median distance through the part along its inward normals.
-    Thickness(f32),
-    /// The middle extent of its bounding box (most rays left the part: a sheet, a dome).
-    Extent(f32),
-}
+/// The half-angle of the cone of rays of the shape diameter, in degrees.
+pub const CONE_DEGREES: f32 = 25.0;
 
-impl Size {
-    /// The size, however measured.
-    pub fn value(self) -> f32 {
-        match self {
-            Size::Thickness(t) | Size::Extent(t) => t,
-        }
-    }
-}
-
-/// The distance along `dir` from `origin` to triangle (a, b, c), either side (Möller and
-/// Trumbore), if it is hit beyond `min_t`.
-fn hit(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], min_t: f32) -> Option<f32> {
-    let (e1, e2) = (b - a, c - a);
-    let p = dir.cross(e2);
-    let det = e1.dot(p);
-    if det.abs() <= f32::MIN_POSITIVE {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let s = origin - a;
-    let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let q = s.cross(e1);
-    let v = dir.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let t = e2.dot(q) * inv;
-    (t > min_t).then_some(t)
-}
-
-/// The size of every component of the surface `positions` / `triangles` (world-space
-/// positions, so that sizes are in world units), measured up to `limit[c]` (a part at least
-/// that thick reads as that thick: only thinner ones matter); `None` for components with no
-/// area, and for those whose limit is not positive.
+/// The local size of every welded vertex of the solid parts of a surface (`positions` in
+/// world units, `triangles`, `parts`), measured up to `reach[v]` (a vertex that far from any
+/// far side, or with a reach of 0, gets `f32::INFINITY`: not limited). `skip[v]` leaves
+/// vertices out (cards, measured in their own plane by [`cards`](super::cards)); rays only
+/// meet their own part's triangles, and none of the skipped ones. `mirrored`: the positions
+/// are mirrored from the winding's space (a node with a negative determinant).
 ///
-/// Cost: per part, one pass over its triangles (against its samples' boxes, sorted), then up
-/// to [`THICKNESS_SAMPLES`] rays along the normal and, for the samples thinner than the
-/// limit, six more in the surface's plane, each testing only the triangles near its sample:
-/// O(triangles) in all, parallel over parts.
-pub fn sizes(
+/// Cost: one pass over the vertices (a hash of their cells), one over the triangles (the
+/// BVH's boxes and the samples' normals), the BVH's build over a box per 8 triangles, then
+/// one short ray per sample (six more and six chords where it is thin), in parallel:
+/// O(V + T + samples log T), deterministic for any thread count.
+pub fn solid_sizes(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     parts: &Components,
-    limit: &[f32],
-) -> Vec<Option<Size>> {
-    // Triangles by part, in triangle order.
-    let mut start = vec![0usize; parts.count + 1];
-    for t in triangles {
-        start[parts.of[t[0] as usize] as usize + 1] += 1;
+    reach: &[f32],
+    skip: &[bool],
+    mirrored: bool,
+) -> Vec<f32> {
+    let mut sizes = vec![f32::INFINITY; positions.len()];
+    let measured = |v: usize| reach[v] > 0.0 && !skip.get(v).copied().unwrap_or(false);
+    let widest = (0..positions.len())
+        .filter(|&v| measured(v))
+        .map(|v| reach[v])
+        .fold(0.0f32, f32::max);
+    if widest.is_nan() || widest <= 0.0 {
+        return sizes;
     }
-    for i in 0..parts.count {
-        start[i + 1] += start[i];
+    let samples = Samples::new(
+        positions, triangles, parts, reach, &measured, widest, mirrored,
+    );
+    if samples.vertex.is_empty() {
+        return sizes;
     }
-    let mut fill = start.clone();
-    let mut order = vec![0u32; triangles.len()];
-    for (i, t) in triangles.iter().enumerate() {
-        let slot = &mut fill[parts.of[t[0] as usize] as usize];
-        order[*slot] = i as u32;
-        *slot += 1;
-    }
-    (0..parts.count)
+    let rays = SurfaceRays::new(
+        positions,
+        triangles,
+        |t| {
+            let v = triangles[t][0] as usize;
+            measured(v).then(|| parts.of[v])
+        },
+        mirrored,
+    );
+    let measured_sizes: Vec<f32> = (0..samples.vertex.len())
         .into_par_iter()
-        .map(|c| {
-            let cap = limit.get(c).copied().unwrap_or(0.0);
-            if cap.is_nan() || cap <= 0.0 {
-                return None;
+        .map(|k| {
+            let v = samples.vertex[k] as usize;
+            let inward = -samples.normal[k].normalize_or_zero();
+            if inward == Vec3::ZERO {
+                return f32::INFINITY;
             }
-            let ids = &order[start[c]..start[c + 1]];
-            let corner = |i: usize| triangles[ids[i] as usize].map(|v| positions[v as usize]);
-            part_size(&corner, ids.len(), cap)
-        })
-        .collect()
-}
-
-/// The nearest hit along `dir` from `origin` within `reach` among `candidates` (ignoring
-/// triangle `skip`), or `reach` when there is none that near.
-fn cast(
-    corner: &dyn Fn(usize) -> [Vec3; 3],
-    candidates: &[u32],
-    (origin, dir, reach): (Vec3, Vec3, f32),
-    skip: usize,
-    eps: f32,
-) -> f32 {
-    let mut best = reach;
-    for &i in candidates {
-        if i as usize != skip
-            && let Some(d) = hit(origin, dir, corner(i as usize), eps)
-            && d < best
-        {
-            best = d;
-        }
-    }
-    best
-}
-
-/// The size of one part (`count` triangles, `corner(i)` the world positions of triangle i),
-/// measured up to `cap`; see the module doc.
-///
-/// Every ray of a sample stays within 1.5 `cap` of the sample's centre (the normal ray is at
-/// most `cap` long; the chords start at most `cap / 2` in and are at most `cap` long), so one
-/// pass over the triangles, against the samples' boxes sorted by x, finds each sample's
-/// candidates; the rays then test only those.
-fn part_size(corner: &dyn Fn(usize) -> [Vec3; 3], count: usize, cap: f32) -> Option<Size> {
-    let step = count.div_ceil(THICKNESS_SAMPLES).max(1);
-    // The sampled triangles: index, centre, inward normal, area.
-    let picked: Vec<(usize, Vec3, Vec3, f32)> = (0..count)
-        .step_by(step)
-        .filter_map(|i| {
-            let t = corner(i);
-            let n = (t[1] - t[0]).cross(t[2] - t[0]);
-            let area = n.length();
-            (area > 0.0 && area.is_finite())
-                .then(|| (i, (t[0] + t[1] + t[2]) / 3.0, -n / area, area))
+            shape_diameter(&rays, positions[v], inward, samples.reach[k], parts.of[v])
         })
         .collect();
-    let half = 1.5 * cap;
-    let mut regions: Vec<(Vec3, usize)> = picked
-        .iter()
-        .enumerate()
-        .map(|(k, p)| (p.1 - Vec3::splat(half), k))
-        .collect();
-    regions.sort_by(|a, b| a.0.x.total_cmp(&b.0.x));
-    let mut candidates: Vec<Vec<u32>> = vec![Vec::new(); picked.len()];
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for i in 0..count {
-        let t = corner(i);
-        let (tl, th) = (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]));
-        lo = lo.min(tl);
-        hi = hi.max(th);
-        // Regions are 2 * half wide: those starting in [tl.x - 2 half, th.x] overlap in x.
-        let from = regions.partition_point(|r| r.0.x < tl.x - 2.0 * half);
-        for &(rl, k) in &regions[from..] {
-            if rl.x > th.x {
-                break;
-            }
-            let rh = rl + Vec3::splat(2.0 * half);
-            if rl.y <= th.y && rh.y >= tl.y && rl.z <= th.z && rh.z >= tl.z {
-                candidates[k].push(i as u32);
-            }
+    for (v, size) in sizes.iter_mut().enumerate() {
+        if let Some(&k) = samples.of.get(v).filter(|&&k| k != u32::MAX) {
+            *size = measured_sizes[k as usize];
         }
     }
-    let extent = hi - lo;
-    if !extent.is_finite() {
-        return None;
-    }
-    let mut axes = extent.to_array();
-    axes.sort_by(f32::total_cmp);
-    let middle = axes[1];
-    let eps = extent.length() * 1e-5;
-    // (normal thickness, thickness across, weight) per sampled triangle; `cap` = not thinner.
-    let mut samples: Vec<(f32, f32, f32)> = Vec::with_capacity(picked.len());
-    for (k, &(i, origin, inward, area)) in picked.iter().enumerate() {
-        let near = &candidates[k];
-        let through = cast(corner, near, (origin, inward, cap), i, eps);
-        let across = if through < cap {
-            // From the middle of the span, the narrowest of three chords in the plane.
-            let mid = origin + inward * (through / 2.0);
-            let t1 = inward.any_orthonormal_vector();
-            let t2 = inward.cross(t1);
-            [0.0f32, 60.0, 120.0]
-                .iter()
-                .map(|deg| {
-                    let (s, c) = deg.to_radians().sin_cos();
-                    let d = t1 * c + t2 * s;
-                    (cast(corner, near, (mid, d, cap), usize::MAX, eps)
-                        + cast(corner, near, (mid, -d, cap), usize::MAX, eps))
-                    .min(cap)
-                })
-                .fold(cap, f32::min)
-        } else {
-            cap
+    sizes
+}
+
+/// The sampled vertices of a surface: one per grid cell and part, with the normal of its
+/// faces and the largest reach of the vertices of its cell.
+struct Samples {
+    /// The sampled vertex of each sample.
+    vertex: Vec<u32>,
+    /// Its area-weighted face normal (outward by the winding).
+    normal: Vec<Vec3>,
+    /// The largest reach among the vertices it stands for.
+    reach: Vec<f32>,
+    /// Per vertex, its sample (`u32::MAX`: not measured).
+    of: Vec<u32>,
+}
+
+impl Samples {
+    /// One sample per cell (`SAMPLE_SPACING` times `widest` wide) and part, among the vertices
+    /// `measured` accepts; their normals from the triangles around them.
+    fn new(
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        parts: &Components,
+        reach: &[f32],
+        measured: &dyn Fn(usize) -> bool,
+        widest: f32,
+        mirrored: bool,
+    ) -> Samples {
+        let cell = widest * SAMPLE_SPACING;
+        let mut first: HashMap<(i32, i32, i32, u32), u32, CellHasher> = HashMap::default();
+        let mut s = Samples {
+            vertex: Vec::new(),
+            normal: Vec::new(),
+            reach: Vec::new(),
+            of: vec![u32::MAX; positions.len()],
         };
-        samples.push((through, through.max(across), area));
+        for (v, p) in positions.iter().enumerate() {
+            if !measured(v) || !p.is_finite() {
+                continue;
+            }
+            let c = (*p / cell).floor().as_ivec3();
+            let k = *first
+                .entry((c.x, c.y, c.z, parts.of[v]))
+                .or_insert_with(|| {
+                    s.vertex.push(v as u32);
+                    s.reach.push(0.0);
+                    s.vertex.len() as u32 - 1
+                });
+            s.of[v] = k;
+            s.reach[k as usize] = s.reach[k as usize].max(reach[v]);
+        }
+        s.normal = vec![Vec3::ZERO; s.vertex.len()];
+        let sign = if mirrored { -1.0 } else { 1.0 };
+        for t in triangles {
+            for &v in t {
+                let k = s.of[v as usize];
+                if k != u32::MAX && s.vertex[k as usize] == v {
+                    let [a, b, c] = t.map(|i| positions[i as usize]);
+                    let n = (b - a).cross(c - a);
+                    if n.is_finite() {
+                        s.normal[k as usize] += n * sign;
+                    }
+                }
+            }
+        }
+        s
     }
-    let total: f32 = samples.iter().map(|s| s.2).sum();
-    if total.is_nan() || total <= 0.0 {
-        return None;
+}
+
+/// FxHash's multiply-rotate, for the grid's cell keys (SipHash, std's default, is a third of
+/// the sampling's time on a million vertices; the keys are not attacker-chosen in any way
+/// that matters: a bad file costs time, bounded by its vertex count).
+#[derive(Default, Clone, Copy)]
+struct CellHash(u64);
+
+impl std::hash::Hasher for CellHash {
+    fn finish(&self) -> u64 {
+        self.0
     }
-    let median = |key: fn(&(f32, f32, f32)) -> f32, samples: &mut Vec<(f32, f32, f32)>| {
-        samples.sort_by(|a, b| key(a).total_cmp(&key(b)));
-        let mut acc = 0.0;
-        samples
-            .iter()
-            .find(|s| {
-                acc += s.2;
-                acc >= total / 2.0
-            })
-            .map_or(cap, key)
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u32(&mut self, x: u32) {
+        self.write_u64(u64::from(x));
+    }
+    fn write_i32(&mut self, x: i32) {
+        self.write_u64(x as u32 as u64);
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+type CellHasher = std::hash::BuildHasherDefault<CellHash>;
+
+/// The local size of a solid at a point on its surface (`inward`: against its normal, unit),
+/// measured up to `reach` (`f32::INFINITY` beyond): the median of a cone of rays to the part's
+/// far side (the shape diameter), and where that is thin, the larger of it and the narrowest
+/// chord through the part in the surface's plane, from the middle of the span (see the
+/// module doc).
+pub fn shape_diameter(rays: &SurfaceRays, p: Vec3, inward: Vec3, reach: f32, part: u32) -> f32 {
+    let tmin = reach * 1e-3;
+    let (sin, cos) = CONE_DEGREES.to_radians().sin_cos();
+    // The cone's rays are at most 1 / cos longer than the centre's across a slab.
+    let far = reach / cos;
+    let Some(centre) = rays.exit(p, inward, tmin, far, part) else {
+        return f32::INFINITY;
     };
-    if median(|s| s.0, &mut samples) >= cap {
-        // Most rays leave the part (or it is thick): measured by its box.
-        return Some(Size::Extent(middle));
+    let t1 = inward.any_orthonormal_vector();
+    let t2 = inward.cross(t1);
+    let mut lengths = [f32::INFINITY; 7];
+    lengths[0] = centre;
+    for (k, l) in lengths[1..].iter_mut().enumerate() {
+        let (s, c) = (k as f32 * std::f32::consts::FRAC_PI_3).sin_cos();
+        let d = (inward * cos + (t1 * c + t2 * s) * sin).normalize();
+        *l = rays.exit(p, d, tmin, far, part).unwrap_or(f32::INFINITY);
     }
-    Some(Size::Thickness(median(|s| s.1, &mut samples)))
+    lengths.sort_by(f32::total_cmp);
+    let diameter = lengths[3];
+    if diameter >= reach {
+        return f32::INFINITY;
+    }
+    // The narrowest of six chords 30 degrees apart, through the middle of the span (at most
+    // 1 / cos 15 degrees, 3.5%, longer than the narrowest of all).
+    let mid = p + inward * (centre / 2.0);
+    let chord = (0..6)
+        .map(|k| {
+            let (s, c) = (k as f32 * std::f32::consts::FRAC_PI_6).sin_cos();
+            let d = t1 * c + t2 * s;
+            let there = rays.exit(mid, d, 0.0, reach, part).unwrap_or(reach);
+            let back = rays.exit(mid, -d, 0.0, reach, part).unwrap_or(reach);
+            there + back
+        })
+        .fold(f32::INFINITY, f32::min);
+    let size = diameter.max(chord);
+    if size >= reach { f32::INFINITY } else { size }
 }
 
 #[cfg(test)]
@@ -281,47 +282,68 @@ mod tests {
     use super::*;
 
     /// A closed box of half sizes `h` centred at `c` (8 vertices, 12 triangles, outward).
-    fn cuboid(c: Vec3, h: Vec3) -> Vec<[Vec3; 3]> {
+    fn cuboid(h: Vec3) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         let p: Vec<Vec3> = crate::hull::test_shapes::cube_corners()
             .into_iter()
-            .map(|v| c + h * v)
+            .map(|v| h * v)
             .collect();
-        crate::hull::test_shapes::CUBE_TRIANGLES
-            .iter()
-            .map(|t| t.map(|i| p[i as usize]))
-            .collect()
+        (p, crate::hull::test_shapes::CUBE_TRIANGLES.to_vec())
     }
 
-    #[test]
-    fn a_rail_is_as_thick_as_its_section() {
-        // 10 long, 0.2 by 0.1 across: the long faces hold nearly all the area.
-        let rail = cuboid(Vec3::ZERO, Vec3::new(5.0, 0.1, 0.05));
-        match part_size(&|i| rail[i], rail.len(), 1.0) {
-            Some(Size::Thickness(t)) => assert!((t - 0.2).abs() < 1e-3, "{t}"),
-            other => panic!("{other:?}"),
+    /// A closed cylinder of radius `r` along x, `length` long, `n` sides and `rings` rings, its
+    /// ends capped by fans to a centre vertex.
+    pub(crate) fn cylinder(r: f32, length: f32, n: u32, rings: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let mut p = Vec::new();
+        for i in 0..=rings {
+            let x = length * (i as f32 / rings as f32 - 0.5);
+            for j in 0..n {
+                let a = std::f32::consts::TAU * j as f32 / n as f32;
+                p.push(Vec3::new(x, r * a.cos(), r * a.sin()));
+            }
         }
+        let mut t = Vec::new();
+        for i in 0..rings {
+            for j in 0..n {
+                let (a, b) = (i * n + j, i * n + (j + 1) % n);
+                t.push([a, b, b + n]);
+                t.push([a, b + n, a + n]);
+            }
+        }
+        let (left, right) = (p.len() as u32, p.len() as u32 + 1);
+        p.push(Vec3::new(-length / 2.0, 0.0, 0.0));
+        p.push(Vec3::new(length / 2.0, 0.0, 0.0));
+        for j in 0..n {
+            let (a, b) = (j, (j + 1) % n);
+            t.push([left, b, a]);
+            t.push([right, rings * n + a, rings * n + b]);
+        }
+        (p, t)
+    }
+
+    fn sizes_of(p: &[Vec3], t: &[[u32; 3]], reach: f32) -> Vec<f32> {
+        let parts = components(p.len(), t);
+        solid_sizes(p, t, &parts, &vec![reach; p.len()], &[], false)
     }
 
     #[test]
-    fn a_thin_wall_is_not_a_thin_part() {
-        // A slab 4 x 4 across and 0.1 deep: thin through, but wide across.
-        let slab = cuboid(Vec3::ZERO, Vec3::new(2.0, 2.0, 0.05));
-        assert_eq!(
-            part_size(&|i| slab[i], slab.len(), 1.0),
-            Some(Size::Thickness(1.0))
-        );
+    fn a_cylinder_of_radius_r_is_2r_across() {
+        let (p, t) = cylinder(0.1, 4.0, 32, 40);
+        let sizes = sizes_of(&p, &t, 1.0);
+        // Every vertex of its side, away from the ends, measures its diameter.
+        for (v, s) in sizes.iter().enumerate() {
+            if p[v].x.abs() < 1.6 && glam::Vec2::new(p[v].y, p[v].z).length() > 0.09 {
+                assert!((s - 0.2).abs() < 0.02, "vertex {v} at {}: {s}", p[v]);
+            }
+        }
+        // Measured only up to its reach: a reach below the diameter sees nothing thin.
+        assert!(sizes_of(&p, &t, 0.15).iter().all(|s| s.is_infinite()));
     }
 
     #[test]
-    fn a_sheet_is_measured_by_its_box() {
-        let quad = [
-            [Vec3::ZERO, Vec3::X * 4.0, Vec3::new(4.0, 1.0, 0.0)],
-            [Vec3::ZERO, Vec3::new(4.0, 1.0, 0.0), Vec3::Y],
-        ];
-        assert_eq!(
-            part_size(&|i| quad[i], quad.len(), 2.0),
-            Some(Size::Extent(1.0))
-        );
+    fn a_wall_is_not_thin() {
+        // A slab 4 x 4 across and 0.1 deep: thin through, but wide across (a wall, a cup).
+        let (p, t) = cuboid(Vec3::new(2.0, 2.0, 0.05));
+        assert!(sizes_of(&p, &t, 1.0).iter().all(|s| s.is_infinite()));
     }
 
     #[test]
@@ -329,7 +351,5 @@ mod tests {
         let c = components(6, &[[3, 4, 5], [0, 1, 2]]);
         assert_eq!(c.of, vec![0, 0, 0, 1, 1, 1]);
         assert_eq!(c.count, 2);
-        let p: Vec<Vec3> = (0..6).map(|i| Vec3::splat(i as f32)).collect();
-        assert_eq!(sizes(&p, &[[3, 4, 5]], &c, &[1.0, 0.0]), vec![None, None]);
     }
 }

@@ -1,0 +1,176 @@
+//! Rays against a welded surface, for the local feature size (see [`parts`](super::parts)): a
+//! BVH from the `obvhs` crate over runs of consecutive triangles, and the nearest face a ray
+//! leaves the surface's solid through.
+//!
+//! The BVH's leaves are runs of [`RUN`] consecutive triangles, not single triangles: meshes
+//! are stored in a spatially coherent order (a DCC tool's, or meshopt's vertex cache order),
+//! so a run is a small patch, and a BVH over 1M triangles is built over 125k boxes (15 ms here
+//! against 1.3 s for one over every triangle). The triangle test is celhull's own (Möller and
+//! Trumbore in f32), and a ray's answer is the least distance over the triangles it tests, so
+//! it does not depend on the BVH's shape, nor on which thread asks.
+
+use glam::{Vec3, Vec3A};
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::Bvh2;
+use obvhs::ploc::{PlocBuilder, PlocSearchDistance, SortPrecision};
+use obvhs::ray::{Ray, RayHit};
+
+/// Triangles per BVH leaf: a run of consecutive triangles.
+pub const RUN: usize = 8;
+
+/// The triangles of some groups of a surface (its connected parts), ready for rays.
+pub struct SurfaceRays {
+    /// The triangles' corners, in surface order (degenerate and non-finite ones left out).
+    corners: Vec<[Vec3; 3]>,
+    /// The group of each triangle in `corners`.
+    groups: Vec<u32>,
+    /// Over the runs of `corners`.
+    bvh: Option<Bvh2>,
+    /// The surface's winding is mirrored (a node with a negative determinant): its outward
+    /// normals are the other way round.
+    mirrored: bool,
+}
+
+impl SurfaceRays {
+    /// The triangles of `triangles` (over `positions`) for which `group` gives a group.
+    /// `mirrored`: the positions are mirrored from the winding's space.
+    ///
+    /// Cost: one pass over the triangles, then a PLOC build over one box per [`RUN`]
+    /// triangles (a radix sort by Morton code and a linear pass per level).
+    pub fn new(
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        group: impl Fn(usize) -> Option<u32>,
+        mirrored: bool,
+    ) -> SurfaceRays {
+        let mut corners = Vec::new();
+        let mut groups = Vec::new();
+        for (i, t) in triangles.iter().enumerate() {
+            let Some(g) = group(i) else { continue };
+            let c = t.map(|v| positions[v as usize]);
+            let n = (c[1] - c[0]).cross(c[2] - c[0]);
+            if n.is_finite() && n.length_squared() > 0.0 {
+                corners.push(c);
+                groups.push(g);
+            }
+        }
+        let boxes: Vec<Aabb> = corners
+            .chunks(RUN)
+            .map(|run| {
+                let mut b = Aabb::empty();
+                for p in run.iter().flatten() {
+                    b.extend(Vec3A::from(*p));
+                }
+                // Padded: obvhs's slab test takes a ray along a box's face (a direction with
+                // an exact 0, an axis-aligned normal) for one that misses it.
+                let pad = (b.max - b.min).max_element() * 1e-4
+                    + b.min.abs().max(b.max.abs()).max_element() * 1e-6;
+                Aabb::new(b.min - pad, b.max + pad)
+            })
+            .collect();
+        let bvh = (!boxes.is_empty()).then(|| {
+            PlocBuilder::with_capacity(boxes.len()).build(
+                PlocSearchDistance::Minimum,
+                &boxes,
+                (0..boxes.len() as u32).collect(),
+                SortPrecision::U64,
+                0,
+            )
+        });
+        SurfaceRays {
+            corners,
+            groups,
+            bvh,
+            mirrored,
+        }
+    }
+
+    /// The distance along unit `dir` from `origin`, within (`tmin`, `tmax`), to the nearest
+    /// triangle of `group` that the ray leaves the solid through (its outward normal along
+    /// the ray: the far side of the part, seen from inside), if any.
+    pub fn exit(&self, origin: Vec3, dir: Vec3, tmin: f32, tmax: f32, group: u32) -> Option<f32> {
+        let bvh = self.bvh.as_ref()?;
+        if !(origin.is_finite() && dir.is_finite() && tmax > tmin) {
+            return None;
+        }
+        let ray = Ray::new(origin.into(), dir.into(), tmin, tmax);
+        let mut hit = RayHit::none();
+        let found = bvh.ray_traverse(ray, &mut hit, |r, id| {
+            let run = bvh.primitive_indices[id] as usize;
+            let end = ((run + 1) * RUN).min(self.corners.len());
+            let mut best = f32::INFINITY;
+            for i in run * RUN..end {
+                if self.groups[i] == group
+                    && let Some(t) = leaving(origin, dir, self.corners[i], self.mirrored)
+                    && t > r.tmin
+                    && t < r.tmax
+                    && t < best
+                {
+                    best = t;
+                }
+            }
+            best
+        });
+        found.then_some(hit.t)
+    }
+}
+
+/// The distance along `dir` from `origin` to triangle (a, b, c) where the ray leaves through
+/// it (its outward normal, by the winding, along `dir`; `mirrored` turns that round), by
+/// Möller and Trumbore.
+fn leaving(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], mirrored: bool) -> Option<f32> {
+    let (e1, e2) = (b - a, c - a);
+    let p = dir.cross(e2);
+    let det = e1.dot(p);
+    // det = -dir . (e1 x e2): negative where the ray goes out through the face's front.
+    if det.is_nan() || det.abs() <= f32::MIN_POSITIVE || (det < 0.0) == mirrored {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = origin - a;
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = dir.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    Some(e2.dot(q) * inv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ray_leaves_a_cube_through_its_far_face_only() {
+        let p = crate::hull::test_shapes::cube_corners();
+        let t = crate::hull::test_shapes::CUBE_TRIANGLES;
+        let rays = SurfaceRays::new(&p, &t, |_| Some(0), false);
+        // From the centre of the -x face inward: out through the +x face, 2 away.
+        let d = rays.exit(Vec3::new(-1.0, 0.0, 0.0), Vec3::X, 1e-4, 10.0, 0);
+        assert!((d.unwrap() - 2.0).abs() < 1e-5, "{d:?}");
+        // Outward from the same point: the ray enters nothing it could leave.
+        assert_eq!(
+            rays.exit(Vec3::new(-1.0, 0.0, 0.0), -Vec3::X, 1e-4, 10.0, 0),
+            None
+        );
+        // Not far enough, or another group.
+        assert_eq!(
+            rays.exit(Vec3::new(-1.0, 0.0, 0.0), Vec3::X, 1e-4, 1.5, 0),
+            None
+        );
+        assert_eq!(
+            rays.exit(Vec3::new(-1.0, 0.0, 0.0), Vec3::X, 1e-4, 10.0, 1),
+            None
+        );
+        // Mirrored: the faces' outward sides are the other way round.
+        let mirrored = SurfaceRays::new(&p, &t, |_| Some(0), true);
+        assert_eq!(
+            mirrored.exit(Vec3::new(-1.0, 0.0, 0.0), Vec3::X, 1e-4, 10.0, 0),
+            None
+        );
+    }
+}
