@@ -398,18 +398,20 @@ impl DerivedImages {
                 grown,
             };
         }
-        let values = if grown {
-            cutout::grow_by_local_thickness(
+        // A grown mask is made at the resolution its line needs (see cutout::LINE_TEXELS).
+        let (width, height, values) = if grown {
+            let g = cutout::grow_mask(
                 alpha,
                 threshold.max(1),
                 radius.map(|r| r as f32 / 2.0),
                 c.repeat,
                 part.shape_frac,
-            )
+            );
+            (g.width, g.height, g.mask)
         } else {
-            alpha.alpha.clone()
+            (alpha.width, alpha.height, alpha.alpha.clone())
         };
-        let png = match cutout::white_png(alpha.width, alpha.height, &values) {
+        let png = match cutout::white_png(width, height, &values) {
             Ok(png) => png,
             Err(e) => {
                 warnings.push(format!(

@@ -154,18 +154,25 @@ pub fn orient_double_sided(
     (turned, turn.iter().filter(|&&t| t).count())
 }
 
+/// A walk in from an open edge measures the card's width only where it leaves through an edge
+/// facing the same way as the way in, within 45 degrees: the card's other side.
+const ACROSS_COS: f32 = std::f32::consts::FRAC_1_SQRT_2;
+
 /// The most triangles a walk across a card crosses (a bound on bad input's cost).
 const MAX_WALK_STEPS: usize = 512;
 
 /// The width of every card vertex in its card's own plane, between its open edges (a ribbon's
 /// width, a strap's, a grass blade's), measured up to `reach[v]` (`f32::INFINITY` beyond, and
 /// for vertices that are not cards' or have no reach): at a vertex on the boundary, the
-/// distance across the card from it, straight in from its open edges; elsewhere the narrowest
+/// distance across the card from it, in from each of its open edges (the least over
+/// directions up to 60 degrees off straight in);
+/// elsewhere the narrowest
 /// of four chords through it, 45 degrees apart. A walk across the card goes from triangle to
 /// triangle over their shared edges (unfolded at folds, so a bent strip measures along its
 /// surface) until it leaves through an open edge.
 ///
-/// Cost: a hash of the cards' edges, then per card vertex up to eight walks, each as long as
+/// Cost: a hash of the cards' edges, then per card vertex five walks per open edge (eight
+/// inside), each as long as
 /// the triangles it crosses within the reach.
 pub fn card_widths(
     positions: &[Vec3],
@@ -273,22 +280,25 @@ impl<'a> Sheet<'a> {
     fn width_at(&self, v: u32, reach: f32) -> f32 {
         let p = self.positions[v as usize];
         let mut normal = Vec3::ZERO;
-        let mut outward = Vec3::ZERO;
+        // The directions straight in from each open edge at v.
+        let mut inward: Vec<Vec3> = Vec::new();
         for &t in self.around(v) {
             let tri = self.triangles[t as usize];
             let c = self.corners(t);
             normal += (c[1] - c[0]).cross(c[2] - c[0]);
             let k = tri.iter().position(|&x| x == v).unwrap_or(0);
-            // The triangle's two edges at v: an open one pushes `outward` away from the
-            // triangle's third corner.
+            // The triangle's two edges at v: an open one points in towards its third corner.
             for (edge, other, third) in [
                 (k, (k + 1) % 3, (k + 2) % 3),
                 ((k + 2) % 3, (k + 2) % 3, (k + 1) % 3),
             ] {
                 if self.across.get(&t).is_some_and(|a| a[edge] == u32::MAX) {
                     let along = (c[other] - p).normalize_or_zero();
-                    let away = p - c[third];
-                    outward += (away - along * away.dot(along)).normalize_or_zero();
+                    let towards = c[third] - p;
+                    let d = (towards - along * towards.dot(along)).normalize_or_zero();
+                    if d != Vec3::ZERO {
+                        inward.push(d);
+                    }
                 }
             }
         }
@@ -296,9 +306,28 @@ impl<'a> Sheet<'a> {
         if normal == Vec3::ZERO {
             return f32::INFINITY;
         }
-        let inward = -(outward - normal * outward.dot(normal)).normalize_or_zero();
-        let width = if inward != Vec3::ZERO {
-            self.walk(v, inward, reach)
+        // On the boundary: across from each open edge, straight in and up to 60 degrees off
+        // (where a strip meets another one, at a corner or a junction, straight in can run
+        // along the other strip); the least. Inside: the narrowest chord.
+        let width = if !inward.is_empty() {
+            inward
+                .iter()
+                .flat_map(|&d| {
+                    let e = normal.cross(d);
+                    [0.0f32, 30.0, -30.0, 60.0, -60.0].map(|deg| {
+                        let (s, c) = deg.to_radians().sin_cos();
+                        (d, d * c + e * s)
+                    })
+                })
+                .filter_map(|(_, d)| {
+                    // Only across: a walk that leaves through an edge facing another way than
+                    // in from one of v's own open edges (the end of a ribbon, from its side)
+                    // measures a corner, not a width.
+                    let (l, out) = self.walk(v, d, reach)?;
+                    (out == Vec3::ZERO || inward.iter().any(|i| out.dot(*i) > ACROSS_COS))
+                        .then_some(l)
+                })
+                .fold(f32::INFINITY, f32::min)
         } else {
             let t1 = normal.any_orthonormal_vector();
             let t2 = normal.cross(t1);
@@ -306,7 +335,8 @@ impl<'a> Sheet<'a> {
                 .map(|k| {
                     let (s, c) = (k as f32 * std::f32::consts::FRAC_PI_4).sin_cos();
                     let d = t1 * c + t2 * s;
-                    self.walk(v, d, reach) + self.walk(v, -d, reach)
+                    let length = |d| self.walk(v, d, reach).map_or(0.0, |w| w.0);
+                    length(d) + length(-d)
                 })
                 .fold(f32::INFINITY, f32::min)
         };
@@ -314,8 +344,9 @@ impl<'a> Sheet<'a> {
     }
 
     /// How far from vertex `v` along `dir` (projected into the card) the card goes before an
-    /// open edge, up to `reach` (0 where `dir` leaves the card at `v`).
-    fn walk(&self, v: u32, dir: Vec3, reach: f32) -> f32 {
+    /// open edge, up to `reach` (`None` where `dir` leaves the card at `v`), and the direction
+    /// out of the card across that edge (zero when the walk reached `reach`).
+    fn walk(&self, v: u32, dir: Vec3, reach: f32) -> Option<(f32, Vec3)> {
         let p = self.positions[v as usize];
         // The triangle at v whose corner holds `dir`.
         let Some((mut t, mut d, opposite)) =
@@ -329,22 +360,29 @@ impl<'a> Sheet<'a> {
                     .then_some((t, d, (k + 1) % 3))
             })
         else {
-            return 0.0;
+            return None;
         };
-        // From the vertex, the walk leaves its first triangle through the opposite edge.
-        let (mut at, mut from, mut only, mut total) = (p, usize::MAX, Some(opposite), 0.0f32);
+        // From a point a hair inside the first triangle, so that a walk along an open edge
+        // (from a ribbon's end corner, along its side) runs inside the card, not on its edge.
+        let c0 = self.corners(t);
+        let at0 = p + ((c0[0] + c0[1] + c0[2]) / 3.0 - p) * 1e-4;
+        let (mut at, mut from, mut only, mut total) = (at0, usize::MAX, None::<usize>, 0.0f32);
+        let _ = opposite;
         for _ in 0..MAX_WALK_STEPS {
             let c = self.corners(t);
             let Some((edge, step)) = exit_edge(c, at, d, from, only.take()) else {
-                return total;
+                return Some((total, Vec3::ZERO));
             };
             total += step;
             if total >= reach {
-                return reach;
+                return Some((reach, Vec3::ZERO));
             }
             let next = self.across.get(&t).map_or(u32::MAX, |a| a[edge]);
             if next == u32::MAX {
-                return total;
+                let (q0, q1) = (c[edge], c[(edge + 1) % 3]);
+                let along = (q1 - q0).normalize_or_zero();
+                let away = q0 - c[(edge + 2) % 3];
+                return Some((total, (away - along * away.dot(along)).normalize_or_zero()));
             }
             at += d * step;
             // Unfold the direction over the shared edge into the next triangle's plane.
@@ -356,7 +394,7 @@ impl<'a> Sheet<'a> {
             let e0 = self.triangles[t as usize][edge];
             let e1 = self.triangles[t as usize][(edge + 1) % 3];
             let Some(third) = (0..3).find(|&k| tri[k] != e0 && tri[k] != e1) else {
-                return total;
+                return Some((total, Vec3::ZERO));
             };
             let into = nc[third] - q0;
             let into = (into - axis * axis.dot(into)).normalize_or_zero();
@@ -369,10 +407,10 @@ impl<'a> Sheet<'a> {
                 .unwrap_or(usize::MAX);
             t = next;
             if d == Vec3::ZERO {
-                return total;
+                return Some((total, Vec3::ZERO));
             }
         }
-        total
+        Some((total, Vec3::ZERO))
     }
 }
 
@@ -581,16 +619,16 @@ mod tests {
         for bend in [0.0, 1.5] {
             let (p, t) = ribbon(0.05, 20, bend);
             let w = card_widths(&p, &t, &vec![true; p.len()], &vec![1.0; p.len()]);
-            // Every vertex but the four corners (whose walk goes in along the bisector).
-            for (v, w) in w.iter().enumerate().take(p.len() - 2).skip(2) {
+            for (v, w) in w.iter().enumerate() {
                 assert!((w - 0.05).abs() < 1e-4, "bend {bend}, vertex {v}: {w}");
             }
         }
-        // A wide card is not thin within its reach; a vertex that is no card's is not measured.
+        // A wide card is not thin within its reach; a vertex with no reach is not measured.
         let (p, t) = ribbon(3.0, 4, 0.0);
-        let mut cards = vec![true; p.len()];
-        cards[0] = false;
-        let w = card_widths(&p, &t, &cards, &vec![1.0; p.len()]);
+        let w = card_widths(&p, &t, &vec![true; p.len()], &vec![1.0; p.len()]);
+        assert!(w.iter().all(|w| w.is_infinite()), "{w:?}");
+        let (p, t) = ribbon(0.05, 4, 0.0);
+        let w = card_widths(&p, &t, &vec![true; p.len()], &vec![0.0; p.len()]);
         assert!(w.iter().all(|w| w.is_infinite()), "{w:?}");
     }
 }

@@ -85,10 +85,9 @@ pub const CONE_DEGREES: f32 = 25.0;
 /// meet their own part's triangles, and none of the skipped ones. `mirrored`: the positions
 /// are mirrored from the winding's space (a node with a negative determinant).
 ///
-/// Cost: one pass over the vertices (a hash of their cells), one over the triangles (the
-/// BVH's boxes and the samples' normals), the BVH's build over a box per 8 triangles, then
-/// one short ray per sample (six more and six chords where it is thin), in parallel:
-/// O(V + T + samples log T), deterministic for any thread count.
+/// Cost: one pass over the triangles (a hash of their cells), one for the BVH's boxes, the
+/// BVH's build over a box per 8 triangles, then one short ray per sample (six more and six chords where it is thin), in parallel:
+/// O(T + samples log T), deterministic for any thread count.
 pub fn solid_sizes(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
@@ -106,10 +105,8 @@ pub fn solid_sizes(
     if widest.is_nan() || widest <= 0.0 {
         return sizes;
     }
-    let samples = Samples::new(
-        positions, triangles, parts, reach, &measured, widest, mirrored,
-    );
-    if samples.vertex.is_empty() {
+    let samples = Samples::new(positions, triangles, parts, reach, &measured, widest);
+    if samples.triangle.is_empty() {
         return sizes;
     }
     let rays = SurfaceRays::new(
@@ -121,41 +118,53 @@ pub fn solid_sizes(
         },
         mirrored,
     );
-    let measured_sizes: Vec<f32> = (0..samples.vertex.len())
+    let sign = if mirrored { -1.0 } else { 1.0 };
+    let measured_sizes: Vec<f32> = (0..samples.triangle.len())
         .into_par_iter()
         .map(|k| {
-            let v = samples.vertex[k] as usize;
-            let inward = -samples.normal[k].normalize_or_zero();
+            let t = triangles[samples.triangle[k] as usize];
+            let [a, b, c] = t.map(|v| positions[v as usize]);
+            let inward = -((b - a).cross(c - a) * sign).normalize_or_zero();
             if inward == Vec3::ZERO {
                 return f32::INFINITY;
             }
-            shape_diameter(&rays, positions[v], inward, samples.reach[k], parts.of[v])
+            let centre = (a + b + c) / 3.0;
+            shape_diameter(
+                &rays,
+                centre,
+                inward,
+                samples.reach[k],
+                parts.of[t[0] as usize],
+            )
         })
         .collect();
-    for (v, size) in sizes.iter_mut().enumerate() {
-        if let Some(&k) = samples.of.get(v).filter(|&&k| k != u32::MAX) {
-            *size = measured_sizes[k as usize];
+    // Each vertex takes the least size of the faces around it: at a neck's or a rail's edge
+    // (a vertex whose normal leans between two faces), the thin feature's.
+    for (t, &k) in triangles.iter().zip(&samples.of) {
+        if k != u32::MAX {
+            for &v in t {
+                let s = &mut sizes[v as usize];
+                *s = s.min(measured_sizes[k as usize]);
+            }
         }
     }
     sizes
 }
 
-/// The sampled vertices of a surface: one per grid cell and part, with the normal of its
-/// faces and the largest reach of the vertices of its cell.
+/// The sampled faces of a surface: one per grid cell (of their centres) and part, with the
+/// largest reach of the vertices of the faces it stands for.
 struct Samples {
-    /// The sampled vertex of each sample.
-    vertex: Vec<u32>,
-    /// Its area-weighted face normal (outward by the winding).
-    normal: Vec<Vec3>,
-    /// The largest reach among the vertices it stands for.
+    /// The sampled triangle of each sample.
+    triangle: Vec<u32>,
+    /// The largest reach among the vertices of the faces it stands for.
     reach: Vec<f32>,
-    /// Per vertex, its sample (`u32::MAX`: not measured).
+    /// Per triangle, its sample (`u32::MAX`: not measured).
     of: Vec<u32>,
 }
 
 impl Samples {
-    /// One sample per cell (`SAMPLE_SPACING` times `widest` wide) and part, among the vertices
-    /// `measured` accepts; their normals from the triangles around them.
+    /// One sample per cell (`SAMPLE_SPACING` times `widest` wide) and part, among the faces
+    /// whose first vertex `measured` accepts.
     fn new(
         positions: &[Vec3],
         triangles: &[[u32; 3]],
@@ -163,44 +172,34 @@ impl Samples {
         reach: &[f32],
         measured: &dyn Fn(usize) -> bool,
         widest: f32,
-        mirrored: bool,
     ) -> Samples {
         let cell = widest * SAMPLE_SPACING;
         let mut first: HashMap<(i32, i32, i32, u32), u32, CellHasher> = HashMap::default();
         let mut s = Samples {
-            vertex: Vec::new(),
-            normal: Vec::new(),
+            triangle: Vec::new(),
             reach: Vec::new(),
-            of: vec![u32::MAX; positions.len()],
+            of: vec![u32::MAX; triangles.len()],
         };
-        for (v, p) in positions.iter().enumerate() {
-            if !measured(v) || !p.is_finite() {
+        for (i, t) in triangles.iter().enumerate() {
+            let v = t[0] as usize;
+            if !measured(v) || t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
                 continue;
             }
-            let c = (*p / cell).floor().as_ivec3();
+            let centre = (positions[v] + positions[t[1] as usize] + positions[t[2] as usize]) / 3.0;
+            if !centre.is_finite() {
+                continue;
+            }
+            let c = (centre / cell).floor().as_ivec3();
             let k = *first
                 .entry((c.x, c.y, c.z, parts.of[v]))
                 .or_insert_with(|| {
-                    s.vertex.push(v as u32);
+                    s.triangle.push(i as u32);
                     s.reach.push(0.0);
-                    s.vertex.len() as u32 - 1
+                    s.triangle.len() as u32 - 1
                 });
-            s.of[v] = k;
-            s.reach[k as usize] = s.reach[k as usize].max(reach[v]);
-        }
-        s.normal = vec![Vec3::ZERO; s.vertex.len()];
-        let sign = if mirrored { -1.0 } else { 1.0 };
-        for t in triangles {
-            for &v in t {
-                let k = s.of[v as usize];
-                if k != u32::MAX && s.vertex[k as usize] == v {
-                    let [a, b, c] = t.map(|i| positions[i as usize]);
-                    let n = (b - a).cross(c - a);
-                    if n.is_finite() {
-                        s.normal[k as usize] += n * sign;
-                    }
-                }
-            }
+            s.of[i] = k;
+            let r = t.iter().map(|&w| reach[w as usize]).fold(0.0f32, f32::max);
+            s.reach[k as usize] = s.reach[k as usize].max(r);
         }
         s
     }
@@ -244,11 +243,19 @@ pub fn shape_diameter(rays: &SurfaceRays, p: Vec3, inward: Vec3, reach: f32, par
     let (sin, cos) = CONE_DEGREES.to_radians().sin_cos();
     // The cone's rays are at most 1 / cos longer than the centre's across a slab.
     let far = reach / cos;
-    let Some(centre) = rays.exit(p, inward, tmin, far, part) else {
-        return f32::INFINITY;
-    };
     let t1 = inward.any_orthonormal_vector();
     let t2 = inward.cross(t1);
+    // The ray straight in must meet the far side within the reach: at the rim of a thin wall
+    // the cone's tilted rays meet the wall's faces close by, but the part is not thin there. A
+    // ray that runs exactly into an edge of the far side can slip between its two faces: one
+    // half a degree off stands in for it.
+    let Some(centre) = rays.exit(p, inward, tmin, reach, part).or_else(|| {
+        let (s, c) = 0.5f32.to_radians().sin_cos();
+        let d = (inward * c + (t1 + t2) * (s / 2f32.sqrt())).normalize();
+        rays.exit(p, d, tmin, reach, part)
+    }) else {
+        return f32::INFINITY;
+    };
     let mut lengths = [f32::INFINITY; 7];
     lengths[0] = centre;
     for (k, l) in lengths[1..].iter_mut().enumerate() {

@@ -15,6 +15,9 @@ use obvhs::bvh2::Bvh2;
 use obvhs::ploc::{PlocBuilder, PlocSearchDistance, SortPrecision};
 use obvhs::ray::{Ray, RayHit};
 
+/// How far outside a triangle, in barycentric terms, a ray still meets it.
+const EDGE_SLACK: f32 = 1e-5;
+
 /// Triangles per BVH leaf: a run of consecutive triangles.
 pub const RUN: usize = 8;
 
@@ -128,13 +131,15 @@ fn leaving(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], mirrored: bool) -> Opt
     }
     let inv = 1.0 / det;
     let s = origin - a;
+    // A hair of slack at the edges: a ray aimed exactly at an edge between two faces (a box's
+    // corner looks along its diagonal at the opposite edge) meets both, not neither.
     let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
+    if !(-EDGE_SLACK..=1.0 + EDGE_SLACK).contains(&u) {
         return None;
     }
     let q = s.cross(e1);
     let v = dir.dot(q) * inv;
-    if v < 0.0 || u + v > 1.0 {
+    if v < -EDGE_SLACK || u + v > 1.0 + EDGE_SLACK {
         return None;
     }
     Some(e2.dot(q) * inv)

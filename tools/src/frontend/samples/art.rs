@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
-fn new_doc(name: &str) -> Document {
+pub(super) fn new_doc(name: &str) -> Document {
     Document::new(
         Path::new(&format!("{name}.glb")),
         concat!("celhull samples ", env!("CARGO_PKG_VERSION")),
@@ -16,16 +16,16 @@ fn new_doc(name: &str) -> Document {
 }
 
 /// Positions on a 1e-6 grid: keeps the generated files identical across libm versions.
-fn round3(p: DVec3) -> [f32; 3] {
+pub(super) fn round3(p: DVec3) -> [f32; 3] {
     (p * 1e6).round().as_vec3().to_array().map(|c| c / 1e6)
 }
 
-fn round2(p: DVec2) -> [f32; 2] {
+pub(super) fn round2(p: DVec2) -> [f32; 2] {
     (p * 1e6).round().as_vec2().to_array().map(|c| c / 1e6)
 }
 
 /// An RGBA8 PNG of `w` x `h` texels from `texel(u, v)` (u, v at texel centres in 0..1).
-fn png(w: u32, h: u32, texel: impl Fn(f64, f64) -> [u8; 4]) -> Vec<u8> {
+pub(super) fn png(w: u32, h: u32, texel: impl Fn(f64, f64) -> [u8; 4]) -> Vec<u8> {
     let mut rgba = Vec::with_capacity((w * h * 4) as usize);
     for y in 0..h {
         for x in 0..w {
@@ -45,7 +45,7 @@ fn png(w: u32, h: u32, texel: impl Fn(f64, f64) -> [u8; 4]) -> Vec<u8> {
 }
 
 /// Append a texture (image in a buffer view, a sampler) and return its index.
-fn texture(doc: &mut Document, name: &str, bytes: &[u8], sampler: Value) -> usize {
+pub(super) fn texture(doc: &mut Document, name: &str, bytes: &[u8], sampler: Value) -> usize {
     let view = doc.push_view(bytes, None, None);
     let image = doc.push(
         "images",
@@ -60,7 +60,7 @@ fn texture(doc: &mut Document, name: &str, bytes: &[u8], sampler: Value) -> usiz
     )
 }
 
-fn primitive(doc: &mut Document, m: &MeshData, material: usize) -> Value {
+pub(super) fn primitive(doc: &mut Document, m: &MeshData, material: usize) -> Value {
     super::primitive(
         doc,
         &m.positions,
@@ -71,7 +71,7 @@ fn primitive(doc: &mut Document, m: &MeshData, material: usize) -> Value {
     )
 }
 
-fn finish(doc: &mut Document, nodes: Vec<Value>) {
+pub(super) fn finish(doc: &mut Document, nodes: Vec<Value>) {
     let roots: Vec<usize> = nodes.into_iter().map(|n| doc.push("nodes", n)).collect();
     doc.push("scenes", json!({"nodes": roots}));
     doc.json.insert("scene".into(), json!(0));
@@ -80,7 +80,7 @@ fn finish(doc: &mut Document, nodes: Vec<Value>) {
 /// A surface of revolution about +y: `profile` is (radius, height) from one end to the other;
 /// faces point to the left of the profile's direction (outward for a profile going up the
 /// outside). `segments` around; UVs: u around, v along the profile.
-fn lathe(profile: &[(f64, f64)], segments: usize) -> MeshData {
+pub(super) fn lathe(profile: &[(f64, f64)], segments: usize) -> MeshData {
     let n = profile.len();
     let mut m = MeshData {
         positions: Vec::new(),
@@ -131,7 +131,7 @@ fn lathe(profile: &[(f64, f64)], segments: usize) -> MeshData {
 }
 
 /// Concatenate meshes.
-fn join(parts: Vec<MeshData>) -> MeshData {
+pub(super) fn join(parts: Vec<MeshData>) -> MeshData {
     let mut out = MeshData {
         positions: Vec::new(),
         normals: Vec::new(),
@@ -150,7 +150,13 @@ fn join(parts: Vec<MeshData>) -> MeshData {
 
 /// A flat quad grid in the xy plane facing +z, `w` x `h`, centred, `nx` x `ny` cells, UVs
 /// over the whole quad (v down, as images are).
-fn grid(w: f64, h: f64, nx: usize, ny: usize, bend: impl Fn(f64, f64) -> DVec3) -> MeshData {
+pub(super) fn grid(
+    w: f64,
+    h: f64,
+    nx: usize,
+    ny: usize,
+    bend: impl Fn(f64, f64) -> DVec3,
+) -> MeshData {
     let mut m = MeshData {
         positions: Vec::new(),
         normals: Vec::new(),
@@ -184,7 +190,7 @@ fn grid(w: f64, h: f64, nx: usize, ny: usize, bend: impl Fn(f64, f64) -> DVec3) 
     m
 }
 
-fn material(doc: &mut Document, m: Value) -> usize {
+pub(super) fn material(doc: &mut Document, m: Value) -> usize {
     doc.push("materials", m)
 }
 
@@ -381,7 +387,7 @@ pub fn glass_cup() -> Document {
 }
 
 /// Reverse a mesh's winding and normals.
-fn flip(mut m: MeshData) -> MeshData {
+pub(super) fn flip(mut m: MeshData) -> MeshData {
     for t in m.indices.chunks_exact_mut(3) {
         t.swap(1, 2);
     }
