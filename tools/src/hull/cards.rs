@@ -349,7 +349,7 @@ impl<'a> Sheet<'a> {
     fn walk(&self, v: u32, dir: Vec3, reach: f32) -> Option<(f32, Vec3)> {
         let p = self.positions[v as usize];
         // The triangle at v whose corner holds `dir`.
-        let Some((mut t, mut d, opposite)) =
+        let (mut t, mut d, opposite) =
             self.around(v).iter().find_map(|&t| {
                 let c = self.corners(t);
                 let k = self.triangles[t as usize].iter().position(|&x| x == v)?;
@@ -358,10 +358,7 @@ impl<'a> Sheet<'a> {
                 let d = (dir - n * n.dot(dir)).normalize_or_zero();
                 (d != Vec3::ZERO && n.dot(a.cross(d)) >= 0.0 && n.dot(d.cross(b)) >= 0.0)
                     .then_some((t, d, (k + 1) % 3))
-            })
-        else {
-            return None;
-        };
+            })?;
         // From a point a hair inside the first triangle, so that a walk along an open edge
         // (from a ribbon's end corner, along its side) runs inside the card, not on its edge.
         let c0 = self.corners(t);

@@ -73,11 +73,17 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
 pub const LINE_TEXELS: f64 = 8.0;
 
 /// The thinnest line a feature is grown by, in texels of the working resolution (see
-/// [`LINE_TEXELS`]): one texel, the finest detail the mask can draw. A stem thinner than the line
-/// allows thins with its own size down to it; a strand's tip, which tapers to nothing, keeps
-/// this line to its end. So the floor is relative to the line's width in texels: at most an
-/// eighth of it for masks pooled down, one texel of the mask's own for narrower lines.
+/// [`LINE_TEXELS`]): at least one texel, the finest detail the mask can draw, and at least
+/// [`FLOOR_SHARE`] of the line. A stem thinner than the line allows thins with its own size
+/// down to it; a strand's tip, which tapers to nothing, keeps this line to its end.
 pub const FLOOR_TEXELS: f64 = 1.0;
+
+/// The floor as a share of the line (see [`FLOOR_TEXELS`]). One texel alone is a sixteenth of a
+/// line pooled to 16 texels: a hair strand's tip then loses its line to the eye. A quarter keeps
+/// a line there, and still lets a stem half a line wide (4 texels under a line of 8) thin to
+/// its own size (half its width, with the default share of 0.5); only stems thinner than that
+/// keep a quarter of the line.
+pub const FLOOR_SHARE: f64 = 0.25;
 
 /// A grown cutout mask, at its working resolution (see [`LINE_TEXELS`]).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -97,8 +103,8 @@ pub fn working_scale(width: u32, height: u32, radius: [f32; 2]) -> u32 {
     let mut k = 1u32;
     while least.is_finite()
         && f64::from(k * 2) * LINE_TEXELS <= least
-        && width % (k * 2) == 0
-        && height % (k * 2) == 0
+        && width.is_multiple_of(k * 2)
+        && height.is_multiple_of(k * 2)
     {
         k *= 2;
     }
@@ -161,7 +167,7 @@ pub fn grow_mask(
 /// `frac` are grown by g; the result is the union of the levels and the kept texels. So a
 /// texel's line is at most `frac` times its local thickness, and at most 29% less (one level)
 /// than that where it is below `radius`; but never less than the narrowest level of at least
-/// [`FLOOR_TEXELS`]. `frac` 0 grows every texel by `radius`.
+/// the floor ([`FLOOR_TEXELS`], [`FLOOR_SHARE`]). `frac` 0 grows every texel by `radius`.
 ///
 /// Cost: exact distance transforms, O(texels) each: one of the cut texels, one per level in
 /// use (at most about 2 log2 of the radius in texels, fewer where no feature has that
@@ -205,12 +211,13 @@ pub fn grow_by_local_thickness(
         repeat,
     );
     // Per kept texel, the line it allows: the radius of the widest level whose opening
-    // covers it, and at least the narrowest level of at least FLOOR_TEXELS.
+    // covers it, and at least the narrowest level of at least the floor.
+    let least = FLOOR_TEXELS.max(FLOOR_SHARE * rx);
     let floor = levels
         .iter()
         .rev()
         .map(|l| l.0)
-        .find(|&g| g >= FLOOR_TEXELS * (1.0 - 1e-9))
+        .find(|&g| g >= least * (1.0 - 1e-9))
         .unwrap_or(rx);
     let growth = allowed_growth(map, &to_cut, &levels, floor, sy, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
@@ -484,8 +491,8 @@ mod tests {
         assert_eq!(shaped[32 * 64 + 32 + 16], 255);
         assert_eq!(plain[32 * 64 + 32 + 16], 255);
         assert_eq!(shaped[32 * 64 + 32 + 17], 0);
-        // ... the wire (1 thick) grows by the narrowest level of at least a texel, 1.24 (7 /
-        // sqrt(2)^5), where the plain growth adds 7.
+        // ... the wire (1 thick) grows by the floor, a quarter of the line, 1.75 (7 /
+        // sqrt(2)^4), where the plain growth adds 7.
         assert_eq!(plain[30 * 64 + 50], 255);
         assert_eq!(shaped[30 * 64 + 54], 0);
         assert_eq!(shaped[30 * 64 + 55], 255);
@@ -568,17 +575,71 @@ mod tests {
         // edge to x = 71.
         assert_eq!(row(&shaped, size, 36), (0..72).collect::<Vec<_>>());
         assert!((0..72).all(|x| plain[36 * size + x] == 255));
-        // The wire grows by far less than the radius: by the narrowest level of at least a
-        // texel, 1 (16 / sqrt(2)^8), away from the square (at x = 100, rows 29..32 only),
-        // where the plain growth adds 16.
+        // The wire grows by far less than the radius: by the floor, a quarter of the line, 4
+        // (16 / sqrt(2)^4), away from the square (at x = 100, rows 26..35 only), where the
+        // plain growth adds 16.
         let column = |g: &[u8], x: usize| -> Vec<usize> {
             (0..size).filter(|&y| g[y * size + x] == 255).collect()
         };
-        assert_eq!(column(&shaped, 100), (29..32).collect::<Vec<_>>());
+        assert_eq!(column(&shaped, 100), (26..35).collect::<Vec<_>>());
         assert_eq!(column(&plain, 100), (14..47).collect::<Vec<_>>());
         // The stem (14 thick) by at most half its thickness, 7: its level is 5.66, where the
         // plain growth adds 16.
         assert_eq!(row(&shaped, size, 100), (19..43).collect::<Vec<_>>());
         assert_eq!(row(&plain, size, 100), (8..54).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_stem_thins_with_its_own_size_and_a_strands_tip_keeps_a_line() {
+        // A line of 8 texels (frac 0.5). A stem 4 texels wide (x 10..14, rows 8..120) allows
+        // half its width, 2 texels a side: that is the floor, a quarter of the line, so it
+        // thins with its own size. A strand tapering from 12 texels at its root (y = 8) to one
+        // at its tip (y = 120, x about 96) keeps at least the floor to its end.
+        let size = 128usize;
+        let mut alpha = vec![0u8; size * size];
+        for y in 8..120 {
+            for x in 10..14 {
+                alpha[y * size + x] = 255;
+            }
+            let half = 6.0 - 5.5 * (y - 8) as f64 / 111.0;
+            for x in 0..size {
+                if ((x as f64 + 0.5) - 96.0).abs() <= half {
+                    alpha[y * size + x] = 255;
+                }
+            }
+        }
+        let map = AlphaMap {
+            width: size as u32,
+            height: size as u32,
+            alpha,
+        };
+        let shaped = grow_by_local_thickness(&map, 128, [8.0; 2], [false; 2], 0.5);
+        let plain = grow(&map, 128, [8.0; 2], [false; 2]);
+        let stem = |g: &[u8]| {
+            row(g, size, 64)
+                .into_iter()
+                .filter(|&x| x < 48)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(stem(&shaped), (8..16).collect::<Vec<_>>(), "4 + 2 x 2");
+        assert_eq!(stem(&plain), (2..22).collect::<Vec<_>>(), "4 + 2 x 8");
+        // The tip's last row (two texels, x 95..97) is grown by the floor of 2 on each side and
+        // below it, where the plain growth adds 8 (a floor of one texel, a line of 1 + 2 x 1
+        // at most in the tip's last rows, left it none to the eye).
+        let tip = |g: &[u8], y: usize| {
+            row(g, size, y)
+                .into_iter()
+                .filter(|&x| x >= 48)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(tip(&map.alpha, 119), vec![95, 96]);
+        assert_eq!(
+            tip(&shaped, 119),
+            (93..99).collect::<Vec<_>>(),
+            "the tip keeps a line"
+        );
+        assert_eq!(tip(&shaped, 121), vec![95, 96], "2 below the tip");
+        assert!(tip(&shaped, 122).is_empty());
+        assert_eq!(tip(&plain, 119), (87..105).collect::<Vec<_>>());
     }
 }
