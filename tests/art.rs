@@ -571,3 +571,46 @@ fn a_plants_stems_thin_with_their_own_size() {
         "stems grown by at most 2 texels: {runs:?}"
     );
 }
+
+#[test]
+fn a_banded_cutout_solid_has_its_line_on_every_cut_edge() {
+    // A double-sided sphere whose texture cuts three bands all round (see-through: the far
+    // wall is cut there too) and rows of holes. Drawn by a rasterizer of its own, the ring of
+    // background around the original's silhouette (within 0.6 of the line's width), through
+    // the bands included, must be the line's. Seen through a band, the far wall's inside had no
+    // line along one side of each cut (its inverted hull lies a width behind that wall and,
+    // seen at an angle, hides behind it): 0.81 of the ring from above, now 0.90.
+    use common::raster::{Camera, render, ring_coverage};
+    let dir = tempfile::tempdir().unwrap();
+    let input = asset("banded-cutout.glb");
+    let (g, _) = bake(
+        &input,
+        &dir.path().join("banded.glb"),
+        &["--width-frac", "0.015"],
+    );
+    let original = read_gltf(&input);
+    let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap() as f32;
+    for eye in [
+        Vec3::new(0.0, 0.0, 4.0),
+        Vec3::new(0.0, 1.5, 3.7),
+        Vec3::new(3.0, -1.2, 2.5),
+    ] {
+        let camera = Camera {
+            eye,
+            target: Vec3::ZERO,
+            fov_y: 40.0,
+            size: 512,
+        };
+        let line = width * camera.pixels_per_unit(eye.length());
+        let covered = ring_coverage(
+            &render(&original, &camera),
+            &render(&g, &camera),
+            camera.size,
+            0.6 * line,
+        );
+        assert!(
+            covered >= 0.88,
+            "from {eye}: the line covers {covered:.3} of the ring (a line of {line:.1} px)"
+        );
+    }
+}

@@ -272,7 +272,7 @@ fn part_hull(
     if indices.is_empty() {
         return None;
     }
-    let depth = |u: &HullVertex| layer_depth(part, inputs, u);
+    let depth = |u: &HullVertex| layer_depth(part, inputs, pass, u);
     let targets = inputs
         .deltas
         .iter()
@@ -286,7 +286,7 @@ fn part_hull(
     };
     Some(HullPrimitive {
         body_primitive: part.primitive,
-        positions: hull_positions(part, welded, inputs, &used),
+        positions: hull_positions(part, welded, inputs, pass, &used),
         indices,
         skin: skin_sets(part, inputs, &used),
         targets,
@@ -318,7 +318,9 @@ fn hull_triangles(
         _ if card(t) => Layers::Card {
             two_sided: part.double_sided,
         },
-        Pass::Rest => Layers::Back,
+        Pass::Rest => Layers::Back {
+            two_sided: part.double_sided,
+        },
         Pass::All | Pass::CutoutSolidHull => Layers::Front,
     };
     let boundary = |a: u32, b: u32| {
@@ -361,14 +363,17 @@ fn skin_sets(part: &Part, inputs: &HullInputs, used: &[HullVertex]) -> Vec<emit:
 }
 
 /// The share of its offset a hull vertex takes. A cut-out part's layers behind its surface (and
-/// both layers of a cut-out card) sit just behind it: the line along its cut edges comes from
-/// the grown mask, and a layer a whole width behind would slide to one side of a leaf or a
-/// hole seen at an angle.
-fn layer_depth(part: &Part, inputs: &HullInputs, u: &HullVertex) -> f32 {
+/// both layers of a cut-out card, and a double-sided cut-out solid's layer outside it, made in
+/// `pass` [`Pass::Rest`]) sit just behind it: the line along its cut edges comes from the
+/// grown mask, and a layer a whole width behind would slide to one side of a leaf or a hole
+/// seen at an angle.
+fn layer_depth(part: &Part, inputs: &HullInputs, pass: Pass, u: &HullVertex) -> f32 {
     let card = inputs.cards.get(u.vertex as usize) == Some(&true);
     match u.kind {
         emit::VertexKind::Back if part.cutout.is_some() => CUTOUT_CARD_DEPTH,
-        emit::VertexKind::Front if part.cutout.is_some() && card => CUTOUT_CARD_DEPTH,
+        emit::VertexKind::Front if part.cutout.is_some() && (card || pass == Pass::Rest) => {
+            CUTOUT_CARD_DEPTH
+        }
         _ => 1.0,
     }
 }
@@ -378,6 +383,7 @@ fn hull_positions(
     part: &Part,
     welded: &Welded,
     inputs: &HullInputs,
+    pass: Pass,
     used: &[HullVertex],
 ) -> Vec<[f32; 3]> {
     used.iter()
@@ -395,7 +401,8 @@ fn hull_positions(
                 emit::VertexKind::OuterOther => RIM_SIDE_GAP,
                 _ => 0.0,
             };
-            (p + inputs.offsets.at(u.kind, u.vertex) * layer_depth(part, inputs, u) + behind * side)
+            (p + inputs.offsets.at(u.kind, u.vertex) * layer_depth(part, inputs, pass, u)
+                + behind * side)
                 .to_array()
         })
         .collect()
