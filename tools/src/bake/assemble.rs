@@ -4,7 +4,8 @@
 use super::BakeReport;
 use super::finish::{MeshHulls, PartCutout, PartHull};
 use crate::asset::document::{
-    BakeRecord, Document, ImageSource, MARK, Role, SkipReason, Skipped, mark, mark_of,
+    BakeRecord, Document, ImageSource, MARK, Role, ScreenReference, SkipReason, Skipped, mark,
+    mark_of,
 };
 use crate::error::Result;
 use crate::hull::cutout;
@@ -211,6 +212,10 @@ fn record(doc: &mut Document, before: Before, report: &mut BakeReport) {
         created_buffers: (before.buffers..doc.buffers.len()).collect(),
         created_extras: before.created_extras,
         skipped: report.skipped.clone(),
+        screen_reference: report.screen_diagonal.map(|d| ScreenReference {
+            fov_y_degrees: 40.0,
+            height: f64::from(d * crate::hull::mtoon::SCREEN_REFERENCE_SPAN),
+        }),
         ..Default::default()
     };
     if doc.use_extension("KHR_materials_unlit", false) {

@@ -53,8 +53,13 @@ pub(super) struct PartCutout {
 
 /// Cut a prepared mesh into hull primitives. `ground` is what a card may lie on (every
 /// outlined triangle of the file, in world space) with the index of this surface's first
-/// triangle in it; a card lying on it is a decal and gets no rim.
-pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHulls {
+/// triangle in it; a card lying on it is a decal and gets no rim. `offset_attribute`: keep
+/// each hull vertex's offset for `_OUTLINE_OFFSET`.
+pub(super) fn finish(
+    mut m: Prepared,
+    ground: Option<(&Ground, u32)>,
+    offset_attribute: bool,
+) -> MeshHulls {
     let decals = find_decals(&m, ground);
     m.notes.decals = decals.iter().filter(|&&d| d).count();
     let card_edges = card_boundary_edges(&m.s.triangles, &m.cards, &m.components, &decals);
@@ -83,6 +88,7 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
             width: m.part_widths[p],
             file_width: m.width,
             split,
+            offset_attribute,
         };
         // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
         // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
@@ -227,6 +233,8 @@ struct HullInputs<'a> {
     file_width: f32,
     /// For a cutout part: where its hull vertices split by texture coordinates.
     split: Option<UvSplit<'a>>,
+    /// Keep each hull vertex's offset (`--offset-attribute`).
+    offset_attribute: bool,
 }
 
 /// Hull vertices split by texture coordinates (a cutout part's hull carries the body's UVs).
@@ -284,9 +292,15 @@ fn part_hull(
             .collect(),
         None => Vec::new(),
     };
+    let positions = hull_positions(part, welded, inputs, &used);
+    let (offsets, offset_targets) = if inputs.offset_attribute {
+        applied_offsets(welded, inputs, &used, &positions, &depth)
+    } else {
+        (None, Vec::new())
+    };
     Some(HullPrimitive {
         body_primitive: part.primitive,
-        positions: hull_positions(part, welded, inputs, &used),
+        positions,
         indices,
         skin: skin_sets(part, inputs, &used),
         targets,
@@ -294,7 +308,48 @@ fn part_hull(
         material: 0,
         width: inputs.width,
         width_range: width_range(inputs, &used),
+        offsets,
+        offset_targets,
+        screen_width: part.screen_width,
     })
+}
+
+/// One morph target's change of each hull vertex's offset (`None`: none changes).
+type OffsetChange = Option<Vec<[f32; 3]>>;
+
+/// What `_OUTLINE_OFFSET` holds: each hull vertex's position less the body position it was
+/// pushed out from (exactly what the bake applied, rims, folds, layers and width factors
+/// included), and per morph target the change of that offset (`None` where it is zero).
+fn applied_offsets(
+    welded: &Welded,
+    inputs: &HullInputs,
+    used: &[HullVertex],
+    positions: &[[f32; 3]],
+    depth: &dyn Fn(&HullVertex) -> f32,
+) -> (Option<Vec<[f32; 3]>>, Vec<OffsetChange>) {
+    let offsets = used
+        .iter()
+        .zip(positions)
+        .map(|(u, p)| (Vec3::from(*p) - welded.positions[u.vertex as usize]).to_array())
+        .collect();
+    let targets = inputs
+        .deltas
+        .iter()
+        .map(|d| {
+            let d = d.as_ref()?;
+            // A hull vertex moves by the body's delta plus `depth` times its offset's change
+            // (see `hull_target`): the offset's part of it.
+            let change: Vec<[f32; 3]> = used
+                .iter()
+                .map(|u| {
+                    let moved = d.at(emit::VertexKind::Inner, u.vertex);
+                    ((d.at(u.kind, u.vertex) - moved) * depth(u)).to_array()
+                })
+                .collect();
+            change.iter().any(|c| *c != [0.0; 3]).then_some(change)
+        })
+        .collect();
+    (Some(offsets), targets)
 }
 
 /// The hull vertices and triangles of `part` that `pass` makes (see [`emit::compact`]): which

@@ -60,6 +60,9 @@ pub struct BakeReport {
     pub notes: Vec<String>,
     /// Things the user should know (shown unless -q).
     pub warnings: Vec<String>,
+    /// The scene's diagonal, when some hull's width is a share of the screen height (MToon's
+    /// screenCoordinates, converted at the reference framing that the bake record states).
+    pub screen_diagonal: Option<f32>,
 }
 
 /// Add an outline hull to every selected triangle primitive of `doc` (replacing earlier hulls).
@@ -79,7 +82,7 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
 
     // 1. Gather: which materials cut anything out (images decoded once), then decode the
     // selected primitives of every mesh.
-    let surfaces = gather(doc, &typed, options, &file_options, &mut report)?;
+    let mut surfaces = gather(doc, &typed, options, &file_options, &mut report)?;
     report.triangles = surfaces.iter().map(|s| s.triangles.len()).sum();
     // 2. Place: how each mesh reaches world space, and the scene's size where a width is a
     // fraction of it.
@@ -89,6 +92,7 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
         .collect::<Result<_>>()?;
     let diagonal = diagonal(doc, &typed, &scene, &surfaces, &placements, &file_options)?;
     report.width = file_options.width.resolve(diagonal);
+    report.screen_diagonal = screen_widths(doc, &typed, &scene, &mut surfaces, &placements)?;
 
     // 3. Build every mesh's hulls, in parallel; a card lying on another surface (a decal)
     // gets no rim, so where a card draws rims, every outlined triangle is what it may lie on
@@ -111,7 +115,13 @@ pub fn bake(doc: &mut Document, options: &BakeOptions) -> Result<BakeReport> {
     let hulls: Vec<finish::MeshHulls> = prepared
         .into_par_iter()
         .zip(firsts.into_par_iter())
-        .map(|(m, first)| finish::finish(m, ground.as_ref().map(|g| (g, first))))
+        .map(|(m, first)| {
+            finish::finish(
+                m,
+                ground.as_ref().map(|g| (g, first)),
+                file_options.offset_attribute,
+            )
+        })
         .collect();
 
     // 4. Append them, in mesh order.
@@ -143,13 +153,31 @@ fn gather(
         crate::hull::cutout::Cutouts::default()
     };
     report.warnings.extend(cutouts.warnings.iter().cloned());
+    // MToon outlines (and their width textures) are read only where some part follows them.
+    let follow_mtoon =
+        |v: crate::settings::options::VrmOutline| v == crate::settings::options::VrmOutline::Follow;
+    let mtoon = if follow_mtoon(file_options.vrm_outline)
+        || options
+            .layers
+            .iter()
+            .any(|l| l.set.vrm_outline.is_some_and(follow_mtoon))
+    {
+        crate::hull::mtoon::analyse(doc)
+    } else {
+        crate::hull::mtoon::Outlines::default()
+    };
+    report.warnings.extend(mtoon.warnings.iter().cloned());
+    let materials = surface::MaterialLines {
+        cutouts: &cutouts,
+        mtoon: &mtoon,
+    };
     let mut surfaces = Vec::new();
     for mesh in typed.meshes() {
         if let Some(s) = surface::collect(
             doc,
             &mesh,
             options,
-            &cutouts,
+            &materials,
             &mut report.notes,
             &mut report.skipped,
         )? {
@@ -187,6 +215,37 @@ fn diagonal(
     } else {
         Ok(0.0)
     }
+}
+
+/// Give the parts whose width is a share of the screen height (MToon's screenCoordinates,
+/// `--vrm-outline follow`) their world width at the reference framing: the share times
+/// [`SCREEN_REFERENCE_SPAN`](crate::hull::mtoon::SCREEN_REFERENCE_SPAN) diagonals of the
+/// whole default scene (every primitive it shows, skins in their bind pose: what a viewer
+/// frames). Returns that diagonal, or `None` where no part has such a width.
+fn screen_widths(
+    doc: &Document,
+    typed: &gltf::Document,
+    scene: &Scene,
+    surfaces: &mut [surface::Surface],
+    placements: &[Placement],
+) -> Result<Option<f32>> {
+    if !surfaces
+        .iter()
+        .any(|s| s.parts.iter().any(|p| p.screen_width.is_some()))
+    {
+        return Ok(None);
+    }
+    let d = place::reference_bounds(doc, typed, scene, surfaces, placements)?.diagonal();
+    if !(d > 0.0 && d.is_finite()) {
+        return Err(doc.error("the scene has no extent to convert a width on screen at"));
+    }
+    for p in surfaces.iter_mut().flat_map(|s| s.parts.iter_mut()) {
+        if let Some(share) = p.screen_width {
+            p.options.width =
+                Width::Absolute(share * crate::hull::mtoon::SCREEN_REFERENCE_SPAN * d);
+        }
+    }
+    Ok(Some(d))
 }
 
 /// Every triangle of the prepared meshes in world space, on a grid with cells twice the

@@ -182,6 +182,65 @@ pub(super) fn scene_bounds(
     Ok(total)
 }
 
+/// World bounds of every primitive the default scene shows, skins in their bind pose: the
+/// framing a viewer gives the whole model, at which widths on screen are converted. Unlike
+/// [`scene_bounds`] (whose skinned meshes count only the primitives that get a hull, as
+/// `--width-frac` always has), the skinned primitives left without a hull count too.
+pub(super) fn reference_bounds(
+    doc: &Document,
+    typed: &gltf::Document,
+    scene: &Scene,
+    surfaces: &[Surface],
+    placements: &[Placement],
+) -> Result<Bounds> {
+    let mut total = scene_bounds(doc, typed, scene, surfaces, placements)?;
+    for mesh in typed.meshes() {
+        if scene.instances[mesh.index()].is_empty() {
+            continue;
+        }
+        let selected = surfaces.iter().position(|s| s.mesh == mesh.index());
+        let owned;
+        let placed = match selected {
+            Some(i) => &placements[i],
+            None => {
+                owned = placement(doc, typed, scene, mesh.index(), &mut Vec::new())?;
+                &owned
+            }
+        };
+        if !matches!(placed, Placement::Skinned(_)) {
+            continue;
+        }
+        let skip: Vec<usize> = selected.map_or_else(Vec::new, |i| {
+            surfaces[i].parts.iter().map(|p| p.primitive).collect()
+        });
+        for prim in mesh.primitives().filter(|p| !skip.contains(&p.index())) {
+            let json_prim = &doc.array("meshes")[mesh.index()]["primitives"][prim.index()];
+            if mark_of(json_prim).is_some() || surface::is_draco(json_prim) {
+                continue;
+            }
+            let Some(acc) = prim.get(&gltf::Semantic::Positions) else {
+                continue;
+            };
+            let positions = crate::asset::accessor::read_vec3(doc, &acc, "POSITION")?;
+            let (mut joints, mut weights) = (Vec::new(), Vec::new());
+            for set in 0.. {
+                let (Some(j), Some(w)) = (
+                    prim.get(&gltf::Semantic::Joints(set)),
+                    prim.get(&gltf::Semantic::Weights(set)),
+                ) else {
+                    break;
+                };
+                joints.push(crate::asset::accessor::read_joints(doc, &j, "JOINTS")?);
+                weights.push(crate::asset::accessor::read_vec4(doc, &w, "WEIGHTS")?);
+            }
+            for p in world_positions(placed, &positions, &joints, &weights) {
+                total.add(p);
+            }
+        }
+    }
+    Ok(total)
+}
+
 /// Local bounds of the primitives of a mesh but `skip` (decoded: accessor min/max may be absent
 /// or wrong).
 fn mesh_bounds(doc: &Document, mesh: &gltf::Mesh, skip: &[usize]) -> Result<Bounds> {

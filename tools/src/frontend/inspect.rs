@@ -119,7 +119,7 @@ fn mesh_summary(
             .and_then(mark_of)
             .and_then(|m| m.get("cutoutOf"))
             .cloned();
-        prims.push(json!({
+        let mut entry = json!({
             "mode": format!("{:?}", prim.mode()),
             "triangles": t,
             "vertices": vertices,
@@ -134,7 +134,16 @@ fn mesh_summary(
             "cutout_of": cutout_of,
             "targets": prim.morph_targets().len(),
             "skinned": prim.get(&gltf::Semantic::Joints(0)).is_some(),
-        }));
+        });
+        // Only where there is one, so that other files' summaries stay as they were.
+        if let Some(share) = mark.and_then(|m| m.get("screenWidth")) {
+            entry["screen_width"] = share.clone();
+        }
+        let offsets = crate::hull::emit::OFFSET_ATTRIBUTE;
+        if is_hull && prim.attributes().any(|(s, _)| s.to_string() == offsets) {
+            entry["offset_attribute"] = json!(true);
+        }
+        prims.push(entry);
     }
     json!({
         "index": mesh.index(),
@@ -235,7 +244,7 @@ fn write_header(out: &mut String, summary: &Value) {
         let own = &summary["vrm"]["mtoon_outline_materials"];
         let _ = writeln!(
             out,
-            "  VRM {version} avatar; materials with their own MToon outline (no hull unless --vrm-outline bake): {}",
+            "  VRM {version} avatar; materials with their own MToon outline (no hull unless --vrm-outline bake or follow): {}",
             if own.as_array().is_some_and(|a| !a.is_empty()) {
                 own.to_string()
             } else {
@@ -259,6 +268,15 @@ fn primitive_extra(p: &Value) -> String {
                 extra,
                 " (from {lo:.6} to {hi:.6}: small parts or width factors)"
             );
+        }
+        if let Some(f) = p["screen_width"].as_f64() {
+            let _ = write!(
+                extra,
+                " ({f} of the screen height, MToon screenCoordinates)"
+            );
+        }
+        if p["offset_attribute"] == true {
+            extra.push_str(" _OUTLINE_OFFSET");
         }
         if let Some(m) = p["cutout_of"].as_u64() {
             let _ = write!(extra, "; follows the alpha cutout of material {m}");

@@ -42,7 +42,19 @@ pub struct HullPrimitive {
     pub width: f32,
     /// The smallest and largest width its vertices got (width factors, small parts).
     pub width_range: [f32; 2],
+    /// The offset each vertex was given (mesh space), written as `_OUTLINE_OFFSET` when asked
+    /// for (`--offset-attribute`).
+    pub offsets: Option<Vec<[f32; 3]>>,
+    /// Per morph target, the change of each vertex's offset (`None`: none changes).
+    pub offset_targets: Vec<Option<Vec<[f32; 3]>>>,
+    /// The line's width as a share of the screen height when its material asks for a width on
+    /// screen (MToon's screenCoordinates), recorded for engines that draw it so.
+    pub screen_width: Option<f32>,
 }
+
+/// The name of the attribute that holds each hull vertex's offset (an application-specific
+/// attribute: glTF asks for the leading underscore).
+pub const OFFSET_ATTRIBUTE: &str = "_OUTLINE_OFFSET";
 
 /// Append `hull` and return the primitive's JSON.
 pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
@@ -70,29 +82,19 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
             json!(doc.push_floats(uv, extras.clone())),
         );
     }
+    if let Some(offsets) = &hull.offsets {
+        attributes.insert(
+            OFFSET_ATTRIBUTE.into(),
+            json!(doc.push_vec3(offsets, extras.clone())),
+        );
+    }
     let indices = doc.push_indices(&hull.indices, count, extras.clone());
     let mut p = Map::new();
     p.insert("attributes".into(), Value::Object(attributes));
     p.insert("indices".into(), json!(indices));
     p.insert("material".into(), json!(hull.material));
     if !hull.targets.is_empty() {
-        // Targets that move nothing here share one accessor of real zeros: readers such as
-        // the `gltf` crate refuse accessors without a buffer view, though the spec allows them.
-        let mut zeros = None;
-        let targets: Vec<Value> = hull
-            .targets
-            .iter()
-            .map(|t| {
-                let acc = match t {
-                    Some(d) => doc.push_vec3(d, extras.clone()),
-                    None => *zeros.get_or_insert_with(|| {
-                        doc.push_vec3(&vec![[0.0; 3]; count], extras.clone())
-                    }),
-                };
-                json!({"POSITION": acc})
-            })
-            .collect();
-        p.insert("targets".into(), Value::Array(targets));
+        p.insert("targets".into(), targets_json(doc, hull, extras));
     }
     let mut fields = Map::new();
     fields.insert("width".into(), json!(f64::from(hull.width)));
@@ -106,8 +108,42 @@ pub fn primitive(doc: &mut Document, hull: &HullPrimitive) -> Value {
         );
     }
     fields.insert("body".into(), json!(hull.body_primitive));
+    if let Some(share) = hull.screen_width {
+        // The share as the material gave it (0.003, not its f64 widening 0.0030000000260...).
+        let share: f64 = share.to_string().parse().unwrap_or(f64::from(share));
+        fields.insert("screenWidth".into(), json!(share));
+    }
     p.insert("extras".into(), mark(Role::Hull, fields));
     Value::Object(p)
+}
+
+/// Append `hull`'s morph targets (POSITION, and `_OUTLINE_OFFSET` when it has offsets) and
+/// return their JSON.
+fn targets_json(doc: &mut Document, hull: &HullPrimitive, extras: Option<Value>) -> Value {
+    let count = hull.positions.len();
+    // Targets that move nothing here share one accessor of real zeros: readers such as
+    // the `gltf` crate refuse accessors without a buffer view, though the spec allows them.
+    let mut zeros = None;
+    let mut deltas = |doc: &mut Document, t: Option<&Vec<[f32; 3]>>| match t {
+        Some(d) => doc.push_vec3(d, extras.clone()),
+        None => *zeros.get_or_insert_with(|| doc.push_vec3(&vec![[0.0; 3]; count], extras.clone())),
+    };
+    let targets: Vec<Value> = hull
+        .targets
+        .iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let mut target = Map::new();
+            target.insert("POSITION".into(), json!(deltas(doc, t.as_ref())));
+            // The offset is morphed like a direction: each target carries its change.
+            if hull.offsets.is_some() {
+                let o = hull.offset_targets.get(i).and_then(Option::as_ref);
+                target.insert(OFFSET_ATTRIBUTE.into(), json!(deltas(doc, o)));
+            }
+            Value::Object(target)
+        })
+        .collect();
+    Value::Array(targets)
 }
 
 /// Append an outline material of `color` (linear RGB) and return its index. The material is

@@ -10,7 +10,8 @@
 //!
 //! Beside them, what decides the shape of the line: [`parts`] (connected components and their
 //! thickness), [`cards`] (open sheets, whose hull goes behind them), [`decals`] (cards lying on
-//! another surface) and [`cutout`] (alpha cutouts the hull follows).
+//! another surface), [`cutout`] (alpha cutouts the hull follows) and [`mtoon`] (VRM materials'
+//! own outlines, baked as authored).
 //!
 //! A new pass is a module here with one entry function whose doc says its contract and cost;
 //! the bake (`crate::bake`) calls it. The passes read the asset layer and the settings, never
@@ -21,6 +22,7 @@ pub mod cutout;
 pub mod decals;
 pub mod directions;
 pub mod emit;
+pub mod mtoon;
 pub mod offset;
 pub mod parts;
 pub mod surface;

@@ -5,7 +5,8 @@ use crate::asset::accessor;
 use crate::asset::document::{Document, SkipReason, Skipped};
 use crate::error::Result;
 use crate::hull::cutout::{Cutout, Cutouts, Verdict};
-use crate::settings::options::{BakeOptions, MeshOptions, PartOptions, VrmOutline};
+use crate::hull::mtoon;
+use crate::settings::options::{BakeOptions, MeshOptions, OutlineColor, PartOptions, VrmOutline};
 use glam::Vec3;
 use gltf::mesh::Mode;
 use std::ops::Range;
@@ -41,6 +42,9 @@ pub struct Part {
     pub options: PartOptions,
     /// The alpha cutout its hull follows (a MASK material that cuts something), if any.
     pub cutout: Option<Arc<Cutout>>,
+    /// The line's width as a share of the screen height, when it follows an MToon outline in
+    /// screenCoordinates (`--vrm-outline follow`).
+    pub screen_width: Option<f32>,
 }
 
 /// The hull-relevant geometry of one mesh: all selected primitives, concatenated.
@@ -76,6 +80,15 @@ fn name_or_index(name: Option<&str>, kind: &str, index: usize) -> String {
     }
 }
 
+/// What the materials of a file do to their hulls: the alpha cutouts they follow and, under
+/// `--vrm-outline follow`, their MToon outlines.
+pub struct MaterialLines<'a> {
+    /// The alpha cutouts.
+    pub cutouts: &'a Cutouts,
+    /// The MToon outlines.
+    pub mtoon: &'a mtoon::Outlines,
+}
+
 /// Decode the selected primitives of `mesh`. Returns `None` when the mesh is excluded or has no
 /// triangle primitive to outline (with the reason in `notes`). Every body primitive left
 /// without a hull is added to `skipped`.
@@ -83,7 +96,7 @@ pub fn collect(
     doc: &Document,
     mesh: &gltf::Mesh,
     options: &BakeOptions,
-    cutouts: &Cutouts,
+    materials: &MaterialLines,
     notes: &mut Vec<String>,
     skipped: &mut Vec<Skipped>,
 ) -> Result<Option<Surface>> {
@@ -128,7 +141,7 @@ pub fn collect(
         let label = format!("{mesh_label} primitive {}", prim.index());
         let json_prim = &json_mesh["primitives"][prim.index()];
         let Some(selected) = select(
-            doc, mesh, &prim, json_prim, options, cutouts, &label, notes, &mut skip,
+            doc, mesh, &prim, json_prim, options, materials, &label, notes, &mut skip,
         )?
         else {
             continue;
@@ -149,6 +162,8 @@ struct Selected<'a> {
     cutout: Option<Arc<Cutout>>,
     /// Its POSITION accessor.
     position: gltf::Accessor<'a>,
+    /// The MToon width texture it follows, and its line's share of the screen height.
+    mtoon: Followed,
 }
 
 /// Decide whether `prim` is outlined: an earlier hull, a mode without a surface, an excluded,
@@ -161,11 +176,12 @@ fn select<'a>(
     prim: &gltf::Primitive<'a>,
     json_prim: &serde_json::Value,
     options: &BakeOptions,
-    cutouts: &Cutouts,
+    materials: &MaterialLines,
     label: &str,
     notes: &mut Vec<String>,
     skip: &mut impl FnMut(usize, SkipReason),
 ) -> Result<Option<Selected<'a>>> {
+    let cutouts = materials.cutouts;
     if crate::asset::document::mark_of(json_prim).is_some() {
         return Ok(None); // a hull of an earlier bake (strip removes these first)
     }
@@ -185,12 +201,19 @@ fn select<'a>(
         }
     }
     let material = prim.material();
-    let part_options = options.for_part(mesh.name(), material.name());
+    let mut part_options = options.for_part(mesh.name(), material.name());
     if let Some((note, why)) = material_skip(doc, &material, &part_options, label) {
         notes.push(note);
         skip(prim.index(), why);
         return Ok(None);
     }
+    let mtoon = match follow_mtoon(&material, &mut part_options, materials.mtoon, label, notes) {
+        Ok(m) => m,
+        Err(why) => {
+            skip(prim.index(), why);
+            return Ok(None);
+        }
+    };
     let cutout = match (part_options.alpha_cutout, cutouts.of(material.index())) {
         (crate::settings::options::AlphaCutout::Ignore, _) | (_, Verdict::Opaque(None)) => None,
         (_, Verdict::Opaque(Some(why))) => {
@@ -213,7 +236,48 @@ fn select<'a>(
         options: part_options,
         cutout,
         position,
+        mtoon,
     }))
+}
+
+/// The MToon width texture a primitive follows, and its line's share of the screen height.
+type Followed = Option<(Option<mtoon::WidthTexture>, Option<f32>)>;
+
+/// Under `--vrm-outline follow`, what `material`'s MToon outline makes of its primitive's hull
+/// (`label`): its width and colour set in `options`, and its width texture and share of the
+/// screen; `Err` when its MToon outline is off (no hull, as authored). `Ok(None)` when it does
+/// not follow (not asked, or not an MToon material).
+fn follow_mtoon(
+    material: &gltf::Material,
+    options: &mut PartOptions,
+    outlines: &mtoon::Outlines,
+    label: &str,
+    notes: &mut Vec<String>,
+) -> std::result::Result<Followed, SkipReason> {
+    if options.vrm_outline != VrmOutline::Follow {
+        return Ok(None);
+    }
+    let name = name_or_index(material.name(), "", material.index().unwrap_or(0));
+    match outlines.of(material.index()) {
+        mtoon::Verdict::NotMtoon => Ok(None),
+        mtoon::Verdict::Off(why) => {
+            notes.push(format!(
+                "{label}: material {} draws no MToon outline ({why}): no hull, as authored (--vrm-outline bake to add one)",
+                name.trim()
+            ));
+            Err(SkipReason::VrmOutline)
+        }
+        mtoon::Verdict::On(o) => {
+            notes.push(format!(
+                "{label}: material {} follows {}",
+                name.trim(),
+                o.note
+            ));
+            options.width = o.width;
+            options.color = OutlineColor::Fixed(o.color);
+            Ok(Some((o.texture.clone(), o.screen)))
+        }
+    }
 }
 
 /// Why `material` leaves its primitive (`label`) without a hull under `options`, if it does,
@@ -250,7 +314,7 @@ fn material_skip(
     {
         return Some((
             format!(
-                "{label}: material {} has its own MToon outline ({why}), which VRM viewers draw: no hull (--vrm-outline bake to add one)",
+                "{label}: material {} has its own MToon outline ({why}), which VRM viewers draw: no hull (--vrm-outline bake or follow to add one)",
                 name_or_index(material.name(), "", material.index().unwrap_or(0)).trim()
             ),
             SkipReason::VrmOutline,
@@ -315,6 +379,9 @@ fn decode_primitive(
             .get_or_insert_with(|| vec![1.0; base as usize])
             .extend(factors);
     }
+    if let Some((Some(texture), _)) = &selected.mtoon {
+        append_texture_factors(doc, prim, label, count, base, texture, surface, notes)?;
+    }
     let skin_types = append_skins(doc, prim, label, count, surface)?;
     append_targets(doc, prim, label, count, surface)?;
     let cutout = match selected.cutout {
@@ -333,7 +400,46 @@ fn decode_primitive(
         skin_types,
         options: selected.options,
         cutout,
+        screen_width: selected.mtoon.and_then(|m| m.1),
     });
+    Ok(())
+}
+
+/// Multiply the width factors of the primitive's `count` vertices (from `base` on) by MToon's
+/// width texture, sampled at each vertex's texture coordinates (as MToon's vertex shader
+/// does); a primitive without that TEXCOORD_n keeps its factors, with a note.
+#[allow(clippy::too_many_arguments)]
+fn append_texture_factors(
+    doc: &Document,
+    prim: &gltf::Primitive,
+    label: &str,
+    count: usize,
+    base: u32,
+    texture: &mtoon::WidthTexture,
+    surface: &mut Surface,
+    notes: &mut Vec<String>,
+) -> Result<()> {
+    let set = texture.tex_coord;
+    let Some(acc) = prim.get(&gltf::Semantic::TexCoords(set)) else {
+        notes.push(format!(
+            "{label}: its MToon width texture reads TEXCOORD_{set}, which the primitive lacks: the width without it"
+        ));
+        return Ok(());
+    };
+    let uv = accessor::read_vec2(doc, &acc, &format!("{label} TEXCOORD_{set}"))?;
+    if uv.len() != count {
+        return Err(doc.error(format!(
+            "{label}: TEXCOORD_{set} count differs from POSITION"
+        )));
+    }
+    let factors = surface
+        .width_factor
+        .get_or_insert_with(|| vec![1.0; base as usize]);
+    // The width channel (if any) has already given this primitive's vertices their factors.
+    factors.resize(base as usize + count, 1.0);
+    for (f, uv) in factors[base as usize..].iter_mut().zip(uv) {
+        *f *= texture.at(uv);
+    }
     Ok(())
 }
 

@@ -55,8 +55,13 @@ pub struct BakeOptions {
     /// The line on a connected part is at most this fraction of the part's thickness (0: no
     /// limit).
     pub max_width_frac_of_part: f32,
-    /// VRM materials with MToon's own outline on: skipped or baked.
+    /// VRM materials with MToon's own outline on: skipped, baked, or baked as MToon draws it.
     pub vrm_outline: VrmOutline,
+    /// Write `_OUTLINE_OFFSET` (the offset each hull vertex was given) on every hull primitive.
+    // Serialized only when on, so that the options digest of every bake without it (and so its
+    // cache key and bytes) stays what it was.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub offset_attribute: bool,
     /// Skip materials whose name matches one of these.
     #[serde(serialize_with = "patterns")]
     pub exclude_materials: Vec<glob::Pattern>,
@@ -75,7 +80,7 @@ fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Err
 /// together): a rule that matches materials cannot set them.
 pub const MESH_KEYS: &[&str] = &["weld-epsilon", "weighting", "width-channel"];
 /// Settings that apply to a whole file: a rule that matches meshes or materials cannot set them.
-pub const FILE_KEYS: &[&str] = &["hull-as"];
+pub const FILE_KEYS: &[&str] = &["hull-as", "offset-attribute"];
 
 /// Where a setting's value came from.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -192,6 +197,7 @@ impl Default for BakeOptions {
             alpha_cutout: AlphaCutout::Follow,
             max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
             vrm_outline: VrmOutline::Skip,
+            offset_attribute: false,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
             layers: Vec::new(),
@@ -244,9 +250,17 @@ pub struct OptionSet {
     #[arg(long, value_name = "F")]
     pub max_width_frac_of_part: Option<f32>,
     /// VRM materials whose MToon outline is on (VRM viewers draw it): `skip` gives them no
-    /// hull, `bake` gives them one too.
+    /// hull, `bake` gives them celhull's, `follow` the outline MToon draws (its width mode,
+    /// width, colour and width texture).
     #[arg(long, value_enum)]
     pub vrm_outline: Option<VrmOutline>,
+    /// Write `_OUTLINE_OFFSET` on every hull primitive (the offset each vertex was given, in
+    /// the mesh's space), so that an engine can redraw the line at a constant pixel width.
+    // Left out of the serialized set when absent, so that the options digest of every bake
+    // without it stays what it was.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", require_equals = true)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub offset_attribute: Option<bool>,
 }
 
 impl OptionSet {
@@ -324,6 +338,9 @@ impl BakeOptions {
         }
         if let Some(v) = set.vrm_outline {
             self.vrm_outline = v;
+        }
+        if let Some(o) = set.offset_attribute {
+            self.offset_attribute = o;
         }
         self
     }
@@ -424,6 +441,7 @@ impl BakeOptions {
                 d.max_width_frac_of_part.to_string(),
             ),
             ("vrm_outline", value_name(d.vrm_outline)),
+            ("offset_attribute", d.offset_attribute.to_string()),
         ]
     }
 

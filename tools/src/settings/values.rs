@@ -123,6 +123,10 @@ pub enum VrmOutline {
     Skip,
     /// A hull for them too (for viewers that ignore MToon).
     Bake,
+    /// The outline MToon draws, baked for viewers that ignore MToon: each outlined material's
+    /// hull in its own width (world, or screen converted at a reference framing), colour and
+    /// width texture; MToon materials whose outline is off get none, as MToon draws none.
+    Follow,
 }
 
 /// A channel of COLOR_0.

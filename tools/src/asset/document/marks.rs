@@ -101,6 +101,24 @@ pub struct BakeRecord {
     /// The body primitives that got no hull, and why (in mesh and primitive order).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub skipped: Vec<Skipped>,
+    /// Where some hull's width is a share of the screen height (MToon's screenCoordinates,
+    /// `screenWidth` on the hull): the framing at which it was converted into a world width.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub screen_reference: Option<ScreenReference>,
+}
+
+/// The reference framing of screen-space widths: a perspective camera with this vertical
+/// field of view, at the distance where the screen height spans `height` scene units at the
+/// default scene's centre. A hull whose `screenWidth` is `f` has a world `width` of `f *
+/// height`; an engine that draws it `f` of its screen height tall at every distance (as
+/// celhull-player does) reproduces the material.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase", default)]
+pub struct ScreenReference {
+    /// Vertical field of view, degrees.
+    pub fov_y_degrees: f64,
+    /// Scene units the screen height spans at the scene's centre.
+    pub height: f64,
 }
 
 /// A body primitive a bake gave no hull, and why: what `inspect` and the conformance suite
@@ -213,6 +231,10 @@ mod tests {
                 primitive: 2,
                 why: SkipReason::Glass,
             }],
+            screen_reference: Some(ScreenReference {
+                fov_y_degrees: 40.0,
+                height: 2.5,
+            }),
         };
         let json: Map<String, Value> = [("extras".to_string(), record.to_mark())]
             .into_iter()

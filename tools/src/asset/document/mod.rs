@@ -8,7 +8,9 @@ mod images;
 mod marks;
 mod typed;
 
-pub use marks::{BakeRecord, MARK, Role, SkipReason, Skipped, mark, mark_of, role_of, stamp};
+pub use marks::{
+    BakeRecord, MARK, Role, ScreenReference, SkipReason, Skipped, mark, mark_of, role_of, stamp,
+};
 
 use crate::error::Error;
 use serde_json::{Map, Value, json};
