@@ -299,14 +299,22 @@ fn bundled_assets_are_what_the_generator_makes() {
             name.to_string_lossy()
         );
     }
-    // The generator's own glTF files are clean: no error or warning from the validator.
+    // The generator's own glTF files are clean: no error or warning from the validator; but
+    // for VRM 0.x's own extension name, `VRM`, which has no vendor prefix (a format every
+    // VRM 0.x exporter writes, which the validator calls INVALID_EXTENSION_NAME_FORMAT).
     let gltf: Vec<PathBuf> = models_in(&root().join("assets"))
         .into_iter()
         .filter(|m| ext(m) != "obj")
         .collect();
     for (model, report) in gltf.iter().zip(validate(&gltf)) {
+        let vrm0 = read_gltf(model).json["extensionsUsed"] == serde_json::json!(["VRM"]);
+        let problems: Vec<String> = report
+            .problem_codes()
+            .into_iter()
+            .filter(|c| !(vrm0 && c == "INVALID_EXTENSION_NAME_FORMAT"))
+            .collect();
         assert!(
-            report.problem_codes().is_empty(),
+            problems.is_empty(),
             "{} is not clean glTF: {:?}",
             model.display(),
             report.messages

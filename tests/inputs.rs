@@ -169,7 +169,11 @@ fn vrm0(dir: &Path) -> PathBuf {
 #[test]
 fn vrm_references_point_at_the_same_objects_after_a_bake() {
     let dir = tempfile::tempdir().unwrap();
-    let mut models = vec![avatar(), vrm0(dir.path())];
+    let mut models = vec![
+        avatar(),
+        vrm0(dir.path()),
+        root().join("assets/avatar-vrm0.vrm"),
+    ];
     if let Some(c) = corpus() {
         models.push(c.join("MToonUVAnimationTest/VRMC_materials_mtoon_UV_Animation_Test.vrm"));
     }
@@ -179,10 +183,13 @@ fn vrm_references_point_at_the_same_objects_after_a_bake() {
             &[][..],
             &["--hull-as", "mesh"][..],
             &["--vrm-outline", "bake", "--color", "auto"][..],
+            &["--vrm-outline", "follow", "--offset-attribute"][..],
         ]
         .iter()
         .enumerate()
         {
+            // The corpus file's MToon materials draw no outline: followed, it gets no hull.
+            let follow_nothing = k == 3 && label(model).starts_with("MToonUVAnimationTest");
             let out = dir.path().join(format!("{}.{k}.vrm", label(model)));
             let mut args = vec!["bake", model.to_str().unwrap(), "-o", out.to_str().unwrap()];
             args.extend_from_slice(extra);
@@ -191,21 +198,25 @@ fn vrm_references_point_at_the_same_objects_after_a_bake() {
             assert!(bytes.starts_with(b"glTF"), "-o x.vrm writes a GLB");
             let baked = read_gltf(&out).json;
             assert!(
-                baked["meshes"].as_array().unwrap().iter().any(|m| {
-                    role(m).is_some()
-                        || m["primitives"]
-                            .as_array()
-                            .unwrap()
-                            .iter()
-                            .any(|p| role(p).is_some())
-                }),
+                follow_nothing
+                    || baked["meshes"].as_array().unwrap().iter().any(|m| {
+                        role(m).is_some()
+                            || m["primitives"]
+                                .as_array()
+                                .unwrap()
+                                .iter()
+                                .any(|p| role(p).is_some())
+                    }),
                 "{}: the bake added hulls",
                 model.display()
             );
             assert_references_hold(&original, &baked, &format!("{} {extra:?}", model.display()));
-            // A target a bind names still exists on its mesh.
+            // A target a bind names still exists on its mesh (VRM 0.x's blend shape `binds`
+            // name meshes, 1.0's `morphTargetBinds` nodes; a first-person annotation names any
+            // mesh).
             for (at, array, i) in vrm_references(&baked) {
-                if array == "meshes" || at.contains("morphTargetBinds") {
+                if (array == "meshes" && at.contains("/binds/")) || at.contains("morphTargetBinds")
+                {
                     let mesh = if array == "meshes" {
                         &baked["meshes"][i as usize]
                     } else {
@@ -338,10 +349,16 @@ fn mtoon_outlines_are_left_to_vrm_viewers_unless_asked() {
         );
         let summary = celhull(&["inspect", model.to_str().unwrap(), "--json"]);
         let summary: Value = serde_json::from_slice(&summary.stdout).unwrap();
+        // The generated 1.0 avatar's hair draws its own (screen-space) outline too; this
+        // test's 0.x version turns on the skin's only.
+        let own = if made == "1.0" {
+            json!([0, 2])
+        } else {
+            json!([0])
+        };
         assert_eq!(
-            summary["vrm"]["mtoon_outline_materials"],
-            json!([0]),
-            "VRM {made}: inspect names the skin as drawing its own outline"
+            summary["vrm"]["mtoon_outline_materials"], own,
+            "VRM {made}: inspect names the materials that draw their own outline"
         );
         let out = dir.path().join(format!("bake-{made}.vrm"));
         celhull_ok(&[

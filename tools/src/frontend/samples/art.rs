@@ -25,7 +25,7 @@ fn round2(p: DVec2) -> [f32; 2] {
 }
 
 /// An RGBA8 PNG of `w` x `h` texels from `texel(u, v)` (u, v at texel centres in 0..1).
-fn png(w: u32, h: u32, texel: impl Fn(f64, f64) -> [u8; 4]) -> Vec<u8> {
+pub(super) fn png(w: u32, h: u32, texel: impl Fn(f64, f64) -> [u8; 4]) -> Vec<u8> {
     let mut rgba = Vec::with_capacity((w * h * 4) as usize);
     for y in 0..h {
         for x in 0..w {
@@ -45,7 +45,7 @@ fn png(w: u32, h: u32, texel: impl Fn(f64, f64) -> [u8; 4]) -> Vec<u8> {
 }
 
 /// Append a texture (image in a buffer view, a sampler) and return its index.
-fn texture(doc: &mut Document, name: &str, bytes: &[u8], sampler: Value) -> usize {
+pub(super) fn texture(doc: &mut Document, name: &str, bytes: &[u8], sampler: Value) -> usize {
     let view = doc.push_view(bytes, None, None);
     let image = doc.push(
         "images",

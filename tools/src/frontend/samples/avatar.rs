@@ -1,8 +1,11 @@
 //! A small VRM 1.0 avatar: a humanoid skeleton in T-pose, a skinned body of tubes, a face mesh
-//! with two morph targets (`aa`, `blink`) bound to VRM expressions, MToon materials (the skin's
-//! own outline on, the rest off), a spring-bone ponytail and a wave animation. It exercises
-//! what a real VRoid export does to celhull: VRM extensions pointing at nodes, meshes, morph
-//! targets and materials, skins, morphs, and MToon outlines.
+//! with two morph targets (`aa`, `blink`) bound to VRM expressions, MToon materials whose own
+//! outlines vary (the skin's in world units with a width texture and the lighting mix, the
+//! hair's in screen units, the cloth and eyes without), a spring-bone ponytail and a wave
+//! animation. It exercises what a real VRoid export does to celhull: VRM extensions pointing at
+//! nodes, meshes, morph targets and materials, skins, morphs, and MToon outlines. The same
+//! avatar as VRM 0.x ([`avatar_vrm0_document`]) carries its outlines in UniVRM's
+//! `materialProperties`.
 
 use crate::asset::document::{Container, Document};
 use glam::{Mat4, Quat, Vec3};
@@ -34,13 +37,37 @@ const BONES: &[(&str, Option<usize>, [f32; 3])] = &[
     ("hair2", Some(17), [0.0, -0.12, -0.06]),
 ];
 
-/// Materials: name, base colour, MToon shade colour, whether MToon's own outline is on.
-const MATERIALS: &[(&str, [f32; 3], [f32; 3], bool)] = &[
-    ("Skin", [1.0, 0.8, 0.7], [0.9, 0.6, 0.55], true),
-    ("Cloth", [0.2, 0.35, 0.8], [0.1, 0.18, 0.5], false),
-    ("Hair", [0.35, 0.2, 0.1], [0.2, 0.1, 0.05], false),
-    ("Eye", [0.08, 0.08, 0.1], [0.05, 0.05, 0.08], false),
+/// MToon's own outline of a material (VRM 1.0's terms).
+#[derive(Clone, Copy)]
+enum Outline {
+    /// No outline.
+    None,
+    /// worldCoordinates: width (metres), colour (linear), lighting mix, and the width texture
+    /// (its G channel: the full width above the middle of each part's UVs, 3/8 of it below).
+    World(f32, [f32; 3], f32),
+    /// screenCoordinates: width (a share of the screen height), colour, lighting mix.
+    Screen(f32, [f32; 3], f32),
+}
+
+/// Materials: name, base colour, MToon shade colour, MToon's own outline.
+const MATERIALS: &[(&str, [f32; 3], [f32; 3], Outline)] = &[
+    (
+        "Skin",
+        [1.0, 0.8, 0.7],
+        [0.9, 0.6, 0.55],
+        Outline::World(0.004, [0.25, 0.1, 0.1], 1.0),
+    ),
+    ("Cloth", [0.2, 0.35, 0.8], [0.1, 0.18, 0.5], Outline::None),
+    (
+        "Hair",
+        [0.35, 0.2, 0.1],
+        [0.2, 0.1, 0.05],
+        Outline::Screen(0.003, [0.06, 0.02, 0.01], 0.5),
+    ),
+    ("Eye", [0.08, 0.08, 0.1], [0.05, 0.05, 0.08], Outline::None),
 ];
+/// The width texture's G channel below the middle of the UVs (of 255).
+const THIN_G: u8 = 96;
 const SKIN: usize = 0;
 const CLOTH: usize = 1;
 const HAIR: usize = 2;
@@ -53,11 +80,13 @@ struct Part {
     normals: Vec<[f32; 3]>,
     joints: Vec<[f32; 4]>,
     weights: Vec<[f32; 4]>,
+    uvs: Vec<[f32; 2]>,
     indices: Vec<u32>,
 }
 
 impl Part {
-    fn vertex(&mut self, p: Vec3, n: Vec3, skin: [(usize, f32); 2]) -> u32 {
+    fn vertex(&mut self, p: Vec3, n: Vec3, uv: [f32; 2], skin: [(usize, f32); 2]) -> u32 {
+        self.uvs.push(uv.map(|c| (c * 1e6).round() / 1e6));
         self.positions.push(round(p));
         self.normals.push(n.normalize_or(Vec3::Y).to_array());
         // A joint with no weight is joint 0, as validators ask.
@@ -95,7 +124,8 @@ impl Part {
             for s in 0..SIDES {
                 let angle = TAU * s as f32 / SIDES as f32;
                 let n = side * angle.cos() + up * angle.sin();
-                self.vertex(centre + n * radius, n, skin_at(t));
+                let uv = [s as f32 / SIDES as f32, t];
+                self.vertex(centre + n * radius, n, uv, skin_at(t));
             }
         }
         let ring = |r: usize, s: usize| base + (r * SIDES + s % SIDES) as u32;
@@ -108,11 +138,12 @@ impl Part {
         }
         // Flat caps (their own vertices: a hard edge the weld must close).
         for (end, centre, t, dir) in [(0, a, 0.0, -axis), (RINGS - 1, b, 1.0, axis)] {
-            let hub = self.vertex(centre, dir, skin_at(t));
+            let hub = self.vertex(centre, dir, [0.5, t], skin_at(t));
             let first = self.positions.len() as u32;
             for s in 0..SIDES {
                 let p = Vec3::from_array(self.positions[ring(end, s) as usize]);
-                self.vertex(p, dir, skin_at(t));
+                let uv = self.uvs[ring(end, s) as usize];
+                self.vertex(p, dir, uv, skin_at(t));
             }
             for s in 0..SIDES as u32 {
                 let (p, q) = (first + s, first + (s + 1) % SIDES as u32);
@@ -136,7 +167,8 @@ impl Part {
                 let theta = TAU * s as f32 / SEGS as f32;
                 let n = Vec3::new(phi.sin() * theta.sin(), phi.cos(), phi.sin() * theta.cos());
                 let p = centre + n * radius * scale;
-                self.vertex(p, n / scale, [(bone, 1.0), (bone, 0.0)]);
+                let uv = [s as f32 / SEGS as f32, r as f32 / RINGS as f32];
+                self.vertex(p, n / scale, uv, [(bone, 1.0), (bone, 0.0)]);
             }
         }
         let at = |r: usize, s: usize| base + (r * (SEGS + 1) + s) as u32;
@@ -173,18 +205,31 @@ fn bone(name: &str) -> usize {
     BONES.iter().position(|b| b.0 == name).unwrap_or(0)
 }
 
-fn mtoon(name: &str, base: [f32; 3], shade: [f32; 3], outline: bool) -> Value {
+/// The index of the width texture (the only texture).
+const WIDTH_TEXTURE: usize = 0;
+
+fn mtoon(name: &str, base: [f32; 3], shade: [f32; 3], outline: Outline) -> Value {
     let mut ext = json!({
         "specVersion": "1.0",
         "shadeColorFactor": shade,
         "shadingToonyFactor": 0.9,
         "shadingShiftFactor": 0.0,
-        "outlineWidthMode": if outline { "worldCoordinates" } else { "none" },
     });
-    if outline {
-        ext["outlineWidthFactor"] = json!(0.004);
-        ext["outlineColorFactor"] = json!([0.25, 0.1, 0.1]);
-        ext["outlineLightingMixFactor"] = json!(1.0);
+    match outline {
+        Outline::None => ext["outlineWidthMode"] = json!("none"),
+        Outline::World(width, color, mix) => {
+            ext["outlineWidthMode"] = json!("worldCoordinates");
+            ext["outlineWidthFactor"] = json!(width);
+            ext["outlineColorFactor"] = json!(color);
+            ext["outlineLightingMixFactor"] = json!(mix);
+            ext["outlineWidthMultiplyTexture"] = json!({"index": WIDTH_TEXTURE});
+        }
+        Outline::Screen(width, color, mix) => {
+            ext["outlineWidthMode"] = json!("screenCoordinates");
+            ext["outlineWidthFactor"] = json!(width);
+            ext["outlineColorFactor"] = json!(color);
+            ext["outlineLightingMixFactor"] = json!(mix);
+        }
     }
     json!({
         "name": name,
@@ -217,6 +262,7 @@ fn push_part(doc: &mut Document, part: &Part, material: usize, targets: &[Vec<[f
         "WEIGHTS_0".into(),
         json!(doc.push_floats(&part.weights, None)),
     );
+    attributes.insert("TEXCOORD_0".into(), json!(doc.push_floats(&part.uvs, None)));
     let indices = doc.push_indices(&part.indices, part.positions.len(), None);
     let mut p = json!({"attributes": attributes, "indices": indices, "material": material});
     if !targets.is_empty() {
@@ -244,6 +290,15 @@ pub fn avatar_document() -> Document {
     for &(name, base, shade, outline) in MATERIALS {
         doc.push("materials", mtoon(name, base, shade, outline));
     }
+    // MToon's width texture (linear; the G channel multiplies the skin's outline width).
+    let width_png = super::art::png(4, 4, |_, v| [0, if v < 0.5 { 255 } else { THIN_G }, 0, 255]);
+    let t = super::art::texture(
+        &mut doc,
+        "outline width",
+        &width_png,
+        json!({"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}),
+    );
+    debug_assert_eq!(t, WIDTH_TEXTURE);
 
     // The body: tubes along the bones (sleeves and trousers in cloth, forearms and hands in
     // skin), and the ponytail.
@@ -482,5 +537,119 @@ pub fn avatar_document() -> Document {
     for name in ["VRMC_vrm", "VRMC_springBone", "VRMC_materials_mtoon"] {
         doc.use_extension(name, false);
     }
+    doc
+}
+
+/// The avatar as VRM 0.x (written as GLB under the name `avatar-vrm0.vrm`): the same geometry,
+/// skin, animation and texture, with UniVRM's `VRM` extension in place of VRM 1.0's (its
+/// humanoid, first person, blend shapes on the face mesh, secondary animation) and MToon 0.x's
+/// `materialProperties`: the skin's outline in centimetres (`_OutlineWidthMode` 1) with its
+/// width texture (R channel) and the mixed colour mode, the hair's as a share of the screen
+/// (mode 2; UniVRM's unit is 0.5% of the height), sRGB colours.
+///
+/// Long because, like [`avatar_document`], it is one generated model written out as data: the
+/// 0.x extension names the same bones, meshes and materials by index as the 1.0 one.
+pub fn avatar_vrm0_document() -> Document {
+    let mut doc = avatar_document();
+    doc.path = Path::new("avatar-vrm0.vrm").to_path_buf();
+    let v1 = doc
+        .json
+        .get("extensions")
+        .and_then(|e| e.get("VRMC_vrm"))
+        .cloned()
+        .unwrap_or(Value::Null);
+    let bones: Vec<Value> = v1
+        .pointer("/humanoid/humanBones")
+        .and_then(Value::as_object)
+        .map(|b| {
+            b.iter()
+                .map(|(bone, n)| json!({"bone": bone, "node": n["node"], "useDefaultValues": true}))
+                .collect()
+        })
+        .unwrap_or_default();
+    let srgb = |c: [f32; 3]| {
+        let e = c.map(|x| (crate::settings::color::linear_to_srgb(x) * 1e4).round() / 1e4);
+        json!([e[0], e[1], e[2], 1.0])
+    };
+    let properties: Vec<Value> = MATERIALS
+        .iter()
+        .map(|&(name, base, shade, outline)| {
+            let (mode, width, color, mix) = match outline {
+                Outline::None => (0, 0.0, [0.0; 3], 0.0),
+                // Centimetres in world mode; in screen mode, units of half a percent of the
+                // screen height.
+                Outline::World(w, c, m) => (1, w / 0.01, c, m),
+                Outline::Screen(w, c, m) => (2, w / 0.005, c, m),
+            };
+            let mut p = json!({
+                "name": name,
+                "shader": "VRM/MToon",
+                "renderQueue": 2000,
+                "floatProperties": {
+                    "_OutlineWidthMode": mode,
+                    "_OutlineWidth": (width * 1e4f32).round() / 1e4,
+                    "_OutlineColorMode": if mix > 0.0 { 1 } else { 0 },
+                    "_OutlineLightingMix": mix,
+                    "_ShadeToony": 0.9
+                },
+                "vectorProperties": {
+                    "_Color": srgb(base),
+                    "_ShadeColor": srgb(shade),
+                    "_OutlineColor": srgb(color),
+                    "_MainTex": [1.0, 1.0, 0.0, 0.0]
+                },
+                "textureProperties": {},
+                "keywordMap": {},
+                "tagMap": {"RenderType": "Opaque"}
+            });
+            if matches!(outline, Outline::World(..)) {
+                // MToon 0.x reads its R channel, which this texture leaves at 0: a 0.x avatar
+                // whose width texture is the 1.0 one's would lose its outline. So the 0.x file
+                // reads a texture of its own (appended below), the same values in R.
+                p["textureProperties"] = json!({"_OutlineWidthTexture": WIDTH_TEXTURE + 1});
+            }
+            p
+        })
+        .collect();
+    let red_png = super::art::png(4, 4, |_, v| [if v < 0.5 { 255 } else { THIN_G }, 0, 0, 255]);
+    let t = super::art::texture(
+        &mut doc,
+        "outline width (R)",
+        &red_png,
+        json!({"magFilter": 9729, "minFilter": 9729, "wrapS": 33071, "wrapT": 33071}),
+    );
+    debug_assert_eq!(t, WIDTH_TEXTURE + 1);
+    let face_mesh = 1;
+    let head = bone("head");
+    doc.json.insert(
+        "extensions".into(),
+        json!({"VRM": {
+            "exporterVersion": "celhull samples",
+            "specVersion": "0.0",
+            "meta": {"title": "celhull sample avatar (VRM 0.x)", "version": "1", "author": "celhull",
+                     "allowedUserName": "Everyone", "commercialUssageName": "Allow",
+                     "licenseName": "CC0"},
+            "humanoid": {"humanBones": bones},
+            "firstPerson": {"firstPersonBone": head, "firstPersonBoneOffset": {"x": 0, "y": 0.11, "z": 0.1},
+                            "meshAnnotations": [{"mesh": 0, "firstPersonFlag": "Auto"},
+                                                {"mesh": face_mesh, "firstPersonFlag": "ThirdPersonOnly"}]},
+            "blendShapeMaster": {"blendShapeGroups": [
+                {"name": "A", "presetName": "a", "binds": [{"mesh": face_mesh, "index": 0, "weight": 100}], "materialValues": []},
+                {"name": "Blink", "presetName": "blink", "binds": [{"mesh": face_mesh, "index": 1, "weight": 100}], "materialValues": []}
+            ]},
+            "secondaryAnimation": {"boneGroups": [{"comment": "ponytail", "stiffiness": 1.0, "gravityPower": 0.2,
+                                                    "gravityDir": {"x": 0, "y": -1, "z": 0}, "dragForce": 0.4,
+                                                    "center": -1, "hitRadius": 0.02, "bones": [bone("hair1")],
+                                                    "colliderGroups": [0]}],
+                                   "colliderGroups": [{"node": head, "colliders": [{"offset": {"x": 0, "y": 0.1, "z": 0}, "radius": 0.12}]}]},
+            "materialProperties": properties
+        }}),
+    );
+    if let Some(Value::Array(materials)) = doc.json.get_mut("materials") {
+        for m in materials.iter_mut().filter_map(Value::as_object_mut) {
+            m.remove("extensions");
+        }
+    }
+    doc.json.insert("extensionsUsed".into(), json!(["VRM"]));
     doc
 }

@@ -5,7 +5,7 @@ pub mod art;
 mod avatar;
 mod legacy;
 
-pub use avatar::avatar_document;
+pub use avatar::{avatar_document, avatar_vrm0_document};
 pub use legacy::legacy_obj;
 
 use crate::asset::document::Document;
@@ -300,7 +300,7 @@ pub fn quad_obj() -> (String, String) {
 }
 
 /// Write the bundled samples into `dir`: knot.glb, robot.glb, block.obj + block.mtl,
-/// avatar.vrm (a VRM 1.0 avatar), legacy.obj + legacy.mtl (Latin-1, every face form), and the
+/// avatar.vrm (a VRM 1.0 avatar) and avatar-vrm0.vrm (the same as VRM 0.x), legacy.obj + legacy.mtl (Latin-1, every face form), and the
 /// real-art cases of [`art`].
 pub fn write_assets(dir: &Path) -> crate::error::Result<Vec<std::path::PathBuf>> {
     let knot = torus_knot_document(6000, "knot");
@@ -313,6 +313,10 @@ pub fn write_assets(dir: &Path) -> crate::error::Result<Vec<std::path::PathBuf>>
         (dir.join("block.obj"), obj.into_bytes()),
         (dir.join("block.mtl"), mtl.into_bytes()),
         (dir.join("avatar.vrm"), avatar_document().to_glb()?),
+        (
+            dir.join("avatar-vrm0.vrm"),
+            avatar_vrm0_document().to_glb()?,
+        ),
         (dir.join("legacy.obj"), legacy),
         (dir.join("legacy.mtl"), legacy_mtl),
     ];
