@@ -3,6 +3,8 @@
 //! Plain = hull primitives not drawn, bands off (the scene pass straight into the output).
 //! Cel = hulls drawn, colour bands on, exact min/max of this frame (scene, reduce, quantize).
 //! Cel fast = the same with the previous frame's min/max (scene, fused reduce+quantize).
+//! Cel px (with `--line-px N`) = cel with every hull's line redrawn N pixels wide from its
+//! offsets in the vertex shader, against cel with the baked line in the same run.
 //! The modes alternate frame by frame so that load from elsewhere on the machine hits all alike.
 //! Each frame is submitted and waited for, so a frame time is the whole latency of one frame.
 //! GPU time per pass comes from separate profiled frames (timestamp queries change the timing
@@ -73,6 +75,22 @@ pub struct BenchResult {
     pub deformed: (usize, usize),
     /// Median GPU time of the pose pass (skinning and morphing) in plain and cel frames, ms.
     pub gpu_pose_ms: Option<[f64; 2]>,
+    /// With `--line-px N`: N, cel frames with the line N pixels wide, and the median GPU time
+    /// of their scene pass and pose pass (ms).
+    pub line_px: Option<LinePx>,
+}
+
+/// The pixel-line mode of one bench row.
+#[derive(Clone, Debug)]
+pub struct LinePx {
+    /// The width in pixels.
+    pub px: f32,
+    /// Its cel frames.
+    pub cel: Stats,
+    /// Median GPU time of its scene pass, ms.
+    pub gpu_scene_ms: Option<f64>,
+    /// Median GPU time of its pose pass, ms.
+    pub gpu_pose_ms: Option<f64>,
 }
 
 impl BenchResult {
@@ -162,7 +180,8 @@ impl Timer {
 /// Seconds of animation between two rounds of frames.
 pub const ANIMATION_STEP: f32 = 1.0 / 30.0;
 
-/// Benchmarks `model` at `size` for `frames` frames of each mode, playing `animation`.
+/// Benchmarks `model` at `size` for `frames` frames of each mode, playing `animation`; with
+/// `line_px`, also cel with the line that many pixels wide.
 pub fn run(
     gpu: &Gpu,
     model: &Model,
@@ -170,6 +189,7 @@ pub fn run(
     size: (u32, u32),
     frames: u32,
     animation: Option<usize>,
+    line_px: Option<f32>,
 ) -> Result<BenchResult> {
     // Long because the schedule (rounds, modes in turn, profiled rounds) reads best in one place.
     let dev = &gpu.device;
@@ -179,7 +199,13 @@ pub fn run(
     let end = animation
         .and_then(|a| model.rig.animations.get(a))
         .map_or(0.0, |a| a.end);
-    let modes = modes();
+    let mut modes = modes().to_vec();
+    if let Some(px) = line_px {
+        modes.push(Settings {
+            line_px: px,
+            ..modes[1]
+        });
+    }
     let timed = frames.min(MAX_TIMED_FRAMES);
     let timers: Option<Vec<Timer>> = gpu
         .timestamps
@@ -233,6 +259,18 @@ pub fn run(
         let pose: [f64; 2] = [median(&mut pose_ms[0]), median(&mut pose_ms[1])];
         gpu_pose_ms = (!r.pose.is_empty()).then_some(pose);
     }
+    let line = line_px.map(|px| -> Result<LinePx> {
+        let scene = match &timers {
+            Some(t) => Some(t[3].medians(gpu, 1)?[0]),
+            None => None,
+        };
+        Ok(LinePx {
+            px,
+            cel: stats(&times[3]),
+            gpu_scene_ms: scene,
+            gpu_pose_ms: (timers.is_some() && !r.pose.is_empty()).then(|| median(&mut pose_ms[3])),
+        })
+    });
     let ((polygons, vertices), (hull_polygons, _)) = model.counts();
     Ok(BenchResult {
         name: name.to_string(),
@@ -250,6 +288,7 @@ pub fn run(
         animation: animation.map(|a| model.animation_name(a)),
         deformed: model.deformed_vertices(),
         gpu_pose_ms,
+        line_px: line.transpose()?,
     })
 }
 
@@ -277,7 +316,8 @@ fn frame(
         Some(_) if !r.pose.is_empty() => {
             let pose_start = Instant::now();
             let mut pe = dev.create_command_encoder(&Default::default());
-            r.pose.record(&mut pe, settings.hulls, None);
+            r.pose
+                .record(&mut pe, settings.hulls, r.pose_offsets(settings), None);
             gpu.queue.submit([pe.finish()]);
             dev.poll(wgpu::PollType::wait_indefinitely())
                 .map_err(|e| Error::msg(format!("GPU wait failed: {e}")))?;
@@ -363,13 +403,40 @@ pub fn table(gpu: &Gpu, rows: &[BenchResult]) -> String {
             }
         }
     }
+    if rows.iter().any(|r| r.line_px.is_some()) {
+        s += "\nThe line in pixels (`--line-px`): cel with the line redrawn N px wide from the hull's offsets, against cel with the baked line, in the same run:\n\n";
+        s += "| model | line px | fps cel (baked line) | fps cel (px line) | px / baked | GPU ms scene, baked / px | GPU ms pose, baked / px |\n";
+        s += "|---|---:|---:|---:|---:|---:|---:|\n";
+        let ms = |m: Option<f64>| m.map_or("-".to_string(), |m| format!("{m:.2}"));
+        for r in rows {
+            let Some(l) = &r.line_px else { continue };
+            s += &format!(
+                "| {} | {} | {:.1} | {:.1} | {:.2} | {} / {} | {} / {} |\n",
+                r.name,
+                l.px,
+                r.cel.fps,
+                l.cel.fps,
+                l.cel.fps / r.cel.fps,
+                ms(r.gpu_cel_ms.map(|c| c[0])),
+                ms(l.gpu_scene_ms),
+                ms(r.gpu_pose_ms.map(|p| p[1])),
+                ms(l.gpu_pose_ms),
+            );
+        }
+    }
     s
 }
 
 /// The results as JSON.
 pub fn to_json(gpu: &Gpu, rows: &[BenchResult]) -> String {
     let st = |s: &Stats| json!({"fps": s.fps, "median_ms": s.median_ms, "p95_ms": s.p95_ms});
-    let v = json!({
+    let line = |r: &BenchResult| {
+        r.line_px.as_ref().map(|l| {
+            json!({"px": l.px, "cel": st(&l.cel), "ratio_to_cel": l.cel.fps / r.cel.fps,
+                   "gpu_ms": {"scene": l.gpu_scene_ms, "pose": l.gpu_pose_ms}})
+        })
+    };
+    let mut v = json!({
         "device": gpu.describe(),
         "reference": {"polygons": 1024, "resolution": "300x300", "fps_plain": REFERENCE.0, "fps_cel": REFERENCE.1},
         "results": rows.iter().map(|r| json!({
@@ -400,5 +467,13 @@ pub fn to_json(gpu: &Gpu, rows: &[BenchResult]) -> String {
             },
         })).collect::<Vec<_>>(),
     });
+    // Only rows measured with `--line-px` carry the pixel line.
+    if let Some(list) = v["results"].as_array_mut() {
+        for (entry, r) in list.iter_mut().zip(rows) {
+            if let Some(l) = line(r) {
+                entry["line_px"] = l;
+            }
+        }
+    }
     serde_json::to_string_pretty(&v).unwrap_or_default()
 }

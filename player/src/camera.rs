@@ -37,6 +37,13 @@ impl Camera {
         }
     }
 
+    /// The same camera `factor` times as far from its target (the framing distance times
+    /// `factor` for a framed camera: `--zoom`).
+    pub fn zoomed(mut self, factor: f32) -> Camera {
+        self.distance *= factor;
+        self
+    }
+
     /// Eye position.
     pub fn eye(&self) -> Vec3 {
         let (sy, cy) = self.yaw.sin_cos();

@@ -14,10 +14,12 @@ const EXAMPLES: &str = "Examples:
   celhull-player model.glb --shot out.png --bands off     without the three bands
   celhull-player Fox.glb --shot t1.png --animation Walk --time 0.5   a pose of an animation
   celhull-player Fox.glb --shot a.png --outlines off      without the hull primitives
+  celhull-player model.glb --shot a.png --line-px 3 --zoom 3   the line 3 px wide, from 3x as far
   celhull-player bench model.outlined.glb --size 300x300  plain vs cel frame rate
   celhull-player bench --preset method                   the method's own setting (1,024 triangles, 300x300)
   celhull-player bench Fox.glb --animation Walk          plain vs cel while the animation plays
   celhull-player bench --preset skinned                  a 100k-triangle skinned walker, walking
+  celhull-player bench model.glb --line-px 3             also the line drawn 3 px wide, against the baked line
   celhull-player bench                                   every preset";
 
 /// celhull-player: renders glTF with celhull outlines and the three-band pass.
@@ -101,6 +103,14 @@ struct ViewArgs {
     /// reduce and quantize fused into one pass; offscreen only, a window uses exact).
     #[arg(long, value_enum, default_value = "exact")]
     minmax: MinMaxArg,
+    /// Draw the outline N pixels wide at every depth (the hull redrawn from its offsets on the
+    /// GPU; 0: as baked). The window's L, `,` and `.` keys.
+    #[arg(long, value_name = "N", default_value_t = 0.0)]
+    line_px: f32,
+    /// Camera distance as a factor of the framing distance (2: twice as far). The window's `-`
+    /// and `=` keys.
+    #[arg(long, value_name = "F", default_value_t = 1.0)]
+    zoom: f32,
 }
 
 /// On or off.
@@ -141,6 +151,10 @@ struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// Also measure cel with the outline drawn N pixels wide (`cel px`), against cel with the
+    /// baked line, in the same run.
+    #[arg(long, value_name = "N")]
+    line_px: Option<f32>,
 }
 
 fn parse_size(s: &str) -> std::result::Result<(u32, u32), String> {
@@ -219,12 +233,21 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
     if v.time.is_some_and(|t| !t.is_finite()) {
         return Err(Usage("--time must be a number of seconds".into()));
     }
+    if !(v.line_px.is_finite() && (0.0..=1000.0).contains(&v.line_px)) {
+        return Err(Usage(
+            "--line-px must be a width in pixels, 0 to 1000".into(),
+        ));
+    }
+    if !(v.zoom.is_finite() && (0.01..=1000.0).contains(&v.zoom)) {
+        return Err(Usage("--zoom must be a factor from 0.01 to 1000".into()));
+    }
     let settings = Settings {
         bands: v.bands.into(),
         t1: v.t1,
         t2: v.t2,
         hulls: v.outlines == Switch::On && !v.no_outline,
         previous_minmax: v.minmax == MinMaxArg::Previous,
+        line_px: v.line_px,
     };
     let view = v.view.unwrap_or(DEFAULT_VIEW);
     let model = model::load(&file)?;
@@ -251,7 +274,7 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
             };
             let gpu = gpu::Gpu::headless()?;
             // The camera frames the whole animation, so shots at different times line up.
-            let cam = Camera::framing(model.animation_bounds(animation), view);
+            let cam = Camera::framing(model.animation_bounds(animation), view).zoomed(v.zoom);
             let mut shots =
                 crate::Shots::new(&gpu, &model, v.size).map_err(|e| Error::file(&file, e))?;
             shots.pose(&gpu, &model, animation, v.time.unwrap_or(0.0));
@@ -266,9 +289,12 @@ fn run(cli: Cli) -> std::result::Result<(), Outcome> {
                 file,
                 settings,
                 v.size,
-                view,
-                animation,
-                v.time.unwrap_or(0.0),
+                crate::window::Start {
+                    view,
+                    zoom: v.zoom,
+                    animation,
+                    time: v.time.unwrap_or(0.0),
+                },
             )?)
         }
     }
@@ -318,13 +344,20 @@ fn run_bench(b: BenchArgs) -> Result<()> {
     if b.frames == 0 {
         return Err(Error::msg("--frames must be at least 1"));
     }
+    if b.line_px
+        .is_some_and(|n| !(n.is_finite() && n > 0.0 && n <= 1000.0))
+    {
+        return Err(Error::msg("--line-px must be a width in pixels above 0"));
+    }
     let gpu = gpu::Gpu::headless()?;
     let mut results = Vec::new();
     for (name, m, size, animation) in &jobs {
         if !b.json {
             eprintln!("benchmarking {name} at {}x{} ...", size.0, size.1);
         }
-        results.push(bench::run(&gpu, m, name, *size, b.frames, *animation)?);
+        results.push(bench::run(
+            &gpu, m, name, *size, b.frames, *animation, b.line_px,
+        )?);
     }
     if b.json {
         println!("{}", bench::to_json(&gpu, &results));

@@ -1,6 +1,7 @@
-//! The interactive window (winit 0.30): orbit, zoom, pan, band and outline keys, animation
-//! playback (play/pause, next animation, speed, scrub), screenshots, the animation's name and
-//! time and the fps in the title bar, fps on stdout once a second.
+//! The interactive window (winit 0.30): orbit, zoom, pan, band and outline keys, the line in
+//! pixels and the zoom, animation playback (play/pause, next animation, speed, scrub),
+//! screenshots, the animation's name and time and the fps in the title bar, fps on stdout once
+//! a second.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -22,8 +23,27 @@ use crate::render::{Bands, Renderer, Settings};
 
 /// Key help, printed at start.
 pub const KEYS: &str = "keys: B bands off/color/shading, O outlines on/off, 1/2 t1 -/+, 3/4 t2 -/+, \
+L line in pixels on/off, ,/. line 0.5 px thinner/wider, -/= zoom out/in, \
 F fast mode for screenshots, R reset view, P screenshot, Esc quit; Space play/pause, N next animation, \
 [ ] slower/faster, Left/Right scrub; drag: orbit, right/middle-drag or shift-drag: pan, wheel: zoom";
+
+/// The line width in pixels that L turns on when none was given.
+pub const DEFAULT_LINE_PX: f32 = 3.0;
+/// How much one press of `-` or `=` moves the camera away or closer.
+pub const ZOOM_STEP: f32 = 1.25;
+
+/// Where the window starts: the view direction, the zoom (camera distance as a factor of the
+/// framing distance), the animation and its time.
+pub struct Start {
+    /// View direction from the model's centre towards the eye.
+    pub view: Vec3,
+    /// Camera distance as a factor of the framing distance.
+    pub zoom: f32,
+    /// The animation played.
+    pub animation: Option<usize>,
+    /// Its time at the start, seconds.
+    pub time: f32,
+}
 
 /// Seconds one press of Left or Right moves the animation.
 pub const SCRUB_STEP: f32 = 0.1;
@@ -43,6 +63,9 @@ struct App {
     settings: Settings,
     size: (u32, u32),
     view: Vec3,
+    zoom: f32,
+    /// The width L turns the line in pixels back on at.
+    line_px: f32,
     state: Option<State>,
     error: Option<Error>,
     drag: Option<(MouseButton, f64, f64)>,
@@ -108,25 +131,35 @@ impl Playback {
     }
 }
 
-/// Opens a window showing `model` until it is closed, playing `animation` from `time`.
+/// Opens a window showing `model` until it is closed, from `start`.
 pub fn run(
     model: Model,
     file: PathBuf,
     settings: Settings,
     size: (u32, u32),
-    view: Vec3,
-    animation: Option<usize>,
-    time: f32,
+    start: Start,
 ) -> Result<()> {
+    let Start {
+        view,
+        zoom,
+        animation,
+        time,
+    } = start;
     let el = EventLoop::new().map_err(|e| Error::msg(format!("cannot open a window: {e}")))?;
     el.set_control_flow(ControlFlow::Poll);
     println!("{KEYS}");
     let mut app = App {
         model,
         file,
+        line_px: if settings.line_px > 0.0 {
+            settings.line_px
+        } else {
+            DEFAULT_LINE_PX
+        },
         settings,
         size,
         view,
+        zoom,
         state: None,
         error: None,
         drag: None,
@@ -212,12 +245,31 @@ impl App {
         })
     }
 
-    /// A camera that keeps the whole of the current animation in view.
+    /// A camera that keeps the whole of the current animation in view, at the zoom.
     fn framing(&self) -> Camera {
         Camera::framing(
             self.model.animation_bounds(self.playback.animation),
             self.view,
         )
+        .zoomed(self.zoom)
+    }
+
+    /// The line's width and the camera's distance as the title and stdout say them.
+    fn line_and_zoom(&self) -> String {
+        let line = if self.settings.line_px > 0.0 {
+            format!("line {} px", self.settings.line_px)
+        } else {
+            "line as baked".to_string()
+        };
+        let framing = Camera::framing(
+            self.model.animation_bounds(self.playback.animation),
+            self.view,
+        );
+        let zoom = self
+            .state
+            .as_ref()
+            .map_or(self.zoom, |st| st.camera.distance / framing.distance);
+        format!("{line}, zoom {zoom:.2}")
     }
 
     fn redraw(&mut self) {
@@ -261,15 +313,15 @@ impl App {
         if el >= Duration::from_secs(1) {
             let fps = self.frames as f64 / el.as_secs_f64();
             let ms = self.frame_ms / self.frames as f64;
+            let (w, h) = (st.config.width, st.config.height);
             let line = format!(
-                "{:.1} fps, {ms:.2} ms/frame, {}x{}, bands {:?}, t1 {:.2}, t2 {:.2}, outlines {}",
+                "{:.1} fps, {ms:.2} ms/frame, {w}x{h}, bands {:?}, t1 {:.2}, t2 {:.2}, outlines {}, {}",
                 fps,
-                st.config.width,
-                st.config.height,
                 self.settings.bands,
                 self.settings.t1,
                 self.settings.t2,
-                if self.settings.hulls { "on" } else { "off" }
+                if self.settings.hulls { "on" } else { "off" },
+                self.line_and_zoom()
             );
             println!("{line}");
             self.fps_line = line;
@@ -286,9 +338,10 @@ impl App {
     fn set_title(&mut self) {
         let Some(st) = &self.state else { return };
         st.window.set_title(&format!(
-            "celhull-player: {} - {} - {}",
+            "celhull-player: {} - {} - {} - {}",
             self.file.display(),
             self.playback.describe(&self.model),
+            self.line_and_zoom(),
             self.fps_line
         ));
         self.title_at = Instant::now();
@@ -325,11 +378,11 @@ impl App {
                 "2" => s.t1 = (s.t1 + 0.05).min(s.t2),
                 "3" => s.t2 = (s.t2 - 0.05).max(s.t1),
                 "4" => s.t2 = (s.t2 + 0.05).min(1.0),
+                "l" | "L" | "," | "<" | "." | ">" | "-" | "_" | "=" | "+" => {
+                    self.line_and_zoom_key(c.as_str())
+                }
                 "r" | "R" => {
-                    let cam = Camera::framing(
-                        self.model.animation_bounds(self.playback.animation),
-                        self.view,
-                    );
+                    let cam = self.framing();
                     if let Some(st) = &mut self.state {
                         st.camera = cam;
                     }
@@ -347,6 +400,47 @@ impl App {
         }
         self.set_title();
         true
+    }
+
+    /// The line and zoom keys: L the line in pixels on and off, `,` and `.` 0.5 px thinner and
+    /// wider (turning it on), `-` and `=` the camera [`ZOOM_STEP`] times farther or closer.
+    fn line_and_zoom_key(&mut self, c: &str) {
+        let s = &mut self.settings;
+        match c {
+            "l" | "L" => {
+                if s.line_px > 0.0 {
+                    self.line_px = s.line_px;
+                    s.line_px = 0.0;
+                } else {
+                    s.line_px = self.line_px;
+                }
+            }
+            "," | "<" => {
+                let n = if s.line_px > 0.0 {
+                    s.line_px
+                } else {
+                    self.line_px
+                };
+                s.line_px = (n - 0.5).max(0.5);
+            }
+            "." | ">" => {
+                let n = if s.line_px > 0.0 {
+                    s.line_px
+                } else {
+                    self.line_px
+                };
+                s.line_px = (n + 0.5).min(100.0);
+            }
+            "-" | "_" | "=" | "+" => {
+                let out = matches!(c, "-" | "_");
+                let step = if out { ZOOM_STEP } else { 1.0 / ZOOM_STEP };
+                self.zoom *= step;
+                if let Some(st) = &mut self.state {
+                    st.camera.distance *= step;
+                }
+            }
+            _ => {}
+        }
     }
 
     fn screenshot(&mut self) {

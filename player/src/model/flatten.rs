@@ -44,6 +44,13 @@ pub(super) fn draws(doc: &Document, typed: &gltf::Document, model: &mut Model) -
                 }
             };
             let Some(i) = index else { continue };
+            if model.primitives[i]
+                .line
+                .as_ref()
+                .is_some_and(|l| l.offsets.is_empty())
+            {
+                recover_offsets(model, i, n, node.skin().map(|s| s.index()));
+            }
             let prim = &model.primitives[i];
             let skin = match (&prim.skinning, node.skin()) {
                 (Some(s), Some(skin)) => {
@@ -116,7 +123,7 @@ fn primitive(
     };
     let attrs = r.vertex_attrs(p, mat.uv_set)?;
     let skinning = r.skinning(p)?;
-    let targets = r.morph_targets(p)?;
+    let mut targets = r.morph_targets(p)?;
 
     let prim_json = doc
         .array("meshes")
@@ -124,6 +131,11 @@ fn primitive(
         .and_then(|m| m.get("primitives"))
         .and_then(|ps| ps.get(p.index()));
     let hull = mat.outline || prim_json.and_then(role_of) == Some(Role::Hull);
+    let line = if hull {
+        super::offsets::read(doc, p, prim_json, &r.at, r.vcount, &mut targets)?
+    } else {
+        None
+    };
     let body = Bounds::of(&positions.iter().map(|&p| Vec3::from(p)).collect::<Vec<_>>());
     let bounds = if body.is_empty() {
         (Vec3::ZERO, Vec3::ZERO)
@@ -147,7 +159,48 @@ fn primitive(
         targets,
         joint_boxes,
         target_boxes,
+        line,
     }))
+}
+
+/// Recover primitive `i`'s hull offsets from its own shape (its file has no
+/// `_OUTLINE_OFFSET`), in world space as node `node` shows it in the rest pose (through its
+/// skin `skin`, if any).
+fn recover_offsets(model: &mut Model, i: usize, node: usize, skin: Option<usize>) {
+    let world = model.rig.scene.world[node];
+    let joints: Option<Vec<glam::Mat4>> = skin.and_then(|s| model.rig.skins.get(s)).map(|s| {
+        s.joints
+            .iter()
+            .zip(&s.inverse_bind)
+            .map(|(&j, ibm)| model.rig.scene.world.get(j).copied().unwrap_or(world) * *ibm)
+            .collect()
+    });
+    let p = &mut model.primitives[i];
+    let Some(line) = p.line.as_mut() else { return };
+    let matrix = |v: usize| -> glam::Mat4 {
+        match (&joints, &p.skinning) {
+            (Some(joints), Some(s)) => {
+                let mut m = glam::Mat4::ZERO;
+                for k in v * s.sets..(v + 1) * s.sets {
+                    for c in 0..4 {
+                        let w = s.weights[k][c];
+                        if let (true, Some(j)) = (w != 0.0, joints.get(s.joints[k][c] as usize)) {
+                            m += *j * w;
+                        }
+                    }
+                }
+                m
+            }
+            _ => world,
+        }
+    };
+    line.offsets = super::offsets::recover(
+        &p.positions,
+        &p.indices,
+        &mut p.targets,
+        line.width,
+        &matrix,
+    );
 }
 
 /// Reads one primitive's accessors: names them in errors (`meshes[m].primitives[p] NAME`) and
@@ -303,7 +356,11 @@ impl Reader<'_> {
                 Some(a) => Some(self.vec3s(&a, format!("targets[{t}].NORMAL"))?),
                 None => None,
             };
-            targets.push(MorphTarget { positions, normals });
+            targets.push(MorphTarget {
+                positions,
+                normals,
+                offsets: None,
+            });
         }
         Ok(targets)
     }

@@ -10,6 +10,7 @@
 
 mod flatten;
 mod materials;
+mod offsets;
 mod rig;
 
 use std::path::Path;
@@ -162,6 +163,23 @@ pub struct MorphTarget {
     pub positions: Option<Vec<[f32; 3]>>,
     /// NORMAL deltas, one per vertex.
     pub normals: Option<Vec<[f32; 3]>>,
+    /// For a hull: the change of each vertex's offset (see [`HullLine`]).
+    pub offsets: Option<Vec<[f32; 3]>>,
+}
+
+/// What draws a hull's line at a width in pixels (`--line-px`): the world width it was baked
+/// with and each vertex's offset from the body position it was pushed out from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HullLine {
+    /// The world width the hull was baked with (`extras.celhull.width`).
+    pub width: f32,
+    /// The share of the viewport height the line keeps at every distance, when its material
+    /// asks for that (MToon's screenCoordinates, `extras.celhull.screenWidth`).
+    pub screen_width: Option<f32>,
+    /// Each vertex's offset, in the mesh's space (bind space for skins), one per position.
+    pub offsets: Vec<[f32; 3]>,
+    /// Read from `_OUTLINE_OFFSET` (exact); else recovered from the hull's own shape.
+    pub from_attribute: bool,
 }
 
 /// One triangle-list primitive, always indexed.
@@ -192,6 +210,8 @@ pub struct Primitive {
     pub joint_boxes: Vec<(u32, Bounds)>,
     /// Per target, the box of its POSITION deltas (empty box without them).
     pub target_boxes: Vec<Bounds>,
+    /// For a hull: what redraws its line at a width in pixels.
+    pub line: Option<HullLine>,
 }
 
 /// A primitive placed in the world by a node.

@@ -54,6 +54,9 @@ pub struct Settings {
     /// Fast mode: quantize with the previous frame's min/max, fusing reduce and quantize into
     /// one pass (needs a storage-capable output; otherwise the exact path runs).
     pub previous_minmax: bool,
+    /// Draw every hull's line this many pixels wide at every depth (0: as baked; a hull
+    /// whose material asks for a share of the screen height keeps that share).
+    pub line_px: f32,
 }
 
 impl Default for Settings {
@@ -64,6 +67,7 @@ impl Default for Settings {
             t2: 2.0 / 3.0,
             hulls: true,
             previous_minmax: false,
+            line_px: 0.0,
         }
     }
 }
@@ -244,14 +248,29 @@ impl Renderer {
             Bands::Color => TargetMode::LitFlag,
             Bands::Shading => TargetMode::Shading,
         };
-        self.scene
-            .update(queue, camera.view(), camera.proj(aspect), mode);
+        let line_px = if settings.hulls {
+            settings.line_px
+        } else {
+            0.0
+        };
+        self.scene.update(
+            queue,
+            camera.view(),
+            camera.proj(aspect),
+            mode,
+            line_px,
+            self.size.1,
+        );
         self.scene.sort_blended(camera.eye());
 
         // Before the steps: skin and morph what deforms.
         if pose && !self.pose.is_empty() {
-            self.pose
-                .record(encoder, settings.hulls, compute_ts(timestamps, 3));
+            self.pose.record(
+                encoder,
+                settings.hulls,
+                self.pose_offsets(settings),
+                compute_ts(timestamps, 3),
+            );
         }
 
         // Step 1: the scene.
@@ -287,6 +306,12 @@ impl Renderer {
         self.record_bands(device, encoder, output, settings, rect, timestamps);
     }
 
+    /// Whether the pose pass poses hull offsets for `settings`: some hull's line is drawn in
+    /// pixels.
+    pub fn pose_offsets(&self, settings: &Settings) -> bool {
+        settings.hulls && self.scene.pixel_lines(settings.line_px)
+    }
+
     /// Writes the band parameters (thresholds, mode, and the rectangle of the target the drawn
     /// geometry can reach) for steps 2 and 3, and returns that rectangle.
     fn write_band_params(
@@ -301,11 +326,21 @@ impl Renderer {
         let shading = (settings.bands == Bands::Shading) as u32 as f32;
         // Only the pixels the drawn geometry can reach need reducing and quantizing; the rest
         // is background, which the quantize pass clears to.
-        let rect = self.scene.screen_rect(
+        let mut rect = self.scene.screen_rect(
             camera.proj(aspect) * camera.view(),
             self.size,
             settings.hulls,
         );
+        // A line drawn in pixels reaches past what the baked hull covers: by up to twice its
+        // width where a fold lengthened the offset.
+        let reach = if settings.hulls {
+            self.scene.line_reach(settings.line_px, self.size.1)
+        } else {
+            0.0
+        };
+        if reach > 0.0 {
+            rect = rect.grown((2.0 * reach).ceil() as u32 + 1, self.size);
+        }
         let mut p = [0u32; 8];
         p[..4].copy_from_slice(&[t1, t2, shading, 0.0f32].map(f32::to_bits));
         p[4..].copy_from_slice(&[rect.x0, rect.y0, rect.x1, rect.y1]);

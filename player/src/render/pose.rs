@@ -54,9 +54,16 @@ impl Stream {
 pub struct Outputs {
     /// Positions (3 floats per vertex): world space for skins, node space otherwise.
     pub positions: Stream,
-    /// Unit normals (3 floats per vertex), when the primitive has normals.
+    /// Unit normals (3 floats per vertex), when the primitive has normals; for a hull with
+    /// a line (see [`HullLine`](crate::model::HullLine)), its offsets, posed like directions
+    /// (through the skin's linear part, not normalized), when the pass is asked for them.
     pub normals: Option<Stream>,
 }
+
+/// `Record::normals`: what a record's second stream holds.
+const SECOND_NONE: u32 = 0;
+const SECOND_NORMALS: u32 = 1;
+const SECOND_OFFSETS: u32 = 2;
 
 /// One deforming draw's record (pose.wgsl's `DeformDraw`).
 #[repr(C)]
@@ -88,9 +95,9 @@ struct PrimAt {
 /// The pose pass.
 pub struct PosePass {
     pipeline: wgpu::ComputePipeline,
-    /// With hulls, and bodies only.
-    bind: [wgpu::BindGroup; 2],
-    groups: [u32; 2],
+    /// With hulls and their offsets, with hulls, and bodies only.
+    bind: [wgpu::BindGroup; 3],
+    groups: [u32; 3],
     outputs: HashMap<usize, Outputs>,
     joints: wgpu::Buffer,
     /// Per skinned node, in `joints` order: a draw that shows it.
@@ -178,28 +185,18 @@ impl PosePass {
                 | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let groups = [k.table.len() as u32, k.body_groups as u32];
-        let bind = groups.map(|g| {
-            let limit = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("pose limit"),
-                contents: bytemuck::cast_slice(&[g, total_vertices, 0, 0]),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("pose"),
-                layout: &layout,
-                entries: &[
-                    entry(0, &draws_buf),
-                    entry(1, &base_buf),
-                    entry(2, &infl_buf),
-                    entry(3, &delta_buf),
-                    entry(4, &joints),
-                    entry(5, &morph),
-                    entry(6, &table_buf),
-                    entry(7, &out),
-                    entry(8, &limit),
-                ],
-            })
+        let groups = [
+            k.table.len() as u32,
+            k.table.len() as u32,
+            k.body_groups as u32,
+        ];
+        let buffers = [
+            &draws_buf, &base_buf, &infl_buf, &delta_buf, &joints, &morph, &table_buf, &out,
+        ];
+        let bind = [0, 1, 2].map(|v| {
+            // The third word: whether hull offsets are posed (a line in pixels).
+            let limit = [groups[v], total_vertices, u32::from(v == 0), 0];
+            bind_group(device, &layout, buffers, limit)
         });
         Ok(PosePass {
             pipeline,
@@ -251,14 +248,20 @@ impl PosePass {
         }
     }
 
-    /// Records the pass (hull draws only when `hulls`).
+    /// Records the pass (hull draws only when `hulls`, their offsets too when `offsets`: a
+    /// line drawn in pixels).
     pub fn record(
         &self,
         encoder: &mut wgpu::CommandEncoder,
         hulls: bool,
+        offsets: bool,
         timestamps: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let k = usize::from(!hulls);
+        let k = match (hulls, offsets) {
+            (true, true) => 0,
+            (true, false) => 1,
+            (false, _) => 2,
+        };
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("pose"),
             timestamp_writes: timestamps,
@@ -357,7 +360,11 @@ impl Packed {
             out_at: to_u32(self.vertices, "vertices")?,
             sets: p.skinning.as_ref().map_or(0, |s| s.sets) as u32,
             base_at: at.base_at,
-            normals: p.normals.is_some() as u32,
+            normals: match second_stream(p) {
+                None => SECOND_NONE,
+                Some((_, false)) => SECOND_NORMALS,
+                Some((_, true)) => SECOND_OFFSETS,
+            },
             infl_at: at.infl_at,
             joint_at: joints_of_node,
             delta_at: at.delta_at,
@@ -381,8 +388,9 @@ impl Packed {
         let (base, influences, deltas) = (&mut self.base, &mut self.influences, &mut self.deltas);
         let base_at = to_u32(base.len(), "vertex data")?;
         base.extend_from_slice(p.positions.as_flattened());
-        if let Some(normals) = &p.normals {
-            base.extend_from_slice(normals.as_flattened());
+        let second = second_stream(p);
+        if let Some((values, _)) = second {
+            base.extend_from_slice(values.as_flattened());
         }
         let infl_at = to_u32(influences.len(), "skin data")?;
         if let Some(s) = &p.skinning {
@@ -391,7 +399,9 @@ impl Packed {
                 influences.extend(w.map(f32::to_bits));
             }
         }
-        let target_normals = p.normals.is_some() && p.targets.iter().any(|t| t.normals.is_some());
+        let offsets = second.map(|s| s.1);
+        let second_deltas = |t| second_deltas(t, offsets);
+        let target_normals = p.targets.iter().any(|t| second_deltas(t).is_some());
         let stride = if target_normals { 6 * n } else { 3 * n };
         let delta_at = to_u32(deltas.len(), "morph data")?;
         for target in &p.targets {
@@ -400,7 +410,7 @@ impl Packed {
             if let Some(dp) = &target.positions {
                 deltas[start..start + 3 * n].copy_from_slice(dp.as_flattened());
             }
-            if let (true, Some(dn)) = (target_normals, &target.normals) {
+            if let (true, Some(dn)) = (target_normals, second_deltas(target)) {
                 deltas[start + 3 * n..start + 6 * n].copy_from_slice(dn.as_flattened());
             }
         }
@@ -455,6 +465,51 @@ impl Packed {
             );
         }
         outputs
+    }
+}
+
+/// The pose pass's bind group: `buffers` at bindings 0 to 7 and a uniform of `limit` at 8.
+fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    buffers: [&wgpu::Buffer; 8],
+    limit: [u32; 4],
+) -> wgpu::BindGroup {
+    let limit = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("pose limit"),
+        contents: bytemuck::cast_slice(&limit),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let mut entries: Vec<wgpu::BindGroupEntry> = buffers
+        .iter()
+        .enumerate()
+        .map(|(b, buf)| entry(b as u32, buf))
+        .collect();
+    entries.push(entry(8, &limit));
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("pose"),
+        layout,
+        entries: &entries,
+    })
+}
+
+/// A primitive's second posed stream: its normals, or a hull's offsets (`true`) when it has a
+/// line to draw in pixels (hulls have no normals).
+fn second_stream(p: &Primitive) -> Option<(&Vec<[f32; 3]>, bool)> {
+    match (&p.normals, &p.line) {
+        (Some(n), _) => Some((n, false)),
+        (None, Some(l)) if !l.offsets.is_empty() => Some((&l.offsets, true)),
+        _ => None,
+    }
+}
+
+/// A target's deltas of the second stream: of the normals, or (`offsets` true) of a hull's
+/// offsets.
+fn second_deltas(t: &crate::model::MorphTarget, offsets: Option<bool>) -> Option<&Vec<[f32; 3]>> {
+    match offsets {
+        Some(true) => t.offsets.as_ref(),
+        Some(false) => t.normals.as_ref(),
+        None => None,
     }
 }
 

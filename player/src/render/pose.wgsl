@@ -5,6 +5,11 @@
 //
 //   position = skin * (base + sum of weight_t * position delta_t)
 //   normal   = cofactor(skin) * (base normal + sum of weight_t * normal delta_t)
+//   offset   = linear part of skin * (base offset + sum of weight_t * offset delta_t)
+//
+// A hull's second stream is its offsets (a line drawn in pixels): each vertex's offset from
+// the body position it was pushed out from, posed as the bake made it (a displacement, so
+// through the skin's linear part, and not normalized); posed only when `limit.offsets` is 1.
 //
 // where skin = sum over every JOINTS_n/WEIGHTS_n set of weight * joint matrix (joint world
 // times inverse bind). Skinned results are in world space; unskinned ones stay in the node's
@@ -17,7 +22,7 @@ struct DeformDraw {
     out_at: u32,        // its first vertex in the pose pass's output
     sets: u32,          // JOINTS_n/WEIGHTS_n sets; 0: not skinned
     base_at: u32,       // in `base`: positions (3 floats a vertex), then normals
-    normals: u32,       // 1: the primitive has normals to pose
+    normals: u32,       // the second stream: 0 none, 1 normals, 2 a hull's offsets
     infl_at: u32,       // in `influences`: per vertex and set, 4 joints then 4 weights (f32 bits)
     joint_at: u32,      // its skin's first matrix in `joints`
     delta_at: u32,      // in `deltas`: per target, position deltas then (if any) normal deltas
@@ -50,7 +55,8 @@ fn deform(d: DeformDraw, v: u32) -> Deformed {
     let n = d.count;
     var p = base3(d.base_at + 3u * v);
     var nrm = vec3<f32>(0.0);
-    if d.normals != 0u {
+    let second = second_stream(d);
+    if second {
         nrm = base3(d.base_at + 3u * (n + v));
     }
     let targets = u32(morph[d.morph_at].x);
@@ -58,7 +64,7 @@ fn deform(d: DeformDraw, v: u32) -> Deformed {
         let t = morph[d.morph_at + 1u + k];
         let at = d.delta_at + u32(t.x) * d.stride;
         p += t.y * delta3(at + 3u * v);
-        if d.stride > 3u * n && d.normals != 0u {
+        if d.stride > 3u * n && second {
             nrm += t.y * delta3(at + 3u * (n + v));
         }
     }
@@ -74,6 +80,13 @@ fn deform(d: DeformDraw, v: u32) -> Deformed {
             }
         }
         p = (m * vec4<f32>(p, 1.0)).xyz;
+        if d.normals == 2u {
+            nrm = (m * vec4<f32>(nrm, 0.0)).xyz;
+            var o: Deformed;
+            o.pos = p;
+            o.nrm = nrm;
+            return o;
+        }
         // The cofactor matrix is the inverse transpose times the determinant: it carries
         // normals through any skin matrix; the sign keeps them pointing out under mirroring.
         let a = m[0].xyz;
@@ -91,9 +104,14 @@ fn deform(d: DeformDraw, v: u32) -> Deformed {
 struct Limit {
     groups: u32,    // workgroups to run: the bodies' alone, or every draw's with the hulls
     vertices: u32,  // vertices in the output (where the normals start)
-    pad0: u32,
+    offsets: u32,   // 1: pose hulls' offsets too (a line drawn in pixels)
     pad1: u32,
 };
+
+// Whether draw `d` has a second stream to pose this frame.
+fn second_stream(d: DeformDraw) -> bool {
+    return d.normals == 1u || (d.normals == 2u && limit.offsets != 0u);
+}
 
 @group(0) @binding(6) var<storage, read> table: array<u32>;
 @group(0) @binding(7) var<storage, read_write> out: array<f32>;
@@ -119,7 +137,12 @@ fn pose(
     out[o] = r.pos.x;
     out[o + 1u] = r.pos.y;
     out[o + 2u] = r.pos.z;
-    if d.normals != 0u {
+    if d.normals == 2u && limit.offsets != 0u {
+        let on = 3u * limit.vertices + o;
+        out[on] = r.nrm.x;
+        out[on + 1u] = r.nrm.y;
+        out[on + 2u] = r.nrm.z;
+    } else if d.normals == 1u {
         let l = length(r.nrm);
         let q = select(vec3<f32>(0.0, 0.0, 1.0), r.nrm / l, l > 0.0);
         let on = 3u * limit.vertices + o;

@@ -33,6 +33,9 @@ struct FrameUniform {
     view_proj: [[f32; 4]; 4],
     light_dir: [f32; 4],
     params: [f32; 4],
+    /// Lines in pixels: the width asked for (0: the baked line), the viewport height, the
+    /// projection's y scale (`proj[1][1]`), unused.
+    line: [f32; 4],
 }
 
 /// How a draw is rasterized; one pipeline per distinct key and target format.
@@ -45,6 +48,8 @@ struct PipeKey {
     cull: bool,
     cw: bool,
     alpha: AlphaMode,
+    /// A hull drawn with its line in pixels (its offsets rescaled in the vertex shader).
+    px: bool,
 }
 
 struct GpuDraw {
@@ -62,6 +67,10 @@ struct GpuDraw {
     /// Vertex streams: the primitive's, or the pose pass's outputs.
     positions: Option<Stream>,
     normals: Option<Stream>,
+    /// A hull's offsets (see [`HullLine`](crate::model::HullLine)): the pose pass's, or static.
+    offsets: Option<Stream>,
+    /// A hull's line: its baked world width and share of the viewport height (instance data).
+    line: [f32; 4],
     /// Skinned: positions and normals are already in world space.
     skinned: bool,
     /// For deforming draws, world-space points whose convex hull holds the posed vertices
@@ -113,6 +122,20 @@ impl Rect {
     pub fn is_empty(&self) -> bool {
         self.x1 <= self.x0 || self.y1 <= self.y0
     }
+
+    /// The rectangle grown by `m` pixels on every side, within a target of `size` (an empty
+    /// one stays empty).
+    pub fn grown(self, m: u32, (w, h): (u32, u32)) -> Rect {
+        if self.is_empty() {
+            return self;
+        }
+        Rect {
+            x0: self.x0.saturating_sub(m),
+            y0: self.y0.saturating_sub(m),
+            x1: (self.x1 + m).min(w),
+            y1: (self.y1 + m).min(h),
+        }
+    }
 }
 
 /// The scene pass: GPU copies of the model and the pipelines that draw it.
@@ -126,6 +149,8 @@ pub struct ScenePass {
     draws: Vec<GpuDraw>,
     instances: wgpu::Buffer,
     pipelines: HashMap<(PipeKey, wgpu::TextureFormat), wgpu::RenderPipeline>,
+    /// The line width in pixels of this frame (0: hulls as baked), from [`ScenePass::update`].
+    line_px: f32,
 }
 
 impl ScenePass {
@@ -176,6 +201,7 @@ impl ScenePass {
             draws,
             instances: inst_buf,
             pipelines: HashMap::new(),
+            line_px: 0.0,
         };
         if model.draws.iter().any(|d| d.deforms(model)) {
             pass.update_pose(queue, model, &model.pose(None, 0.0));
@@ -186,13 +212,13 @@ impl ScenePass {
     /// Places the draws as `posed` has them: node world matrices, and the screen-rectangle
     /// points and sort centres of deforming draws.
     pub fn update_pose(&mut self, queue: &wgpu::Queue, model: &Model, posed: &Posed) {
-        let mut instances = vec![instance(Mat4::IDENTITY); model.draws.len().max(1)];
+        let mut instances = vec![instance(Mat4::IDENTITY, [0.0; 4]); model.draws.len().max(1)];
         for d in &mut self.draws {
             let md = &model.draws[d.index];
             let p = &model.primitives[md.primitive];
             let world = posed.world[md.node];
             d.world = if d.skinned { Mat4::IDENTITY } else { world };
-            instances[d.instance as usize] = instance(d.world);
+            instances[d.instance as usize] = instance(d.world, d.line);
             if md.deforms(model) {
                 let pts = model.hull_points(md, posed);
                 let b = celhull::asset::scene::Bounds::of(&pts);
@@ -276,8 +302,19 @@ impl ScenePass {
         })
     }
 
-    /// Writes the per-frame uniforms.
-    pub fn update(&self, queue: &wgpu::Queue, view: Mat4, proj: Mat4, mode: TargetMode) {
+    /// Writes the per-frame uniforms; `line_px` is the width in pixels hull lines are drawn
+    /// at (0: as baked, but for hulls whose material asks for a share of the screen) in a
+    /// target `height` pixels tall.
+    pub fn update(
+        &mut self,
+        queue: &wgpu::Queue,
+        view: Mat4,
+        proj: Mat4,
+        mode: TargetMode,
+        line_px: f32,
+        height: u32,
+    ) {
+        self.line_px = line_px.max(0.0);
         // Key light from the upper left of the viewer, fixed to the camera so models always read.
         let light_view = glam::Vec3::new(-0.45, 0.6, 0.66).normalize();
         let light_world = view.inverse().transform_vector3(light_view).normalize();
@@ -285,8 +322,43 @@ impl ScenePass {
             view_proj: (proj * view).to_cols_array_2d(),
             light_dir: [light_world.x, light_world.y, light_world.z, 0.0],
             params: [0.2, 0.8, mode as u32 as f32, 0.0],
+            line: [self.line_px, height as f32, proj.y_axis.y, 0.0],
         };
         queue.write_buffer(&self.frame_buf, 0, bytemuck::bytes_of(&u));
+    }
+
+    /// The pipeline key `d` is drawn with this frame: a hull with offsets is drawn with its
+    /// line in pixels when a width in pixels is asked for, or its material asks for a share of
+    /// the screen.
+    fn key_of(&self, d: &GpuDraw) -> PipeKey {
+        PipeKey {
+            px: d.hull && d.offsets.is_some() && (self.line_px > 0.0 || d.line[1] > 0.0),
+            ..d.key
+        }
+    }
+
+    /// Whether some hull is drawn with its line in pixels at `line_px` (the pose pass then
+    /// poses the offsets too).
+    pub fn pixel_lines(&self, line_px: f32) -> bool {
+        self.draws
+            .iter()
+            .any(|d| d.hull && d.offsets.is_some() && (line_px > 0.0 || d.line[1] > 0.0))
+    }
+
+    /// The widest line in pixels drawn at `line_px` in a target `height` pixels tall (0 when
+    /// none is drawn in pixels): how far past the body's rectangle a hull can reach.
+    pub fn line_reach(&self, line_px: f32, height: u32) -> f32 {
+        self.draws
+            .iter()
+            .filter(|d| d.hull && d.offsets.is_some())
+            .map(|d| {
+                if line_px > 0.0 {
+                    line_px
+                } else {
+                    d.line[1] * height as f32
+                }
+            })
+            .fold(0.0, f32::max)
     }
 
     /// Sorts blended draws back to front for the eye at `eye`.
@@ -355,8 +427,8 @@ impl ScenePass {
         timestamps: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         // Create missing pipelines before the pass borrows them.
-        let keys: Vec<PipeKey> = self.draws.iter().map(|d| d.key).collect();
-        for k in keys {
+        let keys: Vec<PipeKey> = self.draws.iter().map(|d| self.key_of(d)).collect();
+        for &k in &keys {
             self.pipeline(device, k, format);
         }
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -384,7 +456,7 @@ impl ScenePass {
         });
         pass.set_bind_group(0, &self.frame_bg, &[]);
         let mut current: Option<(PipeKey, usize)> = None;
-        for d in &self.draws {
+        for (d, &key) in self.draws.iter().zip(&keys) {
             if d.hull && !hulls {
                 continue;
             }
@@ -392,22 +464,26 @@ impl ScenePass {
             let Some(positions) = d.positions.as_ref().filter(|_| prim.count > 0) else {
                 continue;
             };
-            if current.map(|c| c.0) != Some(d.key) {
-                pass.set_pipeline(&self.pipelines[&(d.key, format)]);
+            if current.map(|c| c.0) != Some(key) {
+                pass.set_pipeline(&self.pipelines[&(key, format)]);
             }
             if current.map(|c| c.1) != Some(d.material) {
                 pass.set_bind_group(1, &self.materials[d.material], &[]);
             }
-            current = Some((d.key, d.material));
+            current = Some((key, d.material));
             pass.set_vertex_buffer(0, positions.slice());
-            if !d.key.flat {
-                match &d.normals {
-                    Some(n) => {
-                        pass.set_vertex_buffer(1, n.slice());
-                        pass.set_vertex_buffer(2, prim.attrs.slice(..));
-                    }
-                    None => pass.set_vertex_buffer(1, prim.attrs.slice(..)),
+            // The streams in the order `vertex_stage` lists them.
+            let mut slot = 1;
+            if !key.flat {
+                if let (Some(n), true) = (&d.normals, key.normals) {
+                    pass.set_vertex_buffer(slot, n.slice());
+                    slot += 1;
                 }
+                pass.set_vertex_buffer(slot, prim.attrs.slice(..));
+                slot += 1;
+            }
+            if let (true, Some(o)) = (key.px, &d.offsets) {
+                pass.set_vertex_buffer(slot, o.slice());
             }
             pass.set_index_buffer(prim.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..prim.count, 0, d.instance..d.instance + 1);
@@ -427,6 +503,12 @@ const NORMALS: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
     step_mode: wgpu::VertexStepMode::Vertex,
     attributes: &wgpu::vertex_attr_array![1 => Float32x3],
 };
+/// Vertex stream of a hull's offsets (location 4).
+const OFFSETS: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: 12,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![4 => Float32x3],
+};
 /// Vertex stream of UVs and colours (locations 2 and 3).
 const ATTRS: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
     array_stride: std::mem::size_of::<crate::model::VertexAttrs>() as u64,
@@ -441,7 +523,15 @@ fn vertex_stage(
     &'static str,
     &'static [Option<wgpu::VertexBufferLayout<'static>>],
 ) {
-    if key.flat {
+    if key.px && key.flat {
+        ("vs_flat_px", &[Some(POSITIONS), Some(OFFSETS)])
+    } else if key.px {
+        // Hulls have no normals: a cut-out hull's MASK material reads UVs.
+        (
+            "vs_no_normals_px",
+            &[Some(POSITIONS), Some(ATTRS), Some(OFFSETS)],
+        )
+    } else if key.flat {
         ("vs_flat", &[Some(POSITIONS)])
     } else if key.normals {
         ("vs_main", &[Some(POSITIONS), Some(NORMALS), Some(ATTRS)])

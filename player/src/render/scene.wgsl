@@ -16,11 +16,13 @@ struct Frame {
     view_proj: mat4x4<f32>,
     light_dir: vec4<f32>,   // world-space direction towards the light
     params: vec4<f32>,      // x: ambient, y: key intensity, z: target mode
+    line: vec4<f32>,        // x: line width in pixels (0: as baked), y: viewport height, z: proj[1][1]
 };
 
 struct Instance {
     model: mat4x4<f32>,
     normal: mat4x4<f32>,
+    line: vec4<f32>,        // a hull's line: x its baked world width, y its share of the height (0: none)
 };
 
 struct Material {
@@ -146,4 +148,48 @@ fn vs_flat(@builtin(instance_index) inst: u32, @location(0) pos: vec3<f32>) -> @
 fn fs_flat() -> @location(0) vec4<f32> {
     let mode = frame.params.z;
     return vec4<f32>(material.base_color.rgb, select(0.0, 1.0, mode < 0.5));
+}
+
+// A hull's line in pixels (`--line-px`, or a material's share of the screen height): the hull
+// vertex is moved from its body position (its position less its offset) along its offset by
+// the world length that `px` pixels have at the body position's depth, times the vertex's
+// share of the baked width (folds, thinned parts and width factors keep their proportions).
+// At the silhouette, where the offset is across the view, that is `px` pixels on screen at
+// every distance. A vertex without an offset (a rim's inner edge) stays where it is.
+fn line_px_position(inst: u32, pos: vec3<f32>, offset: vec3<f32>) -> vec4<f32> {
+    let i = instances[inst];
+    let world = (i.model * vec4<f32>(pos, 1.0)).xyz;
+    let o = (i.model * vec4<f32>(offset, 0.0)).xyz;
+    let baked = i.line.x;
+    let px = select(i.line.y * frame.line.y, frame.line.x, frame.line.x > 0.0);
+    if baked <= 0.0 || px <= 0.0 || dot(o, o) == 0.0 {
+        return frame.view_proj * vec4<f32>(world, 1.0);
+    }
+    let body = world - o;
+    let clip = frame.view_proj * vec4<f32>(body, 1.0);
+    // World units per pixel at view depth w: the viewport's height spans 2 w / proj[1][1].
+    let per_px = 2.0 * max(clip.w, 0.0) / (frame.line.z * frame.line.y);
+    return frame.view_proj * vec4<f32>(body + o * (px * per_px / baked), 1.0);
+}
+
+@vertex
+fn vs_flat_px(
+    @builtin(instance_index) inst: u32,
+    @location(0) pos: vec3<f32>,
+    @location(4) offset: vec3<f32>,
+) -> @builtin(position) vec4<f32> {
+    return line_px_position(inst, pos, offset);
+}
+
+@vertex
+fn vs_no_normals_px(
+    @builtin(instance_index) inst: u32,
+    @location(0) pos: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec4<f32>,
+    @location(4) offset: vec3<f32>,
+) -> VsOut {
+    var o = vs_common(instances[inst], pos, uv, color);
+    o.clip = line_px_position(inst, pos, offset);
+    return o;
 }

@@ -389,3 +389,65 @@ pub fn rasterize(tris: &[Tri], view_proj: Mat4, w: u32, h: u32) -> Mask {
     }
     Mask { w, h, on }
 }
+
+/// The outline ring of `on` around `body` (the same shot with outlines off): the share of the
+/// pixels just outside the body that are dark, and the largest run of those that are not (in
+/// pixels, 8-connected), as the animated tests measure a closed ring.
+pub fn ring_closure(on: &Img, body: &Mask) -> (f64, usize) {
+    let ring = ring_around(body);
+    let uncovered: Vec<(u32, u32)> = ring
+        .iter()
+        .copied()
+        .filter(|&(x, y)| on.class(x, y) != Class::Dark)
+        .collect();
+    let coverage = 1.0 - uncovered.len() as f64 / ring.len().max(1) as f64;
+    (coverage, clusters(&uncovered).first().copied().unwrap_or(0))
+}
+
+/// The outline's width in pixels around `body`, sampled along its outer edge: for every dark
+/// pixel outside the body that touches the background (4-neighbours), its distance to the
+/// nearest body pixel (centre to centre; a band of w pixels gives w). Dark pixels farther than
+/// 16 pixels from the body are not outline and are left out.
+pub fn outline_widths(on: &Img, body: &Mask) -> Vec<f32> {
+    const REACH: i32 = 16;
+    let mut out = Vec::new();
+    for y in 0..on.h as i32 {
+        for x in 0..on.w as i32 {
+            if body.get(x, y) || on.class(x as u32, y as u32) != Class::Dark {
+                continue;
+            }
+            let outer = [(1, 0), (-1, 0), (0, 1), (0, -1)].iter().any(|(dx, dy)| {
+                let (nx, ny) = (x + dx, y + dy);
+                nx < 0
+                    || ny < 0
+                    || nx >= on.w as i32
+                    || ny >= on.h as i32
+                    || on.class(nx as u32, ny as u32) == Class::Background
+            });
+            if !outer {
+                continue;
+            }
+            let mut best = f32::INFINITY;
+            for dy in -REACH..=REACH {
+                for dx in -REACH..=REACH {
+                    if body.get(x + dx, y + dy) {
+                        best = best.min(((dx * dx + dy * dy) as f32).sqrt());
+                    }
+                }
+            }
+            if best.is_finite() {
+                out.push(best);
+            }
+        }
+    }
+    out.sort_by(f32::total_cmp);
+    out
+}
+
+/// The value at fraction `q` (0..=1) of a sorted list (0 when empty).
+pub fn quantile(sorted: &[f32], q: f64) -> f32 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}

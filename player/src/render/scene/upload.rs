@@ -16,6 +16,9 @@ use crate::render::pose::{PosePass, Stream};
 pub(super) struct InstanceData {
     model: [[f32; 4]; 4],
     normal: [[f32; 4]; 4],
+    /// A hull's line (scene.wgsl `Instance.line`): its baked world width, its share of the
+    /// viewport height (0: none), unused, unused.
+    line: [f32; 4],
 }
 
 /// A primitive on the GPU.
@@ -23,6 +26,8 @@ pub(super) struct GpuPrim {
     /// Static vertex streams (absent when every draw of the primitive deforms).
     pub(super) positions: Option<Stream>,
     pub(super) normals: Option<Stream>,
+    /// A hull's offsets (static, where some draw of it is rigid).
+    pub(super) offsets: Option<Stream>,
     pub(super) attrs: wgpu::Buffer,
     pub(super) indices: wgpu::Buffer,
     pub(super) count: u32,
@@ -113,6 +118,17 @@ pub(super) fn prims(device: &wgpu::Device, model: &Model) -> Vec<GpuPrim> {
                         wgpu::BufferUsages::VERTEX,
                     ))
                 }),
+                offsets: p
+                    .line
+                    .as_ref()
+                    .filter(|l| rigid && !l.offsets.is_empty())
+                    .map(|l| {
+                        Stream::whole(mk(
+                            "offsets",
+                            bytemuck::cast_slice(&l.offsets),
+                            wgpu::BufferUsages::VERTEX,
+                        ))
+                    }),
                 attrs: mk(
                     "attrs",
                     bytemuck::cast_slice(&p.attrs),
@@ -147,12 +163,21 @@ pub(super) fn draws(
             && m.alpha_mode == AlphaMode::Opaque
             && p.attrs.iter().all(|a| a.color == [255; 4]);
         let skinned = d.skin.is_some();
-        instances.push(instance(if skinned { Mat4::IDENTITY } else { d.world }));
-        let (positions, normals) = match pose.outputs(i) {
-            Some(o) => (Some(o.positions.clone()), o.normals.clone()),
+        let line = p.line.as_ref().map_or([0.0; 4], |l| {
+            [l.width, l.screen_width.unwrap_or(0.0), 0.0, 0.0]
+        });
+        instances.push(instance(
+            if skinned { Mat4::IDENTITY } else { d.world },
+            line,
+        ));
+        let with_offsets = p.line.as_ref().is_some_and(|l| !l.offsets.is_empty());
+        let (positions, normals, offsets) = match pose.outputs(i) {
+            // A hull's second posed stream holds its offsets (hulls have no normals).
+            Some(o) if with_offsets => (Some(o.positions.clone()), None, o.normals.clone()),
+            Some(o) => (Some(o.positions.clone()), o.normals.clone(), None),
             None => {
                 let g = &gpu_prims[d.primitive];
-                (g.positions.clone(), g.normals.clone())
+                (g.positions.clone(), g.normals.clone(), g.offsets.clone())
             }
         };
         draws.push(GpuDraw {
@@ -166,12 +191,15 @@ pub(super) fn draws(
                 cull: !m.double_sided,
                 cw: d.mirrored,
                 alpha: m.alpha_mode,
+                px: false,
             },
             hull: p.hull,
             center: d.world.transform_point3((p.bounds.0 + p.bounds.1) * 0.5),
             world: d.world,
             positions,
             normals,
+            offsets,
+            line,
             skinned,
             points: None,
         });
@@ -180,7 +208,7 @@ pub(super) fn draws(
     // blended last.
     draws.sort_by_key(|d| (d.key.alpha == AlphaMode::Blend, d.hull, d.key.flat));
     if instances.is_empty() {
-        instances.push(instance(Mat4::IDENTITY));
+        instances.push(instance(Mat4::IDENTITY, [0.0; 4]));
     }
     (instances, draws)
 }
@@ -219,11 +247,12 @@ pub(super) fn frame(
     (frame_buf, inst_buf, frame_bg)
 }
 
-/// The instance data of a draw with world transform `world`.
-pub(super) fn instance(world: Mat4) -> InstanceData {
+/// The instance data of a draw with world transform `world` (and a hull's `line`).
+pub(super) fn instance(world: Mat4, line: [f32; 4]) -> InstanceData {
     InstanceData {
         model: world.to_cols_array_2d(),
         normal: world.inverse().transpose().to_cols_array_2d(),
+        line,
     }
 }
 
