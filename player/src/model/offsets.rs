@@ -208,7 +208,11 @@ mod tests {
         }
         let scale = Mat4::from_scale(Vec3::splat(2.0));
         let offsets = recover(&hull, &idx, &mut [], 0.1, &|_| scale);
-        for (p, o) in hull.iter().zip(&offsets) {
+        let used: std::collections::HashSet<u32> = idx.iter().copied().collect();
+        for (v, (p, o)) in hull.iter().zip(&offsets).enumerate() {
+            if !used.contains(&(v as u32)) {
+                continue; // a pole vertex of the UV sphere that no triangle uses
+            }
             let (p, o) = (Vec3::from(*p), Vec3::from(*o));
             assert!((o.length() - 0.05).abs() < 1e-4, "{o}");
             // Angle-weighted normals of a UV sphere's split quads lean a few degrees off the
