@@ -459,6 +459,17 @@ async function main() {
     if (viewers.some((v) => blenderNames.includes(v))) blenderJobs.push(m);
     m.renders = renders;
   }
+  // The line in pixels: `_OUTLINE_OFFSET` drawn by three.js with the README's snippet at two
+  // distances (lib/line-px.mjs).
+  let linePx = [];
+  if (webViewers.includes('three') && celhullOk) {
+    const { checkLinePx } = await import('./lib/line-px.mjs');
+    const t = Date.now();
+    linePx = await checkLinePx({ page, server, cases, celhull: opts.celhull, run: celhullRun, detect, backgrounds: [BG_A, BG_B], config: CONFIG });
+    for (const r of linePx.filter((x, i, all) => !x.pass && all.findIndex((y) => y.model === x.model) === i)) failures.push(`line in pixels: ${r.model}: ${r.note}`);
+    timing.linePx = (Date.now() - t) / 1000;
+    say(`line in pixels (three.js): ${new Set(linePx.map((r) => r.model)).size} models in ${timing.linePx.toFixed(0)} s`);
+  }
   timing.web = (Date.now() - tWeb) / 1000;
   say(`browser viewers done (${timing.web.toFixed(0)} s: ${webViewers.map((v) => `${v} ${(timing[v] || 0).toFixed(0)} s`).join(', ')}, the rest framing and depth maps)`);
   if (blenderJobs.length) {
@@ -592,9 +603,9 @@ async function main() {
   const failed = counted.filter((r) => r.status === 'fail').length;
   const skipped = counted.filter((r) => r.status === 'excluded' || r.status === 'xpass').length;
   timing.sheets = (Date.now() - tSheets) / 1000;
-  const md = summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing });
+  const md = summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing, linePx });
   writeFileSync(path.join(opts.out, 'summary.md'), md);
-  writeFileSync(path.join(opts.out, 'results.json'), JSON.stringify({ options: { size: opts.size, widthFrac: opts.widthFrac, views: VIEWS, fov: FOV }, seconds, timing, versions: { three: info.three, babylon: info.babylon, blender: info.blender }, results, failures, notes }, null, 1));
+  writeFileSync(path.join(opts.out, 'results.json'), JSON.stringify({ options: { size: opts.size, widthFrac: opts.widthFrac, views: VIEWS, fov: FOV }, seconds, timing, versions: { three: info.three, babylon: info.babylon, blender: info.blender }, results, linePx, failures, notes }, null, 1));
   say(`summary: ${path.join(opts.out, 'summary.md')}; contact sheets: ${sheets}`);
   for (const n of notes) say(`note: ${n}`);
   if (failures.length) {
@@ -688,7 +699,7 @@ function matchEx(e, model, viewer, view) {
   return g(e.model, model) && g(v, viewer) && g(e.view, view);
 }
 
-function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing }) {
+function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, THRESHOLDS, passed, failed, skipped, info, timing, linePx = [] }) {
   const f3 = (x) => (x === undefined ? '' : x.toFixed(3));
   const pc = (x) => (x === undefined ? '' : `${(x * 100).toFixed(2)}%`);
   const lines = [];
@@ -755,6 +766,14 @@ function summaryMd({ opts, results, cases, notes, failures, seconds, viewers, TH
       const def = (c.views || []).find((x) => x.name === v.name);
       lines.push(`- ${c.name} / ${v.name} (azimuth ${def.az}°, elevation ${def.el}°): ${v.why}`);
     }
+    lines.push('');
+  }
+  if (linePx.length) {
+    lines.push('## The line in pixels (three.js, `_OUTLINE_OFFSET`)', '');
+    lines.push('Baked with `--offset-attribute`, drawn by three.js with the README\'s snippet (`page/line-px.mjs`) at 3 px, from the front-right camera and from three times as far; the baked line, drawn as it is, for comparison. Pass: the ring closed at both distances, and the width in pixels within 1 px between them.', '');
+    lines.push('| model | distance | baked line: rim px | snippet: rim px | coverage | gaps | result |', '|---|---:|---:|---:|---:|---:|---|');
+    const n = (x, d = 2) => (typeof x === 'number' ? x.toFixed(d) : '');
+    for (const r of linePx) lines.push(`| ${r.model} | x${r.zoom} | ${n(r.bakedRimPx)} | ${n(r.rimPx)} | ${n(r.coverage, 3)} | ${r.gaps ?? ''} | ${r.pass ? 'PASS' : `FAIL: ${r.note}`} |`);
     lines.push('');
   }
   const ex = results.filter((r) => r.status === 'excluded' || r.status === 'xpass');

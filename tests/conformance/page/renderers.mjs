@@ -9,6 +9,7 @@ import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { RoomEnvironment } from 'three/addons/environments/RoomEnvironment.js';
 import { GltfView } from 'gltf-viewer';
+import { outlineInPixels } from './line-px.mjs';
 
 const log = [];
 const note = (m) => log.push(String(m));
@@ -162,9 +163,14 @@ function renderDepth(root, c, cam) {
   return toBase64(new Uint8Array(out.buffer));
 }
 
-/** Renders url from each camera, once on each of the given backgrounds (and a depth map if asked). */
-async function renderThree(url, cameras, backgrounds, withDepth, hide) {
+/**
+ * Renders url from each camera, once on each of the given backgrounds (and a depth map if
+ * asked); with `linePx`, its celhull outlines redrawn that many pixels wide from their
+ * `_OUTLINE_OFFSET` by the README's snippet (page/line-px.mjs).
+ */
+async function renderThree(url, cameras, backgrounds, withDepth, hide, linePx = 0) {
   const root = await loadThree(url, hide);
+  if (linePx > 0) outlineInPixels(root, three.renderer, linePx);
   const out = [];
   for (const cam of cameras) {
     const c = threeCamera(cam);
@@ -375,6 +381,8 @@ window.conformance = {
     return SIZE;
   },
   depthAndRender: (url, cameras, backgrounds, hide) => renderThree(url, cameras, backgrounds, true, hide),
+  /** three.js with the README's snippet: the outline `px` pixels wide at every distance. */
+  renderLinePx: (url, cameras, backgrounds, px) => renderThree(url, cameras, backgrounds, false, [], px),
   render(viewer, url, cameras, backgrounds, hide) {
     if (viewer === 'three') return renderThree(url, cameras, backgrounds, false, hide);
     if (viewer === 'khronos') return renderKhronos(url, cameras, backgrounds, hide);
