@@ -293,13 +293,6 @@ fn output_path(input: &Path, output: &Output) -> Result<PathBuf, Failure> {
     Ok(path)
 }
 
-fn globs(patterns: &[String], flag: &str) -> Result<Vec<glob::Pattern>, Failure> {
-    patterns
-        .iter()
-        .map(|p| glob::Pattern::new(p).map_err(|e| Failure::Usage(format!("{flag} {p:?}: {e}"))))
-        .collect()
-}
-
 /// The jobs of a `bake` or `check` call: inputs expanded, outputs named, options for each file
 /// (the config's layers for it, then the command line).
 fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
@@ -321,14 +314,8 @@ fn jobs(t: &Targets) -> Result<(Vec<Job>, Settings), Failure> {
         .map(|p| Config::load(&p))
         .transpose()
         .map_err(|e| Failure::Usage(e.to_string()))?;
-    let base = BakeOptions {
-        exclude_materials: globs(&t.exclude_material, "--exclude-material")?,
-        exclude_meshes: globs(&t.exclude_mesh, "--exclude-mesh")?,
-        ..BakeOptions::default()
-    };
     // The command line's settings are checked once, before any file is read.
-    config::options_for(None, Path::new(""), &base, &t.options)
-        .check()
+    let base = config::command_line_base(&t.options, &t.exclude_material, &t.exclude_mesh)
         .map_err(Failure::Usage)?;
     let found = batch::expand(&t.inputs, t.out_dir.as_deref()).map_err(Failure::Input)?;
     let single = found.len() == 1 && t.inputs.len() == 1;

@@ -10,7 +10,12 @@ use std::path::Path;
 
 /// Read a glTF, GLB (VRM) or OBJ file, recognised by its content (see [`container_of`]).
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Document> {
-    let bytes = read_file(path)?;
+    from_bytes(read_file(path)?, path, options)
+}
+
+/// Read the bytes of a glTF, GLB (VRM) or OBJ model as [`load`] reads the file `path` (which
+/// names it, anchors relative URIs and, for OBJ and its MTL files, must end in `.obj`).
+pub fn from_bytes(bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Result<Document> {
     match container_of(&bytes, path)? {
         Container::Obj => obj::import(&bytes, path, options),
         Container::Glb | Container::Gltf => from_vec(bytes, path, options),

@@ -305,6 +305,29 @@ pub fn options_for(
     options
 }
 
+/// The base options of a command line (or a binding's call): its exclusion globs, with its
+/// settings checked once, before any file is read ([`options_for`] lays them over per file).
+/// The error names the flag (`--exclude-material "[": ...`, `--width -1: ...`).
+pub fn command_line_base(
+    command_line: &OptionSet,
+    exclude_materials: &[String],
+    exclude_meshes: &[String],
+) -> Result<BakeOptions, String> {
+    let globs = |patterns: &[String], flag: &str| {
+        patterns
+            .iter()
+            .map(|p| glob::Pattern::new(p).map_err(|e| format!("{flag} {p:?}: {e}")))
+            .collect::<Result<Vec<_>, String>>()
+    };
+    let base = BakeOptions {
+        exclude_materials: globs(exclude_materials, "--exclude-material")?,
+        exclude_meshes: globs(exclude_meshes, "--exclude-mesh")?,
+        ..BakeOptions::default()
+    };
+    options_for(None, Path::new(""), &base, command_line).check()?;
+    Ok(base)
+}
+
 /// 1-based line and column of byte `at` in `text`.
 fn line_column(text: &str, at: usize) -> (usize, usize) {
     let before = &text[..at.min(text.len())];
@@ -433,6 +456,28 @@ mod tests {
 
     fn parse(text: &str) -> Result<Config, ConfigError> {
         Config::parse(text, Path::new("/p/celhull.toml"))
+    }
+
+    #[test]
+    fn a_command_line_base_checks_its_settings_and_globs() {
+        let set = OptionSet {
+            width: Some(0.01),
+            ..Default::default()
+        };
+        let base = command_line_base(&set, &["Eye*".into()], &[]).unwrap();
+        assert_eq!(base.exclude_materials.len(), 1);
+        assert!(
+            base.layers.is_empty(),
+            "the settings are laid over per file"
+        );
+        let bad = command_line_base(&set, &["[".into()], &[]).unwrap_err();
+        assert!(bad.starts_with("--exclude-material \"[\""), "{bad}");
+        let negative = OptionSet {
+            width: Some(-1.0),
+            ..Default::default()
+        };
+        let bad = command_line_base(&negative, &[], &[]).unwrap_err();
+        assert!(bad.starts_with("--width -1"), "{bad}");
     }
 
     #[test]

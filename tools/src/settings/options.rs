@@ -423,6 +423,129 @@ impl OptionSet {
     pub fn is_empty(&self) -> bool {
         self.keys().is_empty()
     }
+
+    /// Every setting a set can give, in declaration order, read off its own flags (so that a
+    /// new field is listed with no change elsewhere): for language bindings and help texts.
+    pub fn settings() -> Vec<Setting> {
+        let command = <OptionSet as clap::Args>::augment_args(clap::Command::new("options"));
+        command
+            .get_arguments()
+            .map(|arg| Setting {
+                key: arg.get_id().as_str().replace('_', "-"),
+                help: arg.get_help().map(|h| h.to_string()).unwrap_or_default(),
+                values: arg
+                    .get_possible_values()
+                    .iter()
+                    .map(|v| v.get_name().to_string())
+                    .collect(),
+                conflicts: command
+                    .get_arg_conflicts_with(arg)
+                    .iter()
+                    .map(|other| other.get_id().as_str().replace('_', "-"))
+                    .collect(),
+            })
+            .collect()
+    }
+
+    /// A set from config keys and their values as JSON (a binding's keyword arguments), with
+    /// the config's value types and the command line's conflicts; the error names the key.
+    pub fn from_values(values: &[(String, Value)]) -> Result<OptionSet, BadSetting> {
+        let table = OptionSet::settings();
+        let mut map = serde_json::Map::new();
+        for (key, value) in values {
+            let Some(setting) = table.iter().find(|s| &s.key == key) else {
+                return Err(BadSetting {
+                    key: key.clone(),
+                    kind: BadKind::Unknown,
+                    message: format!(
+                        "unknown setting; expected one of {}",
+                        table
+                            .iter()
+                            .map(|s| s.key.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            };
+            let clash = |other: &Setting| {
+                setting.conflicts.contains(&other.key) || other.conflicts.contains(key)
+            };
+            if let Some(other) = table
+                .iter()
+                .find(|other| map.contains_key(&other.key) && clash(other))
+                .map(|other| &other.key)
+            {
+                return Err(BadSetting {
+                    key: key.clone(),
+                    kind: BadKind::Value,
+                    message: format!("cannot be given with {other}; give one"),
+                });
+            }
+            let one = serde_json::Map::from_iter([(key.clone(), value.clone())]);
+            if let Err(e) = serde_json::from_value::<OptionSet>(Value::Object(one)) {
+                let message = e.to_string();
+                // serde words every type mismatch "invalid type: ..."; the rest are bad values
+                // of the right type (an unknown variant, a colour that is not #RRGGBB).
+                let kind = if message.starts_with("invalid type") {
+                    BadKind::Type
+                } else {
+                    BadKind::Value
+                };
+                return Err(BadSetting {
+                    key: key.clone(),
+                    kind,
+                    message,
+                });
+            }
+            map.insert(key.clone(), value.clone());
+        }
+        serde_json::from_value(Value::Object(map)).map_err(|e| BadSetting {
+            key: String::new(),
+            kind: BadKind::Value,
+            message: e.to_string(),
+        })
+    }
+}
+
+/// One setting of an [`OptionSet`], as [`OptionSet::settings`] lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Setting {
+    /// Its config key (the flag without `--`), e.g. `width-frac`.
+    pub key: String,
+    /// Its flag's help text.
+    pub help: String,
+    /// The values it takes, when it takes one of a list.
+    pub values: Vec<String>,
+    /// The keys it cannot be given with.
+    pub conflicts: Vec<String>,
+}
+
+/// What is wrong with a setting given to [`OptionSet::from_values`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BadKind {
+    /// No setting has this key.
+    Unknown,
+    /// The value has the wrong type (a string for a number).
+    Type,
+    /// The value has the right type but is not one the setting takes.
+    Value,
+}
+
+/// A setting [`OptionSet::from_values`] refused: its key, what is wrong, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BadSetting {
+    /// The key as given.
+    pub key: String,
+    /// What is wrong.
+    pub kind: BadKind,
+    /// Why, in one line.
+    pub message: String,
+}
+
+impl fmt::Display for BadSetting {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.key, self.message)
+    }
 }
 
 /// The setting of [`MeshOptions`] or [`PartOptions`] a config key sets (`width-frac` sets the
@@ -731,6 +854,65 @@ mod tests {
             ..Default::default()
         });
         assert!(bad.check().unwrap_err().contains("--width-frac"));
+    }
+
+    #[test]
+    fn the_settings_table_is_every_field() {
+        let keys: Vec<String> = OptionSet::settings().into_iter().map(|s| s.key).collect();
+        assert_eq!(keys.first().map(String::as_str), Some("width"));
+        assert!(keys.contains(&"max-width-frac-of-part".to_string()));
+        // every key round-trips through the config's serde names
+        let all = OptionSet {
+            width: Some(1.0),
+            width_frac: Some(1.0),
+            color: Some(OutlineColor::Auto),
+            hull_as: Some(HullAs::Mesh),
+            weld_epsilon: Some(0.0),
+            weighting: Some(Weighting::Area),
+            stretch_edges: Some(1.0),
+            width_channel: Some(Channel::A),
+            include_transparent: Some(true),
+            alpha_cutout: Some(AlphaCutout::Ignore),
+            max_width_frac_of_part: Some(0.5),
+            vrm_outline: Some(VrmOutline::Bake),
+        };
+        assert_eq!(all.keys(), keys);
+        let hull_as = OptionSet::settings()
+            .into_iter()
+            .find(|s| s.key == "hull-as");
+        assert_eq!(
+            hull_as.map(|s| s.values),
+            Some(vec!["primitive".into(), "mesh".into()])
+        );
+    }
+
+    #[test]
+    fn sets_from_values_name_what_is_wrong() {
+        let set = OptionSet::from_values(&[
+            ("width".into(), serde_json::json!(0.02)),
+            ("hull-as".into(), serde_json::json!("mesh")),
+            ("include-transparent".into(), serde_json::json!(true)),
+        ])
+        .unwrap();
+        assert_eq!(set.width, Some(0.02));
+        assert_eq!(set.hull_as, Some(HullAs::Mesh));
+        assert_eq!(set.include_transparent, Some(true));
+        let bad =
+            |key: &str, value: Value| OptionSet::from_values(&[(key.into(), value)]).unwrap_err();
+        assert_eq!(bad("widht", serde_json::json!(1)).kind, BadKind::Unknown);
+        assert_eq!(bad("width", serde_json::json!("wide")).kind, BadKind::Type);
+        let e = bad("hull-as", serde_json::json!("banana"));
+        assert_eq!((e.kind, e.key.as_str()), (BadKind::Value, "hull-as"));
+        assert_eq!(bad("color", serde_json::json!("red")).kind, BadKind::Value);
+        let both = OptionSet::from_values(&[
+            ("width".into(), serde_json::json!(0.02)),
+            ("width-frac".into(), serde_json::json!(0.01)),
+        ])
+        .unwrap_err();
+        assert_eq!(
+            (both.kind, both.key.as_str()),
+            (BadKind::Value, "width-frac")
+        );
     }
 
     #[test]

@@ -32,17 +32,66 @@ pub struct Key {
 /// Cost: one read and one BLAKE3 pass (about 1 GB/s per core) over the input and its files.
 pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Result<Key> {
     let options_digest = options.digest();
+    let mut hasher = key_hasher(&options_digest);
+    let (length, head) = hash_input(input, &mut hasher)?;
+    Ok(finish_key(
+        hasher,
+        input,
+        &head,
+        length,
+        options_digest,
+        load,
+    ))
+}
+
+/// [`cache_key`] of a model held in memory: the key the file `input` would have if it held
+/// `bytes` (the files it refers to are read from `input`'s folder).
+pub fn cache_key_of_bytes(
+    bytes: &[u8],
+    input: &Path,
+    options: &BakeOptions,
+    load: &LoadOptions,
+) -> Key {
+    let options_digest = options.digest();
+    let mut hasher = key_hasher(&options_digest);
+    // What `hash_input` feeds the hash, in one piece (BLAKE3 does not see how it was split).
+    hasher.update(&(bytes.len() as u64).to_le_bytes());
+    hasher.update(bytes);
+    finish_key(
+        hasher,
+        input,
+        bytes,
+        bytes.len() as u64,
+        options_digest,
+        load,
+    )
+}
+
+fn put(hasher: &mut blake3::Hasher, part: &[u8]) {
+    hasher.update(&(part.len() as u64).to_le_bytes());
+    hasher.update(part);
+}
+
+/// A hasher that has taken what comes before the input's bytes.
+fn key_hasher(options_digest: &str) -> blake3::Hasher {
     let mut hasher = blake3::Hasher::new();
-    let put = |hasher: &mut blake3::Hasher, part: &[u8]| {
-        hasher.update(&(part.len() as u64).to_le_bytes());
-        hasher.update(part);
-    };
     put(&mut hasher, b"celhull cache key 1");
     put(&mut hasher, env!("CARGO_PKG_VERSION").as_bytes());
     put(&mut hasher, options_digest.as_bytes());
-    let (length, head) = hash_input(input, &mut hasher)?;
+    hasher
+}
+
+/// Hash the files the input refers to (found in `head`, see [`hash_input`]) and finish.
+fn finish_key(
+    mut hasher: blake3::Hasher,
+    input: &Path,
+    head: &[u8],
+    length: u64,
+    options_digest: String,
+    load: &LoadOptions,
+) -> Key {
     let mut bytes_in = length;
-    for (name, file) in referenced_files(input, &head, load) {
+    for (name, file) in referenced_files(input, head, load) {
         put(&mut hasher, name.as_bytes());
         match read::read_file(&file) {
             Ok(content) => {
@@ -53,11 +102,11 @@ pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Res
             Err(_) => put(&mut hasher, b"\0missing"),
         }
     }
-    Ok(Key {
+    Key {
         cache_key: hasher.finalize().to_hex().to_string(),
         options_digest,
         bytes_in,
-    })
+    }
 }
 
 /// Hash the input's length and bytes into `hasher`, in one pass over one open file, and

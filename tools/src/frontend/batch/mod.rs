@@ -16,7 +16,9 @@ pub mod console;
 mod inputs;
 mod report;
 
-pub use cache::{Freshness, Key, cache_key, freshness, output_record, referenced_files};
+pub use cache::{
+    Freshness, Key, cache_key, cache_key_of_bytes, freshness, output_record, referenced_files,
+};
 pub use inputs::{Found, MODEL_EXTENSIONS, expand, is_model, output_path, same_file};
 pub use report::{FileReport, Report, SCHEMA, SCHEMA_VERSION, Status, Summary};
 
@@ -185,8 +187,7 @@ fn bake_into(
         return Ok(None);
     }
     let mut doc = load::load(&job.input, &settings.load)?;
-    let baked = crate::bake::bake(&mut doc, &job.options)?;
-    document::stamp(&mut doc.json, &key.cache_key, &key.options_digest);
+    bake_stamped(&mut doc, &job.options, &key, report)?;
     let staged = write::stage(
         &doc,
         &job.output,
@@ -194,6 +195,18 @@ fn bake_into(
             in_place: settings.in_place,
         },
     )?;
+    Ok(Some(staged))
+}
+
+/// Bake `doc`, record `key` in it, and fill in what `report` says of a bake.
+fn bake_stamped(
+    doc: &mut document::Document,
+    options: &BakeOptions,
+    key: &Key,
+    report: &mut FileReport,
+) -> Result<()> {
+    let baked = crate::bake::bake(doc, options)?;
+    document::stamp(&mut doc.json, &key.cache_key, &key.options_digest);
     report.meshes = Some(baked.meshes);
     report.hulls = Some(baked.hulls);
     report.triangles_in = Some(baked.triangles);
@@ -208,7 +221,33 @@ fn bake_into(
             baked.replaced.primitives + baked.replaced.meshes
         ));
     }
-    Ok(Some(staged))
+    Ok(())
+}
+
+/// Bake a model held in memory (glTF JSON, GLB, or OBJ when `name` ends in `.obj`) to GLB
+/// bytes: the bytes [`bake_file`] writes for the file `name` holding `data` into a `.glb`
+/// (the same cache key recorded), and its report (`output` empty, `bytes_out` the GLB's).
+/// `name` anchors relative URIs and names the model in errors.
+pub fn bake_bytes(
+    data: &[u8],
+    name: &std::path::Path,
+    options: &BakeOptions,
+    load: &LoadOptions,
+) -> Result<(Vec<u8>, FileReport)> {
+    let start = Instant::now();
+    options.check().map_err(|e| Error::input(name, e))?;
+    let key = cache_key_of_bytes(data, name, options, load);
+    let mut report = FileReport::new(name, std::path::Path::new(""));
+    report.bytes_in = key.bytes_in;
+    report.options_digest = Some(key.options_digest.clone());
+    report.cache_key = Some(key.cache_key.clone());
+    let mut doc = load::from_bytes(data.to_vec(), name, load)?;
+    bake_stamped(&mut doc, options, &key, &mut report)?;
+    let glb = write::to_glb(&doc)?;
+    report.status = Status::Baked;
+    report.bytes_out = glb.len() as u64;
+    report.ms = start.elapsed().as_secs_f64() * 1e3;
+    Ok((glb, report))
 }
 
 /// Bake every job, `settings.workers` at a time, and report on each (in job order). A failed
@@ -337,4 +376,48 @@ pub fn check(jobs: &[Job], settings: &Settings) -> Vec<Result<Freshness>> {
                 .unwrap_or_else(|| Err(Error::input(&job.input, "not checked")))
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bytes_bake_like_the_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let input = dir.path().join("robot.glb");
+        let glb = crate::frontend::samples::robot_document().to_glb().unwrap();
+        std::fs::write(&input, &glb).unwrap();
+        let options = BakeOptions::default();
+        let job = Job {
+            input: input.clone(),
+            output: dir.path().join("out/robot.glb"),
+            options: options.clone(),
+        };
+        let file = bake_file(&job, &Settings::default());
+        assert_eq!(file.status, Status::Baked, "{:?}", file.error);
+        let (bytes, report) = bake_bytes(&glb, &input, &options, &LoadOptions::default()).unwrap();
+        assert_eq!(bytes, std::fs::read(&job.output).unwrap());
+        assert_eq!(report.cache_key, file.cache_key);
+        assert_eq!(report.hulls, file.hulls);
+        let bad = bake_bytes(b"glTF\x02", &input, &options, &LoadOptions::default());
+        assert!(
+            bad.unwrap_err()
+                .to_string()
+                .starts_with(&input.display().to_string())
+        );
+    }
+
+    #[test]
+    fn file_reports_read_back_from_json() {
+        let mut file =
+            FileReport::new(std::path::Path::new("a.glb"), std::path::Path::new("b.glb"));
+        file.status = Status::UpToDate;
+        file.bytes_in = 7;
+        let text = serde_json::to_string(&file).unwrap();
+        let back: FileReport = serde_json::from_str(&text).unwrap();
+        assert_eq!(serde_json::to_string(&back).unwrap(), text);
+        let merged = Report::new(vec![back], 1.0, 2);
+        assert_eq!((merged.summary.up_to_date, merged.summary.bytes_in), (1, 7));
+    }
 }

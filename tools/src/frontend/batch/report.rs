@@ -1,6 +1,6 @@
 //! The batch report (`--report FILE`): JSON with a versioned schema, or a Markdown table.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
 /// The report's schema name.
@@ -10,7 +10,7 @@ pub const SCHEMA: &str = "celhull-report";
 pub const SCHEMA_VERSION: u32 = 1;
 
 /// What happened to one file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
     /// Baked and written.
@@ -32,8 +32,8 @@ impl Status {
     }
 }
 
-/// One file of a batch.
-#[derive(Debug, Clone, Serialize)]
+/// One file of a batch (read back from JSON to merge the reports of batches run apart).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FileReport {
     /// The input, as given or found.
     pub input: String,
@@ -68,7 +68,7 @@ pub struct FileReport {
     /// The cache key recorded in the output.
     pub cache_key: Option<String>,
     /// Details shown with -v (not in the report; a batch hands them to its progress only).
-    #[serde(skip)]
+    #[serde(skip, default)]
     pub notes: Vec<String>,
 }
 
