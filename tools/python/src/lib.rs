@@ -429,6 +429,27 @@ fn report<'py>(
     from_json(py, &Report::new(files, ms, workers))
 }
 
+/// Check bake options as `bake` would (`TypeError` or `ValueError` naming the option, and
+/// `celhull.Error` for a bad config), baking nothing: for a driver that sends bakes elsewhere.
+#[pyfunction]
+#[pyo3(signature = (*, config=None, exclude_material=Vec::new(), exclude_mesh=Vec::new(), **options))]
+fn check_options(
+    config: Option<PathBuf>,
+    exclude_material: Vec<String>,
+    exclude_mesh: Vec<String>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<()> {
+    Request::new(
+        "check_options",
+        config,
+        false,
+        exclude_material,
+        exclude_mesh,
+        options,
+    )
+    .map(|_| ())
+}
+
 /// Every bake option the keyword arguments take, by Python name, with its help text (and
 /// the values it takes), from the library's settings table.
 fn options_table(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
@@ -457,5 +478,6 @@ fn _celhull(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch, m)?)?;
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(report, m)?)?;
+    m.add_function(wrap_pyfunction!(check_options, m)?)?;
     Ok(())
 }

@@ -68,7 +68,7 @@ def test_options_are_the_command_lines_flags(cli):
 
 
 def test_docstrings_and_stubs():
-    for fn in (celhull.bake, celhull.bake_bytes, celhull.batch, celhull.strip, celhull.inspect, celhull.plan, celhull.report):
+    for fn in (celhull.bake, celhull.bake_bytes, celhull.batch, celhull.strip, celhull.inspect, celhull.plan, celhull.report, celhull.check_options):
         assert fn.__doc__ and len(fn.__doc__) > 40, fn
     package = os.path.dirname(celhull.__file__)
     assert os.path.isfile(os.path.join(package, "py.typed"))
@@ -227,12 +227,17 @@ def test_bad_options_name_the_option_and_write_nothing(tmp_path, options, error,
         lambda: celhull.bake(ASSETS / "robot.glb", out / "robot.glb", **options),
         lambda: celhull.bake_bytes(read(ASSETS / "robot.glb"), **options),
         lambda: celhull.batch([ASSETS], out, **options),
+        lambda: celhull.check_options(**options),
     ):
         with pytest.raises(error) as e:
             call()
         assert names in str(e.value), f"{e.value!r} does not name {names}"
         assert "--" not in str(e.value), f"{e.value!r} names a flag, not the Python option"
     assert_nothing_written(out)
+
+
+def test_good_options_pass_the_check():
+    assert celhull.check_options(width=0.01, color="#1a1020", hull_as="mesh", exclude_material=["Eye*"]) is None
 
 
 def test_none_leaves_an_option_at_its_default(tmp_path):

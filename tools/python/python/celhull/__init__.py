@@ -15,10 +15,10 @@ parallel.
 
 import warnings as _warnings
 
-from ._celhull import OPTIONS, Error, __version__, bake, batch, inspect, plan, report, strip
+from ._celhull import OPTIONS, Error, __version__, bake, batch, check_options, inspect, plan, report, strip
 from ._celhull import bake_bytes as _bake_bytes
 
-__all__ = ["Error", "OPTIONS", "__version__", "bake", "bake_bytes", "batch", "inspect", "plan", "report", "strip"]
+__all__ = ["Error", "OPTIONS", "__version__", "bake", "bake_bytes", "batch", "check_options", "inspect", "plan", "report", "strip"]
 
 
 def bake_bytes(data, name="model.glb", **options):

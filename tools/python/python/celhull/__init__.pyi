@@ -67,3 +67,12 @@ def plan(inputs: Union[_Path, Sequence[_Path]], out_dir: _Path, suffix: Optional
 
 def report(files: Sequence[Dict[str, Any]], ms: float = ..., workers: int = ...) -> Dict[str, Any]:
     """A ``--report`` object over file entries baked apart."""
+
+def check_options(
+    *,
+    config: Optional[_Path] = ...,
+    exclude_material: Sequence[str] = ...,
+    exclude_mesh: Sequence[str] = ...,
+    **options: _Option,
+) -> None:
+    """Check bake options as ``bake`` would, baking nothing."""
