@@ -1,10 +1,12 @@
-"""Re-bakes one object's outline with the celhull command-line tool.
+"""Re-bakes one object's outline with celhull: in process when Blender's Python can import the
+celhull package (`pip install --target` a folder on Blender's sys.path), else with the celhull
+command-line tool.
 
-The object (without its old hull) is exported to a temporary GLB, baked with
-`celhull bake --hull-as mesh`, and only the new hull comes back: it becomes a child object of the
-original, which keeps everything else it had (modifiers, materials, custom data). Nothing else
-in the scene is touched: the temporary copy and everything the import brought besides the hull
-are removed again.
+The object (without its old hull) is exported to a temporary GLB, baked with `--hull-as mesh`
+(`celhull.bake(..., hull_as="mesh")` in process), and only the new hull comes back: it becomes a
+child object of the original, which keeps everything else it had (modifiers, materials, custom
+data). Nothing else in the scene is touched: the temporary copy and everything the import
+brought besides the hull are removed again.
 """
 
 import os
@@ -34,6 +36,16 @@ def find_celhull(configured=""):
             return path
         return None
     return shutil.which("celhull")
+
+
+def celhull_module():
+    """The celhull Python package when it can be imported here (a bake in process), else None."""
+    try:
+        import celhull
+    except ImportError:
+        return None
+    # an unrelated module or folder of that name is not ours
+    return celhull if callable(getattr(celhull, "bake", None)) and hasattr(celhull, "Error") else None
 
 
 def body_of(obj):
@@ -129,6 +141,17 @@ def _export_copy(context, obj, path):
             bpy.data.meshes.remove(mesh)
 
 
+def _bake_in_process(module, src, dst, width, color):
+    try:
+        module.bake(src, dst, hull_as="mesh", width=float(width), color=outline.hex_color(color), force=True)
+    except module.Error as e:
+        raise RebakeError(f"celhull bake: {e}") from e
+    except (TypeError, ValueError) as e:
+        raise RebakeError(f"celhull bake: {e}") from e
+    if not os.path.isfile(dst):
+        raise RebakeError("celhull bake wrote no file")
+
+
 def _bake(binary, src, dst, width, color):
     args = [binary, "bake", src, "-o", dst, "--hull-as", "mesh", "--width", repr(float(width)), "--color", outline.hex_color(color), "-q"]
     try:
@@ -217,13 +240,21 @@ def _follow_shape_keys(hull, body):
         var.targets[0].data_path = f'key_blocks["{source}"].value'
 
 
-def rebake(context, obj, width, color, binary):
-    """Replaces obj's outline by a new bake at `width` (scene units) and linear `color`.
-    Returns the new hull objects. Raises RebakeError (the scene unchanged) when it cannot."""
+#: `rebake`'s default module: whatever `celhull_module()` finds.
+FIND = object()
+
+
+def rebake(context, obj, width, color, binary, module=FIND):
+    """Replaces obj's outline by a new bake at `width` (scene units) and linear `color`, with the
+    celhull package `module` in process (by default the importable one) or, when there is none
+    (None), the celhull `binary`. Returns the new hull objects. Raises RebakeError (the scene
+    unchanged) when it cannot."""
+    if module is FIND:
+        module = celhull_module()
     if obj is None or obj.type != "MESH":
         raise RebakeError("select a mesh object to re-bake")
-    if not binary:
-        raise RebakeError("the celhull binary was not found: put it on PATH or set it in the add-on's preferences")
+    if module is None and not binary:
+        raise RebakeError("the celhull binary was not found: put it on PATH or set it in the add-on's preferences (or install the celhull Python package)")
     if not (width > 0):
         raise RebakeError("the outline width must be more than 0")
     selected = [o for o in context.view_layer.objects if o.select_get()]
@@ -233,7 +264,10 @@ def rebake(context, obj, width, color, binary):
         src = os.path.join(tmp, "object.glb")
         dst = os.path.join(tmp, "object.outlined.glb")
         _export_copy(context, obj, src)
-        _bake(binary, src, dst, width, color)
+        if module is not None:
+            _bake_in_process(module, src, dst, width, color)
+        else:
+            _bake(binary, src, dst, width, color)
         hulls = _import_hulls(context, dst)
     except Exception:
         _restore_selection(context, selected, active)

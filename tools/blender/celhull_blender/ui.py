@@ -47,7 +47,11 @@ class CelhullPreferences(bpy.types.AddonPreferences):
         layout = self.layout
         layout.prop(self, "celhull_path")
         found = rebake.find_celhull(self.celhull_path)
-        layout.label(text=f"Using: {found}" if found else "celhull not found (needed only to re-bake)", icon="CHECKMARK" if found else "ERROR")
+        module = rebake.celhull_module()
+        if module is not None:
+            layout.label(text=f"Re-bakes in process: celhull {getattr(module, '__version__', '')} (Python package)", icon="CHECKMARK")
+        else:
+            layout.label(text=f"Using: {found}" if found else "celhull not found (needed only to re-bake)", icon="CHECKMARK" if found else "ERROR")
         layout.prop(self, "setup_on_import")
 
 
@@ -120,7 +124,7 @@ class CELHULL_OT_select_hulls(bpy.types.Operator):
 
 
 class CELHULL_OT_rebake(bpy.types.Operator):
-    """Re-bake the outline of the selected objects with the celhull tool, at the panel's width and colour"""
+    """Re-bake the outline of the selected objects with celhull (the Python package in process, or the tool), at the panel's width and colour"""
 
     bl_idname = "celhull.rebake"
     bl_label = "Re-bake Selected"
@@ -178,7 +182,7 @@ class CELHULL_PT_sidebar(bpy.types.Panel):
         box.prop(settings, "color")
         box.operator(CELHULL_OT_rebake.bl_idname)
         prefs = preferences()
-        if rebake.find_celhull(prefs.celhull_path if prefs else "") is None:
+        if rebake.celhull_module() is None and rebake.find_celhull(prefs.celhull_path if prefs else "") is None:
             box.label(text="celhull not found: set it in the preferences", icon="ERROR")
 
 

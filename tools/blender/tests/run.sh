@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Headless tests of the celhull Blender add-on (tools/blender/celhull_blender), with the real
-# celhull binary:  tools/blender/tests/run.sh CELHULL_BIN [WORK_DIR] [--only NAME]
+# celhull binary:  tools/blender/tests/run.sh CELHULL_BIN [WORK_DIR] [--only NAME] [--celhull-python DIR]
+# (DIR: the celhull Python package, `pip install --target DIR tools/python`, for the in-process
+# re-bake; without it that path is not tested, which fails under CI).
 # Builds the add-on's zip, installs it into a temporary user-scripts folder (never the user's own)
 # and runs test_addon.py in `blender -b --factory-startup --python-exit-code 1`, under xvfb-run
 # when there is no display (Eevee and Workbench need OpenGL).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../../.." && pwd)"
-[ $# -ge 1 ] || { echo "usage: $0 CELHULL_BIN [WORK_DIR] [--only NAME]" >&2; exit 2; }
+[ $# -ge 1 ] || { echo "usage: $0 CELHULL_BIN [WORK_DIR] [--only NAME] [--celhull-python DIR]" >&2; exit 2; }
 bin="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
 shift
 work="${CARGO_TARGET_DIR:-$root/target}/blender-addon-tests"

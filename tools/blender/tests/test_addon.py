@@ -4,7 +4,8 @@
 # It installs the zip as a user would (Preferences > Add-ons > Install), enables it, imports
 # files baked by the real celhull binary with File > Import > glTF 2.0 (bpy.ops.import_scene.gltf)
 # and checks the renders' pixels in Workbench, Eevee and Cycles, the panel's operators and the
-# re-bake. Exits non-zero when a test fails.
+# re-bake (in process with the celhull Python package from --celhull-python DIR, and with the
+# binary). Exits non-zero when a test fails.
 import argparse
 import math
 import os
@@ -553,6 +554,44 @@ def rebake_follows_armature_and_shape_keys():
     assert far < 0.06, f"posed, 5% of the hull is more than {far:.3f} from the body (width 0.02): it does not follow"
 
 
+def celhull_package():
+    """The celhull Python package given by --celhull-python (importable here), or None: then a
+    loud note, and a failure under CI."""
+    module = addon().rebake.celhull_module()
+    if module is None:
+        message = "*** the celhull Python package is not importable (run.sh ... --celhull-python DIR): its re-bake path is NOT tested ***"
+        print(f"   {message}")
+        assert not os.environ.get("CI"), message
+    return module
+
+
+def hull_points(body):
+    out = addon().outline
+    hull = next(c for c in body.children if out.is_hull_object(c))
+    return sorted(tuple(round(x, 5) for x in hull.matrix_world @ v.co) for v in hull.data.vertices)
+
+
+@test
+def rebake_in_process_and_with_the_binary_make_the_same_hull():
+    module = celhull_package()
+    if module is None:
+        return
+    fresh()
+    knot = next(o for o in import_gltf(files()["plain"]) if o.type == "MESH")
+    rb = addon().rebake
+    # the operator bakes in process: no binary is needed
+    bpy.context.preferences.addons[ADDON].preferences.celhull_path = "/no/such/celhull"
+    rebake_selected(knot, 0.03, (0.0, 0.5, 1.0))
+    in_process = hull_points(knot)
+    assert in_process, "no hull vertices"
+    assert addon().outline.outline_materials_of(next(c for c in knot.children if addon().outline.is_hull_object(c)))[0]["celhull"]["color"].lower() == addon().outline.hex_color((0.0, 0.5, 1.0)).lower()
+    # the same re-bake through the binary, the module put aside: the same hull
+    rb.rebake(bpy.context, knot, 0.03, (0.0, 0.5, 1.0), ARGS.celhull, module=None)
+    assert hull_points(knot) == in_process, "the binary's hull differs from the in-process one"
+    assert len([c for c in knot.children if addon().outline.is_hull_object(c)]) == 1
+    print(f"   in process: celhull {module.__version__} from {os.path.dirname(module.__file__)}")
+
+
 @test
 def rebake_errors_leave_the_scene_unchanged():
     fresh()
@@ -560,10 +599,26 @@ def rebake_errors_leave_the_scene_unchanged():
     knot = next(o for o in objs if o.type == "MESH")
     before = (sorted(o.name for o in bpy.data.objects), sorted(m.name for m in bpy.data.meshes), snapshot(knot))
     rb = addon().rebake
-    for binary, width, want in ((None, 0.02, "not found"), (ARGS.celhull, 0.0, "more than 0"), ("/bin/false", 0.02, "exited 1")):
+
+    class Failing:
+        """A celhull package whose bake fails as a bad file does."""
+
+        class Error(Exception):
+            pass
+
+        @staticmethod
+        def bake(src, dst, **options):
+            raise Failing.Error(f"{src}: bad JSON at line 1")
+
+    # the binary path (no package), then the in-process path (a failing package, the real one)
+    cases = [(None, None, 0.02, "not found"), (ARGS.celhull, None, 0.0, "more than 0"), ("/bin/false", None, 0.02, "exited 1"),
+             (None, Failing, 0.02, "bad JSON at line 1")]
+    if celhull_package() is not None:
+        cases.append((None, celhull_package(), 0.0, "more than 0"))
+    for binary, module, width, want in cases:
         try:
-            rb.rebake(bpy.context, knot, width, (0, 0, 0), binary)
-            raise AssertionError(f"no error for binary={binary} width={width}")
+            rb.rebake(bpy.context, knot, width, (0, 0, 0), binary, module=module)
+            raise AssertionError(f"no error for binary={binary} module={module} width={width}")
         except rb.RebakeError as e:
             assert want in str(e), str(e)
         after = (sorted(o.name for o in bpy.data.objects), sorted(m.name for m in bpy.data.meshes), snapshot(knot))
@@ -666,7 +721,17 @@ def main():
     p.add_argument("--knot", required=True)
     p.add_argument("--work", required=True)
     p.add_argument("--only", default="")
+    p.add_argument("--celhull-python", default="", help="a folder holding the celhull Python package (pip install --target)")
     ARGS = p.parse_args(sys.argv[sys.argv.index("--") + 1:])
+    if ARGS.celhull_python:
+        # where a user installs it: the user scripts' addons/modules, on Blender's sys.path
+        import importlib
+        import shutil
+
+        modules = os.path.join(os.environ.get("BLENDER_USER_SCRIPTS", ""), "addons", "modules")
+        assert modules in sys.path, f"{modules} is not on Blender's sys.path: {sys.path}"
+        shutil.copytree(ARGS.celhull_python, modules, dirs_exist_ok=True)
+        importlib.invalidate_caches()
     os.makedirs(ARGS.work, exist_ok=True)
     # installed as a user does it (into BLENDER_USER_SCRIPTS, set by run.sh to a temporary folder)
     assert os.environ.get("BLENDER_USER_SCRIPTS"), "run through tools/blender/tests/run.sh (BLENDER_USER_SCRIPTS unset)"
