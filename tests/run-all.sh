@@ -3,8 +3,10 @@
 # compiler, Mesa's software Vulkan, Xvfb, Node.js, Chromium, Blender with python3-numpy come
 # from apt; the pinned npm packages are installed by the suites themselves), then runs
 # formatting and lint checks, the Rust tests of both crates (the player's render on lavapipe),
-# the window check under Xvfb, the Blender add-on's tests and the real-viewer conformance suite
-# (three.js, the Khronos renderer, Babylon.js, Blender). Exits non-zero on the first failure.
+# the Python package's tests (a venv; pip fetches maturin, pytest and Ray from PyPI) and the Ray
+# example on a local cluster, the window check under Xvfb, the Blender add-on's tests and the
+# real-viewer conformance suite (three.js, the Khronos renderer, Babylon.js, Blender). Exits
+# non-zero on the first failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -33,6 +35,7 @@ command -v blender >/dev/null || need+=(blender)
 dpkg -s python3-numpy >/dev/null 2>&1 || need+=(python3-numpy)
 command -v make >/dev/null || need+=(make)       # the Makefile recipe of tests/batch.rs
 command -v script >/dev/null || need+=(bsdutils) # a pseudo-terminal for the progress bar test
+python3 -c 'import ensurepip, venv' 2>/dev/null || need+=(python3-venv) # the Python package's venv
 if [ ${#need[@]} -gt 0 ]; then
   echo "installing: ${need[*]}"
   as_root apt-get update -qq
@@ -67,6 +70,27 @@ work="$target_dir/run-all"
 mkdir -p "$work"
 "$bin/celhull" bake assets/knot.glb -o "$work/knot.outlined.glb" -q
 
+# The Python package, as a user installs it (pip builds it with maturin, fetched by pip), in a
+# fresh venv; a dev build like the binaries above (a release build would add minutes), which the
+# tests compare with the debug CLI byte for byte. Also put into a folder for Blender's Python.
+say "Python package (tools/python: pip install into a venv, pytest)"
+t0=$SECONDS
+venv="$target_dir/python-venv"
+python3 -m venv --clear "$venv"
+export MATURIN_PEP517_ARGS="--profile dev"
+"$venv/bin/pip" install -q tools/python pytest
+rm -rf "$work/blender-python"
+"$venv/bin/pip" install -q --no-deps --target "$work/blender-python" tools/python
+CELHULL_BIN="$bin/celhull" "$venv/bin/python" -m pytest tools/python/tests --ignore=tools/python/tests/test_ray.py -q
+echo "Python package: $((SECONDS - t0)) s"
+
+say "Ray (tools/python/examples/ray_bake.py on local clusters against the CLI batch)"
+t0=$SECONDS
+"$venv/bin/pip" install -q "ray==2.61.0"
+CELHULL_BIN="$bin/celhull" "$venv/bin/python" -m pytest tools/python/tests/test_ray.py -q
+unset MATURIN_PEP517_ARGS
+echo "Ray: $((SECONDS - t0)) s"
+
 say "celhull-player in a window (Xvfb)"
 shot="$work/window.png"
 log="$work/window.log"
@@ -87,7 +111,7 @@ echo "window ok: $(tail -n 1 "$log"); screenshot $shot (spread $spread)"
 
 say "Blender add-on (headless, Blender $(blender --version 2>/dev/null | head -n 1 | cut -d' ' -f2))"
 t0=$SECONDS
-tools/blender/tests/run.sh "$bin/celhull" "$work/blender-addon"
+tools/blender/tests/run.sh "$bin/celhull" "$work/blender-addon" --celhull-python "$work/blender-python"
 echo "add-on tests: $((SECONDS - t0)) s"
 
 say "real viewers: three.js, the Khronos Sample Renderer, Babylon.js and Blender (plain Eevee; Solid, Eevee, Cycles with the add-on)"
