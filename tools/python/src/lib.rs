@@ -158,14 +158,15 @@ impl Request {
     }
 }
 
-/// JSON text (the library's report types, serialized) as Python objects.
-fn from_json<'py>(py: Python<'py>, json: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+/// One of the library's report types as Python objects, through its JSON: exactly what a
+/// reader of `--report` gets from `json.load`.
+fn to_python<'py>(py: Python<'py>, json: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
     let text = serde_json::to_string(json).map_err(|e| PyValueError::new_err(e.to_string()))?;
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// Python objects as the library's report types.
-fn to_json<T: serde::de::DeserializeOwned>(value: &Bound<'_, PyAny>) -> PyResult<T> {
+/// Python objects (report entries) as one of the library's report types, through JSON.
+fn from_python<T: serde::de::DeserializeOwned>(value: &Bound<'_, PyAny>) -> PyResult<T> {
     let text: String = value
         .py()
         .import("json")?
@@ -181,7 +182,7 @@ fn file_error(py: Python<'_>, report: &FileReport) -> PyErr {
         .clone()
         .unwrap_or_else(|| format!("{}: failed", report.input));
     let err = Error::new_err(message);
-    if let Ok(entry) = from_json(py, report) {
+    if let Ok(entry) = to_python(py, report) {
         let _ = err.value(py).setattr("report", entry);
     }
     err
@@ -250,7 +251,7 @@ fn bake<'py>(
     if report.status == Status::Failed {
         return Err(file_error(py, &report));
     }
-    from_json(py, &report)
+    to_python(py, &report)
 }
 
 /// Bake a model held in memory and return the baked GLB: the bytes `celhull bake NAME -o
@@ -282,7 +283,7 @@ fn bake_bytes<'py>(
     let load = request.load.clone();
     let result = py.detach(|| library_batch::bake_bytes(&data, &name, &options, &load));
     match result {
-        Ok((glb, report)) => Ok((PyBytes::new(py, &glb), from_json(py, &report)?)),
+        Ok((glb, report)) => Ok((PyBytes::new(py, &glb), to_python(py, &report)?)),
         Err(e) => Err(Error::new_err(e.to_string())),
     }
 }
@@ -328,7 +329,7 @@ fn inspect<'py>(
             celhull::frontend::inspect::inspect(&doc)
         })
         .map_err(|e| Error::new_err(e.to_string()))?;
-    from_json(py, &summary)
+    to_python(py, &summary)
 }
 
 /// Bake many files (paths, folders, globs) into `out_dir`, mirroring their tree, as `celhull
@@ -381,7 +382,7 @@ fn batch<'py>(
         )?;
         Ok(library_batch::run(&jobs, &settings, &library_batch::Quiet))
     });
-    from_json(py, &report.map_err(Error::new_err)?)
+    to_python(py, &report.map_err(Error::new_err)?)
 }
 
 /// The (input, output) pairs `batch` (and `celhull bake INPUTS --out-dir OUT_DIR`) would bake,
@@ -425,8 +426,8 @@ fn report<'py>(
     ms: f64,
     workers: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let files: Vec<FileReport> = to_json(files)?;
-    from_json(py, &Report::new(files, ms, workers))
+    let files: Vec<FileReport> = from_python(files)?;
+    to_python(py, &Report::new(files, ms, workers))
 }
 
 /// Check bake options as `bake` would (`TypeError` or `ValueError` naming the option, and
