@@ -1,7 +1,9 @@
 //! A short, seeded, bounded mutation pass over every model of assets/ and the corpus (the
 //! long coverage-guided campaign is tools/fuzz.sh): each mutated file is loaded, baked and
-//! written in-process, and some go through the command line too. A panic, a hang over 10 s,
-//! a partial output or an error of more than one line fails the test; crashers found by the
+//! written in-process, and some go through the command line too. A panic, a hang (over 10 s,
+//! or ten times the original's own bake where that is longer: a debug build on a loaded
+//! machine bakes the 2k cut-out images slowly), a partial output or an error of more than one
+//! line fails the test; crashers found by the
 //! campaign are replayed by tests/fuzz_regressions.rs.
 
 mod common;
@@ -10,6 +12,11 @@ use common::*;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
+
+/// A mutant that takes longer than this (or ten times its original's bake) hangs.
+const HANG: Duration = Duration::from_secs(10);
+/// The longest an original model may take to bake in-process.
+const ORIGINAL_LIMIT: Duration = Duration::from_secs(120);
 
 /// xorshift64*: a fixed seed gives the same mutations on every machine.
 struct Rng(u64);
@@ -129,9 +136,9 @@ fn mutate_glb_json(rng: &mut Rng, bytes: &[u8]) -> Option<Vec<u8>> {
     Some(out)
 }
 
-/// Load, bake and write `path` in-process on a thread of its own: a panic or more than 10 s
-/// is a failure; an error must be one line.
-fn in_process(path: &Path) -> Result<(), String> {
+/// Load, bake and write `path` in-process on a thread of its own: a panic or more than
+/// `limit` is a failure; an error must be one line.
+fn in_process(path: &Path, limit: Duration) -> Result<(), String> {
     let (tx, rx) = mpsc::channel();
     let file = path.to_path_buf();
     std::thread::spawn(move || {
@@ -148,8 +155,8 @@ fn in_process(path: &Path) -> Result<(), String> {
         });
         let _ = tx.send(result);
     });
-    match rx.recv_timeout(Duration::from_secs(10)) {
-        Err(_) => Err("hangs (over 10 s)".into()),
+    match rx.recv_timeout(limit) {
+        Err(_) => Err(format!("hangs (over {:.0} s)", limit.as_secs_f64())),
         Ok(Err(_)) => Err("panics".into()),
         Ok(Ok(Err(e))) if e.to_string().contains('\n') => Err(format!("a multi-line error: {e}")),
         Ok(Ok(Ok(Some(e)))) => Err(format!("wrote a file it cannot read back: {e}")),
@@ -220,6 +227,14 @@ fn mutated_models_never_panic_hang_or_leave_partial_output() {
             }
         }
         let target = dir.path().join(model.file_name().unwrap());
+        // The original first: it must bake, and its time sets what a hang is for its mutants.
+        std::fs::write(&target, &original).unwrap();
+        let start = std::time::Instant::now();
+        if let Err(e) = in_process(&target, ORIGINAL_LIMIT) {
+            failures.push(format!("{}: the original fails: {e}", model.display()));
+            continue;
+        }
+        let limit = HANG.max(start.elapsed() * 10);
         let big = original.len() > 1 << 20;
         let (in_proc, cli) = if big { (8, 2) } else { (48, 6) };
         let mut rng = Rng(0x9E37_79B9_7F4A_7C15 ^ (m as u64 + 1));
@@ -231,7 +246,7 @@ fn mutated_models_never_panic_hang_or_leave_partial_output() {
             };
             std::fs::write(&target, &mutated).unwrap();
             let result = if k < in_proc {
-                in_process(&target)
+                in_process(&target, limit)
             } else {
                 command_line(&target, out_dir.path())
             };
@@ -246,11 +261,6 @@ fn mutated_models_never_panic_hang_or_leave_partial_output() {
                     keep.display()
                 ));
             }
-        }
-        // The original still loads (the copies were the right ones).
-        std::fs::write(&target, &original).unwrap();
-        if let Err(e) = in_process(&target) {
-            failures.push(format!("{}: the original fails: {e}", model.display()));
         }
     }
     eprintln!("{cases} mutants of {} models", models.len());
