@@ -122,16 +122,6 @@ pub struct MeshSetup<'a> {
 /// Cost: one directions pass (O(triangles)); for non-similarity transforms and skins, one more
 /// copy of the positions in world space.
 pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offsets {
-    let MeshSetup {
-        placement,
-        triangles,
-        skin,
-        factors,
-        width,
-        directions: ref options,
-    } = *setup;
-    let factor = |v: usize| factors.map_or(1.0, |f| f[v]);
-    let wants_back = back_for.iter().any(|&b| b);
     // A node that scales to nothing (or a matrix that is not a transform) has no inverse to
     // map world offsets back with: offset in the mesh's own units, as if it were not there.
     let singular = |m: &Mat4| {
@@ -139,45 +129,69 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
         !(d.is_finite() && d.abs() > f32::MIN_POSITIVE)
     };
     let identity = Placement::Rigid(Mat4::IDENTITY);
-    let placement = match placement {
+    let placement = match setup.placement {
         Placement::Rigid(m) if singular(m) => &identity,
         other => other,
     };
-    if let Placement::Rigid(m) = placement {
-        let a = Mat3::from_mat4(*m);
-        if let Some(scale) = similarity_scale(&a) {
-            // Rotation and uniform scale keep angles: work in mesh space, divide by the scale.
-            let dirs = directions::directions(positions, triangles, options, back_for);
-            let offsets: Vec<Vec3> = dirs
-                .directions
-                .iter()
-                .enumerate()
-                .map(|(v, d)| *d * (width * factor(v) * dirs.lengths[v] / scale))
-                .collect();
-            let card = if wants_back {
-                (0..offsets.len())
-                    .map(|v| {
-                        if !back_for[v] {
-                            return CardOffsets::default();
-                        }
-                        let k = width * factor(v) / scale;
-                        let normal = dirs.normal(v);
-                        CardOffsets {
-                            back: -normal * (k * dirs.back_lengths[v]),
-                            rim: rim_offsets(dirs.across(v), normal, k, |d| d),
-                        }
-                    })
-                    .collect()
-            } else {
-                Vec::new()
-            };
-            return finite(Offsets {
-                offsets: per_kind(offsets, card),
-                directions: dirs,
-            });
-        }
+    if let Placement::Rigid(m) = placement
+        && let Some(scale) = similarity_scale(&Mat3::from_mat4(*m))
+    {
+        return similar_offsets(setup, positions, back_for, scale);
     }
-    let mut maps = linear_maps(placement, positions.len(), skin);
+    mapped_offsets(setup, placement, positions, back_for)
+}
+
+/// [`offsets`] under a rotation and uniform `scale`, which keep angles: directions in mesh
+/// space, the width divided by the scale.
+fn similar_offsets(
+    setup: &MeshSetup,
+    positions: &[Vec3],
+    back_for: &[bool],
+    scale: f32,
+) -> Offsets {
+    let factor = |v: usize| setup.factors.map_or(1.0, |f| f[v]);
+    let width = setup.width;
+    let dirs = directions::directions(positions, setup.triangles, &setup.directions, back_for);
+    let offsets: Vec<Vec3> = dirs
+        .directions
+        .iter()
+        .enumerate()
+        .map(|(v, d)| *d * (width * factor(v) * dirs.lengths[v] / scale))
+        .collect();
+    let card = if back_for.iter().any(|&b| b) {
+        (0..offsets.len())
+            .map(|v| {
+                if !back_for[v] {
+                    return CardOffsets::default();
+                }
+                let k = width * factor(v) / scale;
+                let normal = dirs.normal(v);
+                CardOffsets {
+                    back: -normal * (k * dirs.back_lengths[v]),
+                    rim: rim_offsets(dirs.across(v), normal, k, |d| d),
+                }
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
+    finite(Offsets {
+        offsets: per_kind(offsets, card),
+        directions: dirs,
+    })
+}
+
+/// [`offsets`] under any other `placement` (non-uniform scale, shear, skins): directions of
+/// the surface in world space, each offset mapped back through its vertex's linear map.
+fn mapped_offsets(
+    setup: &MeshSetup,
+    placement: &Placement,
+    positions: &[Vec3],
+    back_for: &[bool],
+) -> Offsets {
+    let factor = |v: usize| setup.factors.map_or(1.0, |f| f[v]);
+    let wants_back = back_for.iter().any(|&b| b);
+    let mut maps = linear_maps(placement, positions.len(), setup.skin);
     // A mirroring node turns the world-space winding over, and with it every cross product and
     // fold test: mirror once more (in x) so that the world copy keeps the mesh's orientation.
     if let [only] = maps.as_mut_slice()
@@ -192,7 +206,7 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
         .with_min_len(4096)
         .map(|(v, p)| map(v).transform_point3(*p))
         .collect();
-    let dirs = directions::directions(&world, triangles, options, back_for);
+    let dirs = directions::directions(&world, setup.triangles, &setup.directions, back_for);
     // World-space offsets of vertex v mapped back: along its direction, behind the surface and
     // across the boundary.
     let all = |v: usize| -> (Vec3, CardOffsets) {
@@ -200,7 +214,7 @@ pub fn offsets(setup: &MeshSetup, positions: &[Vec3], back_for: &[bool]) -> Offs
         // Cross products of triangles mirrored by their skin point inward: flip them back out
         // (their fold lengths are then those of the other side; mirrored skins are rare).
         let flip = if a.determinant() < 0.0 { -1.0 } else { 1.0 };
-        let k = width * factor(v);
+        let k = setup.width * factor(v);
         let inv = a.inverse();
         let front = inv * (dirs.directions[v] * (flip * k * dirs.lengths[v]));
         if !(wants_back && back_for[v]) {
