@@ -380,17 +380,19 @@ fn no_circles_inside_a_layer() {
     );
 }
 
-fn sources_of_both_crates() -> Vec<PathBuf> {
+/// The sources of every crate of the workspace (the library, the player, the Python binding).
+fn sources_of_all_crates() -> Vec<PathBuf> {
     let root = repo();
-    let mut files = rust_files(&root.join("tools/src"));
-    files.extend(rust_files(&root.join("player/src")));
-    files
+    ["tools/src", "player/src", "tools/python/src"]
+        .iter()
+        .flat_map(|dir| rust_files(&root.join(dir)))
+        .collect()
 }
 
 #[test]
 fn no_source_file_is_over_700_lines_before_its_tests() {
     let mut long = Vec::new();
-    for file in sources_of_both_crates() {
+    for file in sources_of_all_crates() {
         let text = std::fs::read_to_string(&file).expect("readable source");
         let lines = text
             .lines()
@@ -483,7 +485,7 @@ fn says_why_long(text: &[&str], at: usize) -> bool {
 #[test]
 fn long_functions_say_why() {
     let mut unexplained = Vec::new();
-    for file in sources_of_both_crates() {
+    for file in sources_of_all_crates() {
         let text = std::fs::read_to_string(&file).expect("readable source");
         let raw: Vec<&str> = text.lines().collect();
         for (at, name, len) in long_functions(&code_of(&text)) {
