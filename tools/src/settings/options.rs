@@ -746,6 +746,7 @@ mod tests {
             alpha_cutout: Some(AlphaCutout::Ignore),
             max_width_frac_of_part: Some(0.5),
             vrm_outline: Some(VrmOutline::Bake),
+            offset_attribute: Some(true),
         };
         assert_eq!(all.keys(), keys);
         let hull_as = OptionSet::settings()
