@@ -64,9 +64,18 @@ pub(super) fn limit_to_feature_size(
     if width.is_nan() || width <= 0.0 {
         return None;
     }
+    // One fraction for the whole surface (the usual case) saves two lookups a vertex.
+    let first = s.parts.first().map(|p| p.options.max_width_frac_of_part);
+    let uniform = first.filter(|&f| {
+        s.parts
+            .iter()
+            .all(|p| p.options.max_width_frac_of_part.to_bits() == f.to_bits())
+    });
     let frac = |w: usize| {
-        let v = welded.first_source[w] as usize;
-        s.parts[part_of[v] as usize].options.max_width_frac_of_part
+        uniform.unwrap_or_else(|| {
+            let v = welded.first_source[w] as usize;
+            s.parts[part_of[v] as usize].options.max_width_frac_of_part
+        })
     };
     let line = |w: usize| width * factors.map_or(1.0, |f| f[w]);
     // How far each vertex looks: a feature at least line / frac thick keeps its line.
@@ -92,27 +101,25 @@ pub(super) fn limit_to_feature_size(
             }
         }
     }
+    drop(reach);
     cap_open_solids(world, components, open, cards, &mut size);
-    let mut limited: Vec<f32> = (0..size.len())
-        .map(|w| line(w).min(frac(w) * size[w]))
-        .collect();
-    if !limited.iter().enumerate().any(|(w, &l)| l < line(w)) {
-        return None;
+    // In place: the sizes become the limited widths, then each vertex's share of its line.
+    let mut limited = size;
+    for (w, l) in limited.iter_mut().enumerate() {
+        *l = line(w).min(frac(w) * *l);
     }
     let seeds: Vec<u32> = (0..limited.len() as u32)
         .filter(|&w| limited[w as usize] < line(w as usize))
         .collect();
+    if seeds.is_empty() {
+        return None;
+    }
     taper(world, &s.triangles, &seeds, &mut limited);
-    let share: Vec<f32> = (0..limited.len())
-        .map(|w| {
-            let l = line(w);
-            if l > 0.0 {
-                (limited[w] / l).min(1.0)
-            } else {
-                1.0
-            }
-        })
-        .collect();
+    let mut share = limited;
+    for (w, k) in share.iter_mut().enumerate() {
+        let l = line(w);
+        *k = if l > 0.0 { (*k / l).min(1.0) } else { 1.0 };
+    }
     note_thinned(&share, cards, notes);
     Some(share)
 }
@@ -158,37 +165,45 @@ fn cap_open_solids(
 
 /// Lower `widths` (per welded vertex) until none is more than [`TAPER`] times the length of
 /// an edge wider than its neighbour's across it: a Dijkstra from the thinned vertices `seeds`
-/// outward,
-/// which only ever lowers a width (a thin feature keeps its limit) and stops where the full
-/// width is reached.
+/// outward, which only ever lowers a width (a thin feature keeps its limit) and stops where
+/// the full width is reached.
 ///
-/// Cost: the vertices' edges in compressed rows (one pass over the triangles), then
-/// O(E log V) over the vertices it lowers and their neighbours.
+/// Cost: a pass over the vertices to find those near a seed (see [`near_seeds`]), their edges
+/// in compressed rows (one pass over the triangles), then O(E log V) over the vertices it
+/// lowers and their neighbours. The rows are only those of the vertices near a seed: on a
+/// 1M-triangle mesh with a few thin spots, 2 MiB, not 26.
 fn taper(world: &[Vec3], triangles: &[[u32; 3]], seeds: &[u32], widths: &mut [f32]) {
     let n = widths.len();
-    let mut start = vec![0u32; n + 1];
-    for t in triangles
-        .iter()
-        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-    {
+    let local = near_seeds(world, seeds, widths);
+    let id = |v: u32| match &local {
+        Some((ids, _)) => ids[v as usize],
+        None => v,
+    };
+    let rows = local.as_ref().map_or(n, |(_, count)| *count);
+    let proper = |t: &&[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+    let mut start = vec![0u32; rows + 1];
+    for t in triangles.iter().filter(proper) {
         for &v in t {
-            start[v as usize + 1] += 2;
+            let i = id(v);
+            if i != u32::MAX {
+                start[i as usize + 1] += 2;
+            }
         }
     }
-    for i in 0..n {
+    for i in 0..rows {
         start[i + 1] += start[i];
     }
     let mut fill = start.clone();
-    let mut next = vec![0u32; start[n] as usize];
-    for t in triangles
-        .iter()
-        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-    {
+    let mut next = vec![0u32; start[rows] as usize];
+    for t in triangles.iter().filter(proper) {
         for k in 0..3 {
-            let v = t[k] as usize;
+            let i = id(t[k]);
+            if i == u32::MAX {
+                continue;
+            }
             for o in [t[(k + 1) % 3], t[(k + 2) % 3]] {
-                next[fill[v] as usize] = o;
-                fill[v] += 1;
+                next[fill[i as usize] as usize] = o;
+                fill[i as usize] += 1;
             }
         }
     }
@@ -202,8 +217,13 @@ fn taper(world: &[Vec3], triangles: &[[u32; 3]], seeds: &[u32], widths: &mut [f3
         if w > widths[v as usize] {
             continue; // lowered since
         }
+        // Every vertex lowered is near a seed (see `near_seeds`): it has its row.
+        let i = id(v);
+        if i == u32::MAX {
+            continue;
+        }
         let p = world[v as usize];
-        for &o in &next[start[v as usize] as usize..start[v as usize + 1] as usize] {
+        for &o in &next[start[i as usize] as usize..start[i as usize + 1] as usize] {
             let reach = w + TAPER * (world[o as usize] - p).length();
             if reach < widths[o as usize] {
                 widths[o as usize] = reach;
@@ -211,6 +231,51 @@ fn taper(world: &[Vec3], triangles: &[[u32; 3]], seeds: &[u32], widths: &mut [f3
             }
         }
     }
+}
+
+/// The vertices the taper from `seeds` could lower, numbered 0.. in vertex order (the others
+/// `u32::MAX`), and how many: those within the widest of `widths` over [`TAPER`] of a seed
+/// (a lowered vertex's width is a seed's plus `TAPER` times a path's length, below its own, so
+/// the path, and the straight distance, is shorter than that), by a grid of cells that wide
+/// around the seeds. `None`: every vertex (no finite width, or most vertices are near a seed).
+#[allow(clippy::type_complexity)]
+fn near_seeds(world: &[Vec3], seeds: &[u32], widths: &[f32]) -> Option<(Vec<u32>, usize)> {
+    let top = widths
+        .iter()
+        .copied()
+        .filter(|w| w.is_finite())
+        .fold(0.0f32, f32::max);
+    // A hair over, for the rounding of the lengths along the path.
+    let cell = top / TAPER * 1.01;
+    if !(cell.is_finite() && cell > 0.0) || seeds.len() * 4 > world.len() {
+        return None;
+    }
+    let key = |p: Vec3| crate::hull::samples::cell_of(p, cell);
+    let mut around: std::collections::HashSet<glam::IVec3, crate::hull::samples::CellHasher> =
+        std::collections::HashSet::default();
+    for &v in seeds {
+        let c = key(world[v as usize]);
+        for x in -1..=1 {
+            for y in -1..=1 {
+                for z in -1..=1 {
+                    around.insert(c.saturating_add(glam::IVec3::new(x, y, z)));
+                }
+            }
+        }
+    }
+    let mut count = 0u32;
+    let ids = world
+        .iter()
+        .map(|&p| {
+            if around.contains(&key(p)) {
+                count += 1;
+                count - 1
+            } else {
+                u32::MAX
+            }
+        })
+        .collect();
+    (count as usize * 2 <= world.len()).then_some((ids, count as usize))
 }
 
 /// Count the thinned vertices for `-v`: how many, how many on cards, the thinnest and the

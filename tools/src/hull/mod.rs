@@ -26,6 +26,7 @@ pub mod mtoon;
 pub mod offset;
 pub mod parts;
 pub mod rays;
+pub mod samples;
 pub mod surface;
 #[cfg(test)]
 mod test_shapes;

@@ -16,11 +16,15 @@
 //! Samples: one vertex per cell of a grid half a reach wide (and per part) is measured, and
 //! every vertex of the cell takes its size; the line is then tapered along the surface (see
 //! `bake::widths`), so the cells do not show.
+//!
+//! Most samples are not thin, and a sample whose nearby faces all face its way (within 87
+//! degrees of its normal) cannot be: a ray only leaves through a face turned along it. Those
+//! are told from the boxes of their cells' normals, without a ray.
 
-use super::rays::SurfaceRays;
+use super::rays::{SurfaceRays, straight_in};
+use super::samples::{Faces, Samples};
 use glam::Vec3;
 use rayon::prelude::*;
-use std::collections::HashMap;
 
 /// The connected components of a welded surface (vertices joined by triangles).
 #[derive(Debug, Clone)]
@@ -72,9 +76,6 @@ pub fn components(vertex_count: usize, triangles: &[[u32; 3]]) -> Components {
     }
 }
 
-/// Samples are taken on a grid of cells this share of the largest reach wide.
-pub const SAMPLE_SPACING: f32 = 0.5;
-
 /// The half-angle of the cone of rays of the shape diameter, in degrees.
 pub const CONE_DEGREES: f32 = 25.0;
 
@@ -85,9 +86,12 @@ pub const CONE_DEGREES: f32 = 25.0;
 /// meet their own part's triangles, and none of the skipped ones. `mirrored`: the positions
 /// are mirrored from the winding's space (a node with a negative determinant).
 ///
-/// Cost: one pass over the triangles (a hash of their cells), one for the BVH's boxes, the
-/// BVH's build over a box per 8 triangles, then one short ray per sample (six more and six chords where it is thin), in parallel:
-/// O(T + samples log T), deterministic for any thread count.
+/// Cost: one pass over the triangles (a hash of their cells, skipped where a face shares its
+/// predecessor's), then per sample a look at the normals of the cells its straight-in rays
+/// span. Only where that cannot show the sample thick: the BVH's boxes and build (a box per
+/// 8 triangles, 8 bytes a triangle), and one or two short rays per sample (six more and six
+/// chords where it is thin), in parallel: O(T + samples log T), deterministic for any thread
+/// count. A part thicker everywhere than its reach (the 1M knot) casts no ray at all.
 pub fn solid_sizes(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
@@ -105,23 +109,69 @@ pub fn solid_sizes(
     if widest.is_nan() || widest <= 0.0 {
         return sizes;
     }
-    let samples = Samples::new(positions, triangles, parts, reach, &measured, widest);
+    let faces = Faces {
+        positions,
+        triangles,
+        part_of: &parts.of,
+        reach,
+        measured: &measured,
+        mirrored,
+    };
+    let samples = Samples::new(&faces, widest);
     if samples.triangle.is_empty() {
         return sizes;
+    }
+    let sign = if mirrored { -1.0 } else { 1.0 };
+    // Where the faces about a sample all face its way, its straight-in rays meet no far side
+    // (see `Samples::clear`): the sample is not thin, and no ray is cast. On a thick part
+    // that is every sample, and the BVH is not even built.
+    let clear: Vec<bool> = (0..samples.triangle.len())
+        .into_par_iter()
+        .map(|k| {
+            let t = triangles[samples.triangle[k] as usize];
+            samples.clear(k, positions, t, parts.of[t[0] as usize], sign)
+        })
+        .collect();
+    if clear.iter().all(|&c| c) {
+        return sizes;
+    }
+    // The BVH takes only the faces that the other samples' rays could meet (the same answers
+    // as over every face: a ray's answer is the nearest face it meets).
+    let mut near = vec![false; samples.triangle.len()];
+    let reached: Vec<Option<Vec<u32>>> = (0..samples.triangle.len())
+        .into_par_iter()
+        .filter(|&k| !clear[k])
+        .map(|k| {
+            let t = triangles[samples.triangle[k] as usize];
+            samples.reached(k, positions, t, parts.of[t[0] as usize])
+        })
+        .collect();
+    let every = samples.unplaced || reached.iter().any(Option::is_none);
+    for list in reached.iter().flatten() {
+        for &o in list {
+            near[o as usize] = true;
+        }
     }
     let rays = SurfaceRays::new(
         positions,
         triangles,
         |t| {
             let v = triangles[t][0] as usize;
-            measured(v).then(|| parts.of[v])
+            if !measured(v) {
+                return None;
+            }
+            let k = samples.of[t];
+            let taken = every || k == u32::MAX || near[k as usize] || samples.wide_face(t);
+            taken.then(|| parts.of[v])
         },
         mirrored,
     );
-    let sign = if mirrored { -1.0 } else { 1.0 };
     let measured_sizes: Vec<f32> = (0..samples.triangle.len())
         .into_par_iter()
         .map(|k| {
+            if clear[k] {
+                return f32::INFINITY;
+            }
             let t = triangles[samples.triangle[k] as usize];
             let [a, b, c] = t.map(|v| positions[v as usize]);
             let inward = -((b - a).cross(c - a) * sign).normalize_or_zero();
@@ -151,88 +201,6 @@ pub fn solid_sizes(
     sizes
 }
 
-/// The sampled faces of a surface: one per grid cell (of their centres) and part, with the
-/// largest reach of the vertices of the faces it stands for.
-struct Samples {
-    /// The sampled triangle of each sample.
-    triangle: Vec<u32>,
-    /// The largest reach among the vertices of the faces it stands for.
-    reach: Vec<f32>,
-    /// Per triangle, its sample (`u32::MAX`: not measured).
-    of: Vec<u32>,
-}
-
-impl Samples {
-    /// One sample per cell (`SAMPLE_SPACING` times `widest` wide) and part, among the faces
-    /// whose first vertex `measured` accepts.
-    fn new(
-        positions: &[Vec3],
-        triangles: &[[u32; 3]],
-        parts: &Components,
-        reach: &[f32],
-        measured: &dyn Fn(usize) -> bool,
-        widest: f32,
-    ) -> Samples {
-        let cell = widest * SAMPLE_SPACING;
-        let mut first: HashMap<(i32, i32, i32, u32), u32, CellHasher> = HashMap::default();
-        let mut s = Samples {
-            triangle: Vec::new(),
-            reach: Vec::new(),
-            of: vec![u32::MAX; triangles.len()],
-        };
-        for (i, t) in triangles.iter().enumerate() {
-            let v = t[0] as usize;
-            if !measured(v) || t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-                continue;
-            }
-            let centre = (positions[v] + positions[t[1] as usize] + positions[t[2] as usize]) / 3.0;
-            if !centre.is_finite() {
-                continue;
-            }
-            let c = (centre / cell).floor().as_ivec3();
-            let k = *first
-                .entry((c.x, c.y, c.z, parts.of[v]))
-                .or_insert_with(|| {
-                    s.triangle.push(i as u32);
-                    s.reach.push(0.0);
-                    s.triangle.len() as u32 - 1
-                });
-            s.of[i] = k;
-            let r = t.iter().map(|&w| reach[w as usize]).fold(0.0f32, f32::max);
-            s.reach[k as usize] = s.reach[k as usize].max(r);
-        }
-        s
-    }
-}
-
-/// FxHash's multiply-rotate, for the grid's cell keys (SipHash, std's default, is a third of
-/// the sampling's time on a million vertices; the keys are not attacker-chosen in any way
-/// that matters: a bad file costs time, bounded by its vertex count).
-#[derive(Default, Clone, Copy)]
-struct CellHash(u64);
-
-impl std::hash::Hasher for CellHash {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-    fn write_u32(&mut self, x: u32) {
-        self.write_u64(u64::from(x));
-    }
-    fn write_i32(&mut self, x: i32) {
-        self.write_u64(x as u32 as u64);
-    }
-    fn write_u64(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-
-type CellHasher = std::hash::BuildHasherDefault<CellHash>;
-
 /// The local size of a solid at a point on its surface (`inward`: against its normal, unit),
 /// measured up to `reach` (`f32::INFINITY` beyond): the median of a cone of rays to the part's
 /// far side (the shape diameter), and where that is thin, the larger of it and the narrowest
@@ -249,11 +217,11 @@ pub fn shape_diameter(rays: &SurfaceRays, p: Vec3, inward: Vec3, reach: f32, par
     // the cone's tilted rays meet the wall's faces close by, but the part is not thin there. A
     // ray that runs exactly into an edge of the far side can slip between its two faces: one
     // half a degree off stands in for it.
-    let Some(centre) = rays.exit(p, inward, tmin, reach, part).or_else(|| {
-        let (s, c) = 0.5f32.to_radians().sin_cos();
-        let d = (inward * c + (t1 + t2) * (s / 2f32.sqrt())).normalize();
-        rays.exit(p, d, tmin, reach, part)
-    }) else {
+    let [straight, off] = straight_in(inward);
+    let Some(centre) = rays
+        .exit(p, straight, tmin, reach, part)
+        .or_else(|| rays.exit(p, off, tmin, reach, part))
+    else {
         return f32::INFINITY;
     };
     let mut lengths = [f32::INFINITY; 7];
@@ -351,6 +319,76 @@ mod tests {
         // A slab 4 x 4 across and 0.1 deep: thin through, but wide across (a wall, a cup).
         let (p, t) = cuboid(Vec3::new(2.0, 2.0, 0.05));
         assert!(sizes_of(&p, &t, 1.0).iter().all(|s| s.is_infinite()));
+    }
+
+    /// A sphere of radius `r`, `rings` rings of `2 rings` sides, outward (the poles not
+    /// welded: their rings of one point have faces of no area).
+    fn sphere(r: f32, rings: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+        let sides = 2 * rings;
+        let mut p = Vec::new();
+        for i in 0..=rings {
+            let (st, ct) = (std::f32::consts::PI * i as f32 / rings as f32).sin_cos();
+            for j in 0..sides {
+                let (sp, cp) = (std::f32::consts::TAU * j as f32 / sides as f32).sin_cos();
+                p.push(Vec3::new(st * cp, st * sp, ct) * r);
+            }
+        }
+        let mut t = Vec::new();
+        for i in 0..rings {
+            for j in 0..sides {
+                let (a, b) = (i * sides + j, i * sides + (j + 1) % sides);
+                t.push([a, a + sides, b + sides]);
+                t.push([a, b + sides, b]);
+            }
+        }
+        (p, t)
+    }
+
+    /// The share of the samples of (`p`, `t`) that [`Samples::clear`] shows not thin, and the
+    /// sizes [`solid_sizes`] finds, at `reach`.
+    fn clear_share(p: &[Vec3], t: &[[u32; 3]], reach: f32) -> (f32, Vec<f32>) {
+        let parts = components(p.len(), t);
+        let reaches = vec![reach; p.len()];
+        let faces = Faces {
+            positions: p,
+            triangles: t,
+            part_of: &parts.of,
+            reach: &reaches,
+            measured: &|_| true,
+            mirrored: false,
+        };
+        let s = Samples::new(&faces, reach);
+        let clear = (0..s.triangle.len())
+            .filter(|&k| {
+                let f = t[s.triangle[k] as usize];
+                s.clear(k, p, f, parts.of[f[0] as usize], 1.0)
+            })
+            .count();
+        (
+            clear as f32 / s.triangle.len() as f32,
+            sizes_of(p, t, reach),
+        )
+    }
+
+    #[test]
+    fn thick_parts_cast_no_ray_and_thin_ones_do() {
+        // Radius 1 against a reach of 0.1: the faces near a sample face its way (but for a
+        // few among the poles' slivers).
+        let (p, t) = sphere(1.0, 128);
+        let (share, sizes) = clear_share(&p, &t, 0.1);
+        assert!(share > 0.99, "{share}");
+        assert!(sizes.iter().all(|s| s.is_infinite()));
+        // A cylinder of radius 0.1 against a reach of 1: the far side is near everywhere.
+        let (p, t) = cylinder(0.1, 4.0, 32, 40);
+        assert_eq!(clear_share(&p, &t, 1.0).0, 0.0);
+        // A box whose faces are each one cell or more (large faces), 0.5 thick against a
+        // reach of 1: thin, and not cleared; 4 thick against 0.1, cleared but at its edges.
+        let (p, t) = cuboid(Vec3::new(0.25, 0.25, 2.0));
+        assert_eq!(clear_share(&p, &t, 1.0).0, 0.0);
+        let (p, t) = cuboid(Vec3::splat(2.0));
+        let (share, sizes) = clear_share(&p, &t, 0.1);
+        assert!(share > 0.0, "{share}");
+        assert!(sizes.iter().all(|s| s.is_infinite()));
     }
 
     #[test]

@@ -22,10 +22,14 @@ const EDGE_SLACK: f32 = 1e-5;
 pub const RUN: usize = 8;
 
 /// The triangles of some groups of a surface (its connected parts), ready for rays.
-pub struct SurfaceRays {
-    /// The triangles' corners, in surface order (degenerate and non-finite ones left out).
-    corners: Vec<[Vec3; 3]>,
-    /// The group of each triangle in `corners`.
+pub struct SurfaceRays<'a> {
+    /// The surface's positions and triangles, borrowed: the BVH's leaves name triangles, so
+    /// that the rays cost 8 bytes a triangle beside the surface (not a copy of its corners).
+    positions: &'a [Vec3],
+    triangles: &'a [[u32; 3]],
+    /// The triangles taken, in surface order (degenerate and non-finite ones left out).
+    taken: Vec<u32>,
+    /// The group of each triangle in `taken`.
     groups: Vec<u32>,
     /// Over the runs of `corners`.
     bvh: Option<Bvh2>,
@@ -34,35 +38,37 @@ pub struct SurfaceRays {
     mirrored: bool,
 }
 
-impl SurfaceRays {
+impl<'a> SurfaceRays<'a> {
     /// The triangles of `triangles` (over `positions`) for which `group` gives a group.
     /// `mirrored`: the positions are mirrored from the winding's space.
     ///
     /// Cost: one pass over the triangles, then a PLOC build over one box per [`RUN`]
     /// triangles (a radix sort by Morton code and a linear pass per level).
     pub fn new(
-        positions: &[Vec3],
-        triangles: &[[u32; 3]],
+        positions: &'a [Vec3],
+        triangles: &'a [[u32; 3]],
         group: impl Fn(usize) -> Option<u32>,
         mirrored: bool,
-    ) -> SurfaceRays {
-        let mut corners = Vec::new();
+    ) -> SurfaceRays<'a> {
+        let mut taken = Vec::new();
         let mut groups = Vec::new();
         for (i, t) in triangles.iter().enumerate() {
             let Some(g) = group(i) else { continue };
             let c = t.map(|v| positions[v as usize]);
             let n = (c[1] - c[0]).cross(c[2] - c[0]);
             if n.is_finite() && n.length_squared() > 0.0 {
-                corners.push(c);
+                taken.push(i as u32);
                 groups.push(g);
             }
         }
-        let boxes: Vec<Aabb> = corners
+        let boxes: Vec<Aabb> = taken
             .chunks(RUN)
             .map(|run| {
                 let mut b = Aabb::empty();
-                for p in run.iter().flatten() {
-                    b.extend(Vec3A::from(*p));
+                for &t in run {
+                    for v in triangles[t as usize] {
+                        b.extend(Vec3A::from(positions[v as usize]));
+                    }
                 }
                 // Padded: obvhs's slab test takes a ray along a box's face (a direction with
                 // an exact 0, an axis-aligned normal) for one that misses it.
@@ -81,7 +87,9 @@ impl SurfaceRays {
             )
         });
         SurfaceRays {
-            corners,
+            positions,
+            triangles,
+            taken,
             groups,
             bvh,
             mirrored,
@@ -100,11 +108,15 @@ impl SurfaceRays {
         let mut hit = RayHit::none();
         let found = bvh.ray_traverse(ray, &mut hit, |r, id| {
             let run = bvh.primitive_indices[id] as usize;
-            let end = ((run + 1) * RUN).min(self.corners.len());
+            let end = ((run + 1) * RUN).min(self.taken.len());
             let mut best = f32::INFINITY;
             for i in run * RUN..end {
-                if self.groups[i] == group
-                    && let Some(t) = leaving(origin, dir, self.corners[i], self.mirrored)
+                if self.groups[i] != group {
+                    continue;
+                }
+                let corners =
+                    self.triangles[self.taken[i] as usize].map(|v| self.positions[v as usize]);
+                if let Some(t) = leaving(origin, dir, corners, self.mirrored)
                     && t > r.tmin
                     && t < r.tmax
                     && t < best
@@ -143,6 +155,19 @@ fn leaving(origin: Vec3, dir: Vec3, [a, b, c]: [Vec3; 3], mirrored: bool) -> Opt
         return None;
     }
     Some(e2.dot(q) * inv)
+}
+
+/// The two rays [`shape_diameter`](super::parts::shape_diameter) casts straight in first, along unit `inward`: `inward`
+/// itself, and one half a degree off it, for a ray that runs exactly into an edge of the far
+/// side and slips between its two faces.
+pub fn straight_in(inward: Vec3) -> [Vec3; 2] {
+    let t1 = inward.any_orthonormal_vector();
+    let t2 = inward.cross(t1);
+    let (s, c) = 0.5f32.to_radians().sin_cos();
+    [
+        inward,
+        (inward * c + (t1 + t2) * (s / 2f32.sqrt())).normalize(),
+    ]
 }
 
 #[cfg(test)]
