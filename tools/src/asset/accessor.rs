@@ -8,6 +8,7 @@ use crate::asset::document::Document;
 use crate::error::Result;
 use glam::{Mat4, Vec3};
 use gltf::accessor::{DataType, Dimensions, Item};
+use rayon::prelude::*;
 
 /// Accessors with no buffer view (all zeros, or sparse only) may not claim more bytes than this.
 pub const MAX_SYNTHETIC_BYTES: u64 = 256 << 20;
@@ -265,7 +266,10 @@ fn expect_dims(
 pub fn read_vec3(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec<Vec3>> {
     expect_dims(doc, acc, what, &[Dimensions::Vec3])?;
     let values: Vec<Vec3> = match plain(doc, acc) {
+        // In parallel: on big meshes this is a copy of tens of megabytes.
         Some((bytes, stride)) if acc.data_type() == DataType::F32 => (0..acc.count())
+            .into_par_iter()
+            .with_min_len(1 << 14)
             .map(|e| {
                 let b = &bytes[e * stride..e * stride + 12];
                 let f = |k: usize| f32::from_le_bytes([b[k], b[k + 1], b[k + 2], b[k + 3]]);
@@ -277,7 +281,11 @@ pub fn read_vec3(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec
             .map(Vec3::from_array)
             .collect(),
     };
-    if let Some(bad) = values.iter().position(|v| !v.is_finite()) {
+    if let Some(bad) = values
+        .par_iter()
+        .with_min_len(1 << 14)
+        .position_first(|v| !v.is_finite())
+    {
         return Err(doc.error(format!(
             "{what}: accessors[{}] element {bad} is not finite ({})",
             acc.index(),
@@ -337,6 +345,55 @@ pub fn read_joints(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<V
             acc.index()
         ))),
     }
+}
+
+/// A triangle list's whole triangles, and the 0 to 2 indices left after them.
+pub type TriangleList = (Vec<[u32; 3]>, Vec<u32>);
+
+/// A SCALAR U16 or U32 accessor with tightly packed storage read as a triangle list, in parallel:
+/// its whole triangles, and the 0 to 2 indices left after them. `None` for any other storage
+/// (read it with [`read_indices`]). What a big mesh's triangles take, without the list of
+/// indices in between.
+pub fn read_triangles(
+    doc: &Document,
+    acc: &gltf::Accessor,
+    what: &str,
+) -> Result<Option<TriangleList>> {
+    expect_dims(doc, acc, what, &[Dimensions::Scalar])?;
+    let Some((bytes, stride)) = plain(doc, acc) else {
+        return Ok(None);
+    };
+    let n = acc.count();
+    let triangles = match (acc.data_type(), stride) {
+        (DataType::U16, 2) => triangles_of::<2>(&bytes[..2 * n], |b| {
+            u32::from(u16::from_le_bytes([b[0], b[1]]))
+        }),
+        (DataType::U32, 4) => triangles_of::<4>(&bytes[..4 * n], |b| {
+            u32::from_le_bytes([b[0], b[1], b[2], b[3]])
+        }),
+        _ => return Ok(None),
+    };
+    let trailing = (n / 3 * 3..n)
+        .map(|e| match acc.data_type() {
+            DataType::U16 => u32::from(u16::from_le_bytes([bytes[2 * e], bytes[2 * e + 1]])),
+            _ => u32::from_le_bytes([
+                bytes[4 * e],
+                bytes[4 * e + 1],
+                bytes[4 * e + 2],
+                bytes[4 * e + 3],
+            ]),
+        })
+        .collect();
+    Ok(Some((triangles, trailing)))
+}
+
+/// The whole triangles of tightly packed indices of `N` bytes each.
+fn triangles_of<const N: usize>(bytes: &[u8], read: impl Fn(&[u8]) -> u32 + Sync) -> Vec<[u32; 3]> {
+    bytes
+        .par_chunks_exact(3 * N)
+        .with_min_len(1 << 14)
+        .map(|t| [read(&t[..N]), read(&t[N..2 * N]), read(&t[2 * N..])])
+        .collect()
 }
 
 /// Decode a SCALAR integer accessor as indices.

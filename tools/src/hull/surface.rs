@@ -8,6 +8,7 @@ use crate::hull::cutout::{Cutout, Cutouts, Verdict};
 use crate::settings::options::{BakeOptions, MeshOptions, PartOptions, VrmOutline};
 use glam::Vec3;
 use gltf::mesh::Mode;
+use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -282,15 +283,26 @@ fn decode_primitive(
 ) -> Result<()> {
     let positions = accessor::read_vec3(doc, &selected.position, &format!("{label} POSITION"))?;
     let count = positions.len();
-    let indices = read_indices(doc, prim, label, count)?;
     let base = surface.positions.len() as u32;
     let first_triangle = surface.triangles.len();
     let before = surface.triangles.len();
-    push_triangles(&mut surface.triangles, &indices, prim.mode(), base);
-    if prim.mode() == Mode::Triangles && indices.len() % 3 != 0 {
+    let trailing = match triangle_list(doc, prim, label, count)? {
+        Some((triangles, trailing)) => {
+            append_triangles(&mut surface.triangles, triangles, base);
+            trailing
+        }
+        None => {
+            let indices = read_indices(doc, prim, label, count)?;
+            push_triangles(&mut surface.triangles, &indices, prim.mode(), base);
+            match prim.mode() {
+                Mode::Triangles => indices.len() % 3,
+                _ => 0,
+            }
+        }
+    };
+    if trailing != 0 {
         notes.push(format!(
-            "{label}: {} trailing indices ignored (count not a multiple of 3)",
-            indices.len() % 3
+            "{label}: {trailing} trailing indices ignored (count not a multiple of 3)"
         ));
     }
     if surface.triangles.len() == before {
@@ -321,7 +333,11 @@ fn decode_primitive(
         Some(c) => append_uvs(doc, prim, label, count, c, surface, notes)?,
         None => None,
     };
-    surface.positions.extend(positions);
+    if surface.positions.is_empty() {
+        surface.positions = positions; // the first part: no copy
+    } else {
+        surface.positions.extend(positions);
+    }
     pad_to_positions(surface);
     let material = prim.material();
     surface.parts.push(Part {
@@ -357,6 +373,48 @@ fn read_indices(
         }
         None => (0..count as u32).collect(),
     })
+}
+
+/// An indexed triangle list read straight into triangles (see
+/// [`accessor::read_triangles`]), checked against its `count` vertices, with how many indices
+/// were left after its whole triangles; `None` for other modes and storage.
+fn triangle_list(
+    doc: &Document,
+    prim: &gltf::Primitive,
+    label: &str,
+    count: usize,
+) -> Result<Option<(Vec<[u32; 3]>, usize)>> {
+    let Some(acc) = prim.indices().filter(|_| prim.mode() == Mode::Triangles) else {
+        return Ok(None);
+    };
+    let what = format!("{label} indices");
+    let Some((triangles, trailing)) = accessor::read_triangles(doc, &acc, &what)? else {
+        return Ok(None);
+    };
+    // The first index out of range, in order, as `read_indices` reports it.
+    let bad = triangles
+        .as_flattened()
+        .par_iter()
+        .with_min_len(1 << 14)
+        .find_first(|&&i| i as usize >= count)
+        .or_else(|| trailing.iter().find(|&&i| i as usize >= count));
+    if let Some(bad) = bad {
+        return Err(doc.error(format!(
+            "{label}: index {bad} is beyond its {count} vertices (accessors[{}])",
+            acc.index()
+        )));
+    }
+    Ok(Some((triangles, trailing.len())))
+}
+
+/// Append a part's `triangles` to the surface's, their indices offset by `base` (the first
+/// part's are taken as they are).
+fn append_triangles(out: &mut Vec<[u32; 3]>, triangles: Vec<[u32; 3]>, base: u32) {
+    if out.is_empty() && base == 0 {
+        *out = triangles;
+    } else {
+        out.extend(triangles.into_iter().map(|t| t.map(|i| i + base)));
+    }
 }
 
 /// Append the primitive's JOINTS_n / WEIGHTS_n sets to the surface's and return their types.
