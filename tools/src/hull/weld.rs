@@ -2,6 +2,7 @@
 //! hull has no cracks where the body splits vertices (hard edges, UV seams, part boundaries).
 
 use glam::Vec3;
+use rayon::prelude::*;
 use std::collections::HashMap;
 
 /// The welded vertices of one surface.
@@ -17,37 +18,122 @@ pub struct Welded {
 
 /// Weld the surface `positions`/`triangles` by position, rewriting `triangles` to welded ids.
 ///
-/// Exact (bitwise, -0 equal to +0) when `epsilon` is 0, using meshoptimizer's vertex remap (a
-/// hash table, O(n)); else greedy near welding into the first position within `epsilon`, on a
-/// hash grid of `epsilon`-sized cells (27 cells checked per vertex; O(n) for sane inputs).
+/// Exact (bitwise, -0 equal to +0) when `epsilon` is 0: vertices with equal positions are
+/// found on hash tables, one per shard of the positions' hashes, the shards in parallel (what
+/// meshoptimizer's vertex remap does on one table; it took a tenth of a million-triangle
+/// bake, on one core); else greedy near welding into the first position within `epsilon`, on
+/// a hash grid of `epsilon`-sized cells (27 cells checked per vertex; O(n) for sane inputs).
+/// Either way welded ids are numbered in order of first use by the triangles.
 /// `positions` has its negative zeros made positive.
 pub fn weld(positions: &mut [Vec3], triangles: &mut [[u32; 3]], epsilon: f32) -> Welded {
-    for p in positions.iter_mut() {
-        *p += Vec3::ZERO; // -0 + 0 = +0: meshoptimizer compares bits
-    }
-    let indices = triangles.as_flattened();
-    let (unique, remap) = if epsilon > 0.0 {
-        near_remap(positions, indices, epsilon)
+    positions
+        .par_iter_mut()
+        .with_min_len(1 << 14)
+        .for_each(|p| *p += Vec3::ZERO); // -0 + 0 = +0: equal positions have equal bits
+    // Per body vertex, a representative of its class: the vertices welded together.
+    let class: Vec<u32> = if epsilon > 0.0 {
+        near_remap(positions, triangles.as_flattened(), epsilon).1
     } else {
-        meshopt::generate_vertex_remap(positions, Some(indices))
+        equal_positions(positions)
     };
-    let mut welded = vec![Vec3::ZERO; unique];
-    let mut first_source = vec![u32::MAX; unique];
+    let mut id_of = vec![u32::MAX; positions.len()];
+    let mut remap = vec![u32::MAX; positions.len()];
+    // At most one welded vertex per body vertex (capacity no vertex uses is never touched).
+    let mut welded = Vec::with_capacity(positions.len());
+    let mut first_source = Vec::with_capacity(positions.len());
     for t in triangles.iter_mut() {
         for i in t.iter_mut() {
-            let id = remap[*i as usize];
-            if first_source[id as usize] == u32::MAX {
-                first_source[id as usize] = *i;
-                welded[id as usize] = positions[*i as usize];
+            let c = class[*i as usize] as usize;
+            let mut id = id_of[c];
+            if id == u32::MAX {
+                id = welded.len() as u32;
+                id_of[c] = id;
+                first_source.push(*i);
+                welded.push(positions[*i as usize]);
             }
+            remap[*i as usize] = id;
             *i = id;
         }
     }
+    welded.shrink_to_fit();
+    first_source.shrink_to_fit();
     Welded {
         positions: welded,
         first_source,
         remap,
     }
+}
+
+/// Per vertex, the first vertex with the same position bits (itself when it is the first).
+///
+/// Cost: one hash per vertex per shard (a shard per thread) and one table insert per vertex;
+/// the shards in parallel. The result does not depend on the number of shards: each shard
+/// scans the vertices in order, so the first of a position is its representative.
+fn equal_positions(positions: &[Vec3]) -> Vec<u32> {
+    let bits = |v: usize| positions[v].to_array().map(f32::to_bits);
+    let hash = |b: [u32; 3]| {
+        let h = b[0].wrapping_mul(0x9E37_79B1)
+            ^ b[1].wrapping_mul(0x85EB_CA77)
+            ^ b[2].wrapping_mul(0xC2B2_AE3D);
+        h ^ (h >> 15)
+    };
+    let shards = rayon::current_num_threads().clamp(1, 64) as u32;
+    let duplicates: Vec<(u32, u32)> = (0..shards)
+        .into_par_iter()
+        .flat_map_iter(|shard| {
+            // Open addressing: a vertex id per slot, at most half full.
+            let capacity = (2 * positions.len() / shards as usize + 16).next_power_of_two();
+            let mut table = vec![u32::MAX; capacity];
+            let mut filled = 0usize;
+            let mut found = Vec::new();
+            for v in 0..positions.len() {
+                let b = bits(v);
+                let h = hash(b);
+                if h % shards != shard {
+                    continue;
+                }
+                if 2 * (filled + 1) > table.len() {
+                    table = grown(&table, |u| hash(bits(u as usize)) / shards);
+                }
+                let mask = table.len() - 1;
+                let mut slot = (h / shards) as usize & mask;
+                loop {
+                    let u = table[slot];
+                    if u == u32::MAX {
+                        table[slot] = v as u32;
+                        filled += 1;
+                        break;
+                    }
+                    if bits(u as usize) == b {
+                        found.push((v as u32, u));
+                        break;
+                    }
+                    slot = (slot + 1) & mask;
+                }
+            }
+            found
+        })
+        .collect();
+    let mut first: Vec<u32> = (0..positions.len() as u32).collect();
+    for (v, u) in duplicates {
+        first[v as usize] = u;
+    }
+    first
+}
+
+/// `table` (open addressing, vertex ids, `u32::MAX` empty) rehashed into twice the slots, by
+/// each id's `slot_hash`.
+fn grown(table: &[u32], slot_hash: impl Fn(u32) -> u32) -> Vec<u32> {
+    let mut bigger = vec![u32::MAX; table.len() * 2];
+    let mask = bigger.len() - 1;
+    for &u in table.iter().filter(|&&u| u != u32::MAX) {
+        let mut slot = slot_hash(u) as usize & mask;
+        while bigger[slot] != u32::MAX {
+            slot = (slot + 1) & mask;
+        }
+        bigger[slot] = u;
+    }
+    bigger
 }
 
 fn near_remap(positions: &[Vec3], indices: &[u32], epsilon: f32) -> (usize, Vec<u32>) {
@@ -96,8 +182,8 @@ fn near_remap(positions: &[Vec3], indices: &[u32], epsilon: f32) -> (usize, Vec<
 /// the sides), so it is left out of the hull. A two-sided card made of a face and its copy
 /// turned over is not one: its outline is open.
 ///
-/// Cost: one sort of the triangles by their vertex set; where some set repeats, hash maps of
-/// edge uses.
+/// Cost: a counting sort of the triangles by their lowest vertex (O(triangles + vertices));
+/// where some set repeats, hash maps of edge uses.
 pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
     let (mut paired, any) = opposite_pairs(triangles);
     if any {
@@ -108,40 +194,103 @@ pub fn internal_walls(triangles: &[[u32; 3]]) -> Vec<bool> {
 
 /// Per triangle, whether it is one of a pair on the same three vertices with opposite
 /// windings; and whether there is any such pair.
+///
+/// Triangles on one vertex set share their lowest vertex, so they are bucketed by it (a
+/// counting sort, in index order) and only the few triangles of each bucket are compared: two
+/// passes over the triangles and one over the vertices, where a sort of all the triangles
+/// took a quarter of a million-triangle bake.
 fn opposite_pairs(triangles: &[[u32; 3]]) -> (Vec<bool>, bool) {
-    // A triangle's vertex set, and its winding relative to the sorted order.
-    let key = |t: &[u32; 3]| -> ([u32; 3], bool) {
-        let m = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
-        let (a, b, c) = (t[m], t[(m + 1) % 3], t[(m + 2) % 3]);
-        ([a, b.min(c), b.max(c)], b < c)
-    };
-    // Sorted by vertex set, then winding, then index: each run of one set holds its
-    // triangles of one winding, then of the other, each in index order (a sort, not a map of
-    // vectors: no allocation per triangle, and most surfaces have no repeated set at all).
-    let mut keys: Vec<([u32; 3], bool, u32)> = triangles
-        .iter()
-        .enumerate()
-        .filter(|(_, t)| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-        .map(|(i, t)| {
-            let (set, up) = key(t);
-            (set, up, i as u32)
-        })
-        .collect();
-    keys.sort_unstable();
+    let usable = |t: &[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
+    let lowest = |t: &[u32; 3]| t[0].min(t[1]).min(t[2]) as usize;
     let mut paired = vec![false; triangles.len()];
-    let mut any = false;
-    for run in keys.chunk_by(|a, b| a.0 == b.0).filter(|r| r.len() > 1) {
+    let Some(top) = triangles.iter().filter(|t| usable(t)).map(lowest).max() else {
+        return (paired, false);
+    };
+    // ends[v]: after the scatter, where the bucket of lowest vertex v ends (it starts where
+    // the bucket of v - 1 ends).
+    let mut ends = vec![0u32; top + 2];
+    for t in triangles.iter().filter(|t| usable(t)) {
+        ends[lowest(t) + 1] += 1;
+    }
+    for v in 1..ends.len() {
+        ends[v] += ends[v - 1];
+    }
+    let mut order = vec![0u32; ends[top + 1] as usize];
+    for (i, t) in triangles.iter().enumerate().filter(|(_, t)| usable(t)) {
+        let slot = &mut ends[lowest(t)];
+        order[*slot as usize] = i as u32;
+        *slot += 1;
+    }
+    // Buckets in parallel, in runs of lowest vertices; the pairs (few) are marked after.
+    let starts = |v: usize| if v == 0 { 0 } else { ends[v - 1] as usize };
+    let pairs: Vec<u32> = (0..top + 1)
+        .into_par_iter()
+        .with_min_len(1 << 14)
+        .fold(
+            || (Vec::new(), Vec::new()),
+            |(mut pairs, mut scratch), v| {
+                let members = &order[starts(v)..ends[v] as usize];
+                if members.len() > 1 {
+                    pair_in_bucket(triangles, v as u32, members, &mut scratch, &mut pairs);
+                }
+                (pairs, scratch)
+            },
+        )
+        .map(|(pairs, _)| pairs)
+        .reduce(Vec::new, |mut a, b| {
+            a.extend(b);
+            a
+        });
+    for &i in &pairs {
+        paired[i as usize] = true;
+    }
+    (paired, !pairs.is_empty())
+}
+
+/// The opposite pairs among the triangles `members` (in index order) whose lowest vertex is
+/// `v`, pushed onto `pairs`.
+fn pair_in_bucket(
+    triangles: &[[u32; 3]],
+    v: u32,
+    members: &[u32],
+    scratch: &mut Vec<([u32; 2], bool, u32)>,
+    pairs: &mut Vec<u32>,
+) {
+    // Each triangle's other two vertices in winding order after v: its vertex set is v and
+    // them sorted, its winding whether they come sorted.
+    scratch.clear();
+    scratch.extend(members.iter().map(|&i| {
+        let t = triangles[i as usize];
+        let (b, c) = if t[0] == v {
+            (t[1], t[2])
+        } else if t[1] == v {
+            (t[2], t[0])
+        } else {
+            (t[0], t[1])
+        };
+        ([b.min(c), b.max(c)], b < c, i)
+    }));
+    // Most buckets are small and hold no vertex set twice: say so without sorting.
+    let repeats = scratch.len() > 16
+        || scratch
+            .iter()
+            .enumerate()
+            .any(|(k, a)| scratch[k + 1..].iter().any(|b| b.0 == a.0));
+    if !repeats {
+        return;
+    }
+    // Sorted by vertex set, then winding, then index: each run of one set holds its
+    // triangles of one winding, then of the other, each in index order.
+    scratch.sort_unstable();
+    for run in scratch.chunk_by(|a, b| a.0 == b.0).filter(|r| r.len() > 1) {
         // `false` sorts first: the down-wound triangles, then the up-wound ones, paired in
         // index order.
         let split = run.partition_point(|k| !k.1);
         let (down, up) = run.split_at(split);
         for (a, b) in up.iter().zip(down) {
-            paired[a.2 as usize] = true;
-            paired[b.2 as usize] = true;
-            any = true;
+            pairs.extend([a.2, b.2]);
         }
     }
-    (paired, any)
 }
 
 /// Keep marked only the pairs of `paired` that make up a wall whose outline carries the
