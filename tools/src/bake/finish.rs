@@ -59,6 +59,7 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
     m.notes.decals = decals.iter().filter(|&&d| d).count();
     let card_edges = card_boundary_edges(&m.s.triangles, &m.cards, &m.components, &decals);
     let uv_classes = m.corners.as_ref().map(|_| uv_classes(&m.s, &m.welded));
+    let mut whole = whole_surface_hull(&mut m);
 
     let s = &m.s;
     let mut parts = Vec::with_capacity(s.parts.len());
@@ -94,7 +95,7 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
         };
         let mut any = false;
         for &pass in passes {
-            let Some(hull) = part_hull(s, part, &m.welded, &inputs, pass) else {
+            let Some(hull) = part_hull(s, part, &m.welded, &inputs, pass, whole.take()) else {
                 continue;
             };
             any = true;
@@ -115,6 +116,44 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
         parts,
         notes: m.notes,
     }
+}
+
+/// The hull triangles of a mesh of one part without cards or cutouts whose every triangle keeps
+/// a line (no internal wall, no zero width): its surface's own triangles turned over, in its
+/// welded numbering, as [`emit::compact`] makes them, but in place: the surface's triangle list
+/// becomes the hull's index list (a big mesh's largest array is not copied, and the bake's
+/// peak memory is less by its size); the body positions and components are let go. `None`
+/// (the surface untouched) for any other mesh.
+fn whole_surface_hull(m: &mut Prepared) -> Option<(Vec<HullVertex>, Vec<u32>)> {
+    let [part] = m.s.parts.as_slice() else {
+        return None;
+    };
+    let factors = m.factors.as_deref();
+    let keeps = |t: &[u32; 3]| {
+        t[0] != t[1]
+            && t[1] != t[2]
+            && t[0] != t[2]
+            && factors.is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
+    };
+    if !m.cards.is_empty() || part.cutout.is_some() || !m.s.triangles.iter().all(keeps) {
+        return None;
+    }
+    let mut triangles = std::mem::take(&mut m.s.triangles);
+    // Nothing after this reads the body positions or the components of such a mesh (they
+    // serve cards, cutouts and decals): 16 bytes a vertex less where the bake peaks.
+    m.s.positions = Vec::new();
+    m.components.of = Vec::new();
+    for t in &mut triangles {
+        t.swap(1, 2); // the winding reversed
+    }
+    let used = (0..m.welded.positions.len() as u32)
+        .map(|vertex| HullVertex {
+            vertex,
+            kind: emit::VertexKind::Front,
+            source: u32::MAX,
+        })
+        .collect();
+    Some((used, triangles.into_flattened()))
 }
 
 /// Which components of a prepared mesh are decals: cards lying on `ground` (with the index of
@@ -260,15 +299,17 @@ enum Pass {
 }
 
 /// The hull primitive of one body primitive, or the part of it `pass` names (`None` when
-/// nothing of it is left to outline).
+/// nothing of it is left to outline); `made`: its hull vertices and triangles where they were
+/// made already (see [`whole_surface_hull`]).
 fn part_hull(
     s: &Surface,
     part: &Part,
     welded: &Welded,
     inputs: &HullInputs,
     pass: Pass,
+    made: Option<(Vec<HullVertex>, Vec<u32>)>,
 ) -> Option<HullPrimitive> {
-    let (used, indices) = hull_triangles(s, part, welded, inputs, pass);
+    let (used, indices) = made.unwrap_or_else(|| hull_triangles(s, part, welded, inputs, pass));
     if indices.is_empty() {
         return None;
     }

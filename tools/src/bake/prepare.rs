@@ -274,6 +274,9 @@ pub(super) fn base_offsets(
             notes.longest = notes.longest.max(l);
         }
     }
+    // No later step reads the directions (the offsets hold what the hull needs): 12 bytes a
+    // vertex less while the hull is built, where a big mesh's bake peaks.
+    base.directions = Default::default();
     (base, cards, behind)
 }
 
