@@ -2,7 +2,7 @@
 //! relies on, so that bad input fails here with one clear line instead of panicking later.
 
 use crate::asset::document::{Buffer, Container, Document, ImageSource, Storage};
-use crate::asset::read::{LoadOptions, extension, read_file};
+use crate::asset::read::{LoadOptions, Observer, extension, read_file, read_file_observed};
 use crate::asset::{accessor, glb, meshopt_decode, obj, uri};
 use crate::error::{Context, Error, Result};
 use serde_json::Value;
@@ -10,7 +10,22 @@ use std::path::Path;
 
 /// Read a glTF, GLB (VRM) or OBJ file, recognised by its content (see [`container_of`]).
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Document> {
-    let bytes = read_file(path)?;
+    from_file_bytes(read_file(path)?, path, options)
+}
+
+/// [`load`], handing `observer` the input file's bytes as they are read (a hash of the input,
+/// such as a batch's cache key, then costs no second read). Only the file at `path` is
+/// observed, not the buffers and images it refers to.
+pub fn load_observed(
+    path: &Path,
+    options: &LoadOptions,
+    observer: &mut dyn Observer,
+) -> Result<Document> {
+    from_file_bytes(read_file_observed(path, observer)?, path, options)
+}
+
+/// A document from the whole content of the file at `path`.
+fn from_file_bytes(bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Result<Document> {
     match container_of(&bytes, path)? {
         Container::Obj => obj::import(&bytes, path, options),
         Container::Glb | Container::Gltf => from_vec(bytes, path, options),

@@ -31,32 +31,123 @@ pub struct Key {
 ///
 /// Cost: one read and one BLAKE3 pass (about 1 GB/s per core) over the input and its files.
 pub fn cache_key(input: &Path, options: &BakeOptions, load: &LoadOptions) -> Result<Key> {
-    let options_digest = options.digest();
-    let mut hasher = blake3::Hasher::new();
-    let put = |hasher: &mut blake3::Hasher, part: &[u8]| {
-        hasher.update(&(part.len() as u64).to_le_bytes());
-        hasher.update(part);
-    };
-    put(&mut hasher, b"celhull cache key 1");
-    put(&mut hasher, env!("CARGO_PKG_VERSION").as_bytes());
-    put(&mut hasher, options_digest.as_bytes());
-    let (length, head) = hash_input(input, &mut hasher)?;
-    let mut bytes_in = length;
-    for (name, file) in referenced_files(input, &head, load) {
-        put(&mut hasher, name.as_bytes());
-        match read::read_file(&file) {
-            Ok(content) => {
-                bytes_in += content.len() as u64;
-                put(&mut hasher, &content);
-            }
-            // The bake will fail and say why; the key only has to differ from a present file's.
-            Err(_) => put(&mut hasher, b"\0missing"),
+    let mut key = KeyHasher::new(options);
+    let (length, head) = hash_input(input, &mut key.hasher)?;
+    (key.length, key.seen, key.head) = (length, length, head);
+    Ok(key.finish(input, load))
+}
+
+/// A cache key computed from the input's bytes as a load reads them (a
+/// [`read::Observer`]): the bake of a file that is not current reads it once, not once for
+/// its key and once more for the bake. [`KeyHasher::finish`] adds the files it refers to.
+pub struct KeyHasher {
+    hasher: blake3::Hasher,
+    options_digest: String,
+    /// The input's length, and how much of it was seen.
+    length: u64,
+    seen: u64,
+    /// What the scan for referenced files needs (see [`hash_input`]).
+    head: Vec<u8>,
+    /// How much of the input `head` keeps (`u64::MAX`: not known yet).
+    head_length: u64,
+}
+
+impl KeyHasher {
+    /// A key for `options`, waiting for the input's bytes.
+    pub fn new(options: &BakeOptions) -> KeyHasher {
+        let options_digest = options.digest();
+        let mut hasher = blake3::Hasher::new();
+        put(&mut hasher, b"celhull cache key 1");
+        put(&mut hasher, env!("CARGO_PKG_VERSION").as_bytes());
+        put(&mut hasher, options_digest.as_bytes());
+        KeyHasher {
+            hasher,
+            options_digest,
+            length: 0,
+            seen: 0,
+            head: Vec::new(),
+            head_length: u64::MAX,
         }
     }
-    Ok(Key {
-        cache_key: hasher.finalize().to_hex().to_string(),
-        options_digest,
-        bytes_in,
+
+    /// Whether every byte of the input was seen.
+    pub fn complete(&self) -> bool {
+        self.seen == self.length
+    }
+
+    /// The key, with the files `input` refers to hashed in.
+    pub fn finish(mut self, input: &Path, load: &LoadOptions) -> Key {
+        let mut bytes_in = self.seen;
+        for (name, file) in referenced_files(input, &self.head, load) {
+            put(&mut self.hasher, name.as_bytes());
+            match read::read_file(&file) {
+                Ok(content) => {
+                    bytes_in += content.len() as u64;
+                    put(&mut self.hasher, &content);
+                }
+                // The bake will fail and say why; the key only has to differ from a present file's.
+                Err(_) => put(&mut self.hasher, b"\0missing"),
+            }
+        }
+        Key {
+            cache_key: self.hasher.finalize().to_hex().to_string(),
+            options_digest: self.options_digest,
+            bytes_in,
+        }
+    }
+}
+
+impl read::Observer for KeyHasher {
+    fn length(&mut self, length: u64) {
+        self.length = length;
+        self.hasher.update(&length.to_le_bytes());
+    }
+
+    fn bytes(&mut self, bytes: &[u8]) {
+        // Pieces of a megabyte: spread over the cores (BLAKE3 is a tree hash; the key is the
+        // same however the bytes are split).
+        if bytes.len() >= 128 << 10 {
+            self.hasher.update_rayon(bytes);
+        } else {
+            self.hasher.update(bytes);
+        }
+        // A GLB's header and JSON chunk, or any other file whole (as `hash_input` keeps).
+        if self.seen == 0 && self.head_length == u64::MAX {
+            self.head_length = if self.length >= 20 && bytes.len() >= 20 && glb::is_glb(bytes) {
+                let json_len =
+                    u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as u64;
+                if 20 + json_len <= self.length && json_len <= MAX_JSON {
+                    20 + json_len
+                } else {
+                    self.length
+                }
+            } else {
+                self.length
+            };
+        }
+        let keep = self
+            .head_length
+            .saturating_sub(self.seen)
+            .min(bytes.len() as u64);
+        self.head.extend_from_slice(&bytes[..keep as usize]);
+        self.seen += bytes.len() as u64;
+    }
+}
+
+/// Hash a part of the key: its length, then its bytes.
+fn put(hasher: &mut blake3::Hasher, part: &[u8]) {
+    hasher.update(&(part.len() as u64).to_le_bytes());
+    hasher.update(part);
+}
+
+/// Whether `output` could be current for a key with `options_digest`: it has a complete bake
+/// record of this celhull with these options. When it has not, no key of the input can match
+/// its record, and the input need not be hashed before it is baked.
+pub fn could_be_current(output: &Path, options_digest: &str) -> bool {
+    output_record(output).is_some_and(|(record, complete)| {
+        complete
+            && record.version == env!("CARGO_PKG_VERSION")
+            && record.options_digest.as_deref() == Some(options_digest)
     })
 }
 

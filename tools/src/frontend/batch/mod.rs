@@ -16,7 +16,10 @@ pub mod console;
 mod inputs;
 mod report;
 
-pub use cache::{Freshness, Key, cache_key, freshness, output_record, referenced_files};
+pub use cache::{
+    Freshness, Key, KeyHasher, cache_key, could_be_current, freshness, output_record,
+    referenced_files,
+};
 pub use inputs::{Found, MODEL_EXTENSIONS, expand, is_model, output_path, same_file};
 pub use report::{FileReport, Report, SCHEMA, SCHEMA_VERSION, Status, Summary};
 
@@ -175,16 +178,10 @@ fn bake_into(
     job.options
         .check()
         .map_err(|e| Error::input(&job.input, e))?;
-    let key = cache_key(&job.input, &job.options, &settings.load)?;
-    report.bytes_in = key.bytes_in;
-    report.options_digest = Some(key.options_digest.clone());
-    report.cache_key = Some(key.cache_key.clone());
-    if !settings.force && !settings.in_place && freshness(&job.output, &key) == Freshness::Current {
-        report.status = Status::UpToDate;
-        report.width = output_record(&job.output).map(|(r, _)| r.width);
-        return Ok(None);
-    }
-    let mut doc = load::load(&job.input, &settings.load)?;
+    let (mut doc, key) = match load_unless_current(job, settings, report)? {
+        Some(loaded) => loaded,
+        None => return Ok(None),
+    };
     let baked = crate::bake::bake(&mut doc, &job.options)?;
     document::stamp(&mut doc.json, &key.cache_key, &key.options_digest);
     let staged = write::stage(
@@ -209,6 +206,50 @@ fn bake_into(
         ));
     }
     Ok(Some(staged))
+}
+
+/// The input loaded with its cache key, or `None` when the output is current (unless forced or
+/// in place: then it is always loaded). The key's fields go into `report`.
+///
+/// An output that could be current (its bake record has this celhull's version and these
+/// options) is checked first, which takes a read and a hash of the input; any other is stale
+/// whatever the input holds, so the input is hashed as the load reads it, in one read.
+fn load_unless_current(
+    job: &Job,
+    settings: &Settings,
+    report: &mut FileReport,
+) -> Result<Option<(document::Document, Key)>> {
+    let check = !settings.force && !settings.in_place;
+    if check && could_be_current(&job.output, &job.options.digest()) {
+        let key = cache_key(&job.input, &job.options, &settings.load)?;
+        keyed(report, &key);
+        if freshness(&job.output, &key) == Freshness::Current {
+            report.status = Status::UpToDate;
+            report.width = output_record(&job.output).map(|(r, _)| r.width);
+            return Ok(None);
+        }
+        let doc = load::load(&job.input, &settings.load)?;
+        return Ok(Some((doc, key)));
+    }
+    let mut hashing = KeyHasher::new(&job.options);
+    let loaded = load::load_observed(&job.input, &settings.load, &mut hashing);
+    // A file that was read whole but does not load still gets its key in the report.
+    let key = hashing
+        .complete()
+        .then(|| hashing.finish(&job.input, &settings.load));
+    if let Some(key) = &key {
+        keyed(report, key);
+    }
+    let doc = loaded?;
+    let key = key.ok_or_else(|| Error::input(&job.input, "the file changed while it was read"))?;
+    Ok(Some((doc, key)))
+}
+
+/// Put what `key` says about the input into its report.
+fn keyed(report: &mut FileReport, key: &Key) {
+    report.bytes_in = key.bytes_in;
+    report.options_digest = Some(key.options_digest.clone());
+    report.cache_key = Some(key.cache_key.clone());
 }
 
 /// Bake every job, `settings.workers` at a time, and report on each (in job order). A failed
