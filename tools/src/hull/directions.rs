@@ -119,15 +119,18 @@ fn incidence(vertex_count: usize, triangles: &[[u32; 3]]) -> Incidence {
     for i in 0..vertex_count {
         offsets[i + 1] += offsets[i];
     }
-    let mut fill = offsets.clone();
+    // Each vertex's slot runs from its offset on; filled, offsets[v] is where v's corners end,
+    // which is where v + 1's begin: shifted back, the offsets are the starts again.
     let mut corners = vec![0u32; triangles.len() * 3];
     for (ti, t) in triangles.iter().enumerate() {
         for (corner, &v) in t.iter().enumerate() {
-            let slot = &mut fill[v as usize];
+            let slot = &mut offsets[v as usize];
             corners[*slot as usize] = ti as u32 * 3 + corner as u32;
             *slot += 1;
         }
     }
+    offsets.copy_within(..vertex_count, 1);
+    offsets[0] = 0;
     Incidence { offsets, corners }
 }
 
@@ -138,6 +141,174 @@ fn fast_acos(x: f32) -> f32 {
     let r =
         (1.0 - a).sqrt() * (1.570_728_8 + a * (-0.212_114_4 + a * (0.074_261 - 0.018_729_3 * a)));
     if x < 0.0 { std::f32::consts::PI - r } else { r }
+}
+
+/// What a vertex's fold length is found from, corner by corner (see [`Miter::add`]): the
+/// nearest the pushed vertex comes to a face it leans over, as a share of the push, and the
+/// largest cos^2 of the angle to an outward edge.
+#[derive(Clone, Copy)]
+struct Miter {
+    c: f32,
+    along2: f32,
+}
+
+impl Miter {
+    /// No corner yet.
+    const START: Miter = Miter {
+        c: 1.0,
+        along2: 0.0,
+    };
+
+    /// Take in a corner of the vertex's fan, its edges `e1` (to the next vertex of the face)
+    /// and `e2` (to the previous), for the vertex pushed along `dir`.
+    ///
+    /// Pushed along `dir` by t, a vertex ends up t * c from the faces around it, where c is
+    /// the smallest of: 1 (the vertex itself is nearest, as at a convex corner); cos(dir, n)
+    /// for each face the point projects into (dir leans over it, as in a fold or concave
+    /// corner); sin(dir, e) for each edge that points outward (e . dir > 0).
+    fn add(&mut self, dir: Vec3, e1: Vec3, e2: Vec3) {
+        let (d1, d2) = (dir.dot(e1), dir.dot(e2));
+        // An edge pointing outward (e . dir > 0) comes within t sin(dir, e) of the point;
+        // track the largest cos^2 without a square root per edge.
+        for (d, e) in [(d1, e1), (d2, e2)] {
+            if d > 0.0 {
+                self.along2 = self.along2.max(d * d / e.length_squared());
+            }
+        }
+        // The point projects into this face only if dir leans towards one of its edges
+        // (dir's projection on the face is a non-negative mix of e1 and e2): most vertices
+        // of convex surface never get past here.
+        if d1 <= 0.0 && d2 <= 0.0 {
+            return;
+        }
+        let n = e1.cross(e2).normalize_or_zero();
+        let cos = dir.dot(n);
+        if n == Vec3::ZERO || cos >= self.c {
+            return;
+        }
+        let lean = dir - n * cos;
+        if e1.cross(lean).dot(n) >= 0.0 && lean.cross(e2).dot(n) >= 0.0 {
+            self.c = cos;
+        }
+    }
+
+    /// How much longer than the width the offset must be: 1 / c, so that the hull stays the
+    /// full width from the surface (at most [`MAX_MITER`]).
+    fn length(self) -> f32 {
+        let mut c = self.c;
+        if self.along2 > 0.0 {
+            c = c.min((1.0 - self.along2.min(1.0)).sqrt());
+        }
+        if c >= 1.0 {
+            1.0
+        } else {
+            1.0 / c.max(1.0 / MAX_MITER)
+        }
+    }
+}
+
+/// A face's share of the direction at its corner with edges `e1` and `e2`: its normal (of the
+/// length of the cross product for area weighting, of the corner's angle for angle
+/// weighting), or `None` for a degenerate face (no direction, no NaN).
+fn face_weight(e1: Vec3, e2: Vec3, weighting: Weighting) -> Option<Vec3> {
+    let n = e1.cross(e2);
+    let len = n.length();
+    if !len.is_finite() || len <= f32::MIN_POSITIVE {
+        return None;
+    }
+    Some(match weighting {
+        Weighting::Area => n,
+        Weighting::Angle => {
+            let denom = (e1.length_squared() * e2.length_squared()).sqrt();
+            n * (fast_acos((e1.dot(e2) / denom).clamp(-1.0, 1.0)) / len)
+        }
+    })
+}
+
+/// The corner `k` of triangle `t`: its vertex, the next and the previous vertex of the face.
+fn corner_of(t: [u32; 3], k: usize) -> (u32, u32, u32) {
+    (t[k], t[(k + 1) % 3], t[(k + 2) % 3])
+}
+
+/// Pass 1, every vertex: the face sum's direction and its fold length, and whether its fan of
+/// faces is open (then the length is negative, so that the pass needs 16 bytes a vertex).
+///
+/// Two sweeps over the triangles, each cut into runs of vertices, one per thread: a thread
+/// takes the corners of its own vertices only, so every vertex takes in its corners in
+/// triangle order (its sum is the same whatever the thread count), and no list of each
+/// vertex's corners is built (a million-triangle mesh's would take 14 MB).
+fn fronts(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    weighting: Weighting,
+) -> (Vec<Vec3>, Vec<f32>) {
+    let run = positions
+        .len()
+        .div_ceil(rayon::current_num_threads().max(1))
+        .max(1 << 12);
+    // The corners of the vertices from `first` on (as many as `count`), in triangle order.
+    let corners = |first: usize, count: usize, each: &mut dyn FnMut(usize, u32, u32)| {
+        for &t in triangles {
+            for k in 0..3 {
+                let (v, next, prev) = corner_of(t, k);
+                let local = (v as usize).wrapping_sub(first);
+                if local < count {
+                    each(local, next, prev);
+                }
+            }
+        }
+    };
+    // Sweep 1: the face sums, and whether each fan is closed: around an interior vertex
+    // every neighbour follows it in one face and precedes it in another, so the sums and
+    // xors of "next" and "prev" ids agree (told without sorting).
+    let mut dirs = vec![Vec3::ZERO; positions.len()];
+    let mut open = vec![false; positions.len()];
+    dirs.par_chunks_mut(run)
+        .zip(open.par_chunks_mut(run))
+        .enumerate()
+        .for_each(|(i, (sums, open))| {
+            let first = i * run;
+            // (Two arrays, not one of pairs: 12 bytes a vertex, not 16 with the padding.)
+            let mut turn_sums = vec![0u64; sums.len()];
+            let mut turn_xors = vec![0u32; sums.len()];
+            corners(first, sums.len(), &mut |local, next, prev| {
+                let sum = &mut turn_sums[local];
+                *sum = sum
+                    .wrapping_add(u64::from(next))
+                    .wrapping_sub(u64::from(prev));
+                turn_xors[local] ^= next ^ prev;
+                let p = positions[first + local];
+                let e1 = positions[next as usize] - p;
+                let e2 = positions[prev as usize] - p;
+                if let Some(w) = face_weight(e1, e2, weighting) {
+                    sums[local] += w;
+                }
+            });
+            for (k, (sum, open)) in sums.iter_mut().zip(open.iter_mut()).enumerate() {
+                *sum = sum.normalize_or_zero();
+                *open = turn_sums[k] != 0 || turn_xors[k] != 0;
+            }
+        });
+    // Sweep 2: the fold lengths along those directions.
+    let mut lengths = vec![0.0f32; positions.len()];
+    lengths
+        .par_chunks_mut(run)
+        .enumerate()
+        .for_each(|(i, lengths)| {
+            let first = i * run;
+            let mut miters = vec![Miter::START; lengths.len()];
+            corners(first, lengths.len(), &mut |local, next, prev| {
+                let p = positions[first + local];
+                let e1 = positions[next as usize] - p;
+                let e2 = positions[prev as usize] - p;
+                miters[local].add(dirs[first + local], e1, e2);
+            });
+            for (k, (length, miter)) in lengths.iter_mut().zip(&miters).enumerate() {
+                let l = miter.length();
+                *length = if open[first + k] { -l } else { l };
+            }
+        });
+    (dirs, lengths)
 }
 
 /// The welded surface and its vertex -> corner incidence, which every step of the pass reads.
@@ -153,98 +324,23 @@ impl Fans<'_> {
         &self.inc.corners[self.inc.offsets[v] as usize..self.inc.offsets[v + 1] as usize]
     }
 
-    /// How much longer than the width the offset of vertex `v` along `dir` must be.
-    ///
-    /// Pushed along `dir` by t, a vertex ends up t * c from the faces around it, where c is the
-    /// smallest of: 1 (the vertex itself is nearest, as at a convex corner); cos(dir, n) for
-    /// each face the point projects into (dir leans over it, as in a fold or concave corner);
-    /// sin(dir, e) for each edge that points outward (e . dir > 0). Lengthen the offset by
-    /// 1 / c so that the hull stays the full width from the surface.
-    /// `flipped`: for the surface seen from behind (faces turned over), as a card's back hull is.
+    /// How much longer than the width the offset of vertex `v` along `dir` must be (see
+    /// [`Miter`]). `flipped`: for the surface seen from behind (faces turned over), as a
+    /// card's back hull is.
     fn miter(&self, v: usize, dir: Vec3, flipped: bool) -> f32 {
         let (positions, triangles) = (self.positions, self.triangles);
-        let mut c = 1.0f32;
-        let mut along2 = 0.0f32;
+        let mut miter = Miter::START;
         for &code in self.corners(v) {
-            let t = triangles[code as usize / 3];
-            let corner = code as usize % 3;
-            let p = positions[t[corner] as usize];
-            let mut e1 = positions[t[(corner + 1) % 3] as usize] - p;
-            let mut e2 = positions[t[(corner + 2) % 3] as usize] - p;
+            let (a, next, prev) = corner_of(triangles[code as usize / 3], code as usize % 3);
+            let p = positions[a as usize];
+            let mut e1 = positions[next as usize] - p;
+            let mut e2 = positions[prev as usize] - p;
             if flipped {
                 std::mem::swap(&mut e1, &mut e2);
             }
-            let (d1, d2) = (dir.dot(e1), dir.dot(e2));
-            // An edge pointing outward (e . dir > 0) comes within t sin(dir, e) of the point;
-            // track the largest cos^2 without a square root per edge.
-            for (d, e) in [(d1, e1), (d2, e2)] {
-                if d > 0.0 {
-                    along2 = along2.max(d * d / e.length_squared());
-                }
-            }
-            // The point projects into this face only if dir leans towards one of its edges
-            // (dir's projection on the face is a non-negative mix of e1 and e2): most vertices
-            // of convex surface never get past here.
-            if d1 <= 0.0 && d2 <= 0.0 {
-                continue;
-            }
-            let n = e1.cross(e2).normalize_or_zero();
-            let cos = dir.dot(n);
-            if n == Vec3::ZERO || cos >= c {
-                continue;
-            }
-            let lean = dir - n * cos;
-            if e1.cross(lean).dot(n) >= 0.0 && lean.cross(e2).dot(n) >= 0.0 {
-                c = cos;
-            }
+            miter.add(dir, e1, e2);
         }
-        if along2 > 0.0 {
-            c = c.min((1.0 - along2.min(1.0)).sqrt());
-        }
-        if c >= 1.0 {
-            1.0
-        } else {
-            1.0 / c.max(1.0 / MAX_MITER)
-        }
-    }
-
-    /// Pass 1, vertex `v`: the face sum's direction, its fold length, and whether its fan of
-    /// faces is open (then the length is returned negative, so that the pass needs 16 bytes a
-    /// vertex).
-    fn front(&self, v: usize, weighting: Weighting) -> (Vec3, f32) {
-        let (positions, triangles) = (self.positions, self.triangles);
-        let mut sum = Vec3::ZERO;
-        // Around an interior vertex every neighbour follows v in one face and precedes it in
-        // another: equal sums and xors of "next" and "prev" ids say so without sorting.
-        let (mut next_sum, mut prev_sum, mut next_xor, mut prev_xor) = (0u64, 0u64, 0u32, 0u32);
-        for &code in self.corners(v) {
-            let t = triangles[code as usize / 3];
-            let corner = code as usize % 3;
-            let (a, b, c) = (t[corner], t[(corner + 1) % 3], t[(corner + 2) % 3]);
-            let p = positions[a as usize];
-            let e1 = positions[b as usize] - p;
-            let e2 = positions[c as usize] - p;
-            let n = e1.cross(e2);
-            let len = n.length();
-            next_sum += b as u64;
-            prev_sum += c as u64;
-            next_xor ^= b;
-            prev_xor ^= c;
-            if !len.is_finite() || len <= f32::MIN_POSITIVE {
-                continue; // degenerate face: no direction, no NaN
-            }
-            sum += match weighting {
-                Weighting::Area => n,
-                Weighting::Angle => {
-                    let denom = (e1.length_squared() * e2.length_squared()).sqrt();
-                    n * (fast_acos((e1.dot(e2) / denom).clamp(-1.0, 1.0)) / len)
-                }
-            };
-        }
-        let dir = sum.normalize_or_zero();
-        let length = self.miter(v, dir, false);
-        let open = next_sum != prev_sum || next_xor != prev_xor;
-        (dir, if open { -length } else { length })
+        miter.length()
     }
 
     /// Pass 2, an open fan's vertex `v`: its boundary edges' outward directions, or `None`
@@ -297,6 +393,7 @@ impl Fans<'_> {
 
 /// What the boundary step finds: the open vertices with their outward tilt and rim miter, and
 /// the normals of the vertices it tilted.
+#[derive(Default)]
 struct Boundary {
     open: Vec<u32>,
     across: Vec<Vec3>,
@@ -308,26 +405,34 @@ struct Boundary {
 /// `triangles`), in the space the positions are in, and offset lengths for the front and (for
 /// the vertices in `back_for`) the back of the surface.
 ///
-/// Cost: O(triangles) time, 16 bytes per triangle of scratch; parallel over vertices and
-/// deterministic (each vertex sums its faces in triangle order, whatever the thread count).
+/// Cost: O(triangles) time (two sweeps of the triangles, parallel over runs of vertices) and
+/// 12 bytes a vertex of scratch; where the surface is open or a back is asked for, a vertex ->
+/// corner incidence (16 bytes a triangle). Deterministic: each vertex sums its faces in
+/// triangle order, whatever the thread count.
 pub fn directions(
     positions: &[Vec3],
     triangles: &[[u32; 3]],
     options: &DirectionOptions,
     back_for: &[bool],
 ) -> Directions {
-    let fans = Fans {
+    let (mut dirs, mut lengths) = fronts(positions, triangles, options.weighting);
+    // The boundary and back steps walk single fans: a vertex -> corner incidence, built only
+    // for them (a closed surface without cards needs neither).
+    let open = lengths.iter().any(|&l| l < 0.0);
+    let wants_back = back_for.iter().any(|&b| b);
+    let fans = (open || wants_back).then(|| Fans {
         positions,
         triangles,
         inc: incidence(positions.len(), triangles),
+    });
+    let boundary = match &fans {
+        Some(fans) => tilt_boundaries(fans, options, &mut dirs, &mut lengths),
+        None => Boundary::default(),
     };
-    let (mut dirs, mut lengths): (Vec<Vec3>, Vec<f32>) = (0..positions.len())
-        .into_par_iter()
-        .with_min_len(4096)
-        .map(|v| fans.front(v, options.weighting))
-        .unzip();
-    let boundary = tilt_boundaries(&fans, options, &mut dirs, &mut lengths);
-    let back_lengths = back_lengths(&fans, &dirs, &boundary.untilted, back_for);
+    let back_lengths = match &fans {
+        Some(fans) => back_lengths(fans, &dirs, &boundary.untilted, back_for),
+        None => Vec::new(),
+    };
     let zero = dirs.iter().filter(|d| **d == Vec3::ZERO).count();
     Directions {
         directions: dirs,

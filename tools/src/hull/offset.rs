@@ -52,7 +52,8 @@ pub struct Offsets {
     /// and the back (see `RIM_FOLD_DEGREES`). `inner`: always empty (the inner edge of a rim
     /// stays on the body).
     pub offsets: PerKind<Vec<Vec3>>,
-    /// Statistics of the directions pass.
+    /// Statistics of the directions pass (without its per-vertex directions where a mesh
+    /// under a similarity has no card back: they became the front offsets in place).
     pub directions: Directions,
 }
 
@@ -151,14 +152,23 @@ fn similar_offsets(
 ) -> Offsets {
     let factor = |v: usize| setup.factors.map_or(1.0, |f| f[v]);
     let width = setup.width;
-    let dirs = directions::directions(positions, setup.triangles, &setup.directions, back_for);
-    let offsets: Vec<Vec3> = dirs
-        .directions
-        .iter()
-        .enumerate()
-        .map(|(v, d)| *d * (width * factor(v) * dirs.lengths[v] / scale))
-        .collect();
-    let card = if back_for.iter().any(|&b| b) {
+    let mut dirs = directions::directions(positions, setup.triangles, &setup.directions, back_for);
+    let offset = |v: usize, d: Vec3| d * (width * factor(v) * dirs.lengths[v] / scale);
+    let wants_back = back_for.iter().any(|&b| b);
+    let offsets: Vec<Vec3> = if wants_back {
+        (dirs.directions.iter().enumerate())
+            .map(|(v, d)| offset(v, *d))
+            .collect()
+    } else {
+        // Without a back to offset, nothing reads the directions after this: they become the
+        // offsets in place (12 bytes a vertex less where a big mesh's bake peaks).
+        let mut offsets = std::mem::take(&mut dirs.directions);
+        for (v, d) in offsets.iter_mut().enumerate() {
+            *d = offset(v, *d);
+        }
+        offsets
+    };
+    let card = if wants_back {
         (0..offsets.len())
             .map(|v| {
                 if !back_for[v] {
