@@ -319,14 +319,14 @@ fn stage_with(
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::Builder::new()
+    let tmp = tempfile::Builder::new()
         .prefix(".celhull-")
         .suffix(".tmp")
         .tempfile_in(dir)
         .output_err(path, "cannot create temporary file")?;
     {
         // Large parts (a GLB's buffers) go straight through; the buffer only gathers small ones.
-        let mut writer = std::io::BufWriter::with_capacity(64 << 10, tmp.as_file_mut());
+        let mut writer = std::io::BufWriter::with_capacity(64 << 10, Writeback::new(tmp.as_file()));
         fill(&mut writer).output_err(path, "cannot write")?;
         writer.flush().output_err(path, "cannot write")?;
     }
@@ -340,6 +340,58 @@ fn stage_with(
             .output_err(path, "cannot set permissions")?;
     }
     Ok(tmp)
+}
+
+/// A file writer that has the disk start on each piece as soon as it is written, so that the
+/// disk works while the rest is written and the final sync waits only for the last piece (on
+/// Linux; elsewhere a plain writer).
+struct Writeback<'a> {
+    file: &'a std::fs::File,
+    /// Bytes written, and where the part the disk was not yet asked to write begins.
+    written: u64,
+    started: u64,
+}
+
+/// How much [`Writeback`] writes before it has the disk start on it.
+const WRITEBACK_PIECE: usize = 8 << 20;
+
+impl<'a> Writeback<'a> {
+    fn new(file: &'a std::fs::File) -> Self {
+        Writeback {
+            file,
+            written: 0,
+            started: 0,
+        }
+    }
+}
+
+impl Write for Writeback<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = (&*self.file).write(&buf[..buf.len().min(WRITEBACK_PIECE)])?;
+        self.written += n as u64;
+        if self.written - self.started >= WRITEBACK_PIECE as u64 {
+            #[cfg(target_os = "linux")]
+            {
+                use std::os::fd::AsRawFd;
+                // SAFETY: a plain system call on an open file descriptor. Only a hint: any
+                // error shows again in the sync that follows the write.
+                unsafe {
+                    libc::sync_file_range(
+                        self.file.as_raw_fd(),
+                        self.started as libc::off64_t,
+                        (self.written - self.started) as libc::off64_t,
+                        libc::SYNC_FILE_RANGE_WRITE,
+                    );
+                }
+            }
+            self.started = self.written;
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Sync `tmp` and rename it over `path`.
