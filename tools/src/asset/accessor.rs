@@ -281,10 +281,12 @@ pub fn read_vec3(doc: &Document, acc: &gltf::Accessor, what: &str) -> Result<Vec
             .map(Vec3::from_array)
             .collect(),
     };
-    if let Some(bad) = values
-        .par_iter()
-        .with_min_len(1 << 14)
-        .position_first(|v| !v.is_finite())
+    // Whether all are finite in parallel, in pieces (no shared "first found" to check per
+    // element); which one is not only when one is not.
+    let finite = (values.par_chunks(1 << 14)).all(|piece| piece.iter().all(|v| v.is_finite()));
+    if let Some(bad) = (!finite)
+        .then(|| values.iter().position(|v| !v.is_finite()))
+        .flatten()
     {
         return Err(doc.error(format!(
             "{what}: accessors[{}] element {bad} is not finite ({})",

@@ -230,6 +230,26 @@ fn corner_of(t: [u32; 3], k: usize) -> (u32, u32, u32) {
     (t[k], t[(k + 1) % 3], t[(k + 2) % 3])
 }
 
+/// Hand `each` the corners of the vertices from `first` on (as many as `count`), in triangle
+/// order: the vertex's index from `first`, the next and the previous vertex of the face.
+/// (Generic, not a `dyn` callback: the sweeps' work is inlined into the loop.)
+fn corners_of_run(
+    triangles: &[[u32; 3]],
+    first: usize,
+    count: usize,
+    mut each: impl FnMut(usize, u32, u32),
+) {
+    for &t in triangles {
+        for k in 0..3 {
+            let (v, next, prev) = corner_of(t, k);
+            let local = (v as usize).wrapping_sub(first);
+            if local < count {
+                each(local, next, prev);
+            }
+        }
+    }
+}
+
 /// Pass 1, every vertex: the face sum's direction and its fold length, and whether its fan of
 /// faces is open (then the length is negative, so that the pass needs 16 bytes a vertex).
 ///
@@ -246,18 +266,6 @@ fn fronts(
         .len()
         .div_ceil(rayon::current_num_threads().max(1))
         .max(1 << 12);
-    // The corners of the vertices from `first` on (as many as `count`), in triangle order.
-    let corners = |first: usize, count: usize, each: &mut dyn FnMut(usize, u32, u32)| {
-        for &t in triangles {
-            for k in 0..3 {
-                let (v, next, prev) = corner_of(t, k);
-                let local = (v as usize).wrapping_sub(first);
-                if local < count {
-                    each(local, next, prev);
-                }
-            }
-        }
-    };
     // Sweep 1: the face sums, and whether each fan is closed: around an interior vertex
     // every neighbour follows it in one face and precedes it in another, so the sums and
     // xors of "next" and "prev" ids agree (told without sorting).
@@ -271,7 +279,7 @@ fn fronts(
             // (Two arrays, not one of pairs: 12 bytes a vertex, not 16 with the padding.)
             let mut turn_sums = vec![0u64; sums.len()];
             let mut turn_xors = vec![0u32; sums.len()];
-            corners(first, sums.len(), &mut |local, next, prev| {
+            corners_of_run(triangles, first, sums.len(), |local, next, prev| {
                 let sum = &mut turn_sums[local];
                 *sum = sum
                     .wrapping_add(u64::from(next))
@@ -297,7 +305,7 @@ fn fronts(
         .for_each(|(i, lengths)| {
             let first = i * run;
             let mut miters = vec![Miter::START; lengths.len()];
-            corners(first, lengths.len(), &mut |local, next, prev| {
+            corners_of_run(triangles, first, lengths.len(), |local, next, prev| {
                 let p = positions[first + local];
                 let e1 = positions[next as usize] - p;
                 let e2 = positions[prev as usize] - p;

@@ -391,12 +391,16 @@ fn triangle_list(
     let Some((triangles, trailing)) = accessor::read_triangles(doc, &acc, &what)? else {
         return Ok(None);
     };
-    // The first index out of range, in order, as `read_indices` reports it.
-    let bad = triangles
-        .as_flattened()
-        .par_iter()
-        .with_min_len(1 << 14)
-        .find_first(|&&i| i as usize >= count)
+    // The first index out of range, in order, as `read_indices` reports it: the largest
+    // index first (in parallel, in pieces that vectorize), the first bad one only if any.
+    let indices = triangles.as_flattened();
+    let largest = (indices.par_chunks(1 << 16))
+        .map(|piece| piece.iter().copied().max().unwrap_or(0))
+        .max()
+        .unwrap_or(0);
+    let bad = (largest as usize >= count)
+        .then(|| indices.iter().find(|&&i| i as usize >= count))
+        .flatten()
         .or_else(|| trailing.iter().find(|&&i| i as usize >= count));
     if let Some(bad) = bad {
         return Err(doc.error(format!(
