@@ -13,18 +13,6 @@ use std::process::ExitCode;
 #[global_allocator]
 static ALLOC: celhull::frontend::bench::CountingAlloc = celhull::frontend::bench::CountingAlloc;
 
-/// Have glibc's malloc give every block of 1 MiB or more its own mapping, returned to the
-/// system when freed. By default it raises that threshold to the largest block freed so far
-/// (up to 32 MiB), and keeps the bake's freed arrays of several megabytes in its arenas, one
-/// per worker thread: a 1M-triangle bake then peaked at 95 MiB resident instead of 77.
-fn return_large_frees() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: mallopt only sets a tuning parameter; it runs before any other thread exists.
-    unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 20);
-    }
-}
-
 const EXAMPLES: &str = "\
 Examples:
   celhull bake model.glb -o model.outlined.glb
@@ -224,7 +212,7 @@ fn command() -> clap::Command {
 }
 
 fn main() -> ExitCode {
-    return_large_frees();
+    celhull::frontend::bench::return_large_frees();
     let cli = match Cli::from_arg_matches(&command().get_matches()) {
         Ok(cli) => cli,
         Err(e) => e.exit(),

@@ -56,6 +56,19 @@ unsafe impl GlobalAlloc for CountingAlloc {
     }
 }
 
+/// Have glibc's malloc give every block of 1 MiB or more its own mapping, returned to the
+/// system when freed. By default it raises that threshold to the largest block freed so far
+/// (up to 32 MiB), and keeps the bake's freed arrays of several megabytes in its arenas, one
+/// per worker thread: a 1M-triangle bake then peaked at 95 MiB resident instead of 77.
+pub fn return_large_frees() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets a tuning parameter; call it first thing in `main`,
+    // before any other thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 20);
+    }
+}
+
 /// The peak heap of the process so far (or since the last measurement), in bytes; 0 when the
 /// counting allocator is not installed.
 pub fn peak_heap() -> usize {
