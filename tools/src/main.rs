@@ -192,6 +192,9 @@ struct BenchArgs {
     /// With --batch: files baked at once (default: all cores).
     #[arg(long, requires = "batch")]
     threads: Option<usize>,
+    /// Also time bakes with this --simplify-hull error, in the same rounds (a row of its own).
+    #[arg(long, value_name = "E", conflicts_with = "batch")]
+    simplify_hull: Option<f32>,
 }
 
 /// The command line, with each bake setting's default (from `BakeOptions::default()`, the one
@@ -490,7 +493,7 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
         .copied()
         .chain(["width"])
         .collect();
-    let all = celhull::settings::options::explain(&file, &options.file_set_by());
+    let all = celhull::settings::explain::explain(&file, &options.file_set_by());
     let _ = writeln!(out, "  file");
     settings(
         &mut out,
@@ -513,7 +516,7 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
         settings(
             &mut out,
             "    ",
-            celhull::settings::options::explain(&m, &m.set_by),
+            celhull::settings::explain::explain(&m, &m.set_by),
         );
         let mut seen = std::collections::BTreeSet::new();
         for prim in mesh.primitives() {
@@ -534,7 +537,7 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
                 None => settings(
                     &mut out,
                     "      ",
-                    celhull::settings::options::explain(&p, &p.set_by),
+                    celhull::settings::explain::explain(&p, &p.set_by),
                 ),
             }
         }
@@ -662,7 +665,15 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             "--runs must be at least 1 and --triangles at least 8".into(),
         ));
     }
-    let rows = celhull::frontend::bench::run(&args.triangles, args.runs)?;
+    if args
+        .simplify_hull
+        .is_some_and(|e| !(e.is_finite() && (0.0..1.0).contains(&e)))
+    {
+        return Err(Failure::Usage(
+            "--simplify-hull must be 0 (off) or more, and below 1".into(),
+        ));
+    }
+    let rows = celhull::frontend::bench::run(&args.triangles, args.runs, args.simplify_hull)?;
     if args.json {
         println!(
             "{}",

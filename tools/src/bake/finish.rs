@@ -9,6 +9,7 @@ use crate::hull::cutout::Cutout;
 use crate::hull::decals::{self, Ground};
 use crate::hull::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
 use crate::hull::parts::Components;
+use crate::hull::simplify::{self, Simplified};
 use crate::hull::surface::{Part, Surface};
 use crate::hull::weld::Welded;
 use crate::settings::options::OutlineColor;
@@ -63,6 +64,7 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
     let s = &m.s;
     let mut parts = Vec::with_capacity(s.parts.len());
     let mut empty = Vec::new();
+    let mut simplified_all = Vec::new();
     for (p, part) in s.parts.iter().enumerate() {
         let rims = part.options.stretch_edges > 0.0;
         let split = match (&m.corners, &uv_classes, &part.cutout) {
@@ -83,6 +85,10 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
             width: m.part_widths[p],
             file_width: m.width,
             split,
+            simplify: (part.options.simplify_hull > 0.0).then(|| Simplify {
+                error: part.options.simplify_hull,
+                mesh_scale: m.placement.mean_scale(),
+            }),
         };
         // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
         // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
@@ -94,10 +100,11 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
         };
         let mut any = false;
         for &pass in passes {
-            let Some(hull) = part_hull(s, part, &m.welded, &inputs, pass) else {
+            let Some((hull, simplified)) = part_hull(s, part, &m.welded, &inputs, pass) else {
                 continue;
             };
             any = true;
+            simplified_all.extend(simplified);
             parts.push(PartHull {
                 hull,
                 body_material: part.material,
@@ -110,6 +117,7 @@ pub(super) fn finish(mut m: Prepared, ground: Option<(&Ground, u32)>) -> MeshHul
         }
     }
     m.notes.empty_primitives.extend(empty);
+    m.notes.simplified.extend(simplified_all);
     MeshHulls {
         mesh: m.s.mesh,
         parts,
@@ -227,6 +235,17 @@ struct HullInputs<'a> {
     file_width: f32,
     /// For a cutout part: where its hull vertices split by texture coordinates.
     split: Option<UvSplit<'a>>,
+    /// Whether and how far its hull is simplified.
+    simplify: Option<Simplify>,
+}
+
+/// How a part's hull is simplified (`--simplify-hull`).
+struct Simplify {
+    /// The error, in widths.
+    error: f32,
+    /// World units per mesh unit (the node's scale, a skin's mean): widths are in world units,
+    /// the hull in the mesh's, as for `--weld-epsilon`.
+    mesh_scale: f32,
 }
 
 /// Hull vertices split by texture coordinates (a cutout part's hull carries the body's UVs).
@@ -260,14 +279,14 @@ enum Pass {
 }
 
 /// The hull primitive of one body primitive, or the part of it `pass` names (`None` when
-/// nothing of it is left to outline).
+/// nothing of it is left to outline), and what simplifying it did (when asked).
 fn part_hull(
     s: &Surface,
     part: &Part,
     welded: &Welded,
     inputs: &HullInputs,
     pass: Pass,
-) -> Option<HullPrimitive> {
+) -> Option<(HullPrimitive, Option<Simplified>)> {
     let (used, indices) = hull_triangles(s, part, welded, inputs, pass);
     if indices.is_empty() {
         return None;
@@ -284,7 +303,7 @@ fn part_hull(
             .collect(),
         None => Vec::new(),
     };
-    Some(HullPrimitive {
+    let mut hull = HullPrimitive {
         body_primitive: part.primitive,
         positions: hull_positions(part, welded, inputs, &used),
         indices,
@@ -294,7 +313,30 @@ fn part_hull(
         material: 0,
         width: inputs.width,
         width_range: width_range(inputs, &used),
-    })
+    };
+    let simplified = inputs.simplify.as_ref().map(|how| {
+        let clearance = clearance(part, inputs, &used, how.mesh_scale);
+        simplify::simplify(&mut hull, &clearance, how.error)
+    });
+    Some((hull, simplified))
+}
+
+/// How far each hull vertex lies from the body by design, in mesh units, for
+/// [`simplify::simplify`]: the line width there (at most its offset: none where it has no
+/// direction) times its layer's depth; 0 for rims, which keep their edges.
+fn clearance(part: &Part, inputs: &HullInputs, used: &[HullVertex], mesh_scale: f32) -> Vec<f32> {
+    used.iter()
+        .map(|u| match u.kind {
+            emit::VertexKind::Front | emit::VertexKind::Back => {
+                let line = inputs
+                    .factors
+                    .map_or(inputs.width, |f| f[u.vertex as usize] * inputs.file_width);
+                let offset = inputs.offsets.at(u.kind, u.vertex).length();
+                (line / mesh_scale).min(offset) * layer_depth(part, inputs, u)
+            }
+            _ => 0.0,
+        })
+        .collect()
 }
 
 /// The hull vertices and triangles of `part` that `pass` makes (see [`emit::compact`]): which

@@ -18,6 +18,8 @@ pub(super) struct MeshNotes {
     pub(super) thinnest: f32,
     /// Body primitives with nothing left to outline (every triangle's width factor is 0).
     pub(super) empty_primitives: Vec<usize>,
+    /// What `--simplify-hull` did to each hull primitive it simplified.
+    pub(super) simplified: Vec<crate::hull::simplify::Simplified>,
 }
 
 impl MeshNotes {
@@ -87,7 +89,31 @@ impl MeshNotes {
         for p in &self.empty_primitives {
             out.push(format!("mesh {m} primitive {p}: nothing left to outline"));
         }
+        out.extend(self.simplified_line());
         out
+    }
+
+    /// What `--simplify-hull` did to the mesh's hulls, when it ran.
+    fn simplified_line(&self) -> Option<String> {
+        if self.simplified.is_empty() {
+            return None;
+        }
+        let m = self.mesh;
+        let before: usize = self.simplified.iter().map(|s| s.triangles_before).sum();
+        let after: usize = self.simplified.iter().map(|s| s.triangles_after).sum();
+        let exact: usize = self.simplified.iter().map(|s| s.kept_exact).sum();
+        Some(format!(
+            "mesh {m}: hull simplification removed {} of {before} hull triangles ({:.0}%){}",
+            before - after,
+            100.0 * (before - after) as f64 / before.max(1) as f64,
+            if exact > 0 {
+                format!(
+                    "; {exact} UV sets held exact by locks (more than meshopt's 32 attribute channels)"
+                )
+            } else {
+                String::new()
+            }
+        ))
     }
 }
 

@@ -6,7 +6,8 @@
 //! 2. [`weld`]: one vertex per distinct position;
 //! 3. [`directions`]: each welded vertex's outline direction;
 //! 4. [`offset`]: push it out by the width, in world space, lengthened in folds;
-//! 5. [`emit`]: append the hull primitives and outline materials to the document.
+//! 5. [`emit`]: append the hull primitives and outline materials to the document;
+//!    [`simplify`] takes triangles out of a hull primitive first, where the line allows.
 //!
 //! Beside them, what decides the shape of the line: [`parts`] (connected components and their
 //! thickness), [`cards`] (open sheets, whose hull goes behind them), [`decals`] (cards lying on
@@ -23,6 +24,7 @@ pub mod directions;
 pub mod emit;
 pub mod offset;
 pub mod parts;
+pub mod simplify;
 pub mod surface;
 #[cfg(test)]
 mod test_shapes;

@@ -7,5 +7,6 @@
 
 pub mod color;
 pub mod config;
+pub mod explain;
 pub mod options;
 pub mod values;

@@ -13,8 +13,9 @@
 // The values are their own module; these are the paths the bake, the config, the CLI and users
 // name them by.
 pub use super::values::{
-    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_MAX_WIDTH_FRAC_OF_PART, DEFAULT_STRETCH_EDGES,
-    DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor, VrmOutline, Weighting, Width,
+    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_MAX_WIDTH_FRAC_OF_PART, DEFAULT_SIMPLIFY_HULL,
+    DEFAULT_STRETCH_EDGES, DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor, VrmOutline, Weighting,
+    Width,
 };
 use serde::{Deserialize, Serialize, Serializer};
 use serde_json::Value;
@@ -57,6 +58,10 @@ pub struct BakeOptions {
     pub max_width_frac_of_part: f32,
     /// VRM materials with MToon's own outline on: skipped or baked.
     pub vrm_outline: VrmOutline,
+    /// Simplify hulls where their surface moves by at most this share of the line width (0:
+    /// off). Left out of the digest while off, so that outputs baked without it keep theirs.
+    #[serde(skip_serializing_if = "is_off")]
+    pub simplify_hull: f32,
     /// Skip materials whose name matches one of these.
     #[serde(serialize_with = "patterns")]
     pub exclude_materials: Vec<glob::Pattern>,
@@ -65,6 +70,10 @@ pub struct BakeOptions {
     pub exclude_meshes: Vec<glob::Pattern>,
     /// Settings laid over these values where they match, later ones winning.
     pub layers: Vec<Layer>,
+}
+
+fn is_off(error: &f32) -> bool {
+    *error == 0.0
 }
 
 fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Error> {
@@ -192,6 +201,7 @@ impl Default for BakeOptions {
             alpha_cutout: AlphaCutout::Follow,
             max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
             vrm_outline: VrmOutline::Skip,
+            simplify_hull: DEFAULT_SIMPLIFY_HULL,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
             layers: Vec::new(),
@@ -247,6 +257,11 @@ pub struct OptionSet {
     /// hull, `bake` gives them one too.
     #[arg(long, value_enum)]
     pub vrm_outline: Option<VrmOutline>,
+    /// Simplify the hull where its surface moves by at most E widths (0.25 keeps the line
+    /// between 0.75 and 1.25 widths); 0 turns it off.
+    #[arg(long, value_name = "E")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simplify_hull: Option<f32>,
 }
 
 impl OptionSet {
@@ -448,6 +463,9 @@ impl BakeOptions {
         if let Some(v) = set.vrm_outline {
             self.vrm_outline = v;
         }
+        if let Some(e) = set.simplify_hull {
+            self.simplify_hull = e;
+        }
         self
     }
 
@@ -480,6 +498,12 @@ impl BakeOptions {
         if !(f.is_finite() && f >= 0.0) {
             return Err(format!(
                 "--max-width-frac-of-part {f}: must be 0 (no limit) or more"
+            ));
+        }
+        let e = self.simplify_hull;
+        if !(e.is_finite() && (0.0..1.0).contains(&e)) {
+            return Err(format!(
+                "--simplify-hull {e}: must be 0 (off) or more, and below 1 (a whole width)"
             ));
         }
         for layer in &self.layers {
@@ -547,6 +571,7 @@ impl BakeOptions {
                 d.max_width_frac_of_part.to_string(),
             ),
             ("vrm_outline", value_name(d.vrm_outline)),
+            ("simplify_hull", d.simplify_hull.to_string()),
         ]
     }
 
@@ -591,6 +616,7 @@ impl BakeOptions {
             alpha_cutout: values.alpha_cutout,
             max_width_frac_of_part: values.max_width_frac_of_part,
             vrm_outline: values.vrm_outline,
+            simplify_hull: values.simplify_hull,
             set_by,
         }
     }
@@ -647,34 +673,11 @@ pub struct PartOptions {
     pub max_width_frac_of_part: f32,
     /// Whether a VRM material with MToon's own outline gets a hull.
     pub vrm_outline: VrmOutline,
+    /// How far its hull's surface may move when simplified, in widths (0: not simplified).
+    pub simplify_hull: f32,
     /// Which source set each of these settings (by config key).
     #[serde(skip)]
     pub set_by: SetBy,
-}
-
-/// Each setting of `options` (a [`MeshOptions`] or [`PartOptions`]) with its value as text and
-/// the source that set it, for `--dry-run -v`.
-pub fn explain(options: &impl Serialize, set_by: &SetBy) -> Vec<(String, String, String)> {
-    // Through text, so that an f32 prints as written (0.004, not its f64 widening).
-    let text = serde_json::to_string(options).unwrap_or_default();
-    let Ok(Value::Object(map)) = serde_json::from_str(&text) else {
-        return Vec::new();
-    };
-    map.into_iter()
-        .filter(|(k, _)| k != "excluded")
-        .map(|(k, v)| {
-            let text = match &v {
-                Value::Null => "none".to_string(),
-                Value::String(s) => s.clone(),
-                Value::Object(o) if o.len() == 1 => {
-                    o.iter().map(|(kind, x)| format!("{x} ({kind})")).collect()
-                }
-                other => other.to_string(),
-            };
-            let source = set_by.get(&k).cloned().unwrap_or(Source::Default);
-            (k, text, source.to_string())
-        })
-        .collect()
 }
 
 #[cfg(test)]
@@ -728,6 +731,7 @@ mod tests {
             alpha_cutout: Some(AlphaCutout::Ignore),
             max_width_frac_of_part: Some(0.5),
             vrm_outline: Some(VrmOutline::Bake),
+            simplify_hull: Some(0.25),
         };
         assert_eq!(all.keys(), keys);
         let hull_as = OptionSet::settings()

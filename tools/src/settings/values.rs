@@ -15,6 +15,8 @@ pub const DEFAULT_STRETCH_EDGES: f32 = 1.0;
 pub const AUTO_DARKEN: f32 = 0.1;
 /// Default limit of the line on a connected part: this fraction of the part's thickness.
 pub const DEFAULT_MAX_WIDTH_FRAC_OF_PART: f32 = 0.5;
+/// Default hull simplification error, in widths (0: off).
+pub const DEFAULT_SIMPLIFY_HULL: f32 = 0.0;
 
 /// Outline width.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

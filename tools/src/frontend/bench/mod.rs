@@ -96,6 +96,10 @@ pub struct Row {
     pub bake_peak: usize,
     /// Threads rayon used.
     pub threads: usize,
+    /// The `--simplify-hull` error the bake ran with (0: off).
+    pub simplify_hull: f32,
+    /// Hull triangles the bake added.
+    pub hull_triangles: usize,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -103,8 +107,10 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Generate each mesh and time `runs` plain load + save and `runs` load + bake + save, alternating.
-pub fn run(triangle_counts: &[usize], runs: usize) -> Result<Vec<Row>> {
+/// Generate each mesh and time `runs` plain load + save and `runs` load + bake + save, alternating;
+/// with `simplify_hull`, also `runs` bakes with that `--simplify-hull` error, in the same
+/// rounds (a row of its own).
+pub fn run(triangle_counts: &[usize], runs: usize, simplify_hull: Option<f32>) -> Result<Vec<Row>> {
     let dir = tempfile::tempdir().output_err(
         std::path::Path::new("."),
         "cannot create a temporary folder",
@@ -129,36 +135,55 @@ pub fn run(triangle_counts: &[usize], runs: usize) -> Result<Vec<Row>> {
         drop((doc, typed));
         let plain_out = dir.path().join("plain.glb");
         let baked_out = dir.path().join("baked.glb");
-        let options = crate::settings::options::BakeOptions::default();
-        let (mut plain, mut baked, mut plain_peak, mut baked_peak) = (Vec::new(), Vec::new(), 0, 0);
+        let default = crate::settings::options::BakeOptions::default();
+        let mut variants = vec![default.clone()];
+        variants.extend(
+            simplify_hull.map(|e| crate::settings::options::BakeOptions {
+                simplify_hull: e,
+                ..default
+            }),
+        );
+        let (mut plain, mut plain_peak) = (Vec::new(), 0);
+        let mut baked = vec![(Vec::new(), 0usize, 0usize); variants.len()];
         // One untimed round of each warms the page cache and the allocator.
         for round in 0..=runs {
             let (_, t, peak) = measure(|| {
                 let doc = Document::load(&input)?;
                 doc.save(&plain_out, &SaveOptions::default())
             })?;
-            let (_, tb, peak_b) = measure(|| {
-                let mut doc = Document::load(&input)?;
-                crate::bake::bake(&mut doc, &options)?;
-                doc.save(&baked_out, &SaveOptions::default())
-            })?;
             if round > 0 {
                 plain.push(t);
-                baked.push(tb);
                 plain_peak = plain_peak.max(peak);
-                baked_peak = baked_peak.max(peak_b);
+            }
+            for (options, (times, peak, hull)) in variants.iter().zip(&mut baked) {
+                let (report, tb, peak_b) = measure(|| {
+                    let mut doc = Document::load(&input)?;
+                    let report = crate::bake::bake(&mut doc, options)?;
+                    doc.save(&baked_out, &SaveOptions::default())?;
+                    Ok(report)
+                })?;
+                if round > 0 {
+                    times.push(tb);
+                    *peak = (*peak).max(peak_b);
+                    *hull = report.hull_triangles;
+                }
             }
         }
-        rows.push(Row {
-            triangles: tris,
-            vertices,
-            file_bytes: bytes.len(),
-            load_save: median(plain),
-            bake: median(baked),
-            load_save_peak: plain_peak,
-            bake_peak: baked_peak,
-            threads: rayon::current_num_threads(),
-        });
+        let load_save = median(plain);
+        for (options, (times, peak, hull)) in variants.iter().zip(baked) {
+            rows.push(Row {
+                triangles: tris,
+                vertices,
+                file_bytes: bytes.len(),
+                load_save,
+                bake: median(times),
+                load_save_peak: plain_peak,
+                bake_peak: peak,
+                threads: rayon::current_num_threads(),
+                simplify_hull: options.simplify_hull,
+                hull_triangles: hull,
+            });
+        }
     }
     Ok(rows)
 }
@@ -166,13 +191,13 @@ pub fn run(triangle_counts: &[usize], runs: usize) -> Result<Vec<Row>> {
 /// The rows as a Markdown table.
 pub fn to_table(rows: &[Row]) -> String {
     let mut out = String::from(
-        "| triangles | vertices | file | load+save | load+bake+save | bake / load+save | triangles/s (bake) | peak heap load+save | peak heap bake | bake peak / file |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| triangles | vertices | file | load+save | load+bake+save | bake / load+save | triangles/s (bake) | peak heap load+save | peak heap bake | bake peak / file | simplify-hull | hull / body |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mib = |b: usize| b as f64 / (1024.0 * 1024.0);
     for r in rows {
         let _ = writeln!(
             out,
-            "| {} | {} | {:.1} MiB | {:.1} ms | {:.1} ms | {:.2}x | {:.2} M | {:.1} MiB | {:.1} MiB | {:.2}x |",
+            "| {} | {} | {:.1} MiB | {:.1} ms | {:.1} ms | {:.2}x | {:.2} M | {:.1} MiB | {:.1} MiB | {:.2}x | {} | {:.2} |",
             r.triangles,
             r.vertices,
             mib(r.file_bytes),
@@ -182,7 +207,9 @@ pub fn to_table(rows: &[Row]) -> String {
             r.triangles as f64 / r.bake / 1e6,
             mib(r.load_save_peak),
             mib(r.bake_peak),
-            r.bake_peak as f64 / r.file_bytes as f64
+            r.bake_peak as f64 / r.file_bytes as f64,
+            r.simplify_hull,
+            r.hull_triangles as f64 / r.triangles.max(1) as f64
         );
     }
     let threads = rows.first().map_or(0, |r| r.threads);
@@ -204,6 +231,7 @@ pub fn to_json(rows: &[Row]) -> Value {
                     "triangles_per_s": r.triangles as f64 / r.bake,
                     "load_save_peak_bytes": r.load_save_peak, "bake_peak_bytes": r.bake_peak,
                     "peak_over_file": r.bake_peak as f64 / r.file_bytes as f64, "threads": r.threads,
+                    "simplify_hull": r.simplify_hull, "hull_triangles": r.hull_triangles,
                 })
             })
             .collect(),
