@@ -25,6 +25,7 @@ Examples:
   celhull strip model.outlined.glb -o model.glb
   celhull inspect model.outlined.glb --json
   celhull bench --triangles 100000,1000000
+  celhull bench assets/ --simplify-hull 0.25
 
 Exit status: 0 ok, 1 bad input (or the output could not be written), 2 usage error.";
 
@@ -170,6 +171,10 @@ struct InspectArgs {
 
 #[derive(Args)]
 struct BenchArgs {
+    /// Bench the models under this folder instead, each against its I/O floor (a Markdown
+    /// table: time, peak heap, hull/body triangles, bytes in and out).
+    #[arg(conflicts_with_all = ["batch", "triangles", "json"])]
+    dir: Option<PathBuf>,
     /// Triangle counts of the generated meshes, comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [100_000usize, 1_000_000])]
     triangles: Vec<usize>,
@@ -665,13 +670,17 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             "--runs must be at least 1 and --triangles at least 8".into(),
         ));
     }
-    if args
-        .simplify_hull
-        .is_some_and(|e| !(e.is_finite() && (0.0..1.0).contains(&e)))
-    {
-        return Err(Failure::Usage(
-            "--simplify-hull must be 0 (off) or more, and below 1".into(),
-        ));
+    if let Some(e) = args.simplify_hull {
+        let options = BakeOptions {
+            simplify_hull: e,
+            ..BakeOptions::default()
+        };
+        options.check().map_err(Failure::Usage)?;
+    }
+    if let Some(dir) = &args.dir {
+        let rows = celhull::frontend::bench::files::run(dir, args.runs, args.simplify_hull)?;
+        print!("{}", celhull::frontend::bench::files::to_table(&rows));
+        return Ok(());
     }
     let rows = celhull::frontend::bench::run(&args.triangles, args.runs, args.simplify_hull)?;
     if args.json {

@@ -1,7 +1,9 @@
 //! `celhull bench`: bake time, triangles per second and peak memory on generated meshes,
-//! against a plain load + save of the same file by the same code, in the same run.
+//! against a plain load + save of the same file by the same code, in the same run ([`files`]:
+//! the same on the models under a folder).
 
 pub mod batch;
+pub mod files;
 
 use crate::asset::document::Document;
 use crate::asset::write::SaveOptions;
