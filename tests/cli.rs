@@ -95,7 +95,9 @@ fn inspect_reports_hulls_and_width() {
     let text =
         String::from_utf8_lossy(&celhull(&["inspect", out.to_str().unwrap()]).stdout).into_owned();
     assert!(
-        text.contains("HULL") && text.contains("hulls: 4") && text.contains("width 0.020000"),
+        text.contains("HULL")
+            && text.contains("hulls: 4 (104 triangles, 0.96x the body's)")
+            && text.contains("width 0.020000"),
         "{text}"
     );
     let json_out = celhull(&["inspect", out.to_str().unwrap(), "--json"]);
@@ -105,6 +107,9 @@ fn inspect_reports_hulls_and_width() {
     assert_eq!(summary["totals"]["triangles"], 108);
     // 4 of them are internal walls (the robot's parts touch face to face): no hull there
     assert_eq!(summary["totals"]["hull_triangles"], 104);
+    let ratio = summary["totals"]["hull_over_body"].as_f64().unwrap();
+    let body = summary["totals"]["triangles"].as_f64().unwrap();
+    assert!((ratio - 104.0 / body).abs() < 1e-9, "{ratio}");
     assert!((summary["width"].as_f64().unwrap() - 0.02).abs() < 1e-9);
     let plain: Value =
         serde_json::from_slice(&celhull(&["inspect", robot().to_str().unwrap(), "--json"]).stdout)

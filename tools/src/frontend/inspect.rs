@@ -56,6 +56,8 @@ pub fn inspect(doc: &Document) -> Result<Value> {
             "triangles": totals.tris,
             "hulls": totals.hulls,
             "hull_triangles": totals.hull_tris,
+            // Hull triangles per body triangle: what the outline adds to what a viewer draws.
+            "hull_over_body": (totals.tris > 0).then(|| totals.hull_tris as f64 / totals.tris as f64),
             "materials": materials.len(),
             "outline_materials": outline_materials,
         },
@@ -221,9 +223,10 @@ fn write_header(out: &mut String, summary: &Value) {
         Some(w) => {
             let _ = writeln!(
                 out,
-                "  hulls: {} ({} triangles), width {w:.6} (celhull {})",
+                "  hulls: {} ({} triangles, {:.2}x the body's), width {w:.6} (celhull {})",
                 t["hulls"],
                 t["hull_triangles"],
+                t["hull_over_body"].as_f64().unwrap_or(0.0),
                 summary["baked_by"].as_str().unwrap_or("?")
             );
         }

@@ -184,14 +184,18 @@ impl Report {
     pub fn to_markdown(&self) -> String {
         let cell = |s: &str| s.replace('|', "\\|").replace(['\n', '\r'], " ");
         let num = |n: Option<usize>| n.map_or_else(|| "-".to_string(), |n| n.to_string());
+        let ratio = |hull: Option<usize>, body: Option<usize>| match (hull, body) {
+            (Some(h), Some(b)) if b > 0 => format!("{:.2}", h as f64 / b as f64),
+            _ => "-".to_string(),
+        };
         let mut out = String::from(
-            "| input | output | status | meshes | hulls | triangles in | triangles added | width | bytes in | bytes out | ms | warnings | error |\n\
-             |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n",
+            "| input | output | status | meshes | hulls | triangles in | triangles added | hull / body | width | bytes in | bytes out | ms | warnings | error |\n\
+             |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n",
         );
         for f in &self.files {
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
                 cell(&f.input),
                 cell(&f.output),
                 f.status.as_str(),
@@ -199,6 +203,7 @@ impl Report {
                 num(f.hulls),
                 num(f.triangles_in),
                 num(f.triangles_added),
+                ratio(f.triangles_added, f.triangles_in),
                 f.width
                     .map_or_else(|| "-".to_string(), |w| format!("{w:.6}")),
                 f.bytes_in,
@@ -211,13 +216,14 @@ impl Report {
         let s = &self.summary;
         let _ = writeln!(
             out,
-            "\n{} files: {} baked, {} up to date, {} failed; {} triangles in, {} added; {:.0} ms with {} workers (celhull {}, report schema {} {}).",
+            "\n{} files: {} baked, {} up to date, {} failed; {} triangles in, {} added ({} hull / body); {:.0} ms with {} workers (celhull {}, report schema {} {}).",
             s.files,
             s.baked,
             s.up_to_date,
             s.failed,
             s.triangles_in,
             s.triangles_added,
+            ratio(Some(s.triangles_added), Some(s.triangles_in)),
             s.ms,
             s.workers,
             self.celhull_version,
