@@ -94,7 +94,9 @@ pub fn simplify(hull: &mut HullPrimitive, clearance: &[f32], error: f32) -> Simp
             .iter()
             .all(|s| s.joints.len() == n && s.weights.len() == n)
         && hull.targets.iter().flatten().all(|d| d.len() == n)
-        && hull.uvs.iter().all(|uv| uv.len() == n);
+        && hull.uvs.iter().all(|uv| uv.len() == n)
+        && hull.offsets.as_ref().is_none_or(|o| o.len() == n)
+        && hull.offset_targets.iter().flatten().all(|d| d.len() == n);
     if !(error > 0.0 && error < 1.0 && consistent) {
         return out;
     }
@@ -230,6 +232,9 @@ fn compact(hull: &mut HullPrimitive) {
         material: _,
         width: _,
         width_range: _,
+        offsets,
+        offset_targets,
+        screen_width: _,
     } = hull;
     let mut remap = vec![u32::MAX; positions.len()];
     let mut order = Vec::new();
@@ -259,6 +264,17 @@ fn compact(hull: &mut HullPrimitive) {
     }
     for uv in uvs.iter_mut() {
         *uv = pick(uv, &order);
+    }
+    if let Some(o) = offsets {
+        *o = pick(o, &order);
+    }
+    for t in offset_targets.iter_mut() {
+        if let Some(d) = t {
+            *d = pick(d, &order);
+            if d.iter().all(|x| *x == [0.0; 3]) {
+                *t = None;
+            }
+        }
     }
 }
 

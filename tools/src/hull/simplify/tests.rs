@@ -5,88 +5,9 @@ use crate::hull::decals::closest_on_triangle;
 use crate::hull::emit::SkinSet;
 use crate::hull::surface::SkinTypes;
 use glam::{Quat, Vec3};
+use shapes::{cylinder, icosphere};
 
-/// An icosphere of radius 1, `subdivisions` times split (20 * 4^n triangles), faces out.
-fn icosphere(subdivisions: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let t = (1.0 + 5f32.sqrt()) / 2.0;
-    let mut p: Vec<Vec3> = [
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ]
-    .iter()
-    .map(|v| Vec3::from(*v).normalize())
-    .collect();
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..subdivisions {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut next = Vec::with_capacity(f.len() * 4);
-        for [a, b, c] in f {
-            let mut m = |x: u32, y: u32| {
-                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
-                    p.push(((p[x as usize] + p[y as usize]) / 2.0).normalize());
-                    p.len() as u32 - 1
-                })
-            };
-            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
-            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = next;
-    }
-    (p, f)
-}
-
-/// An open cylinder of radius 1 along y from -2 to 2: `sides` around, `rings` rows of quads.
-fn cylinder(sides: u32, rings: u32) -> (Vec<Vec3>, Vec<[u32; 3]>) {
-    let mut p = Vec::new();
-    for r in 0..=rings {
-        let y = -2.0 + 4.0 * r as f32 / rings as f32;
-        for s in 0..sides {
-            let a = std::f32::consts::TAU * s as f32 / sides as f32;
-            p.push(Vec3::new(a.cos(), y, a.sin()));
-        }
-    }
-    let mut f = Vec::new();
-    for r in 0..rings {
-        for s in 0..sides {
-            let (a, b) = (r * sides + s, r * sides + (s + 1) % sides);
-            let (c, d) = (a + sides, b + sides);
-            f.push([a, c, b]);
-            f.push([b, c, d]);
-        }
-    }
-    (p, f)
-}
+mod shapes;
 
 fn hull_of(positions: &[Vec3], triangles: &[[u32; 3]], push: f32) -> HullPrimitive {
     HullPrimitive {
@@ -102,6 +23,9 @@ fn hull_of(positions: &[Vec3], triangles: &[[u32; 3]], push: f32) -> HullPrimiti
         material: 0,
         width: push,
         width_range: [push; 2],
+        offsets: None,
+        offset_targets: Vec::new(),
+        screen_width: None,
     }
 }
 
@@ -126,11 +50,57 @@ fn samples(t: &[Vec3; 3]) -> [Vec3; 7] {
     ]
 }
 
-/// The distance from `p` to the nearest of `tris` (a brute-force oracle).
-fn distance(p: Vec3, tris: &[[Vec3; 3]]) -> f32 {
-    tris.iter()
-        .map(|t| (closest_on_triangle(p, *t) - p).length())
-        .fold(f32::INFINITY, f32::min)
+/// Triangles sorted along x by their centroids, for nearest-point queries that look only at
+/// triangles whose x range can still beat the best distance found (brute force over every
+/// triangle made these tests take minutes in a debug build).
+struct Reference {
+    /// The triangles, by centroid x.
+    tris: Vec<[Vec3; 3]>,
+    /// Each triangle's centroid x.
+    xs: Vec<f32>,
+    /// The largest distance from a centroid to its triangle's corners.
+    reach: f32,
+}
+
+impl Reference {
+    fn new(mut tris: Vec<[Vec3; 3]>) -> Self {
+        let centre = |t: &[Vec3; 3]| (t[0] + t[1] + t[2]) / 3.0;
+        tris.sort_by(|a, b| centre(a).x.total_cmp(&centre(b).x));
+        let xs = tris.iter().map(|t| centre(t).x).collect();
+        let reach = tris
+            .iter()
+            .map(|t| {
+                t.iter()
+                    .map(|c| (*c - centre(t)).length())
+                    .fold(0.0, f32::max)
+            })
+            .fold(0.0, f32::max);
+        Reference { tris, xs, reach }
+    }
+
+    /// The distance from `p` to the nearest triangle.
+    fn distance(&self, p: Vec3) -> f32 {
+        let start = self.xs.partition_point(|&x| x < p.x);
+        let mut best = f32::INFINITY;
+        let look = |i: usize, best: &mut f32| {
+            if (self.xs[i] - p.x).abs() - self.reach > *best {
+                return false;
+            }
+            *best = best.min((closest_on_triangle(p, self.tris[i]) - p).length());
+            true
+        };
+        for i in start..self.tris.len() {
+            if !look(i, &mut best) {
+                break;
+            }
+        }
+        for i in (0..start).rev() {
+            if !look(i, &mut best) {
+                break;
+            }
+        }
+        best
+    }
 }
 
 /// The worst distance of the samples of `simplified` (its vertices posed by `pose`, each
@@ -147,11 +117,11 @@ fn worst_deviation(
             .map(|t| [0, 1, 2].map(|k| pose(h, t[k] as usize)))
             .collect()
     };
-    let reference = posed(original);
+    let reference = Reference::new(posed(original));
     posed(simplified)
         .iter()
         .flat_map(samples)
-        .map(|p| distance(p, &reference))
+        .map(|p| reference.distance(p))
         .fold(0.0, f32::max)
 }
 
