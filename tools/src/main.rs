@@ -25,6 +25,7 @@ Examples:
   celhull strip model.outlined.glb -o model.glb
   celhull inspect model.outlined.glb --json
   celhull bench --triangles 100000,1000000
+  celhull bench assets/ --simplify-hull 0.25
 
 Exit status: 0 ok, 1 bad input (or the output could not be written), 2 usage error.";
 
@@ -170,6 +171,10 @@ struct InspectArgs {
 
 #[derive(Args)]
 struct BenchArgs {
+    /// Bench the models under this folder instead, each against its I/O floor (a Markdown
+    /// table: time, peak heap, hull/body triangles, bytes in and out).
+    #[arg(conflicts_with_all = ["batch", "triangles", "json"])]
+    dir: Option<PathBuf>,
     /// Triangle counts of the generated meshes, comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [100_000usize, 1_000_000])]
     triangles: Vec<usize>,
@@ -192,6 +197,9 @@ struct BenchArgs {
     /// With --batch: files baked at once (default: all cores).
     #[arg(long, requires = "batch")]
     threads: Option<usize>,
+    /// Also time bakes with this --simplify-hull error, in the same rounds (a row of its own).
+    #[arg(long, value_name = "E", conflicts_with = "batch")]
+    simplify_hull: Option<f32>,
 }
 
 /// The command line, with each bake setting's default (from `BakeOptions::default()`, the one
@@ -490,7 +498,7 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
         .copied()
         .chain(["width"])
         .collect();
-    let all = celhull::settings::options::explain(&file, &options.file_set_by());
+    let all = celhull::settings::explain::explain(&file, &options.file_set_by());
     let _ = writeln!(out, "  file");
     settings(
         &mut out,
@@ -513,7 +521,7 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
         settings(
             &mut out,
             "    ",
-            celhull::settings::options::explain(&m, &m.set_by),
+            celhull::settings::explain::explain(&m, &m.set_by),
         );
         let mut seen = std::collections::BTreeSet::new();
         for prim in mesh.primitives() {
@@ -534,7 +542,7 @@ fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
                 None => settings(
                     &mut out,
                     "      ",
-                    celhull::settings::options::explain(&p, &p.set_by),
+                    celhull::settings::explain::explain(&p, &p.set_by),
                 ),
             }
         }
@@ -662,7 +670,19 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
             "--runs must be at least 1 and --triangles at least 8".into(),
         ));
     }
-    let rows = celhull::frontend::bench::run(&args.triangles, args.runs)?;
+    if let Some(e) = args.simplify_hull {
+        let options = BakeOptions {
+            simplify_hull: e,
+            ..BakeOptions::default()
+        };
+        options.check().map_err(Failure::Usage)?;
+    }
+    if let Some(dir) = &args.dir {
+        let rows = celhull::frontend::bench::files::run(dir, args.runs, args.simplify_hull)?;
+        print!("{}", celhull::frontend::bench::files::to_table(&rows));
+        return Ok(());
+    }
+    let rows = celhull::frontend::bench::run(&args.triangles, args.runs, args.simplify_hull)?;
     if args.json {
         println!(
             "{}",
