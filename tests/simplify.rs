@@ -293,3 +293,89 @@ fn a_skinned_and_a_morphing_model_simplify_within_the_error() {
         }
     }
 }
+
+/// Body triangles of every mesh of a baked file (the primitives that are not hulls).
+fn body_triangle_count(g: &Gltf) -> usize {
+    let mut n = 0;
+    for (m, _) in g.json["meshes"].as_array().unwrap().iter().enumerate() {
+        for (b, _) in hull_pairs(&g.json, m) {
+            n += g.triangles(m, b).len();
+        }
+    }
+    n
+}
+
+/// By default a hull is no bigger than its body (`--hull-budget 1`): a palm scene whose
+/// double-sided ground gets two layers and a rim, and a window whose frame's cards get rims,
+/// come down to their bodies' triangles, at the budget's error, by merging vertices only;
+/// `--hull-budget 0` gives the full hulls back.
+#[test]
+fn by_default_a_hull_is_no_bigger_than_its_body() {
+    let Some(corpus) = corpus() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    for model in [
+        corpus.join("PalmTree/PalmTree.gltf"),
+        corpus.join("GlassBrokenWindow/GlassBrokenWindow.glb"),
+    ] {
+        assert!(model.is_file(), "{} is missing", model.display());
+        let name = label(&model);
+        let (full_out, budget_out) = (
+            dir.path().join(format!("{name}.full.glb")),
+            dir.path().join(format!("{name}.budget.glb")),
+        );
+        let (full, _) = bake(&model, &full_out, &["-q", "--hull-budget", "0"]);
+        let (budget, _) = bake(&model, &budget_out, &["-q"]);
+        for v in validate(&[full_out.clone(), budget_out.clone()]) {
+            assert_eq!(v.errors, 0, "{}: validator errors {:?}", v.file, v.messages);
+        }
+        let body = body_triangle_count(&budget);
+        let (before, after) = (hull_triangle_count(&full), hull_triangle_count(&budget));
+        eprintln!("{name}: body {body}, hull {before} without the budget, {after} with it");
+        assert!(
+            before > body,
+            "{name}: its full hull ({before}) is bigger than its body ({body})"
+        );
+        // Per body primitive, its hulls together are within its triangles, or (a tiny card
+        // whose hull is all rim, every vertex locked) exactly what they were without a budget.
+        let per_body = |g: &Gltf| {
+            let mut out = std::collections::BTreeMap::new();
+            for (m, _) in g.json["meshes"].as_array().unwrap().iter().enumerate() {
+                for (b, h) in hull_pairs(&g.json, m) {
+                    let e = out.entry((m, b)).or_insert((g.triangles(m, b).len(), 0));
+                    e.1 += g.triangles(m, h).len();
+                }
+            }
+            out
+        };
+        let (full_pairs, budget_pairs) = (per_body(&full), per_body(&budget));
+        for (key, &(body, hull)) in &budget_pairs {
+            assert!(
+                hull <= body || full_pairs.get(key) == Some(&(body, hull)),
+                "{name}: mesh {} primitive {}: hull {hull} triangles, body {body}",
+                key.0,
+                key.1
+            );
+        }
+        assert!(after < before, "{name}: the budget took no triangles off");
+        assert!(
+            hull_positions(&budget).is_subset(&hull_positions(&full)),
+            "{name}: a budgeted hull vertex is not one of the full hull's"
+        );
+        let width = full
+            .json
+            .pointer("/extras/celhull/width")
+            .and_then(serde_json::Value::as_f64)
+            .unwrap() as f32;
+        let b = Baked {
+            triangles: (before, after),
+            full,
+            simplified: budget,
+            width,
+        };
+        let worst = worst_from_full(&b);
+        assert!(
+            worst <= ERROR * 1.05,
+            "{name}: the budgeted hull strays {worst:.3} widths from the full one"
+        );
+    }
+}

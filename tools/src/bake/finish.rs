@@ -13,6 +13,7 @@ use crate::hull::simplify::{self, Simplified};
 use crate::hull::surface::{Part, Surface};
 use crate::hull::weld::Welded;
 use crate::settings::options::OutlineColor;
+use crate::settings::values::BUDGET_ERROR;
 use glam::Vec3;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -79,7 +80,7 @@ pub(super) fn finish(
             }),
             _ => None,
         };
-        let inputs = HullInputs {
+        let mut inputs = HullInputs {
             offsets: &m.base.offsets,
             cards: &m.cards,
             card_edges: rims.then_some(&card_edges),
@@ -93,22 +94,13 @@ pub(super) fn finish(
             simplify: (part.options.simplify_hull > 0.0).then(|| Simplify {
                 error: part.options.simplify_hull,
                 mesh_scale: m.placement.mean_scale(),
+                target_triangles: 0,
             }),
             offset_attribute,
         };
-        // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
-        // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
-        // the mask grown by the width.
-        let passes: &[Pass] = if part.cutout.is_some() {
-            &[Pass::CutoutSolidHull, Pass::Rest]
-        } else {
-            &[Pass::All]
-        };
+        let hulls = part_hulls(s, part, &m.welded, &mut inputs, m.placement.mean_scale());
         let mut any = false;
-        for &pass in passes {
-            let Some((hull, simplified)) = part_hull(s, part, &m.welded, &inputs, pass) else {
-                continue;
-            };
+        for (pass, (hull, simplified)) in hulls {
             any = true;
             simplified_all.extend(simplified);
             parts.push(PartHull {
@@ -129,6 +121,54 @@ pub(super) fn finish(
         parts,
         notes: m.notes,
     }
+}
+
+/// The hull primitives of body primitive `part`, one per pass it needs, each with what
+/// simplifying it did; rebuilt simplified when together they are over the part's triangle
+/// budget (`--hull-budget`).
+fn part_hulls(
+    s: &Surface,
+    part: &Part,
+    welded: &Welded,
+    inputs: &mut HullInputs,
+    mesh_scale: f32,
+) -> Vec<(Pass, (HullPrimitive, Option<Simplified>))> {
+    // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
+    // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
+    // the mask grown by the width.
+    let passes: &[Pass] = if part.cutout.is_some() {
+        &[Pass::CutoutSolidHull, Pass::Rest]
+    } else {
+        &[Pass::All]
+    };
+    let mut hulls: Vec<_> = passes
+        .iter()
+        .filter_map(|&pass| Some((pass, part_hull(s, part, welded, inputs, pass)?)))
+        .collect();
+    if let Some(targets) = over_budget(part, &hulls, inputs.simplify.is_some()) {
+        // Rebuilt at the budget's error, each pass towards its share of the budget: only
+        // hulls over it (cards' layers and rims, cut-outs' two primitives) pay for this.
+        // A hull that nothing could be taken off (all rim, every vertex locked) stays as it
+        // was built, not reordered: the budget changes only what it shrinks.
+        hulls = hulls
+            .into_iter()
+            .zip(targets)
+            .map(|((pass, built), target_triangles)| {
+                inputs.simplify = Some(Simplify {
+                    error: BUDGET_ERROR,
+                    mesh_scale,
+                    target_triangles,
+                });
+                match part_hull(s, part, welded, inputs, pass) {
+                    Some(smaller) if smaller.0.indices.len() < built.0.indices.len() => {
+                        (pass, smaller)
+                    }
+                    _ => (pass, built),
+                }
+            })
+            .collect();
+    }
+    hulls
 }
 
 /// Which components of a prepared mesh are decals: cards lying on `ground` (with the index of
@@ -254,6 +294,35 @@ struct Simplify {
     /// World units per mesh unit (the node's scale, a skin's mean): widths are in world units,
     /// the hull in the mesh's, as for `--weld-epsilon`.
     mesh_scale: f32,
+    /// Stop at this many triangles (0: at the error; see [`simplify::simplify_to`]).
+    target_triangles: usize,
+}
+
+/// When the hulls `built` of `part` have more triangles than its budget allows (see
+/// `--hull-budget`) and no `--simplify-hull` was asked for (`simplifying`): each one's share
+/// of the allowed triangles, in proportion to its size.
+fn over_budget(
+    part: &Part,
+    built: &[(Pass, (HullPrimitive, Option<Simplified>))],
+    simplifying: bool,
+) -> Option<Vec<usize>> {
+    let budget = part.options.hull_budget;
+    let body = part.triangles.len();
+    let sizes: Vec<usize> = built
+        .iter()
+        .map(|(_, (h, _))| h.indices.len() / 3)
+        .collect();
+    let total: usize = sizes.iter().sum();
+    let allowed = (f64::from(budget) * body as f64).floor() as usize;
+    if simplifying || budget <= 0.0 || total <= allowed {
+        return None;
+    }
+    Some(
+        sizes
+            .iter()
+            .map(|&n| (allowed * n / total).max(1))
+            .collect(),
+    )
 }
 
 /// Hull vertices split by texture coordinates (a cutout part's hull carries the body's UVs).
@@ -333,7 +402,7 @@ fn part_hull(
     };
     let simplified = inputs.simplify.as_ref().map(|how| {
         let clearance = clearance(part, inputs, &used, how.mesh_scale);
-        simplify::simplify(&mut hull, &clearance, how.error)
+        simplify::simplify_to(&mut hull, &clearance, how.error, how.target_triangles)
     });
     Some((hull, simplified))
 }

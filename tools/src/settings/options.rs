@@ -12,16 +12,15 @@
 
 // The values are their own module; these are the paths the bake, the config, the CLI and users
 // name them by.
+pub use super::resolved::{MeshOptions, PartOptions, SetBy, Source};
 pub use super::values::{
-    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_MAX_WIDTH_FRAC_OF_PART, DEFAULT_SIMPLIFY_HULL,
-    DEFAULT_STRETCH_EDGES, DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor, VrmOutline, Weighting,
-    Width,
+    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_HULL_BUDGET, DEFAULT_MAX_WIDTH_FRAC_OF_PART,
+    DEFAULT_SIMPLIFY_HULL, DEFAULT_STRETCH_EDGES, DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor,
+    VrmOutline, Weighting, Width,
 };
 use serde::{Deserialize, Serialize, Serializer};
 use serde_json::Value;
-use std::collections::BTreeMap;
 use std::fmt;
-use std::path::PathBuf;
 
 /// Everything `bake` can be asked to do, with its defaults (`BakeOptions::default()`).
 ///
@@ -62,6 +61,11 @@ pub struct BakeOptions {
     /// off). Left out of the digest while off, so that outputs baked without it keep theirs.
     #[serde(skip_serializing_if = "is_off")]
     pub simplify_hull: f32,
+    /// A hull with more than this many times its body's triangles is simplified (at
+    /// [`BUDGET_ERROR`](super::values::BUDGET_ERROR) widths) towards it; 0: no budget. Left
+    /// out of the digest at its default.
+    #[serde(skip_serializing_if = "is_default_budget")]
+    pub hull_budget: f32,
     /// Write `_OUTLINE_OFFSET` (the offset each hull vertex was given) on every hull primitive.
     // Serialized only when on, so that the options digest of every bake without it (and so its
     // cache key and bytes) stays what it was.
@@ -81,6 +85,10 @@ fn is_off(error: &f32) -> bool {
     *error == 0.0
 }
 
+fn is_default_budget(budget: &f32) -> bool {
+    *budget == DEFAULT_HULL_BUDGET
+}
+
 fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Error> {
     s.collect_seq(list.iter().map(glob::Pattern::as_str))
 }
@@ -90,46 +98,6 @@ fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Err
 pub const MESH_KEYS: &[&str] = &["weld-epsilon", "weighting", "width-channel"];
 /// Settings that apply to a whole file: a rule that matches meshes or materials cannot set them.
 pub const FILE_KEYS: &[&str] = &["hull-as", "offset-attribute"];
-
-/// Where a setting's value came from.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Source {
-    /// [`BakeOptions`]' own value (its default, or what code set).
-    Default,
-    /// The top-level settings of a config file, at this line.
-    ConfigDefaults {
-        /// The config file.
-        file: PathBuf,
-        /// Its line (1-based) of the first setting.
-        line: usize,
-    },
-    /// The `[[rule]]` number `index` (1-based) of a config file, at this line.
-    Rule {
-        /// The config file.
-        file: PathBuf,
-        /// Which rule (1-based, in file order).
-        index: usize,
-        /// The line of its `[[rule]]` header.
-        line: usize,
-    },
-    /// A command-line flag.
-    CommandLine,
-}
-
-impl fmt::Display for Source {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Source::Default => f.write_str("default"),
-            Source::ConfigDefaults { file, line } => {
-                write!(f, "{}:{line} (defaults)", file.display())
-            }
-            Source::Rule { file, index, line } => {
-                write!(f, "{}:{line} (rule {index})", file.display())
-            }
-            Source::CommandLine => f.write_str("command line"),
-        }
-    }
-}
 
 /// A set of settings laid over [`BakeOptions`]' base values for the meshes and materials it
 /// matches (a config file's defaults, one of its rules, or the command line). Which files it
@@ -189,9 +157,6 @@ enum Level<'a> {
     Part(Option<&'a str>, Option<&'a str>),
 }
 
-/// Which source set each setting, by config key (settings not named: [`Source::Default`]).
-pub type SetBy = BTreeMap<String, Source>;
-
 impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
@@ -207,6 +172,7 @@ impl Default for BakeOptions {
             max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
             vrm_outline: VrmOutline::Skip,
             simplify_hull: DEFAULT_SIMPLIFY_HULL,
+            hull_budget: DEFAULT_HULL_BUDGET,
             offset_attribute: false,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
@@ -269,6 +235,12 @@ pub struct OptionSet {
     #[arg(long, value_name = "E")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub simplify_hull: Option<f32>,
+    /// A hull with more than F times its body's triangles is simplified towards F times (at
+    /// 0.25 widths, when --simplify-hull is off; default 1: no bigger than its body); 0 turns
+    /// the budget off.
+    #[arg(long, value_name = "F")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hull_budget: Option<f32>,
     /// Write `_OUTLINE_OFFSET` on every hull primitive (the offset each vertex was given, in
     /// the mesh's space), so that an engine can redraw the line at a constant pixel width.
     // Left out of the serialized set when absent, so that the options digest of every bake
@@ -480,6 +452,9 @@ impl BakeOptions {
         if let Some(e) = set.simplify_hull {
             self.simplify_hull = e;
         }
+        if let Some(b) = set.hull_budget {
+            self.hull_budget = b;
+        }
         if let Some(o) = set.offset_attribute {
             self.offset_attribute = o;
         }
@@ -522,6 +497,10 @@ impl BakeOptions {
             return Err(format!(
                 "--simplify-hull {e}: must be 0 (off) or more, and below 1 (a whole width)"
             ));
+        }
+        let b = self.hull_budget;
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(format!("--hull-budget {b}: must be 0 (no budget) or more"));
         }
         for layer in &self.layers {
             if layer.set.width.is_some() && layer.set.width_frac.is_some() {
@@ -589,6 +568,7 @@ impl BakeOptions {
             ),
             ("vrm_outline", value_name(d.vrm_outline)),
             ("simplify_hull", d.simplify_hull.to_string()),
+            ("hull_budget", d.hull_budget.to_string()),
             ("offset_attribute", d.offset_attribute.to_string()),
         ]
     }
@@ -635,6 +615,7 @@ impl BakeOptions {
             max_width_frac_of_part: values.max_width_frac_of_part,
             vrm_outline: values.vrm_outline,
             simplify_hull: values.simplify_hull,
+            hull_budget: values.hull_budget,
             set_by,
         }
     }
@@ -651,51 +632,6 @@ fn value_name(v: impl clap::ValueEnum) -> String {
     v.to_possible_value()
         .map(|p| p.get_name().to_string())
         .unwrap_or_default()
-}
-
-/// The settings of one mesh (see [`BakeOptions::for_mesh`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub struct MeshOptions {
-    /// Why the mesh gets no hull, if it gets none.
-    pub excluded: Option<String>,
-    /// Weld positions closer than this, in scene units.
-    pub weld_epsilon: f32,
-    /// Face weighting of the directions.
-    pub weighting: Weighting,
-    /// The COLOR_0 channel read as a width factor.
-    pub width_channel: Option<Channel>,
-    /// Which source set each of these settings (by config key).
-    #[serde(skip)]
-    pub set_by: SetBy,
-}
-
-/// The settings of one primitive (see [`BakeOptions::for_part`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub struct PartOptions {
-    /// Why the primitive gets no hull, if it gets none.
-    pub excluded: Option<String>,
-    /// Its outline width.
-    pub width: Width,
-    /// Its outline colour.
-    pub color: OutlineColor,
-    /// Lines at its open edges (0: none).
-    pub stretch_edges: f32,
-    /// Whether a transparent (BLEND or glass) material gets a hull.
-    pub include_transparent: bool,
-    /// What its hull does with an alpha cutout.
-    pub alpha_cutout: AlphaCutout,
-    /// The line on each connected part is at most this fraction of the part's thickness (0:
-    /// no limit).
-    pub max_width_frac_of_part: f32,
-    /// Whether a VRM material with MToon's own outline gets a hull.
-    pub vrm_outline: VrmOutline,
-    /// How far its hull's surface may move when simplified, in widths (0: not simplified).
-    pub simplify_hull: f32,
-    /// Which source set each of these settings (by config key).
-    #[serde(skip)]
-    pub set_by: SetBy,
 }
 
 #[cfg(test)]
@@ -750,6 +686,7 @@ mod tests {
             max_width_frac_of_part: Some(0.5),
             vrm_outline: Some(VrmOutline::Bake),
             simplify_hull: Some(0.25),
+            hull_budget: Some(1.0),
             offset_attribute: Some(true),
         };
         assert_eq!(all.keys(), keys);

@@ -17,6 +17,12 @@ pub const AUTO_DARKEN: f32 = 0.1;
 pub const DEFAULT_MAX_WIDTH_FRAC_OF_PART: f32 = 0.5;
 /// Default hull simplification error, in widths (0: off).
 pub const DEFAULT_SIMPLIFY_HULL: f32 = 0.0;
+/// Default hull triangle budget: a hull may have at most this many times its body's triangles
+/// before it is simplified (0: no budget).
+pub const DEFAULT_HULL_BUDGET: f32 = 1.0;
+/// The simplification error, in widths, that keeps a hull within its budget (when
+/// `--simplify-hull` is off): the line stays between 0.75 and 1.25 widths.
+pub const BUDGET_ERROR: f32 = 0.25;
 
 /// Outline width.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -77,6 +77,21 @@ pub struct Simplified {
 /// for the vertex cache. Memory: meshopt's quadrics, about 60 bytes per vertex plus 4 per
 /// weighed channel.
 pub fn simplify(hull: &mut HullPrimitive, clearance: &[f32], error: f32) -> Simplified {
+    simplify_to(hull, clearance, error, 0)
+}
+
+/// [`simplify`], stopping once the hull has at most `target_triangles` triangles (0: go on
+/// until the error is reached). The error still bounds every collapse, so a hull may stay
+/// above its target; stopping early also saves the collapse rounds after it.
+// Long because the checks, the locks per clearance band and meshopt's two calls share the
+// hull's arrays and the index buffer they pass along; each step says what it is for.
+pub fn simplify_to(
+    hull: &mut HullPrimitive,
+    clearance: &[f32],
+    error: f32,
+    target_triangles: usize,
+) -> Simplified {
+    let target_indices = target_triangles.saturating_mul(3);
     let n = hull.positions.len();
     let before = hull.indices.len() / 3;
     let mut out = Simplified {
@@ -123,6 +138,9 @@ pub fn simplify(hull: &mut HullPrimitive, clearance: &[f32], error: f32) -> Simp
     let mut indices = std::mem::take(&mut hull.indices);
     for (level, least) in least.iter().enumerate() {
         let Some(least) = least else { continue };
+        if target_indices > 0 && indices.len() <= target_indices {
+            break;
+        }
         let lock: Vec<bool> = (0..n)
             .map(|v| band[v] != level as i8 || mixed[v] || seams.get(v) == Some(&true))
             .collect();
@@ -132,7 +150,15 @@ pub fn simplify(hull: &mut HullPrimitive, clearance: &[f32], error: f32) -> Simp
         // With ErrorAbsolute the error is in the positions' own units.
         let target = error * least * METRIC_SHARE;
         indices = if channels.weights.is_empty() {
-            meshopt::simplify_with_locks(&indices, &adapter, &lock, 0, target, options, None)
+            meshopt::simplify_with_locks(
+                &indices,
+                &adapter,
+                &lock,
+                target_indices,
+                target,
+                options,
+                None,
+            )
         } else {
             meshopt::simplify_with_attributes_and_locks(
                 &indices,
@@ -141,7 +167,7 @@ pub fn simplify(hull: &mut HullPrimitive, clearance: &[f32], error: f32) -> Simp
                 &channels.weights,
                 channels.weights.len() * 4,
                 &lock,
-                0,
+                target_indices,
                 target,
                 options,
                 None,
