@@ -10,7 +10,7 @@ use std::path::Path;
 
 /// Read a glTF, GLB (VRM) or OBJ file, recognised by its content (see [`container_of`]).
 pub fn load(path: &Path, options: &LoadOptions) -> Result<Document> {
-    from_file_bytes(read_file(path)?, path, options)
+    from_bytes(read_file(path)?, path, options)
 }
 
 /// [`load`], handing `observer` the input file's bytes as they are read (a hash of the input,
@@ -21,11 +21,12 @@ pub fn load_observed(
     options: &LoadOptions,
     observer: &mut dyn Observer,
 ) -> Result<Document> {
-    from_file_bytes(read_file_observed(path, observer)?, path, options)
+    from_bytes(read_file_observed(path, observer)?, path, options)
 }
 
-/// A document from the whole content of the file at `path`.
-fn from_file_bytes(bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Result<Document> {
+/// Read the bytes of a glTF, GLB (VRM) or OBJ model as [`load`] reads the file `path` (which
+/// names it, anchors relative URIs and, for OBJ and its MTL files, must end in `.obj`).
+pub fn from_bytes(bytes: Vec<u8>, path: &Path, options: &LoadOptions) -> Result<Document> {
     match container_of(&bytes, path)? {
         Container::Obj => obj::import(&bytes, path, options),
         Container::Glb | Container::Gltf => from_vec(bytes, path, options),

@@ -6,11 +6,13 @@
 //! 2. [`weld`]: one vertex per distinct position;
 //! 3. [`directions`]: each welded vertex's outline direction;
 //! 4. [`offset`]: push it out by the width, in world space, lengthened in folds;
-//! 5. [`emit`]: append the hull primitives and outline materials to the document.
+//! 5. [`emit`]: append the hull primitives and outline materials to the document;
+//!    [`simplify`] takes triangles out of a hull primitive first, where the line allows.
 //!
 //! Beside them, what decides the shape of the line: [`parts`] (connected components and their
 //! thickness), [`cards`] (open sheets, whose hull goes behind them), [`decals`] (cards lying on
-//! another surface) and [`cutout`] (alpha cutouts the hull follows).
+//! another surface), [`cutout`] (alpha cutouts the hull follows) and [`mtoon`] (VRM materials'
+//! own outlines, baked as authored).
 //!
 //! A new pass is a module here with one entry function whose doc says its contract and cost;
 //! the bake (`crate::bake`) calls it. The passes read the asset layer and the settings, never
@@ -21,8 +23,10 @@ pub mod cutout;
 pub mod decals;
 pub mod directions;
 pub mod emit;
+pub mod mtoon;
 pub mod offset;
 pub mod parts;
+pub mod simplify;
 pub mod surface;
 #[cfg(test)]
 mod test_shapes;

@@ -12,15 +12,15 @@
 
 // The values are their own module; these are the paths the bake, the config, the CLI and users
 // name them by.
+pub use super::resolved::{MeshOptions, PartOptions, SetBy, Source};
 pub use super::values::{
-    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_MAX_WIDTH_FRAC_OF_PART, DEFAULT_STRETCH_EDGES,
-    DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor, VrmOutline, Weighting, Width,
+    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_HULL_BUDGET, DEFAULT_MAX_WIDTH_FRAC_OF_PART,
+    DEFAULT_SIMPLIFY_HULL, DEFAULT_STRETCH_EDGES, DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor,
+    VrmOutline, Weighting, Width,
 };
 use serde::{Deserialize, Serialize, Serializer};
 use serde_json::Value;
-use std::collections::BTreeMap;
 use std::fmt;
-use std::path::PathBuf;
 
 /// Everything `bake` can be asked to do, with its defaults (`BakeOptions::default()`).
 ///
@@ -55,8 +55,22 @@ pub struct BakeOptions {
     /// The line on a connected part is at most this fraction of the part's thickness (0: no
     /// limit).
     pub max_width_frac_of_part: f32,
-    /// VRM materials with MToon's own outline on: skipped or baked.
+    /// VRM materials with MToon's own outline on: skipped, baked, or baked as MToon draws it.
     pub vrm_outline: VrmOutline,
+    /// Simplify hulls where their surface moves by at most this share of the line width (0:
+    /// off). Left out of the digest while off, so that outputs baked without it keep theirs.
+    #[serde(skip_serializing_if = "is_off")]
+    pub simplify_hull: f32,
+    /// A hull with more than this many times its body's triangles is simplified (at
+    /// [`BUDGET_ERROR`](super::values::BUDGET_ERROR) widths) towards it; 0: no budget. Left
+    /// out of the digest at its default.
+    #[serde(skip_serializing_if = "is_default_budget")]
+    pub hull_budget: f32,
+    /// Write `_OUTLINE_OFFSET` (the offset each hull vertex was given) on every hull primitive.
+    // Serialized only when on, so that the options digest of every bake without it (and so its
+    // cache key and bytes) stays what it was.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub offset_attribute: bool,
     /// Skip materials whose name matches one of these.
     #[serde(serialize_with = "patterns")]
     pub exclude_materials: Vec<glob::Pattern>,
@@ -67,6 +81,14 @@ pub struct BakeOptions {
     pub layers: Vec<Layer>,
 }
 
+fn is_off(error: &f32) -> bool {
+    *error == 0.0
+}
+
+fn is_default_budget(budget: &f32) -> bool {
+    *budget == DEFAULT_HULL_BUDGET
+}
+
 fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Error> {
     s.collect_seq(list.iter().map(glob::Pattern::as_str))
 }
@@ -75,47 +97,7 @@ fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Err
 /// together): a rule that matches materials cannot set them.
 pub const MESH_KEYS: &[&str] = &["weld-epsilon", "weighting", "width-channel"];
 /// Settings that apply to a whole file: a rule that matches meshes or materials cannot set them.
-pub const FILE_KEYS: &[&str] = &["hull-as"];
-
-/// Where a setting's value came from.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Source {
-    /// [`BakeOptions`]' own value (its default, or what code set).
-    Default,
-    /// The top-level settings of a config file, at this line.
-    ConfigDefaults {
-        /// The config file.
-        file: PathBuf,
-        /// Its line (1-based) of the first setting.
-        line: usize,
-    },
-    /// The `[[rule]]` number `index` (1-based) of a config file, at this line.
-    Rule {
-        /// The config file.
-        file: PathBuf,
-        /// Which rule (1-based, in file order).
-        index: usize,
-        /// The line of its `[[rule]]` header.
-        line: usize,
-    },
-    /// A command-line flag.
-    CommandLine,
-}
-
-impl fmt::Display for Source {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Source::Default => f.write_str("default"),
-            Source::ConfigDefaults { file, line } => {
-                write!(f, "{}:{line} (defaults)", file.display())
-            }
-            Source::Rule { file, index, line } => {
-                write!(f, "{}:{line} (rule {index})", file.display())
-            }
-            Source::CommandLine => f.write_str("command line"),
-        }
-    }
-}
+pub const FILE_KEYS: &[&str] = &["hull-as", "offset-attribute"];
 
 /// A set of settings laid over [`BakeOptions`]' base values for the meshes and materials it
 /// matches (a config file's defaults, one of its rules, or the command line). Which files it
@@ -175,9 +157,6 @@ enum Level<'a> {
     Part(Option<&'a str>, Option<&'a str>),
 }
 
-/// Which source set each setting, by config key (settings not named: [`Source::Default`]).
-pub type SetBy = BTreeMap<String, Source>;
-
 impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
@@ -192,6 +171,9 @@ impl Default for BakeOptions {
             alpha_cutout: AlphaCutout::Follow,
             max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
             vrm_outline: VrmOutline::Skip,
+            simplify_hull: DEFAULT_SIMPLIFY_HULL,
+            hull_budget: DEFAULT_HULL_BUDGET,
+            offset_attribute: false,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
             layers: Vec::new(),
@@ -244,9 +226,28 @@ pub struct OptionSet {
     #[arg(long, value_name = "F")]
     pub max_width_frac_of_part: Option<f32>,
     /// VRM materials whose MToon outline is on (VRM viewers draw it): `skip` gives them no
-    /// hull, `bake` gives them one too.
+    /// hull, `bake` gives them celhull's, `follow` the outline MToon draws (its width mode,
+    /// width, colour and width texture).
     #[arg(long, value_enum)]
     pub vrm_outline: Option<VrmOutline>,
+    /// Simplify the hull where its surface moves by at most E widths (0.25 keeps the line
+    /// between 0.75 and 1.25 widths); 0 turns it off.
+    #[arg(long, value_name = "E")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simplify_hull: Option<f32>,
+    /// A hull with more than F times its body's triangles is simplified towards F times (at
+    /// 0.25 widths, when --simplify-hull is off; default 1: no bigger than its body); 0 turns
+    /// the budget off.
+    #[arg(long, value_name = "F")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hull_budget: Option<f32>,
+    /// Write `_OUTLINE_OFFSET` on every hull primitive (the offset each vertex was given, in
+    /// the mesh's space), so that an engine can redraw the line at a constant pixel width.
+    // Left out of the serialized set when absent, so that the options digest of every bake
+    // without it stays what it was.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", require_equals = true)]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub offset_attribute: Option<bool>,
 }
 
 impl OptionSet {
@@ -275,6 +276,129 @@ impl OptionSet {
     /// Whether it gives no setting at all.
     pub fn is_empty(&self) -> bool {
         self.keys().is_empty()
+    }
+
+    /// Every setting a set can give, in declaration order, read off its own flags (so that a
+    /// new field is listed with no change elsewhere): for language bindings and help texts.
+    pub fn settings() -> Vec<Setting> {
+        let command = <OptionSet as clap::Args>::augment_args(clap::Command::new("options"));
+        command
+            .get_arguments()
+            .map(|arg| Setting {
+                key: arg.get_id().as_str().replace('_', "-"),
+                help: arg.get_help().map(|h| h.to_string()).unwrap_or_default(),
+                values: arg
+                    .get_possible_values()
+                    .iter()
+                    .map(|v| v.get_name().to_string())
+                    .collect(),
+                conflicts: command
+                    .get_arg_conflicts_with(arg)
+                    .iter()
+                    .map(|other| other.get_id().as_str().replace('_', "-"))
+                    .collect(),
+            })
+            .collect()
+    }
+
+    /// A set from config keys and their values as JSON (a binding's keyword arguments), with
+    /// the config's value types and the command line's conflicts; the error names the key.
+    pub fn from_values(values: &[(String, Value)]) -> Result<OptionSet, BadSetting> {
+        let table = OptionSet::settings();
+        let mut map = serde_json::Map::new();
+        for (key, value) in values {
+            let Some(setting) = table.iter().find(|s| &s.key == key) else {
+                return Err(BadSetting {
+                    key: key.clone(),
+                    kind: BadKind::Unknown,
+                    message: format!(
+                        "unknown setting; expected one of {}",
+                        table
+                            .iter()
+                            .map(|s| s.key.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            };
+            let clash = |other: &Setting| {
+                setting.conflicts.contains(&other.key) || other.conflicts.contains(key)
+            };
+            if let Some(other) = table
+                .iter()
+                .find(|other| map.contains_key(&other.key) && clash(other))
+                .map(|other| &other.key)
+            {
+                return Err(BadSetting {
+                    key: key.clone(),
+                    kind: BadKind::Value,
+                    message: format!("cannot be given with {other}; give one"),
+                });
+            }
+            let one = serde_json::Map::from_iter([(key.clone(), value.clone())]);
+            if let Err(e) = serde_json::from_value::<OptionSet>(Value::Object(one)) {
+                let message = e.to_string();
+                // serde words every type mismatch "invalid type: ..."; the rest are bad values
+                // of the right type (an unknown variant, a colour that is not #RRGGBB).
+                let kind = if message.starts_with("invalid type") {
+                    BadKind::Type
+                } else {
+                    BadKind::Value
+                };
+                return Err(BadSetting {
+                    key: key.clone(),
+                    kind,
+                    message,
+                });
+            }
+            map.insert(key.clone(), value.clone());
+        }
+        serde_json::from_value(Value::Object(map)).map_err(|e| BadSetting {
+            key: String::new(),
+            kind: BadKind::Value,
+            message: e.to_string(),
+        })
+    }
+}
+
+/// One setting of an [`OptionSet`], as [`OptionSet::settings`] lists it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Setting {
+    /// Its config key (the flag without `--`), e.g. `width-frac`.
+    pub key: String,
+    /// Its flag's help text.
+    pub help: String,
+    /// The values it takes, when it takes one of a list.
+    pub values: Vec<String>,
+    /// The keys it cannot be given with.
+    pub conflicts: Vec<String>,
+}
+
+/// What is wrong with a setting given to [`OptionSet::from_values`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BadKind {
+    /// No setting has this key.
+    Unknown,
+    /// The value has the wrong type (a string for a number).
+    Type,
+    /// The value has the right type but is not one the setting takes.
+    Value,
+}
+
+/// A setting [`OptionSet::from_values`] refused: its key, what is wrong, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BadSetting {
+    /// The key as given.
+    pub key: String,
+    /// What is wrong.
+    pub kind: BadKind,
+    /// Why, in one line.
+    pub message: String,
+}
+
+impl fmt::Display for BadSetting {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.key, self.message)
     }
 }
 
@@ -325,6 +449,15 @@ impl BakeOptions {
         if let Some(v) = set.vrm_outline {
             self.vrm_outline = v;
         }
+        if let Some(e) = set.simplify_hull {
+            self.simplify_hull = e;
+        }
+        if let Some(b) = set.hull_budget {
+            self.hull_budget = b;
+        }
+        if let Some(o) = set.offset_attribute {
+            self.offset_attribute = o;
+        }
         self
     }
 
@@ -358,6 +491,16 @@ impl BakeOptions {
             return Err(format!(
                 "--max-width-frac-of-part {f}: must be 0 (no limit) or more"
             ));
+        }
+        let e = self.simplify_hull;
+        if !(e.is_finite() && (0.0..1.0).contains(&e)) {
+            return Err(format!(
+                "--simplify-hull {e}: must be 0 (off) or more, and below 1 (a whole width)"
+            ));
+        }
+        let b = self.hull_budget;
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(format!("--hull-budget {b}: must be 0 (no budget) or more"));
         }
         for layer in &self.layers {
             if layer.set.width.is_some() && layer.set.width_frac.is_some() {
@@ -424,6 +567,9 @@ impl BakeOptions {
                 d.max_width_frac_of_part.to_string(),
             ),
             ("vrm_outline", value_name(d.vrm_outline)),
+            ("simplify_hull", d.simplify_hull.to_string()),
+            ("hull_budget", d.hull_budget.to_string()),
+            ("offset_attribute", d.offset_attribute.to_string()),
         ]
     }
 
@@ -468,6 +614,8 @@ impl BakeOptions {
             alpha_cutout: values.alpha_cutout,
             max_width_frac_of_part: values.max_width_frac_of_part,
             vrm_outline: values.vrm_outline,
+            simplify_hull: values.simplify_hull,
+            hull_budget: values.hull_budget,
             set_by,
         }
     }
@@ -484,74 +632,6 @@ fn value_name(v: impl clap::ValueEnum) -> String {
     v.to_possible_value()
         .map(|p| p.get_name().to_string())
         .unwrap_or_default()
-}
-
-/// The settings of one mesh (see [`BakeOptions::for_mesh`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub struct MeshOptions {
-    /// Why the mesh gets no hull, if it gets none.
-    pub excluded: Option<String>,
-    /// Weld positions closer than this, in scene units.
-    pub weld_epsilon: f32,
-    /// Face weighting of the directions.
-    pub weighting: Weighting,
-    /// The COLOR_0 channel read as a width factor.
-    pub width_channel: Option<Channel>,
-    /// Which source set each of these settings (by config key).
-    #[serde(skip)]
-    pub set_by: SetBy,
-}
-
-/// The settings of one primitive (see [`BakeOptions::for_part`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub struct PartOptions {
-    /// Why the primitive gets no hull, if it gets none.
-    pub excluded: Option<String>,
-    /// Its outline width.
-    pub width: Width,
-    /// Its outline colour.
-    pub color: OutlineColor,
-    /// Lines at its open edges (0: none).
-    pub stretch_edges: f32,
-    /// Whether a transparent (BLEND or glass) material gets a hull.
-    pub include_transparent: bool,
-    /// What its hull does with an alpha cutout.
-    pub alpha_cutout: AlphaCutout,
-    /// The line on each connected part is at most this fraction of the part's thickness (0:
-    /// no limit).
-    pub max_width_frac_of_part: f32,
-    /// Whether a VRM material with MToon's own outline gets a hull.
-    pub vrm_outline: VrmOutline,
-    /// Which source set each of these settings (by config key).
-    #[serde(skip)]
-    pub set_by: SetBy,
-}
-
-/// Each setting of `options` (a [`MeshOptions`] or [`PartOptions`]) with its value as text and
-/// the source that set it, for `--dry-run -v`.
-pub fn explain(options: &impl Serialize, set_by: &SetBy) -> Vec<(String, String, String)> {
-    // Through text, so that an f32 prints as written (0.004, not its f64 widening).
-    let text = serde_json::to_string(options).unwrap_or_default();
-    let Ok(Value::Object(map)) = serde_json::from_str(&text) else {
-        return Vec::new();
-    };
-    map.into_iter()
-        .filter(|(k, _)| k != "excluded")
-        .map(|(k, v)| {
-            let text = match &v {
-                Value::Null => "none".to_string(),
-                Value::String(s) => s.clone(),
-                Value::Object(o) if o.len() == 1 => {
-                    o.iter().map(|(kind, x)| format!("{x} ({kind})")).collect()
-                }
-                other => other.to_string(),
-            };
-            let source = set_by.get(&k).cloned().unwrap_or(Source::Default);
-            (k, text, source.to_string())
-        })
-        .collect()
 }
 
 #[cfg(test)]
@@ -584,6 +664,68 @@ mod tests {
             ..Default::default()
         });
         assert!(bad.check().unwrap_err().contains("--width-frac"));
+    }
+
+    #[test]
+    fn the_settings_table_is_every_field() {
+        let keys: Vec<String> = OptionSet::settings().into_iter().map(|s| s.key).collect();
+        assert_eq!(keys.first().map(String::as_str), Some("width"));
+        assert!(keys.contains(&"max-width-frac-of-part".to_string()));
+        // every key round-trips through the config's serde names
+        let all = OptionSet {
+            width: Some(1.0),
+            width_frac: Some(1.0),
+            color: Some(OutlineColor::Auto),
+            hull_as: Some(HullAs::Mesh),
+            weld_epsilon: Some(0.0),
+            weighting: Some(Weighting::Area),
+            stretch_edges: Some(1.0),
+            width_channel: Some(Channel::A),
+            include_transparent: Some(true),
+            alpha_cutout: Some(AlphaCutout::Ignore),
+            max_width_frac_of_part: Some(0.5),
+            vrm_outline: Some(VrmOutline::Bake),
+            simplify_hull: Some(0.25),
+            hull_budget: Some(1.0),
+            offset_attribute: Some(true),
+        };
+        assert_eq!(all.keys(), keys);
+        let hull_as = OptionSet::settings()
+            .into_iter()
+            .find(|s| s.key == "hull-as");
+        assert_eq!(
+            hull_as.map(|s| s.values),
+            Some(vec!["primitive".into(), "mesh".into()])
+        );
+    }
+
+    #[test]
+    fn sets_from_values_name_what_is_wrong() {
+        let set = OptionSet::from_values(&[
+            ("width".into(), serde_json::json!(0.02)),
+            ("hull-as".into(), serde_json::json!("mesh")),
+            ("include-transparent".into(), serde_json::json!(true)),
+        ])
+        .unwrap();
+        assert_eq!(set.width, Some(0.02));
+        assert_eq!(set.hull_as, Some(HullAs::Mesh));
+        assert_eq!(set.include_transparent, Some(true));
+        let bad =
+            |key: &str, value: Value| OptionSet::from_values(&[(key.into(), value)]).unwrap_err();
+        assert_eq!(bad("widht", serde_json::json!(1)).kind, BadKind::Unknown);
+        assert_eq!(bad("width", serde_json::json!("wide")).kind, BadKind::Type);
+        let e = bad("hull-as", serde_json::json!("banana"));
+        assert_eq!((e.kind, e.key.as_str()), (BadKind::Value, "hull-as"));
+        assert_eq!(bad("color", serde_json::json!("red")).kind, BadKind::Value);
+        let both = OptionSet::from_values(&[
+            ("width".into(), serde_json::json!(0.02)),
+            ("width-frac".into(), serde_json::json!(0.01)),
+        ])
+        .unwrap_err();
+        assert_eq!(
+            (both.kind, both.key.as_str()),
+            (BadKind::Value, "width-frac")
+        );
     }
 
     #[test]

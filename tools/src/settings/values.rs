@@ -15,6 +15,14 @@ pub const DEFAULT_STRETCH_EDGES: f32 = 1.0;
 pub const AUTO_DARKEN: f32 = 0.1;
 /// Default limit of the line on a connected part: this fraction of the part's thickness.
 pub const DEFAULT_MAX_WIDTH_FRAC_OF_PART: f32 = 0.5;
+/// Default hull simplification error, in widths (0: off).
+pub const DEFAULT_SIMPLIFY_HULL: f32 = 0.0;
+/// Default hull triangle budget: a hull may have at most this many times its body's triangles
+/// before it is simplified (0: no budget).
+pub const DEFAULT_HULL_BUDGET: f32 = 1.0;
+/// The simplification error, in widths, that keeps a hull within its budget (when
+/// `--simplify-hull` is off): the line stays between 0.75 and 1.25 widths.
+pub const BUDGET_ERROR: f32 = 0.25;
 
 /// Outline width.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -123,6 +131,10 @@ pub enum VrmOutline {
     Skip,
     /// A hull for them too (for viewers that ignore MToon).
     Bake,
+    /// The outline MToon draws, baked for viewers that ignore MToon: each outlined material's
+    /// hull in its own width (world, or screen converted at a reference framing), colour and
+    /// width texture; MToon materials whose outline is off get none, as MToon draws none.
+    Follow,
 }
 
 /// A channel of COLOR_0.

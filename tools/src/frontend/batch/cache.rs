@@ -151,6 +151,20 @@ pub fn could_be_current(output: &Path, options_digest: &str) -> bool {
     })
 }
 
+/// [`cache_key`] of a model held in memory: the key the file `input` would have if it held
+/// `bytes` (the files it refers to are read from `input`'s folder).
+pub fn cache_key_of_bytes(
+    bytes: &[u8],
+    input: &Path,
+    options: &BakeOptions,
+    load: &LoadOptions,
+) -> Key {
+    let mut key = KeyHasher::new(options);
+    read::Observer::length(&mut key, bytes.len() as u64);
+    read::Observer::bytes(&mut key, bytes);
+    key.finish(input, load)
+}
+
 /// Hash the input's length and bytes into `hasher`, in one pass over one open file, and
 /// return the length and what the scan for referenced files needs: a GLB's header and JSON
 /// chunk (its binary chunk is streamed through the hash, never held), any other file whole.

@@ -1,6 +1,6 @@
 //! The batch report (`--report FILE`): JSON with a versioned schema, or a Markdown table.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
 /// The report's schema name.
@@ -10,7 +10,7 @@ pub const SCHEMA: &str = "celhull-report";
 pub const SCHEMA_VERSION: u32 = 1;
 
 /// What happened to one file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
     /// Baked and written.
@@ -32,8 +32,8 @@ impl Status {
     }
 }
 
-/// One file of a batch.
-#[derive(Debug, Clone, Serialize)]
+/// One file of a batch (read back from JSON to merge the reports of batches run apart).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct FileReport {
     /// The input, as given or found.
     pub input: String,
@@ -68,7 +68,7 @@ pub struct FileReport {
     /// The cache key recorded in the output.
     pub cache_key: Option<String>,
     /// Details shown with -v (not in the report; a batch hands them to its progress only).
-    #[serde(skip)]
+    #[serde(skip, default)]
     pub notes: Vec<String>,
 }
 
@@ -184,14 +184,18 @@ impl Report {
     pub fn to_markdown(&self) -> String {
         let cell = |s: &str| s.replace('|', "\\|").replace(['\n', '\r'], " ");
         let num = |n: Option<usize>| n.map_or_else(|| "-".to_string(), |n| n.to_string());
+        let ratio = |hull: Option<usize>, body: Option<usize>| match (hull, body) {
+            (Some(h), Some(b)) if b > 0 => format!("{:.2}", h as f64 / b as f64),
+            _ => "-".to_string(),
+        };
         let mut out = String::from(
-            "| input | output | status | meshes | hulls | triangles in | triangles added | width | bytes in | bytes out | ms | warnings | error |\n\
-             |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n",
+            "| input | output | status | meshes | hulls | triangles in | triangles added | hull / body | width | bytes in | bytes out | ms | warnings | error |\n\
+             |---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n",
         );
         for f in &self.files {
             let _ = writeln!(
                 out,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} | {} | {} |",
                 cell(&f.input),
                 cell(&f.output),
                 f.status.as_str(),
@@ -199,6 +203,7 @@ impl Report {
                 num(f.hulls),
                 num(f.triangles_in),
                 num(f.triangles_added),
+                ratio(f.triangles_added, f.triangles_in),
                 f.width
                     .map_or_else(|| "-".to_string(), |w| format!("{w:.6}")),
                 f.bytes_in,
@@ -211,13 +216,14 @@ impl Report {
         let s = &self.summary;
         let _ = writeln!(
             out,
-            "\n{} files: {} baked, {} up to date, {} failed; {} triangles in, {} added; {:.0} ms with {} workers (celhull {}, report schema {} {}).",
+            "\n{} files: {} baked, {} up to date, {} failed; {} triangles in, {} added ({} hull / body); {:.0} ms with {} workers (celhull {}, report schema {} {}).",
             s.files,
             s.baked,
             s.up_to_date,
             s.failed,
             s.triangles_in,
             s.triangles_added,
+            ratio(Some(s.triangles_added), Some(s.triangles_in)),
             s.ms,
             s.workers,
             self.celhull_version,
