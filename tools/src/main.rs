@@ -220,6 +220,7 @@ fn command() -> clap::Command {
 }
 
 fn main() -> ExitCode {
+    celhull::frontend::bench::return_large_frees();
     let cli = match Cli::from_arg_matches(&command().get_matches()) {
         Ok(cli) => cli,
         Err(e) => e.exit(),

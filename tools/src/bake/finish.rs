@@ -66,6 +66,7 @@ pub(super) fn finish(
     m.notes.decals = decals.iter().filter(|&&d| d).count();
     let card_edges = card_boundary_edges(&m.s.triangles, &m.cards, &m.components, &decals);
     let uv_classes = m.corners.as_ref().map(|_| uv_classes(&m.s, &m.welded));
+    let mut whole = whole_surface_hull(&mut m);
 
     let s = &m.s;
     let mut parts = Vec::with_capacity(s.parts.len());
@@ -98,7 +99,14 @@ pub(super) fn finish(
             }),
             offset_attribute,
         };
-        let hulls = part_hulls(s, part, &m.welded, &mut inputs, m.placement.mean_scale());
+        let hulls = part_hulls(
+            s,
+            part,
+            &m.welded,
+            &mut inputs,
+            m.placement.mean_scale(),
+            whole.take(),
+        );
         let mut any = false;
         for (pass, (hull, simplified)) in hulls {
             any = true;
@@ -123,6 +131,47 @@ pub(super) fn finish(
     }
 }
 
+/// The hull triangles of a mesh of one part without cards or cutouts whose every triangle keeps
+/// a line (no internal wall, no zero width): its surface's own triangles turned over, in its
+/// welded numbering, as [`emit::compact`] makes them, but in place: the surface's triangle list
+/// becomes the hull's index list (a big mesh's largest array is not copied, and the bake's
+/// peak memory is less by its size); the body positions and components are let go. `None`
+/// (the surface untouched) for any other mesh.
+fn whole_surface_hull(m: &mut Prepared) -> Option<(Vec<HullVertex>, Vec<u32>)> {
+    let [part] = m.s.parts.as_slice() else {
+        return None;
+    };
+    let factors = m.factors.as_deref();
+    let keeps = |t: &[u32; 3]| {
+        t[0] != t[1]
+            && t[1] != t[2]
+            && t[0] != t[2]
+            && factors.is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
+    };
+    // A budget under 1 rebuilds even a solid's hull (see `part_hulls`), from these triangles.
+    let budget = part.options.hull_budget;
+    let rebuilt = budget > 0.0 && budget < 1.0 && part.options.simplify_hull == 0.0;
+    if rebuilt || !m.cards.is_empty() || part.cutout.is_some() || !m.s.triangles.iter().all(keeps) {
+        return None;
+    }
+    let mut triangles = std::mem::take(&mut m.s.triangles);
+    // Nothing after this reads the body positions or the components of such a mesh (they
+    // serve cards, cutouts and decals): 16 bytes a vertex less where the bake peaks.
+    m.s.positions = Vec::new();
+    m.components.of = Vec::new();
+    for t in &mut triangles {
+        t.swap(1, 2); // the winding reversed
+    }
+    let used = (0..m.welded.positions.len() as u32)
+        .map(|vertex| HullVertex {
+            vertex,
+            kind: emit::VertexKind::Front,
+            source: u32::MAX,
+        })
+        .collect();
+    Some((used, triangles.into_flattened()))
+}
+
 /// The hull primitives of body primitive `part`, one per pass it needs, each with what
 /// simplifying it did; rebuilt simplified when together they are over the part's triangle
 /// budget (`--hull-budget`).
@@ -132,6 +181,7 @@ fn part_hulls(
     welded: &Welded,
     inputs: &mut HullInputs,
     mesh_scale: f32,
+    mut made: Option<(Vec<HullVertex>, Vec<u32>)>,
 ) -> Vec<(Pass, (HullPrimitive, Option<Simplified>))> {
     // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
     // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
@@ -143,7 +193,7 @@ fn part_hulls(
     };
     let mut hulls: Vec<_> = passes
         .iter()
-        .filter_map(|&pass| Some((pass, part_hull(s, part, welded, inputs, pass)?)))
+        .filter_map(|&pass| Some((pass, part_hull(s, part, welded, inputs, pass, made.take())?)))
         .collect();
     if let Some(targets) = over_budget(part, &hulls, inputs.simplify.is_some()) {
         // Rebuilt at the budget's error, each pass towards its share of the budget: only
@@ -159,7 +209,7 @@ fn part_hulls(
                     mesh_scale,
                     target_triangles,
                 });
-                match part_hull(s, part, welded, inputs, pass) {
+                match part_hull(s, part, welded, inputs, pass, None) {
                     Some(smaller) if smaller.0.indices.len() < built.0.indices.len() => {
                         (pass, smaller)
                     }
@@ -356,15 +406,17 @@ enum Pass {
 }
 
 /// The hull primitive of one body primitive, or the part of it `pass` names (`None` when
-/// nothing of it is left to outline), and what simplifying it did (when asked).
+/// nothing of it is left to outline), and what simplifying it did (when asked); `made`: its
+/// hull vertices and triangles where they were made already (see [`whole_surface_hull`]).
 fn part_hull(
     s: &Surface,
     part: &Part,
     welded: &Welded,
     inputs: &HullInputs,
     pass: Pass,
+    made: Option<(Vec<HullVertex>, Vec<u32>)>,
 ) -> Option<(HullPrimitive, Option<Simplified>)> {
-    let (used, indices) = hull_triangles(s, part, welded, inputs, pass);
+    let (used, indices) = made.unwrap_or_else(|| hull_triangles(s, part, welded, inputs, pass));
     if indices.is_empty() {
         return None;
     }
