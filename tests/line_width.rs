@@ -493,3 +493,54 @@ fn follow_in_a_config_rule_follows_only_what_it_matches() {
     assert!((of(2)[0] - 0.004).abs() > 1e-4, "{widths:?}");
     assert_eq!(of(1).len(), 1, "the cloth: celhull's line");
 }
+
+/// A simplified hull keeps exact offsets: every vertex it keeps is one of the full hull's,
+/// so its `_OUTLINE_OFFSET` still leads back to a body vertex.
+#[test]
+fn a_simplified_hull_keeps_its_offsets() {
+    let dir = tempfile::tempdir().unwrap();
+    let knot = dir.path().join("knot.glb");
+    celhull::frontend::samples::torus_knot_document(20_000, "knot")
+        .save(&knot, &celhull::SaveOptions::default())
+        .unwrap();
+    let out = dir.path().join("simplified.glb");
+    let (full, _) = bake(
+        &knot,
+        &dir.path().join("full.glb"),
+        &["--offset-attribute", "-q", "--max-width-frac-of-part", "0"],
+    );
+    let (g, _) = bake(
+        &knot,
+        &out,
+        &[
+            "--offset-attribute",
+            "--simplify-hull",
+            "0.25",
+            "-q",
+            // One width everywhere, as tests/simplify.rs bakes its knots: the knot's crossings
+            // thin a few vertices, and a clearance band holds the error of its narrowest.
+            "--max-width-frac-of-part",
+            "0",
+        ],
+    );
+    let triangles = |g: &Gltf| -> usize {
+        hulls(g)
+            .iter()
+            .map(|&(m, h, _)| {
+                let hull = &g.json["meshes"][m]["primitives"][h];
+                g.json["accessors"][hull["indices"].as_u64().unwrap() as usize]["count"]
+                    .as_u64()
+                    .unwrap() as usize
+                    / 3
+            })
+            .sum()
+    };
+    assert!(
+        triangles(&g) * 10 <= triangles(&full) * 9,
+        "simplified {} against {}",
+        triangles(&g),
+        triangles(&full)
+    );
+    let (checked, longest) = check_offsets(&g, "simplified knot");
+    assert!(checked > 0 && longest > 0.0);
+}

@@ -9,9 +9,11 @@ use crate::hull::cutout::Cutout;
 use crate::hull::decals::{self, Ground};
 use crate::hull::emit::{self, HullPrimitive, HullVertex, Layers, PerKind};
 use crate::hull::parts::Components;
+use crate::hull::simplify::{self, Simplified};
 use crate::hull::surface::{Part, Surface};
 use crate::hull::weld::Welded;
 use crate::settings::options::OutlineColor;
+use crate::settings::values::BUDGET_ERROR;
 use glam::Vec3;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -64,10 +66,12 @@ pub(super) fn finish(
     m.notes.decals = decals.iter().filter(|&&d| d).count();
     let card_edges = card_boundary_edges(&m.s.triangles, &m.cards, &m.components, &decals);
     let uv_classes = m.corners.as_ref().map(|_| uv_classes(&m.s, &m.welded));
+    let mut whole = whole_surface_hull(&mut m);
 
     let s = &m.s;
     let mut parts = Vec::with_capacity(s.parts.len());
     let mut empty = Vec::new();
+    let mut simplified_all = Vec::new();
     for (p, part) in s.parts.iter().enumerate() {
         let rims = part.options.stretch_edges > 0.0;
         let split = match (&m.corners, &uv_classes, &part.cutout) {
@@ -77,7 +81,7 @@ pub(super) fn finish(
             }),
             _ => None,
         };
-        let inputs = HullInputs {
+        let mut inputs = HullInputs {
             offsets: &m.base.offsets,
             cards: &m.cards,
             card_edges: rims.then_some(&card_edges),
@@ -88,22 +92,25 @@ pub(super) fn finish(
             width: m.part_widths[p],
             file_width: m.width,
             split,
+            simplify: (part.options.simplify_hull > 0.0).then(|| Simplify {
+                error: part.options.simplify_hull,
+                mesh_scale: m.placement.mean_scale(),
+                target_triangles: 0,
+            }),
             offset_attribute,
         };
-        // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
-        // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
-        // the mask grown by the width.
-        let passes: &[Pass] = if part.cutout.is_some() {
-            &[Pass::CutoutSolidHull, Pass::Rest]
-        } else {
-            &[Pass::All]
-        };
+        let hulls = part_hulls(
+            s,
+            part,
+            &m.welded,
+            &mut inputs,
+            m.placement.mean_scale(),
+            whole.take(),
+        );
         let mut any = false;
-        for &pass in passes {
-            let Some(hull) = part_hull(s, part, &m.welded, &inputs, pass) else {
-                continue;
-            };
+        for (pass, (hull, simplified)) in hulls {
             any = true;
+            simplified_all.extend(simplified);
             parts.push(PartHull {
                 hull,
                 body_material: part.material,
@@ -116,11 +123,102 @@ pub(super) fn finish(
         }
     }
     m.notes.empty_primitives.extend(empty);
+    m.notes.simplified.extend(simplified_all);
     MeshHulls {
         mesh: m.s.mesh,
         parts,
         notes: m.notes,
     }
+}
+
+/// The hull triangles of a mesh of one part without cards or cutouts whose every triangle keeps
+/// a line (no internal wall, no zero width): its surface's own triangles turned over, in its
+/// welded numbering, as [`emit::compact`] makes them, but in place: the surface's triangle list
+/// becomes the hull's index list (a big mesh's largest array is not copied, and the bake's
+/// peak memory is less by its size); the body positions and components are let go. `None`
+/// (the surface untouched) for any other mesh.
+fn whole_surface_hull(m: &mut Prepared) -> Option<(Vec<HullVertex>, Vec<u32>)> {
+    let [part] = m.s.parts.as_slice() else {
+        return None;
+    };
+    let factors = m.factors.as_deref();
+    let keeps = |t: &[u32; 3]| {
+        t[0] != t[1]
+            && t[1] != t[2]
+            && t[0] != t[2]
+            && factors.is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
+    };
+    // A budget under 1 rebuilds even a solid's hull (see `part_hulls`), from these triangles.
+    let budget = part.options.hull_budget;
+    let rebuilt = budget > 0.0 && budget < 1.0 && part.options.simplify_hull == 0.0;
+    if rebuilt || !m.cards.is_empty() || part.cutout.is_some() || !m.s.triangles.iter().all(keeps) {
+        return None;
+    }
+    let mut triangles = std::mem::take(&mut m.s.triangles);
+    // Nothing after this reads the body positions or the components of such a mesh (they
+    // serve cards, cutouts and decals): 16 bytes a vertex less where the bake peaks.
+    m.s.positions = Vec::new();
+    m.components.of = Vec::new();
+    for t in &mut triangles {
+        t.swap(1, 2); // the winding reversed
+    }
+    let used = (0..m.welded.positions.len() as u32)
+        .map(|vertex| HullVertex {
+            vertex,
+            kind: emit::VertexKind::Front,
+            source: u32::MAX,
+        })
+        .collect();
+    Some((used, triangles.into_flattened()))
+}
+
+/// The hull primitives of body primitive `part`, one per pass it needs, each with what
+/// simplifying it did; rebuilt simplified when together they are over the part's triangle
+/// budget (`--hull-budget`).
+fn part_hulls(
+    s: &Surface,
+    part: &Part,
+    welded: &Welded,
+    inputs: &mut HullInputs,
+    mesh_scale: f32,
+    mut made: Option<(Vec<HullVertex>, Vec<u32>)>,
+) -> Vec<(Pass, (HullPrimitive, Option<Simplified>))> {
+    // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
+    // (see SOLID_CUTOUT_GROWTH); its layer behind the surface and its cards' layers follow
+    // the mask grown by the width.
+    let passes: &[Pass] = if part.cutout.is_some() {
+        &[Pass::CutoutSolidHull, Pass::Rest]
+    } else {
+        &[Pass::All]
+    };
+    let mut hulls: Vec<_> = passes
+        .iter()
+        .filter_map(|&pass| Some((pass, part_hull(s, part, welded, inputs, pass, made.take())?)))
+        .collect();
+    if let Some(targets) = over_budget(part, &hulls, inputs.simplify.is_some()) {
+        // Rebuilt at the budget's error, each pass towards its share of the budget: only
+        // hulls over it (cards' layers and rims, cut-outs' two primitives) pay for this.
+        // A hull that nothing could be taken off (all rim, every vertex locked) stays as it
+        // was built, not reordered: the budget changes only what it shrinks.
+        hulls = hulls
+            .into_iter()
+            .zip(targets)
+            .map(|((pass, built), target_triangles)| {
+                inputs.simplify = Some(Simplify {
+                    error: BUDGET_ERROR,
+                    mesh_scale,
+                    target_triangles,
+                });
+                match part_hull(s, part, welded, inputs, pass, None) {
+                    Some(smaller) if smaller.0.indices.len() < built.0.indices.len() => {
+                        (pass, smaller)
+                    }
+                    _ => (pass, built),
+                }
+            })
+            .collect();
+    }
+    hulls
 }
 
 /// Which components of a prepared mesh are decals: cards lying on `ground` (with the index of
@@ -235,6 +333,46 @@ struct HullInputs<'a> {
     split: Option<UvSplit<'a>>,
     /// Keep each hull vertex's offset (`--offset-attribute`).
     offset_attribute: bool,
+    /// Whether and how far its hull is simplified.
+    simplify: Option<Simplify>,
+}
+
+/// How a part's hull is simplified (`--simplify-hull`).
+struct Simplify {
+    /// The error, in widths.
+    error: f32,
+    /// World units per mesh unit (the node's scale, a skin's mean): widths are in world units,
+    /// the hull in the mesh's, as for `--weld-epsilon`.
+    mesh_scale: f32,
+    /// Stop at this many triangles (0: at the error; see [`simplify::simplify_to`]).
+    target_triangles: usize,
+}
+
+/// When the hulls `built` of `part` have more triangles than its budget allows (see
+/// `--hull-budget`) and no `--simplify-hull` was asked for (`simplifying`): each one's share
+/// of the allowed triangles, in proportion to its size.
+fn over_budget(
+    part: &Part,
+    built: &[(Pass, (HullPrimitive, Option<Simplified>))],
+    simplifying: bool,
+) -> Option<Vec<usize>> {
+    let budget = part.options.hull_budget;
+    let body = part.triangles.len();
+    let sizes: Vec<usize> = built
+        .iter()
+        .map(|(_, (h, _))| h.indices.len() / 3)
+        .collect();
+    let total: usize = sizes.iter().sum();
+    let allowed = (f64::from(budget) * body as f64).floor() as usize;
+    if simplifying || budget <= 0.0 || total <= allowed {
+        return None;
+    }
+    Some(
+        sizes
+            .iter()
+            .map(|&n| (allowed * n / total).max(1))
+            .collect(),
+    )
 }
 
 /// Hull vertices split by texture coordinates (a cutout part's hull carries the body's UVs).
@@ -268,15 +406,17 @@ enum Pass {
 }
 
 /// The hull primitive of one body primitive, or the part of it `pass` names (`None` when
-/// nothing of it is left to outline).
+/// nothing of it is left to outline), and what simplifying it did (when asked); `made`: its
+/// hull vertices and triangles where they were made already (see [`whole_surface_hull`]).
 fn part_hull(
     s: &Surface,
     part: &Part,
     welded: &Welded,
     inputs: &HullInputs,
     pass: Pass,
-) -> Option<HullPrimitive> {
-    let (used, indices) = hull_triangles(s, part, welded, inputs, pass);
+    made: Option<(Vec<HullVertex>, Vec<u32>)>,
+) -> Option<(HullPrimitive, Option<Simplified>)> {
+    let (used, indices) = made.unwrap_or_else(|| hull_triangles(s, part, welded, inputs, pass));
     if indices.is_empty() {
         return None;
     }
@@ -298,7 +438,7 @@ fn part_hull(
     } else {
         (None, Vec::new())
     };
-    Some(HullPrimitive {
+    let mut hull = HullPrimitive {
         body_primitive: part.primitive,
         positions,
         indices,
@@ -311,7 +451,36 @@ fn part_hull(
         offsets,
         offset_targets,
         screen_width: part.screen_width,
-    })
+    };
+    let simplified = inputs.simplify.as_ref().map(|how| {
+        let clearance = clearance(part, inputs, pass, &used, how.mesh_scale);
+        simplify::simplify_to(&mut hull, &clearance, how.error, how.target_triangles)
+    });
+    Some((hull, simplified))
+}
+
+/// How far each hull vertex lies from the body by design, in mesh units, for
+/// [`simplify::simplify`]: the line width there (at most its offset: none where it has no
+/// direction) times its layer's depth; 0 for rims, which keep their edges.
+fn clearance(
+    part: &Part,
+    inputs: &HullInputs,
+    pass: Pass,
+    used: &[HullVertex],
+    mesh_scale: f32,
+) -> Vec<f32> {
+    used.iter()
+        .map(|u| match u.kind {
+            emit::VertexKind::Front | emit::VertexKind::Back => {
+                let line = inputs
+                    .factors
+                    .map_or(inputs.width, |f| f[u.vertex as usize] * inputs.file_width);
+                let offset = inputs.offsets.at(u.kind, u.vertex).length();
+                (line / mesh_scale).min(offset) * layer_depth(part, inputs, pass, u)
+            }
+            _ => 0.0,
+        })
+        .collect()
 }
 
 /// One morph target's change of each hull vertex's offset (`None`: none changes).

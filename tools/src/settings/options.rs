@@ -12,15 +12,15 @@
 
 // The values are their own module; these are the paths the bake, the config, the CLI and users
 // name them by.
+pub use super::resolved::{MeshOptions, PartOptions, SetBy, Source};
 pub use super::values::{
-    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_MAX_WIDTH_FRAC_OF_PART, DEFAULT_STRETCH_EDGES,
-    DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor, VrmOutline, Weighting, Width,
+    AUTO_DARKEN, AlphaCutout, Channel, DEFAULT_HULL_BUDGET, DEFAULT_MAX_WIDTH_FRAC_OF_PART,
+    DEFAULT_SIMPLIFY_HULL, DEFAULT_STRETCH_EDGES, DEFAULT_WIDTH_FRACTION, HullAs, OutlineColor,
+    VrmOutline, Weighting, Width,
 };
 use serde::{Deserialize, Serialize, Serializer};
 use serde_json::Value;
-use std::collections::BTreeMap;
 use std::fmt;
-use std::path::PathBuf;
 
 /// Everything `bake` can be asked to do, with its defaults (`BakeOptions::default()`).
 ///
@@ -57,6 +57,15 @@ pub struct BakeOptions {
     pub max_width_frac_of_part: f32,
     /// VRM materials with MToon's own outline on: skipped, baked, or baked as MToon draws it.
     pub vrm_outline: VrmOutline,
+    /// Simplify hulls where their surface moves by at most this share of the line width (0:
+    /// off). Left out of the digest while off, so that outputs baked without it keep theirs.
+    #[serde(skip_serializing_if = "is_off")]
+    pub simplify_hull: f32,
+    /// A hull with more than this many times its body's triangles is simplified (at
+    /// [`BUDGET_ERROR`](super::values::BUDGET_ERROR) widths) towards it; 0: no budget. Left
+    /// out of the digest at its default.
+    #[serde(skip_serializing_if = "is_default_budget")]
+    pub hull_budget: f32,
     /// Write `_OUTLINE_OFFSET` (the offset each hull vertex was given) on every hull primitive.
     // Serialized only when on, so that the options digest of every bake without it (and so its
     // cache key and bytes) stays what it was.
@@ -72,6 +81,14 @@ pub struct BakeOptions {
     pub layers: Vec<Layer>,
 }
 
+fn is_off(error: &f32) -> bool {
+    *error == 0.0
+}
+
+fn is_default_budget(budget: &f32) -> bool {
+    *budget == DEFAULT_HULL_BUDGET
+}
+
 fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Error> {
     s.collect_seq(list.iter().map(glob::Pattern::as_str))
 }
@@ -81,46 +98,6 @@ fn patterns<S: Serializer>(list: &[glob::Pattern], s: S) -> Result<S::Ok, S::Err
 pub const MESH_KEYS: &[&str] = &["weld-epsilon", "weighting", "width-channel"];
 /// Settings that apply to a whole file: a rule that matches meshes or materials cannot set them.
 pub const FILE_KEYS: &[&str] = &["hull-as", "offset-attribute"];
-
-/// Where a setting's value came from.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Source {
-    /// [`BakeOptions`]' own value (its default, or what code set).
-    Default,
-    /// The top-level settings of a config file, at this line.
-    ConfigDefaults {
-        /// The config file.
-        file: PathBuf,
-        /// Its line (1-based) of the first setting.
-        line: usize,
-    },
-    /// The `[[rule]]` number `index` (1-based) of a config file, at this line.
-    Rule {
-        /// The config file.
-        file: PathBuf,
-        /// Which rule (1-based, in file order).
-        index: usize,
-        /// The line of its `[[rule]]` header.
-        line: usize,
-    },
-    /// A command-line flag.
-    CommandLine,
-}
-
-impl fmt::Display for Source {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Source::Default => f.write_str("default"),
-            Source::ConfigDefaults { file, line } => {
-                write!(f, "{}:{line} (defaults)", file.display())
-            }
-            Source::Rule { file, index, line } => {
-                write!(f, "{}:{line} (rule {index})", file.display())
-            }
-            Source::CommandLine => f.write_str("command line"),
-        }
-    }
-}
 
 /// A set of settings laid over [`BakeOptions`]' base values for the meshes and materials it
 /// matches (a config file's defaults, one of its rules, or the command line). Which files it
@@ -180,9 +157,6 @@ enum Level<'a> {
     Part(Option<&'a str>, Option<&'a str>),
 }
 
-/// Which source set each setting, by config key (settings not named: [`Source::Default`]).
-pub type SetBy = BTreeMap<String, Source>;
-
 impl Default for BakeOptions {
     fn default() -> Self {
         BakeOptions {
@@ -197,6 +171,8 @@ impl Default for BakeOptions {
             alpha_cutout: AlphaCutout::Follow,
             max_width_frac_of_part: DEFAULT_MAX_WIDTH_FRAC_OF_PART,
             vrm_outline: VrmOutline::Skip,
+            simplify_hull: DEFAULT_SIMPLIFY_HULL,
+            hull_budget: DEFAULT_HULL_BUDGET,
             offset_attribute: false,
             exclude_materials: Vec::new(),
             exclude_meshes: Vec::new(),
@@ -254,6 +230,17 @@ pub struct OptionSet {
     /// width, colour and width texture).
     #[arg(long, value_enum)]
     pub vrm_outline: Option<VrmOutline>,
+    /// Simplify the hull where its surface moves by at most E widths (0.25 keeps the line
+    /// between 0.75 and 1.25 widths); 0 turns it off.
+    #[arg(long, value_name = "E")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub simplify_hull: Option<f32>,
+    /// A hull with more than F times its body's triangles is simplified towards F times (at
+    /// 0.25 widths, when --simplify-hull is off; default 1: no bigger than its body); 0 turns
+    /// the budget off.
+    #[arg(long, value_name = "F")]
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hull_budget: Option<f32>,
     /// Write `_OUTLINE_OFFSET` on every hull primitive (the offset each vertex was given, in
     /// the mesh's space), so that an engine can redraw the line at a constant pixel width.
     // Left out of the serialized set when absent, so that the options digest of every bake
@@ -462,6 +449,12 @@ impl BakeOptions {
         if let Some(v) = set.vrm_outline {
             self.vrm_outline = v;
         }
+        if let Some(e) = set.simplify_hull {
+            self.simplify_hull = e;
+        }
+        if let Some(b) = set.hull_budget {
+            self.hull_budget = b;
+        }
         if let Some(o) = set.offset_attribute {
             self.offset_attribute = o;
         }
@@ -498,6 +491,16 @@ impl BakeOptions {
             return Err(format!(
                 "--max-width-frac-of-part {f}: must be 0 (no limit) or more"
             ));
+        }
+        let e = self.simplify_hull;
+        if !(e.is_finite() && (0.0..1.0).contains(&e)) {
+            return Err(format!(
+                "--simplify-hull {e}: must be 0 (off) or more, and below 1 (a whole width)"
+            ));
+        }
+        let b = self.hull_budget;
+        if !(b.is_finite() && b >= 0.0) {
+            return Err(format!("--hull-budget {b}: must be 0 (no budget) or more"));
         }
         for layer in &self.layers {
             if layer.set.width.is_some() && layer.set.width_frac.is_some() {
@@ -564,6 +567,8 @@ impl BakeOptions {
                 d.max_width_frac_of_part.to_string(),
             ),
             ("vrm_outline", value_name(d.vrm_outline)),
+            ("simplify_hull", d.simplify_hull.to_string()),
+            ("hull_budget", d.hull_budget.to_string()),
             ("offset_attribute", d.offset_attribute.to_string()),
         ]
     }
@@ -609,6 +614,8 @@ impl BakeOptions {
             alpha_cutout: values.alpha_cutout,
             max_width_frac_of_part: values.max_width_frac_of_part,
             vrm_outline: values.vrm_outline,
+            simplify_hull: values.simplify_hull,
+            hull_budget: values.hull_budget,
             set_by,
         }
     }
@@ -625,74 +632,6 @@ fn value_name(v: impl clap::ValueEnum) -> String {
     v.to_possible_value()
         .map(|p| p.get_name().to_string())
         .unwrap_or_default()
-}
-
-/// The settings of one mesh (see [`BakeOptions::for_mesh`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub struct MeshOptions {
-    /// Why the mesh gets no hull, if it gets none.
-    pub excluded: Option<String>,
-    /// Weld positions closer than this, in scene units.
-    pub weld_epsilon: f32,
-    /// Face weighting of the directions.
-    pub weighting: Weighting,
-    /// The COLOR_0 channel read as a width factor.
-    pub width_channel: Option<Channel>,
-    /// Which source set each of these settings (by config key).
-    #[serde(skip)]
-    pub set_by: SetBy,
-}
-
-/// The settings of one primitive (see [`BakeOptions::for_part`]).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub struct PartOptions {
-    /// Why the primitive gets no hull, if it gets none.
-    pub excluded: Option<String>,
-    /// Its outline width.
-    pub width: Width,
-    /// Its outline colour.
-    pub color: OutlineColor,
-    /// Lines at its open edges (0: none).
-    pub stretch_edges: f32,
-    /// Whether a transparent (BLEND or glass) material gets a hull.
-    pub include_transparent: bool,
-    /// What its hull does with an alpha cutout.
-    pub alpha_cutout: AlphaCutout,
-    /// The line on each connected part is at most this fraction of the part's thickness (0:
-    /// no limit).
-    pub max_width_frac_of_part: f32,
-    /// Whether a VRM material with MToon's own outline gets a hull.
-    pub vrm_outline: VrmOutline,
-    /// Which source set each of these settings (by config key).
-    #[serde(skip)]
-    pub set_by: SetBy,
-}
-
-/// Each setting of `options` (a [`MeshOptions`] or [`PartOptions`]) with its value as text and
-/// the source that set it, for `--dry-run -v`.
-pub fn explain(options: &impl Serialize, set_by: &SetBy) -> Vec<(String, String, String)> {
-    // Through text, so that an f32 prints as written (0.004, not its f64 widening).
-    let text = serde_json::to_string(options).unwrap_or_default();
-    let Ok(Value::Object(map)) = serde_json::from_str(&text) else {
-        return Vec::new();
-    };
-    map.into_iter()
-        .filter(|(k, _)| k != "excluded")
-        .map(|(k, v)| {
-            let text = match &v {
-                Value::Null => "none".to_string(),
-                Value::String(s) => s.clone(),
-                Value::Object(o) if o.len() == 1 => {
-                    o.iter().map(|(kind, x)| format!("{x} ({kind})")).collect()
-                }
-                other => other.to_string(),
-            };
-            let source = set_by.get(&k).cloned().unwrap_or(Source::Default);
-            (k, text, source.to_string())
-        })
-        .collect()
 }
 
 #[cfg(test)]
@@ -746,6 +685,8 @@ mod tests {
             alpha_cutout: Some(AlphaCutout::Ignore),
             max_width_frac_of_part: Some(0.5),
             vrm_outline: Some(VrmOutline::Bake),
+            simplify_hull: Some(0.25),
+            hull_budget: Some(1.0),
             offset_attribute: Some(true),
         };
         assert_eq!(all.keys(), keys);

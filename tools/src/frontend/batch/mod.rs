@@ -17,7 +17,8 @@ mod inputs;
 mod report;
 
 pub use cache::{
-    Freshness, Key, cache_key, cache_key_of_bytes, freshness, output_record, referenced_files,
+    Freshness, Key, KeyHasher, cache_key, cache_key_of_bytes, could_be_current, freshness,
+    output_record, referenced_files,
 };
 pub use inputs::{Found, MODEL_EXTENSIONS, expand, is_model, output_path, same_file};
 pub use report::{FileReport, Report, SCHEMA, SCHEMA_VERSION, Status, Summary};
@@ -177,16 +178,10 @@ fn bake_into(
     job.options
         .check()
         .map_err(|e| Error::input(&job.input, e))?;
-    let key = cache_key(&job.input, &job.options, &settings.load)?;
-    report.bytes_in = key.bytes_in;
-    report.options_digest = Some(key.options_digest.clone());
-    report.cache_key = Some(key.cache_key.clone());
-    if !settings.force && !settings.in_place && freshness(&job.output, &key) == Freshness::Current {
-        report.status = Status::UpToDate;
-        report.width = output_record(&job.output).map(|(r, _)| r.width);
-        return Ok(None);
-    }
-    let mut doc = load::load(&job.input, &settings.load)?;
+    let (mut doc, key) = match load_unless_current(job, settings, report)? {
+        Some(loaded) => loaded,
+        None => return Ok(None),
+    };
     bake_stamped(&mut doc, &job.options, &key, report)?;
     let staged = write::stage(
         &doc,
@@ -248,6 +243,50 @@ pub fn bake_bytes(
     report.bytes_out = glb.len() as u64;
     report.ms = start.elapsed().as_secs_f64() * 1e3;
     Ok((glb, report))
+}
+
+/// The input loaded with its cache key, or `None` when the output is current (unless forced or
+/// in place: then it is always loaded). The key's fields go into `report`.
+///
+/// An output that could be current (its bake record has this celhull's version and these
+/// options) is checked first, which takes a read and a hash of the input; any other is stale
+/// whatever the input holds, so the input is hashed as the load reads it, in one read.
+fn load_unless_current(
+    job: &Job,
+    settings: &Settings,
+    report: &mut FileReport,
+) -> Result<Option<(document::Document, Key)>> {
+    let check = !settings.force && !settings.in_place;
+    if check && could_be_current(&job.output, &job.options.digest()) {
+        let key = cache_key(&job.input, &job.options, &settings.load)?;
+        keyed(report, &key);
+        if freshness(&job.output, &key) == Freshness::Current {
+            report.status = Status::UpToDate;
+            report.width = output_record(&job.output).map(|(r, _)| r.width);
+            return Ok(None);
+        }
+        let doc = load::load(&job.input, &settings.load)?;
+        return Ok(Some((doc, key)));
+    }
+    let mut hashing = KeyHasher::new(&job.options);
+    let loaded = load::load_observed(&job.input, &settings.load, &mut hashing);
+    // A file that was read whole but does not load still gets its key in the report.
+    let key = hashing
+        .complete()
+        .then(|| hashing.finish(&job.input, &settings.load));
+    if let Some(key) = &key {
+        keyed(report, key);
+    }
+    let doc = loaded?;
+    let key = key.ok_or_else(|| Error::input(&job.input, "the file changed while it was read"))?;
+    Ok(Some((doc, key)))
+}
+
+/// Put what `key` says about the input into its report.
+fn keyed(report: &mut FileReport, key: &Key) {
+    report.bytes_in = key.bytes_in;
+    report.options_digest = Some(key.options_digest.clone());
+    report.cache_key = Some(key.cache_key.clone());
 }
 
 /// Bake every job, `settings.workers` at a time, and report on each (in job order). A failed
