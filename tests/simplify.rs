@@ -162,13 +162,19 @@ fn bake_both(model: &Path, dir: &Path, extra: &[&str]) -> Baked {
         assert_eq!(v.errors, 0, "{}: validator errors {:?}", v.file, v.messages);
     }
     let simplified = read_gltf(&out("1"));
+    compared(&name, full, simplified)
+}
+
+/// Two bakes of one model, without and with simplification, checked for what holds for any:
+/// no hull triangles added, and vertices merged, never moved (every simplified hull position
+/// is a full hull's).
+fn compared(name: &str, full: Gltf, simplified: Gltf) -> Baked {
     let (before, after) = (hull_triangle_count(&full), hull_triangle_count(&simplified));
     assert!(
         after <= before,
         "{name}: {after} hull triangles simplified, {before} without"
     );
     eprintln!("{name}: {before} -> {after} hull triangles");
-    // Vertices are merged, never moved: every simplified hull position is a full hull's.
     let all = hull_positions(&full);
     assert!(
         hull_positions(&simplified).is_subset(&all),
@@ -357,21 +363,7 @@ fn by_default_a_hull_is_no_bigger_than_its_body() {
             );
         }
         assert!(after < before, "{name}: the budget took no triangles off");
-        assert!(
-            hull_positions(&budget).is_subset(&hull_positions(&full)),
-            "{name}: a budgeted hull vertex is not one of the full hull's"
-        );
-        let width = full
-            .json
-            .pointer("/extras/celhull/width")
-            .and_then(serde_json::Value::as_f64)
-            .unwrap() as f32;
-        let b = Baked {
-            triangles: (before, after),
-            full,
-            simplified: budget,
-            width,
-        };
+        let b = compared(&name, full, budget);
         let worst = worst_from_full(&b);
         assert!(
             worst <= ERROR * 1.05,
