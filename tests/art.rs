@@ -269,10 +269,7 @@ fn small_parts_get_a_thinner_line() {
         &dir.path().join("a.glb"),
         &["--width-frac", "0.015", "-v"],
     );
-    assert!(
-        stderr.contains("vertices are on features thinner than the line allows"),
-        "{stderr}"
-    );
+    assert!(stderr.contains("26 of its 28 parts are small"), "{stderr}");
     let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap();
     let ranges: Vec<Option<Value>> = hulls(&g)
         .iter()
@@ -283,13 +280,12 @@ fn small_parts_get_a_thinner_line() {
         })
         .collect();
     // The base keeps the width; the rails (0.06-0.1 thick) and frames get at most half of theirs
-    // (a bar's size is the larger of its depth and its narrowest chord, measured from a cone of
-    // rays at its faces: up to 1.15 times its width).
+    // (measured across by three chords 60 degrees apart: up to 1.16 times a bar's width).
     assert!(ranges[0].is_none());
     for r in &ranges[1..] {
         let r = r.as_ref().expect("a thinned part has a width range");
         let hi = r[1].as_f64().unwrap();
-        assert!(hi <= 0.5 * 0.1 * 1.15 && hi < width, "{r}");
+        assert!(hi <= 0.5 * 0.1 * 1.16 && hi < width, "{r}");
     }
     // The width range is what inspect shows; 0 turns the limit off.
     let out = dir.path().join("a.glb");
@@ -358,12 +354,11 @@ fn perforated_png(n: u32) -> Vec<u8> {
 }
 
 #[test]
-fn a_perforated_cutout_keeps_its_line_where_its_holes_are_small() {
+fn a_cutout_solid_keeps_its_silhouette_line_where_a_cutout_card_is_thinned_to_what_it_shows() {
     // One perforated MASK material (48 texels a unit) on a closed unit box and on a unit quad
-    // (a card) beside it. Neither is thin: the box is a solid a unit across, the card a unit
-    // wide in its plane; many small holes must not thin their lines (AnimationPointerCutout's
-    // noise-cut sphere lost its line so, when a part's size was the mean width of what its
-    // cutout showed). The holes' lines are limited feature by feature in the grown mask.
+    // (a card) beside it. The card is as thin as what it shows (4 texels, 0.083 units: half of
+    // that is under the line). The box is a solid: its silhouette is the box's, and many small
+    // holes must not thin it (AnimationPointerCutout's noise-cut sphere lost its line so).
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("holes.png"), perforated_png(48)).unwrap();
     let mut b = Builder::new();
@@ -420,197 +415,40 @@ fn a_perforated_cutout_keeps_its_line_where_its_holes_are_small() {
         stderr.contains("mesh 1: 4 vertices belong to cards"),
         "{stderr}"
     );
-    assert!(!stderr.contains("thinner than the line allows"), "{stderr}");
-    for m in 0..2 {
-        let pairs = hull_pairs(&g.json, m);
-        assert!(!pairs.is_empty());
-        for (_, h) in pairs {
-            let range = g.json["meshes"][m]["primitives"][h].pointer("/extras/celhull/widthRange");
-            assert!(range.is_none(), "mesh {m}: {range:?}");
-        }
-    }
-}
-
-/// The kept texels of a derived mask image (a grey-and-alpha PNG) of `g`, with its size.
-fn derived_mask(g: &Gltf) -> (u32, u32, Vec<bool>) {
-    let image = g.json["images"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|i| role(i) == Some("cutout-image"))
-        .expect("a derived mask");
-    let bytes = g.view(image["bufferView"].as_u64().unwrap() as usize);
-    let img = image::load_from_memory(bytes).unwrap().to_luma_alpha8();
-    let (w, h) = img.dimensions();
-    (w, h, img.pixels().map(|p| p.0[1] >= 128).collect())
-}
-
-#[test]
-fn a_rope_net_and_thin_necks_get_a_line_that_fits_them() {
-    // The net's strips are 0.05 wide with holes 0.07 across; the suite's width is 0.045, whose
-    // full line on each side filled the holes black. Each strip's line is now at most half its
-    // width (its width in its own plane), the posts keep the full line but for their necks
-    // (0.06 across) and the top rope (a tube 0.05 thick).
-    let dir = tempfile::tempdir().unwrap();
-    let (g, stderr) = bake(
-        &asset("rope-net.glb"),
-        &dir.path().join("net.glb"),
-        &["--width-frac", "0.015", "-v"],
+    assert!(
+        stderr.contains(
+            "mesh 1: 1 of its 1 parts are small: their line is thinned to a fraction of their thickness (down to"
+        ) && stderr.contains("1 of them by the width of what their alpha cutout shows"),
+        "{stderr}"
     );
     assert!(
-        stderr.contains("on cards, by their width in their own plane"),
+        !stderr.contains("mesh 0: 1 of its 1 parts are small"),
         "{stderr}"
     );
     let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap();
-    let range = |m: usize, h: usize| -> [f64; 2] {
-        let r = g.json["meshes"][m]["primitives"][h]
-            .pointer("/extras/celhull/widthRange")
-            .unwrap_or_else(|| panic!("mesh {m} hull {h} is thinned"));
-        [r[0].as_f64().unwrap(), r[1].as_f64().unwrap()]
+    let range = |m: usize| -> Vec<Option<Value>> {
+        hull_pairs(&g.json, m)
+            .iter()
+            .map(|&(_, h)| {
+                g.json["meshes"][m]["primitives"][h]
+                    .pointer("/extras/celhull/widthRange")
+                    .cloned()
+            })
+            .collect()
     };
-    let hulls = hull_pairs(&g.json, 1);
-    let net = range(1, hulls[0].1);
-    assert!(net[0] <= 0.5 * 0.05 * 1.01, "the net's line {net:?}");
-    // All of the net's vertices but its four outer corners (whose walks in run along a strip;
-    // the taper gives them a strip's width) are at half a strip's width or less.
-    let note = stderr
-        .lines()
-        .find(|l| l.contains("mesh 1:") && l.contains("thinner than the line allows"))
-        .unwrap();
-    let counts: Vec<usize> = note
-        .split(|c: char| !c.is_ascii_digit())
-        .filter_map(|n| n.parse().ok())
-        .collect();
-    // "mesh 1: N of its M vertices ..."
-    assert!(counts[1] + 4 >= counts[2], "{note}");
-    // The rope's line is half its thickness along it (its end caps, tapered, a little more).
-    let rope = range(1, hulls[1].1);
+    let (solid, card) = (range(0), range(1));
     assert!(
-        rope[0] <= 0.5 * 0.05 * 1.1 && rope[1] < width,
-        "the rope's line {rope:?}"
+        !solid.is_empty() && solid.iter().all(Option::is_none),
+        "{solid:?}"
     );
-    let post = range(0, hull_pairs(&g.json, 0)[0].1);
-    assert!(post[0] <= 0.5 * 0.06 * 1.1, "the necks' line {post:?}");
-    assert!(
-        (post[1] - width).abs() < 1e-6,
-        "the post itself keeps the width: {post:?}"
-    );
-    // At the default width (a third of that) nothing is thinner than two lines.
-    let (_, stderr) = bake(&asset("rope-net.glb"), &dir.path().join("d.glb"), &["-v"]);
-    assert!(!stderr.contains("thinner than the line allows"), "{stderr}");
-}
-
-#[test]
-fn a_double_sided_lid_wound_inward_is_turned_outward() {
-    // The lid's faces point into the pot; its material is double-sided. Taken by its winding it
-    // enclosed negative volume (a room: a card, no line on its knob); by its geometry it is a
-    // dome with a knob, a solid, and gets the inverted hull outward.
-    let dir = tempfile::tempdir().unwrap();
-    let (g, stderr) = bake(
-        &asset("inward-lid.glb"),
-        &dir.path().join("lid.glb"),
-        &["-v"],
-    );
-    assert!(
-        stderr.contains("mesh 1: 1 double-sided part is wound inward"),
-        "{stderr}"
-    );
-    assert!(
-        !stderr.contains("belong to cards"),
-        "the lid is no card: {stderr}"
-    );
-    // The knob's top (the highest body point, on the axis) has its hull above it.
-    let (_, h) = hull_pairs(&g.json, 1)[0];
-    let prim = &g.json["meshes"][1]["primitives"][h];
-    let top = g
-        .vec3(prim["attributes"]["POSITION"].as_u64().unwrap() as usize)
-        .into_iter()
-        .map(|p| p[1])
-        .fold(f32::NEG_INFINITY, f32::max);
-    let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap() as f32;
-    assert!(
-        top > 1.08 + 0.3 * width,
-        "the hull's top {top} against the knob's 1.08"
-    );
-}
-
-#[test]
-fn a_plants_stems_thin_with_their_own_size() {
-    // Stems 4 texels wide under a line of 3 texels (the suite's width): a line of at most 4
-    // texels used to be left alone, and the stems came out black (4 + 2 x 3 texels). Now each
-    // stem grows by at most half its width, 2 texels a side.
-    let dir = tempfile::tempdir().unwrap();
-    let (g, _) = bake(
-        &asset("potted-plant.glb"),
-        &dir.path().join("plant.glb"),
-        &["--width-frac", "0.015"],
-    );
-    let (w, h, kept) = derived_mask(&g);
-    assert_eq!(
-        (w, h),
-        (32, 88),
-        "a narrow line keeps the mask's own resolution"
-    );
-    // Row 80, near the card's foot: only the three stems cross it.
-    let row: Vec<bool> = (0..w as usize).map(|x| kept[80 * w as usize + x]).collect();
-    let mut runs = Vec::new();
-    let mut x = 0;
-    while x < row.len() {
-        if row[x] {
-            let from = x;
-            while x < row.len() && row[x] {
-                x += 1;
-            }
-            runs.push(x - from);
-        }
-        x += 1;
-    }
-    assert_eq!(runs.len(), 3, "{row:?}");
-    assert!(
-        runs.iter().all(|&r| r <= 4 + 2 * 2),
-        "stems grown by at most 2 texels: {runs:?}"
-    );
-}
-
-#[test]
-fn a_banded_cutout_solid_has_its_line_on_every_cut_edge() {
-    // A double-sided sphere whose texture cuts three bands all round (see-through: the far
-    // wall is cut there too) and rows of holes. Drawn by a rasterizer of its own, the ring of
-    // background around the original's silhouette (within 0.6 of the line's width), through
-    // the bands included, must be the line's. Seen through a band, the far wall's inside had no
-    // line along one side of each cut (its inverted hull lies a width behind that wall and,
-    // seen at an angle, hides behind it): 0.81 of the ring from above, now 0.90.
-    use common::raster::{Camera, render, ring_coverage};
-    let dir = tempfile::tempdir().unwrap();
-    let input = asset("banded-cutout.glb");
-    let (g, _) = bake(
-        &input,
-        &dir.path().join("banded.glb"),
-        &["--width-frac", "0.015"],
-    );
-    let original = read_gltf(&input);
-    let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap() as f32;
-    for eye in [
-        Vec3::new(0.0, 0.0, 4.0),
-        Vec3::new(0.0, 1.5, 3.7),
-        Vec3::new(3.0, -1.2, 2.5),
-    ] {
-        let camera = Camera {
-            eye,
-            target: Vec3::ZERO,
-            fov_y: 40.0,
-            size: 512,
-        };
-        let line = width * camera.pixels_per_unit(eye.length());
-        let covered = ring_coverage(
-            &render(&original, &camera),
-            &render(&g, &camera),
-            camera.size,
-            0.6 * line,
-        );
+    assert!(!card.is_empty());
+    for r in &card {
+        let r = r.as_ref().expect("the card's line is thinned");
+        let hi = r[1].as_f64().unwrap();
+        // Half of what it shows: 4 texels of 48 a unit.
         assert!(
-            covered >= 0.88,
-            "from {eye}: the line covers {covered:.3} of the ring (a line of {line:.1} px)"
+            (hi - 0.5 * 4.0 / 48.0).abs() < 0.002 && hi < width,
+            "{r} against the width {width}"
         );
     }
 }

@@ -507,21 +507,12 @@ fn a_simplified_hull_keeps_its_offsets() {
     let (full, _) = bake(
         &knot,
         &dir.path().join("full.glb"),
-        &["--offset-attribute", "-q", "--max-width-frac-of-part", "0"],
+        &["--offset-attribute", "-q"],
     );
     let (g, _) = bake(
         &knot,
         &out,
-        &[
-            "--offset-attribute",
-            "--simplify-hull",
-            "0.25",
-            "-q",
-            // One width everywhere, as tests/simplify.rs bakes its knots: the knot's crossings
-            // thin a few vertices, and a clearance band holds the error of its narrowest.
-            "--max-width-frac-of-part",
-            "0",
-        ],
+        &["--offset-attribute", "--simplify-hull", "0.25", "-q"],
     );
     let triangles = |g: &Gltf| -> usize {
         hulls(g)

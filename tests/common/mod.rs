@@ -9,7 +9,6 @@ use std::process::{Command, Output};
 mod corpus;
 pub mod gltf;
 pub mod pose;
-pub mod raster;
 
 pub use corpus::corpus;
 

@@ -403,20 +403,18 @@ impl DerivedImages {
                 grown,
             };
         }
-        // A grown mask is made at the resolution its line needs (see cutout::LINE_TEXELS).
-        let (width, height, values) = if grown {
-            let g = cutout::grow_mask(
+        let values = if grown {
+            cutout::grow_by_local_thickness(
                 alpha,
                 threshold.max(1),
                 radius.map(|r| r as f32 / 2.0),
                 c.repeat,
                 part.shape_frac,
-            );
-            (g.width, g.height, g.mask)
+            )
         } else {
-            (alpha.width, alpha.height, alpha.alpha.clone())
+            alpha.alpha.clone()
         };
-        let png = match cutout::white_png(width, height, &values) {
+        let png = match cutout::white_png(alpha.width, alpha.height, &values) {
             Ok(png) => png,
             Err(e) => {
                 warnings.push(format!(

@@ -420,7 +420,7 @@ fn part_hull(
     if indices.is_empty() {
         return None;
     }
-    let depth = |u: &HullVertex| layer_depth(part, inputs, pass, u);
+    let depth = |u: &HullVertex| layer_depth(part, inputs, u);
     let targets = inputs
         .deltas
         .iter()
@@ -432,7 +432,7 @@ fn part_hull(
             .collect(),
         None => Vec::new(),
     };
-    let positions = hull_positions(part, welded, inputs, pass, &used);
+    let positions = hull_positions(part, welded, inputs, &used);
     let (offsets, offset_targets) = if inputs.offset_attribute {
         applied_offsets(welded, inputs, &used, &positions, &depth)
     } else {
@@ -453,7 +453,7 @@ fn part_hull(
         screen_width: part.screen_width,
     };
     let simplified = inputs.simplify.as_ref().map(|how| {
-        let clearance = clearance(part, inputs, pass, &used, how.mesh_scale);
+        let clearance = clearance(part, inputs, &used, how.mesh_scale);
         simplify::simplify_to(&mut hull, &clearance, how.error, how.target_triangles)
     });
     Some((hull, simplified))
@@ -462,13 +462,7 @@ fn part_hull(
 /// How far each hull vertex lies from the body by design, in mesh units, for
 /// [`simplify::simplify`]: the line width there (at most its offset: none where it has no
 /// direction) times its layer's depth; 0 for rims, which keep their edges.
-fn clearance(
-    part: &Part,
-    inputs: &HullInputs,
-    pass: Pass,
-    used: &[HullVertex],
-    mesh_scale: f32,
-) -> Vec<f32> {
+fn clearance(part: &Part, inputs: &HullInputs, used: &[HullVertex], mesh_scale: f32) -> Vec<f32> {
     used.iter()
         .map(|u| match u.kind {
             emit::VertexKind::Front | emit::VertexKind::Back => {
@@ -476,7 +470,7 @@ fn clearance(
                     .factors
                     .map_or(inputs.width, |f| f[u.vertex as usize] * inputs.file_width);
                 let offset = inputs.offsets.at(u.kind, u.vertex).length();
-                (line / mesh_scale).min(offset) * layer_depth(part, inputs, pass, u)
+                (line / mesh_scale).min(offset) * layer_depth(part, inputs, u)
             }
             _ => 0.0,
         })
@@ -542,9 +536,7 @@ fn hull_triangles(
         _ if card(t) => Layers::Card {
             two_sided: part.double_sided,
         },
-        Pass::Rest => Layers::Back {
-            two_sided: part.double_sided,
-        },
+        Pass::Rest => Layers::Back,
         Pass::All | Pass::CutoutSolidHull => Layers::Front,
     };
     let boundary = |a: u32, b: u32| {
@@ -587,17 +579,14 @@ fn skin_sets(part: &Part, inputs: &HullInputs, used: &[HullVertex]) -> Vec<emit:
 }
 
 /// The share of its offset a hull vertex takes. A cut-out part's layers behind its surface (and
-/// both layers of a cut-out card, and a double-sided cut-out solid's layer outside it, made in
-/// `pass` [`Pass::Rest`]) sit just behind it: the line along its cut edges comes from the
-/// grown mask, and a layer a whole width behind would slide to one side of a leaf or a hole
-/// seen at an angle.
-fn layer_depth(part: &Part, inputs: &HullInputs, pass: Pass, u: &HullVertex) -> f32 {
+/// both layers of a cut-out card) sit just behind it: the line along its cut edges comes from
+/// the grown mask, and a layer a whole width behind would slide to one side of a leaf or a
+/// hole seen at an angle.
+fn layer_depth(part: &Part, inputs: &HullInputs, u: &HullVertex) -> f32 {
     let card = inputs.cards.get(u.vertex as usize) == Some(&true);
     match u.kind {
         emit::VertexKind::Back if part.cutout.is_some() => CUTOUT_CARD_DEPTH,
-        emit::VertexKind::Front if part.cutout.is_some() && (card || pass == Pass::Rest) => {
-            CUTOUT_CARD_DEPTH
-        }
+        emit::VertexKind::Front if part.cutout.is_some() && card => CUTOUT_CARD_DEPTH,
         _ => 1.0,
     }
 }
@@ -607,7 +596,6 @@ fn hull_positions(
     part: &Part,
     welded: &Welded,
     inputs: &HullInputs,
-    pass: Pass,
     used: &[HullVertex],
 ) -> Vec<[f32; 3]> {
     used.iter()
@@ -625,8 +613,7 @@ fn hull_positions(
                 emit::VertexKind::OuterOther => RIM_SIDE_GAP,
                 _ => 0.0,
             };
-            (p + inputs.offsets.at(u.kind, u.vertex) * layer_depth(part, inputs, pass, u)
-                + behind * side)
+            (p + inputs.offsets.at(u.kind, u.vertex) * layer_depth(part, inputs, u) + behind * side)
                 .to_array()
         })
         .collect()

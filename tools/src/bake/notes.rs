@@ -12,15 +12,10 @@ pub(super) struct MeshNotes {
     pub(super) lengthened: usize,
     pub(super) longest: f32,
     pub(super) parts: usize,
-    /// Welded vertices whose line the feature-size limit thinned, of `vertices`.
     pub(super) thinned: usize,
-    pub(super) thinned_on_cards: usize,
-    pub(super) vertices: usize,
+    pub(super) thinned_by_shape: usize,
     pub(super) wall_triangles: usize,
     pub(super) thinnest: f32,
-    pub(super) median_thinned: f32,
-    /// Parts turned round (double-sided, wound inward): oriented outward by their geometry.
-    pub(super) turned: usize,
     /// Body primitives with nothing left to outline (every triangle's width factor is 0).
     pub(super) empty_primitives: Vec<usize>,
     /// What `--simplify-hull` did to each hull primitive it simplified.
@@ -75,26 +70,20 @@ impl MeshNotes {
                 self.lengthened, self.longest
             ));
         }
-        if self.turned > 0 {
-            out.push(format!(
-                "mesh {m}: {} double-sided {} wound inward (enclosing negative volume): oriented outward by {} geometry, as the winding of a double-sided material says nothing about which side is out",
-                self.turned,
-                if self.turned == 1 { "part is" } else { "parts are" },
-                if self.turned == 1 { "its" } else { "their" }
-            ));
-        }
         if self.thinned > 0 {
             out.push(format!(
-                "mesh {m}: {} of its {} vertices are on features thinner than the line allows (rails, ropes, straps, necks, stems{}): their line is thinned to a share of the local size there, tapered along the surface (down to {:.3}x the width, median {:.3}x)",
+                "mesh {m}: {} of its {} parts are small: their line is thinned to a fraction of their thickness (down to {:.3}x the width){}",
                 self.thinned,
-                self.vertices,
-                if self.thinned_on_cards > 0 {
-                    format!("; {} on cards, by their width in their own plane", self.thinned_on_cards)
+                self.parts,
+                self.thinnest,
+                if self.thinned_by_shape > 0 {
+                    format!(
+                        "; {} of them by the width of what their alpha cutout shows",
+                        self.thinned_by_shape
+                    )
                 } else {
                     String::new()
-                },
-                self.thinnest,
-                self.median_thinned
+                }
             ));
         }
         for p in &self.empty_primitives {

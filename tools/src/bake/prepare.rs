@@ -3,7 +3,7 @@
 //! What [`finish`](super::finish) then cuts into hull primitives.
 
 use super::notes::MeshNotes;
-use super::widths::{limit_to_feature_size, width_factors};
+use super::widths::{limit_to_part_size, width_factors};
 use crate::hull::cards;
 use crate::hull::directions::{DirectionOptions, PerVertex};
 use crate::hull::emit::PerKind;
@@ -87,17 +87,9 @@ pub(super) fn prepare(
         .iter()
         .any(|p| p.cutout.is_some())
         .then(|| s.triangles.clone());
-    let mut corners = corners;
     let welded = weld_surface(&mut s, placement, &mut notes);
     let components = parts::components(welded.positions.len(), &s.triangles);
     notes.parts = components.count;
-    orient(
-        &mut s,
-        &welded,
-        &components,
-        corners.as_deref_mut(),
-        &mut notes,
-    );
 
     // Per welded vertex: skin, width factor and boundary tilt, from its first body vertex.
     let joints: Vec<Vec<[u16; 4]>> = s.joints.iter().map(|j| gather(&welded, j)).collect();
@@ -109,66 +101,42 @@ pub(super) fn prepare(
         .collect();
     let part_of = part_of_vertex(&s.parts, s.positions.len());
     let mut factors = width_factors(&s, &welded, &part_of, &part_widths, width);
+    limit_to_part_size(
+        &s,
+        &welded,
+        &components,
+        placement,
+        &part_of,
+        corners.as_deref(),
+        width,
+        &mut factors,
+        &mut notes,
+    );
     let stretch = stretch_per_vertex(&s.parts, &welded, &part_of);
     let skin = (!joints.is_empty()).then(|| SkinWeights {
         joints: &joints,
         weights: &weights,
     });
-    let directions = DirectionOptions {
-        weighting: s.options.weighting,
-        stretch_edges: match &stretch {
-            Some(each) => PerVertex::Each(each),
-            None => PerVertex::All(s.parts.first().map_or(0.0, |p| p.options.stretch_edges)),
-        },
-    };
-    let skin = match placement {
-        Placement::Skinned(_) => skin.as_ref(),
-        Placement::Rigid(_) => None,
-    };
-    let (mut base, cards, behind) = base_offsets(
-        &s,
-        &MeshSetup {
-            placement,
-            triangles: &s.triangles,
-            skin,
-            factors: factors.as_deref(),
-            width,
-            directions,
-        },
-        &welded.positions,
-        &components,
-        &mut notes,
-    );
-    // The feature-size limit scales each vertex's offsets (every kind is linear in the
-    // vertex's width), so the directions above serve it as they are.
-    let world = super::place::world_positions(placement, &welded.positions, &joints, &weights);
-    if let Some(share) = limit_to_feature_size(
-        &s,
-        &welded,
-        &components,
-        &world,
-        mirrors(placement),
-        &part_of,
-        width,
-        factors.as_deref(),
-        &base.directions.open,
-        &cards,
-        &mut notes,
-    ) {
-        scale_offsets(&mut base.offsets, &share);
-        let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
-        for (f, k) in f.iter_mut().zip(&share) {
-            *f *= k;
-        }
-    }
     let setup = MeshSetup {
         placement,
         triangles: &s.triangles,
-        skin,
+        skin: match placement {
+            Placement::Skinned(_) => skin.as_ref(),
+            Placement::Rigid(_) => None,
+        },
         factors: factors.as_deref(),
         width,
-        directions,
+        directions: DirectionOptions {
+            weighting: s.options.weighting,
+            stretch_edges: match &stretch {
+                Some(each) => PerVertex::Each(each),
+                None => PerVertex::All(s.parts.first().map_or(0.0, |p| p.options.stretch_edges)),
+            },
+        },
     };
+
+    let (base, cards, behind) =
+        base_offsets(&s, &setup, &welded.positions, &components, &mut notes);
     let deltas = target_deltas(&s, &welded, &setup, &base, &behind);
     Prepared {
         s,
@@ -204,58 +172,6 @@ fn weld_surface(s: &mut Surface, placement: &Placement, notes: &mut MeshNotes) -
     }
     notes.skin_conflicts = skin_conflicts(s, &welded);
     welded
-}
-
-/// Whether `placement` mirrors the mesh (a rigid node with a negative determinant): its
-/// world-space winding is then the other way round.
-fn mirrors(placement: &Placement) -> bool {
-    match placement {
-        Placement::Rigid(m) => glam::Mat3::from_mat4(*m).determinant() < 0.0,
-        Placement::Skinned(_) => false,
-    }
-}
-
-/// Scale every kind of offset of each welded vertex by its `share` of the width.
-fn scale_offsets(offsets: &mut PerKind<Vec<Vec3>>, share: &[f32]) {
-    for list in [
-        &mut offsets.front,
-        &mut offsets.back,
-        &mut offsets.outer,
-        &mut offsets.fold,
-        &mut offsets.fold_other,
-    ] {
-        for (o, k) in list.iter_mut().zip(share) {
-            *o *= *k;
-        }
-    }
-}
-
-/// Turn round the double-sided parts that are wound inward (see
-/// [`cards::orient_double_sided`]), and the body corners of their triangles with them.
-fn orient(
-    s: &mut Surface,
-    welded: &Welded,
-    components: &Components,
-    corners: Option<&mut [[u32; 3]]>,
-    notes: &mut MeshNotes,
-) {
-    if !s.parts.iter().any(|p| p.double_sided) {
-        return;
-    }
-    let mut double = vec![false; s.triangles.len()];
-    for part in s.parts.iter().filter(|p| p.double_sided) {
-        double[part.triangles.clone()].fill(true);
-    }
-    let (turned, count) =
-        cards::orient_double_sided(&welded.positions, &mut s.triangles, components, |t| {
-            double[t]
-        });
-    notes.turned = count;
-    if let Some(corners) = corners {
-        for (c, _) in corners.iter_mut().zip(&turned).filter(|(_, t)| **t) {
-            c.swap(1, 2);
-        }
-    }
 }
 
 /// `data` (one value per body vertex) for each welded vertex, from the first body vertex

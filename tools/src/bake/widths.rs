@@ -1,15 +1,18 @@
 //! The width of the line at each welded vertex: the share of the file's width that the width
-//! channel and each part's own width give it, the feature-size limit (the line at a vertex at
-//! most a share of the local size of the feature it is on, tapered along the surface), and
-//! the width in texels by which a cut-out mask grows.
+//! channel and each part's own width give it, the part-size limit (the line on a part at most
+//! a share of its thickness, or of what its alpha cutout shows), and the width in texels by
+//! which a cut-out mask grows.
 
 use super::notes::MeshNotes;
 use crate::hull::cards;
 use crate::hull::cutout::Cutout;
-use crate::hull::parts::{self, Components};
+use crate::hull::offset::Placement;
+use crate::hull::parts::{self, Components, Size};
 use crate::hull::surface::{Part, Surface};
 use crate::hull::weld::Welded;
 use glam::Vec3;
+use std::collections::HashMap;
+use std::sync::Arc;
 
 /// Per welded vertex, its share of the file's `width`: the width channel's factor times its
 /// part's width over the file's. `None` when every vertex has the file's width.
@@ -36,265 +39,245 @@ pub(super) fn width_factors(
     )
 }
 
-/// Limit the line at every welded vertex to `--max-width-frac-of-part` of the local feature
-/// size there, tapered along the surface, and say so in `notes`; returns each vertex's share of
-/// its line that is left (`None`: nothing is thinned). The local size is a solid's shape
-/// diameter ([`parts::solid_sizes`]), a card's width in its own plane
-/// ([`cards::card_widths`]), and for an open solid at most the middle extent of its part's
-/// box (a small open shell). The limited widths are then tapered: no vertex's line is more
-/// than [`TAPER`] times its distance along the surface wider than a neighbour's, so a rope's
-/// thin line runs into a post's full one without a step.
-///
-/// `world` are the welded positions in world units (skins in their bind pose), `open` the
-/// vertices on open boundaries, `cards` which vertices are cards'.
+/// Limit the line on each connected part to `--max-width-frac-of-part` of its size (see
+/// `parts`): scale down the factors of the vertices of parts thinner than the line allows.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn limit_to_feature_size(
+pub(super) fn limit_to_part_size(
     s: &Surface,
     welded: &Welded,
     components: &Components,
-    world: &[Vec3],
-    mirrored: bool,
+    placement: &Placement,
     part_of: &[u16],
+    corners: Option<&[[u32; 3]]>,
     width: f32,
-    factors: Option<&[f32]>,
-    open: &[u32],
-    cards: &[bool],
+    factors: &mut Option<Vec<f32>>,
     notes: &mut MeshNotes,
-) -> Option<Vec<f32>> {
-    if width.is_nan() || width <= 0.0 {
-        return None;
-    }
-    // One fraction for the whole surface (the usual case) saves two lookups a vertex.
-    let first = s.parts.first().map(|p| p.options.max_width_frac_of_part);
-    let uniform = first.filter(|&f| {
-        s.parts
-            .iter()
-            .all(|p| p.options.max_width_frac_of_part.to_bits() == f.to_bits())
-    });
-    let frac = |w: usize| {
-        uniform.unwrap_or_else(|| {
-            let v = welded.first_source[w] as usize;
-            s.parts[part_of[v] as usize].options.max_width_frac_of_part
-        })
+) {
+    let frac_of = |w: usize| {
+        let v = welded.first_source[w] as usize;
+        s.parts[part_of[v] as usize].options.max_width_frac_of_part
     };
-    let line = |w: usize| width * factors.map_or(1.0, |f| f[w]);
-    // How far each vertex looks: a feature at least line / frac thick keeps its line.
-    let reach: Vec<f32> = (0..welded.positions.len())
-        .map(|w| {
-            let (f, l) = (frac(w), line(w));
-            if f > 0.0 && l > 0.0 && l.is_finite() {
-                l / f
+    if s.parts
+        .iter()
+        .all(|p| p.options.max_width_frac_of_part <= 0.0)
+        || width.is_nan()
+        || width <= 0.0
+    {
+        return;
+    }
+    let world = sizing_positions(welded, placement);
+    let factor = |w: usize| factors.as_ref().map_or(1.0, |f| f[w]);
+    // Only parts whose widest line is more than the smallest size that could limit it.
+    let mut widest = vec![0.0f32; components.count];
+    let mut frac = vec![0.0f32; components.count];
+    for w in 0..welded.positions.len() {
+        let c = components.of[w] as usize;
+        widest[c] = widest[c].max(width * factor(w));
+        frac[c] = frac[c].max(frac_of(w));
+    }
+    // A part at least widest / frac thick keeps its line: sizes are measured up to that.
+    let reach: Vec<f32> = (0..components.count)
+        .map(|c| {
+            if frac[c] > 0.0 {
+                widest[c] / frac[c]
             } else {
                 0.0
             }
         })
         .collect();
-    if reach.iter().all(|&r| r <= 0.0) {
-        return None;
-    }
-    let mut size = parts::solid_sizes(world, &s.triangles, components, &reach, cards, mirrored);
-    if cards.contains(&true) {
-        let across = cards::card_widths(world, &s.triangles, cards, &reach);
-        for (v, w) in across.into_iter().enumerate() {
-            if cards[v] {
-                size[v] = w;
+    let sizes = parts::sizes(&world, &s.triangles, components, &reach);
+    // A cut-out card is as thin as what it shows: its alpha-cut shape (a hair card's strands),
+    // not its quad. A cut-out solid is not: its silhouette is the solid's, and the lines round
+    // its holes are limited feature by feature where its mask grows (`cutout::grow`); the mean
+    // width of what it shows, which many small holes make tiny, would thin its silhouette line
+    // under a pixel (a noise-perforated sphere's, to 0.24x).
+    let shown = corners.map_or_else(Vec::new, |c| {
+        let mut shown = visible_sizes(s, c, components, placement.mean_scale(), &reach);
+        let cards = card_components(&welded.positions, &s.triangles, components);
+        for (size, card) in shown.iter_mut().zip(cards) {
+            if !card {
+                *size = None;
             }
         }
-    }
-    drop(reach);
-    cap_open_solids(world, components, open, cards, &mut size);
-    // In place: the sizes become the limited widths, then each vertex's share of its line.
-    let mut limited = size;
-    for (w, l) in limited.iter_mut().enumerate() {
-        *l = line(w).min(frac(w) * *l);
-    }
-    let seeds: Vec<u32> = (0..limited.len() as u32)
-        .filter(|&w| limited[w as usize] < line(w as usize))
-        .collect();
-    if seeds.is_empty() {
-        return None;
-    }
-    taper(world, &s.triangles, &seeds, &mut limited);
-    let mut share = limited;
-    for (w, k) in share.iter_mut().enumerate() {
-        let l = line(w);
-        *k = if l > 0.0 { (*k / l).min(1.0) } else { 1.0 };
-    }
-    note_thinned(&share, cards, notes);
-    Some(share)
-}
-
-/// How much wider than a neighbour's a vertex's line may be, per unit of distance between them
-/// along the surface: 0.5, so a line tapers from nothing to its full width over two widths.
-pub const TAPER: f32 = 0.5;
-
-/// A solid with an open boundary (a dome, a small shell) whose rays leave through its opening
-/// measures nothing there: its size is at most the middle extent of its part's box.
-fn cap_open_solids(
-    world: &[Vec3],
-    components: &Components,
-    open: &[u32],
-    cards: &[bool],
-    size: &mut [f32],
-) {
-    let mut is_open = vec![false; components.count];
-    for &v in open {
-        if !cards.get(v as usize).copied().unwrap_or(false) {
-            is_open[components.of[v as usize] as usize] = true;
-        }
-    }
-    if !is_open.contains(&true) {
+        shown
+    });
+    let limits = part_limits(&sizes, &shown, &frac, &widest);
+    let thinned = limits.iter().filter(|l| l.is_some()).count();
+    if thinned == 0 {
         return;
     }
-    let mut boxes = vec![(Vec3::INFINITY, Vec3::NEG_INFINITY); components.count];
-    for (v, p) in world.iter().enumerate() {
-        let b = &mut boxes[components.of[v] as usize];
-        *b = (b.0.min(*p), b.1.max(*p));
-    }
-    for (v, s) in size.iter_mut().enumerate() {
-        let c = components.of[v] as usize;
-        if is_open[c] && !cards.get(v).copied().unwrap_or(false) {
-            let mut axes = (boxes[c].1 - boxes[c].0).to_array();
-            axes.sort_by(f32::total_cmp);
-            if axes[1].is_finite() {
-                *s = s.min(axes[1]);
-            }
+    notes.thinned = thinned;
+    notes.thinned_by_shape = thinned_by_shape(&limits, &shown, &sizes);
+    notes.thinnest = 1.0;
+    let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
+    for (w, factor) in f.iter_mut().enumerate() {
+        let c = components.of[w] as usize;
+        if let Some(limit) = limits[c] {
+            let scaled = (limit / width).min(*factor);
+            *factor = scaled;
+            notes.thinnest = notes.thinnest.min(scaled);
         }
     }
 }
 
-/// Lower `widths` (per welded vertex) until none is more than [`TAPER`] times the length of
-/// an edge wider than its neighbour's across it: a Dijkstra from the thinned vertices `seeds`
-/// outward, which only ever lowers a width (a thin feature keeps its limit) and stops where
-/// the full width is reached.
-///
-/// Cost: a pass over the vertices to find those near a seed (see [`near_seeds`]), their edges
-/// in compressed rows (one pass over the triangles), then O(E log V) over the vertices it
-/// lowers and their neighbours. The rows are only those of the vertices near a seed: on a
-/// 1M-triangle mesh with a few thin spots, 2 MiB, not 26.
-fn taper(world: &[Vec3], triangles: &[[u32; 3]], seeds: &[u32], widths: &mut [f32]) {
-    let n = widths.len();
-    let local = near_seeds(world, seeds, widths);
-    let id = |v: u32| match &local {
-        Some((ids, _)) => ids[v as usize],
-        None => v,
-    };
-    let rows = local.as_ref().map_or(n, |(_, count)| *count);
-    let proper = |t: &&[u32; 3]| t[0] != t[1] && t[1] != t[2] && t[0] != t[2];
-    let mut start = vec![0u32; rows + 1];
-    for t in triangles.iter().filter(proper) {
-        for &v in t {
-            let i = id(v);
-            if i != u32::MAX {
-                start[i as usize + 1] += 2;
-            }
-        }
-    }
-    for i in 0..rows {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut next = vec![0u32; start[rows] as usize];
-    for t in triangles.iter().filter(proper) {
-        for k in 0..3 {
-            let i = id(t[k]);
-            if i == u32::MAX {
-                continue;
-            }
-            for o in [t[(k + 1) % 3], t[(k + 2) % 3]] {
-                next[fill[i as usize] as usize] = o;
-                fill[i as usize] += 1;
-            }
-        }
-    }
-    // Widths are non-negative, so their bits order as the numbers do.
-    let mut heap: std::collections::BinaryHeap<std::cmp::Reverse<(u32, u32)>> = seeds
+/// Per component, the widest line its size allows (`frac` of the smaller of its thickness
+/// and what its cutout shows), where that is less than its widest line; else `None`.
+fn part_limits(
+    sizes: &[Option<Size>],
+    shown: &[Option<f32>],
+    frac: &[f32],
+    widest: &[f32],
+) -> Vec<Option<f32>> {
+    sizes
         .iter()
-        .map(|&v| std::cmp::Reverse((widths[v as usize].max(0.0).to_bits(), v)))
-        .collect();
-    while let Some(std::cmp::Reverse((bits, v))) = heap.pop() {
-        let w = f32::from_bits(bits);
-        if w > widths[v as usize] {
-            continue; // lowered since
+        .enumerate()
+        .map(|(c, size)| {
+            let shape = shown.get(c).copied().flatten();
+            let size = match (size.map(Size::value), shape) {
+                (Some(a), Some(b)) => a.min(b),
+                (a, b) => a.or(b)?,
+            };
+            let limit = frac[c] * size;
+            (limit < widest[c]).then_some(limit)
+        })
+        .collect()
+}
+
+/// The welded positions in world units, as sizes are measured: through the node (or, for
+/// skins, their mean scale).
+fn sizing_positions(welded: &Welded, placement: &Placement) -> Vec<Vec3> {
+    match placement {
+        Placement::Rigid(m) => welded
+            .positions
+            .iter()
+            .map(|p| m.transform_point3(*p))
+            .collect(),
+        Placement::Skinned(_) => {
+            let k = placement.mean_scale();
+            welded.positions.iter().map(|p| *p * k).collect()
         }
-        // Every vertex lowered is near a seed (see `near_seeds`): it has its row.
-        let i = id(v);
-        if i == u32::MAX {
+    }
+}
+
+/// How many of the limited components were limited by what their cutout shows rather than
+/// by their geometry.
+fn thinned_by_shape(
+    limits: &[Option<f32>],
+    shown: &[Option<f32>],
+    sizes: &[Option<Size>],
+) -> usize {
+    limits
+        .iter()
+        .enumerate()
+        .filter(|(c, l)| {
+            l.is_some()
+                && shown
+                    .get(*c)
+                    .copied()
+                    .flatten()
+                    .is_some_and(|b| sizes[*c].is_none_or(|a| b < a.value()))
+        })
+        .count()
+}
+
+/// For each component, whether it is a card (see [`cards::card_vertices`]), its open boundary
+/// found from the edges used by one triangle only (degenerate triangles, such as removed
+/// internal walls, have none).
+///
+/// Cost: one hash-map entry per edge, then the card test (a pass over triangles and vertices).
+fn card_components(
+    positions: &[Vec3],
+    triangles: &[[u32; 3]],
+    components: &Components,
+) -> Vec<bool> {
+    let mut uses: HashMap<(u32, u32), u32> = HashMap::new();
+    for &[a, b, c] in triangles {
+        if a == b || b == c || c == a {
             continue;
         }
-        let p = world[v as usize];
-        for &o in &next[start[i as usize] as usize..start[i as usize + 1] as usize] {
-            let reach = w + TAPER * (world[o as usize] - p).length();
-            if reach < widths[o as usize] {
-                widths[o as usize] = reach;
-                heap.push(std::cmp::Reverse((reach.to_bits(), o)));
-            }
+        for (p, q) in [(a, b), (b, c), (c, a)] {
+            *uses.entry((p.min(q), p.max(q))).or_insert(0) += 1;
         }
     }
-}
-
-/// The vertices the taper from `seeds` could lower, numbered 0.. in vertex order (the others
-/// `u32::MAX`), and how many: those within the widest of `widths` over [`TAPER`] of a seed
-/// (a lowered vertex's width is a seed's plus `TAPER` times a path's length, below its own, so
-/// the path, and the straight distance, is shorter than that), by a grid of cells that wide
-/// around the seeds. `None`: every vertex (no finite width, or most vertices are near a seed).
-#[allow(clippy::type_complexity)]
-fn near_seeds(world: &[Vec3], seeds: &[u32], widths: &[f32]) -> Option<(Vec<u32>, usize)> {
-    let top = widths
+    let mut open: Vec<u32> = uses
         .iter()
-        .copied()
-        .filter(|w| w.is_finite())
-        .fold(0.0f32, f32::max);
-    // A hair over, for the rounding of the lengths along the path.
-    let cell = top / TAPER * 1.01;
-    if !(cell.is_finite() && cell > 0.0) || seeds.len() * 4 > world.len() {
-        return None;
-    }
-    let key = |p: Vec3| crate::hull::samples::cell_of(p, cell);
-    let mut around: std::collections::HashSet<glam::IVec3, crate::hull::samples::CellHasher> =
-        std::collections::HashSet::default();
-    for &v in seeds {
-        let c = key(world[v as usize]);
-        for x in -1..=1 {
-            for y in -1..=1 {
-                for z in -1..=1 {
-                    around.insert(c.saturating_add(glam::IVec3::new(x, y, z)));
-                }
-            }
-        }
-    }
-    let mut count = 0u32;
-    let ids = world
-        .iter()
-        .map(|&p| {
-            if around.contains(&key(p)) {
-                count += 1;
-                count - 1
-            } else {
-                u32::MAX
-            }
-        })
+        .filter(|(_, n)| **n == 1)
+        .flat_map(|(&(p, q), _)| [p, q])
         .collect();
-    (count as usize * 2 <= world.len()).then_some((ids, count as usize))
+    // Sorted: the card test sums positions, and the map's order is not deterministic.
+    open.sort_unstable();
+    open.dedup();
+    let mut card = vec![false; components.count];
+    if open.is_empty() {
+        return card;
+    }
+    for (w, is_card) in cards::card_vertices(positions, triangles, &open, components)
+        .into_iter()
+        .enumerate()
+    {
+        if is_card {
+            card[components.of[w] as usize] = true;
+        }
+    }
+    card
 }
 
-/// Count the thinned vertices for `-v`: how many, how many on cards, the thinnest and the
-/// median share of the width they keep.
-fn note_thinned(share: &[f32], cards: &[bool], notes: &mut MeshNotes) {
-    let mut thinned: Vec<f32> = share.iter().copied().filter(|&s| s < 0.999).collect();
-    if thinned.is_empty() {
-        return;
+/// The visible thickness (see [`cutout::visible_thickness`](crate::hull::cutout::visible_thickness))
+/// of every component whose triangles all belong to cut-out parts with one cutout, in world
+/// units; `None` for the others, and for those whose `reach` (the size that could still limit
+/// their line) is not positive.
+fn visible_sizes(
+    s: &Surface,
+    corners: &[[u32; 3]],
+    components: &Components,
+    scale: f32,
+    reach: &[f32],
+) -> Vec<Option<f32>> {
+    // Per component: its triangles, and the part whose cutout they all follow (None: mixed).
+    let mut tris: Vec<Vec<u32>> = vec![Vec::new(); components.count];
+    let mut part_of: Vec<Option<Option<usize>>> = vec![None; components.count];
+    for (p, part) in s.parts.iter().enumerate() {
+        for t in part.triangles.clone() {
+            let c = components.of[s.triangles[t][0] as usize] as usize;
+            let mine = part.cutout.as_ref().map(|_| p);
+            part_of[c] = match part_of[c] {
+                None => Some(mine),
+                Some(Some(q))
+                    if mine.is_some_and(|m| {
+                        s.parts[m].cutout.as_ref().map(Arc::as_ptr)
+                            == s.parts[q].cutout.as_ref().map(Arc::as_ptr)
+                    }) =>
+                {
+                    Some(Some(q))
+                }
+                Some(_) => Some(None),
+            };
+            tris[c].push(t as u32);
+        }
     }
-    thinned.sort_by(f32::total_cmp);
-    notes.thinned = thinned.len();
-    notes.thinned_on_cards = share
-        .iter()
-        .zip(cards.iter().chain(std::iter::repeat(&false)))
-        .filter(|(s, c)| **s < 0.999 && **c)
-        .count();
-    notes.thinnest = thinned[0];
-    notes.median_thinned = thinned[thinned.len() / 2];
-    notes.vertices = share.len();
+    let mut seen = Vec::new();
+    (0..components.count)
+        .map(|c| {
+            let part = &s.parts[part_of[c].flatten()?];
+            let cutout = part.cutout.as_ref()?;
+            let r = reach.get(c).copied().unwrap_or(0.0);
+            if r.is_nan() || r <= 0.0 {
+                return None;
+            }
+            let uv = s.uvs.get(cutout.set)?;
+            let body: Vec<[u32; 3]> = tris[c].iter().map(|&t| corners[t as usize]).collect();
+            let density = texel_density(s, &body, cutout, scale)?;
+            let uv_tris: Vec<[[f32; 2]; 3]> =
+                body.iter().map(|t| t.map(|v| uv[v as usize])).collect();
+            crate::hull::cutout::visible_thickness(
+                cutout,
+                &uv_tris,
+                density.map(|d| 1.0 / d),
+                &mut seen,
+                c as u32 + 1,
+            )
+        })
+        .collect()
 }
 
 /// Texels of the cutout's image per world unit along the image's x and y: the median, over

@@ -177,13 +177,7 @@ pub enum Layers {
     /// Behind the surface, a layer with the winding kept: a cut-out solid's holes get their
     /// line from the layer behind the near wall (its inverted hull is a primitive of its own,
     /// with a mask of its own).
-    Back {
-        /// Whether the solid is seen from inside too (double-sided material): then it also
-        /// gets a layer just outside the surface, wound inward, the line along the cut edges
-        /// of its far wall's inside seen through a cut (the inverted hull lies a whole width
-        /// behind that wall, and seen at an angle hides behind it along one side of each cut).
-        two_sided: bool,
-    },
+    Back,
     /// Cards: a hull behind the card (winding kept), a rim along its boundary edges in its
     /// plane facing like it, and, when `two_sided`, the same for the other side.
     Card {
@@ -347,14 +341,9 @@ pub fn compact(
                     push(t[k], c[k], VertexKind::Front, &mut indices);
                 }
             }
-            Layers::Back { two_sided } => {
+            Layers::Back => {
                 for k in [0, 1, 2] {
                     push(t[k], c[k], VertexKind::Back, &mut indices);
-                }
-                if two_sided {
-                    for k in [0, 2, 1] {
-                        push(t[k], c[k], VertexKind::Front, &mut indices);
-                    }
                 }
             }
             Layers::Card { two_sided } => {

@@ -9,10 +9,10 @@
 //! 5. [`emit`]: append the hull primitives and outline materials to the document;
 //!    [`simplify`] takes triangles out of a hull primitive first, where the line allows.
 //!
-//! Beside them, what decides the shape of the line: [`parts`] (connected components and the
-//! local size of their solids, through [`rays`]), [`cards`] (open sheets, whose hull goes behind
-//! them), [`decals`] (cards lying on another surface), [`cutout`] (alpha cutouts the hull
-//! follows) and [`mtoon`] (VRM materials' own outlines, baked as authored).
+//! Beside them, what decides the shape of the line: [`parts`] (connected components and their
+//! thickness), [`cards`] (open sheets, whose hull goes behind them), [`decals`] (cards lying on
+//! another surface), [`cutout`] (alpha cutouts the hull follows) and [`mtoon`] (VRM materials'
+//! own outlines, baked as authored).
 //!
 //! A new pass is a module here with one entry function whose doc says its contract and cost;
 //! the bake (`crate::bake`) calls it. The passes read the asset layer and the settings, never
@@ -26,8 +26,6 @@ pub mod emit;
 pub mod mtoon;
 pub mod offset;
 pub mod parts;
-pub mod rays;
-pub mod samples;
 pub mod simplify;
 pub mod surface;
 #[cfg(test)]

@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
-pub(super) fn new_doc(name: &str) -> Document {
+fn new_doc(name: &str) -> Document {
     Document::new(
         Path::new(&format!("{name}.glb")),
         concat!("celhull samples ", env!("CARGO_PKG_VERSION")),
@@ -16,11 +16,11 @@ pub(super) fn new_doc(name: &str) -> Document {
 }
 
 /// Positions on a 1e-6 grid: keeps the generated files identical across libm versions.
-pub(super) fn round3(p: DVec3) -> [f32; 3] {
+fn round3(p: DVec3) -> [f32; 3] {
     (p * 1e6).round().as_vec3().to_array().map(|c| c / 1e6)
 }
 
-pub(super) fn round2(p: DVec2) -> [f32; 2] {
+fn round2(p: DVec2) -> [f32; 2] {
     (p * 1e6).round().as_vec2().to_array().map(|c| c / 1e6)
 }
 
@@ -60,7 +60,7 @@ pub(super) fn texture(doc: &mut Document, name: &str, bytes: &[u8], sampler: Val
     )
 }
 
-pub(super) fn primitive(doc: &mut Document, m: &MeshData, material: usize) -> Value {
+fn primitive(doc: &mut Document, m: &MeshData, material: usize) -> Value {
     super::primitive(
         doc,
         &m.positions,
@@ -71,7 +71,7 @@ pub(super) fn primitive(doc: &mut Document, m: &MeshData, material: usize) -> Va
     )
 }
 
-pub(super) fn finish(doc: &mut Document, nodes: Vec<Value>) {
+fn finish(doc: &mut Document, nodes: Vec<Value>) {
     let roots: Vec<usize> = nodes.into_iter().map(|n| doc.push("nodes", n)).collect();
     doc.push("scenes", json!({"nodes": roots}));
     doc.json.insert("scene".into(), json!(0));
@@ -80,7 +80,7 @@ pub(super) fn finish(doc: &mut Document, nodes: Vec<Value>) {
 /// A surface of revolution about +y: `profile` is (radius, height) from one end to the other;
 /// faces point to the left of the profile's direction (outward for a profile going up the
 /// outside). `segments` around; UVs: u around, v along the profile.
-pub(super) fn lathe(profile: &[(f64, f64)], segments: usize) -> MeshData {
+fn lathe(profile: &[(f64, f64)], segments: usize) -> MeshData {
     let n = profile.len();
     let mut m = MeshData {
         positions: Vec::new(),
@@ -131,7 +131,7 @@ pub(super) fn lathe(profile: &[(f64, f64)], segments: usize) -> MeshData {
 }
 
 /// Concatenate meshes.
-pub(super) fn join(parts: Vec<MeshData>) -> MeshData {
+fn join(parts: Vec<MeshData>) -> MeshData {
     let mut out = MeshData {
         positions: Vec::new(),
         normals: Vec::new(),
@@ -150,13 +150,7 @@ pub(super) fn join(parts: Vec<MeshData>) -> MeshData {
 
 /// A flat quad grid in the xy plane facing +z, `w` x `h`, centred, `nx` x `ny` cells, UVs
 /// over the whole quad (v down, as images are).
-pub(super) fn grid(
-    w: f64,
-    h: f64,
-    nx: usize,
-    ny: usize,
-    bend: impl Fn(f64, f64) -> DVec3,
-) -> MeshData {
+fn grid(w: f64, h: f64, nx: usize, ny: usize, bend: impl Fn(f64, f64) -> DVec3) -> MeshData {
     let mut m = MeshData {
         positions: Vec::new(),
         normals: Vec::new(),
@@ -190,7 +184,7 @@ pub(super) fn grid(
     m
 }
 
-pub(super) fn material(doc: &mut Document, m: Value) -> usize {
+fn material(doc: &mut Document, m: Value) -> usize {
     doc.push("materials", m)
 }
 
@@ -387,7 +381,7 @@ pub fn glass_cup() -> Document {
 }
 
 /// Reverse a mesh's winding and normals.
-pub(super) fn flip(mut m: MeshData) -> MeshData {
+fn flip(mut m: MeshData) -> MeshData {
     for t in m.indices.chunks_exact_mut(3) {
         t.swap(1, 2);
     }

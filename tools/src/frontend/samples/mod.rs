@@ -3,7 +3,6 @@
 
 pub mod art;
 mod avatar;
-pub mod fine;
 mod legacy;
 
 pub use avatar::{avatar_document, avatar_vrm0_document};
@@ -301,9 +300,8 @@ pub fn quad_obj() -> (String, String) {
 }
 
 /// Write the bundled samples into `dir`: knot.glb, robot.glb, block.obj + block.mtl,
-/// avatar.vrm (a VRM 1.0 avatar) and avatar-vrm0.vrm (the same as VRM 0.x), legacy.obj +
-/// legacy.mtl (Latin-1, every face form), and the real-art cases of [`art`] and the fine-detail
-/// cases of [`fine`].
+/// avatar.vrm (a VRM 1.0 avatar) and avatar-vrm0.vrm (the same as VRM 0.x), legacy.obj + legacy.mtl (Latin-1, every face form), and the
+/// real-art cases of [`art`].
 pub fn write_assets(dir: &Path) -> crate::error::Result<Vec<std::path::PathBuf>> {
     let knot = torus_knot_document(6000, "knot");
     let robot = robot_document();
@@ -322,7 +320,7 @@ pub fn write_assets(dir: &Path) -> crate::error::Result<Vec<std::path::PathBuf>>
         (dir.join("legacy.obj"), legacy),
         (dir.join("legacy.mtl"), legacy_mtl),
     ];
-    for (name, doc) in art::all().into_iter().chain(fine::all()) {
+    for (name, doc) in art::all() {
         files.push((dir.join(name), doc.to_glb()?));
     }
     let mut written = Vec::new();

@@ -65,94 +65,11 @@ pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) 
         .collect()
 }
 
-/// The resolution a grown mask is made at: the line is at least this many texels wide there
-/// (masks whose line is wider are pooled down by powers of two), so the work is in proportion
-/// to the texels the line needs, not to the image's own: a 2048² mask with a 100-texel line is
-/// grown at 256², where the line is 12.5 texels (its outer edge within half of one of those,
-/// a 16th of the line, of where it would be at full resolution; bilinear filtering smooths it).
-pub const LINE_TEXELS: f64 = 8.0;
-
-/// The thinnest line a feature is grown by, in texels of the working resolution (see
-/// [`LINE_TEXELS`]): at least one texel, the finest detail the mask can draw, and at least
-/// [`FLOOR_SHARE`] of the line. A stem thinner than the line allows thins with its own size
-/// down to it; a strand's tip, which tapers to nothing, keeps this line to its end.
-pub const FLOOR_TEXELS: f64 = 1.0;
-
-/// The floor as a share of the line (see [`FLOOR_TEXELS`]). One texel alone is a sixteenth of a
-/// line pooled to 16 texels: a hair strand's tip then loses its line to the eye. A quarter keeps
-/// a line there, and still lets a stem half a line wide (4 texels under a line of 8) thin to
-/// its own size (half its width, with the default share of 0.5); only stems thinner than that
-/// keep a quarter of the line.
-pub const FLOOR_SHARE: f64 = 0.25;
-
-/// A grown cutout mask, at its working resolution (see [`LINE_TEXELS`]).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct GrownMask {
-    /// Width in texels.
-    pub width: u32,
-    /// Height in texels.
-    pub height: u32,
-    /// 255 inside, 0 outside, rows top first.
-    pub mask: Vec<u8>,
-}
-
-/// The power of two (dividing both sides) a mask of `width` x `height` with a line of
-/// `radius` texels is pooled down by, so that the line stays at least [`LINE_TEXELS`] wide.
-pub fn working_scale(width: u32, height: u32, radius: [f32; 2]) -> u32 {
-    let least = f64::from(radius[0].min(radius[1]));
-    let mut k = 1u32;
-    while least.is_finite()
-        && f64::from(k * 2) * LINE_TEXELS <= least
-        && width.is_multiple_of(k * 2)
-        && height.is_multiple_of(k * 2)
-    {
-        k *= 2;
-    }
-    k
-}
-
-/// The kept texels (alpha at least `threshold`) of `map`, pooled by `k`: a working texel is
-/// kept where any of its k x k texels is, so the pooled mask holds all of the body's.
-fn pooled(map: &AlphaMap, threshold: u8, k: u32) -> (u32, u32, Vec<bool>) {
-    let (w, h) = (map.width / k, map.height / k);
-    let mut kept = vec![false; (w * h) as usize];
-    for y in 0..map.height {
-        let row = &map.alpha[(y * map.width) as usize..((y + 1) * map.width) as usize];
-        let out = ((y / k) * w) as usize;
-        for (x, &a) in row.iter().enumerate() {
-            if a >= threshold {
-                kept[out + x / k as usize] = true;
-            }
-        }
-    }
-    (w, h, kept)
-}
-
-/// The mask of `map`'s kept texels grown by the line of `radius` texels (x and y), each
-/// feature by at most `frac` of its own local thickness (see [`grow_by_local_thickness`]), at
-/// the resolution the line needs ([`working_scale`]). `frac` 0: every texel by `radius`.
-pub fn grow_mask(
-    map: &AlphaMap,
-    threshold: u8,
-    radius: [f32; 2],
-    repeat: [bool; 2],
-    frac: f32,
-) -> GrownMask {
-    let k = working_scale(map.width, map.height, radius);
-    let (width, height, kept) = pooled(map, threshold, k);
-    let radius = radius.map(|r| r / k as f32);
-    let alpha: Vec<u8> = kept.iter().map(|&k| if k { 255 } else { 0 }).collect();
-    let working = AlphaMap {
-        width,
-        height,
-        alpha,
-    };
-    GrownMask {
-        width,
-        height,
-        mask: grow_by_local_thickness(&working, 255, radius, repeat, frac),
-    }
-}
+/// A line at most this many texels wide (along x) is not limited by the local thickness:
+/// it is at the mask's own resolution, where a feature's texels are its detail (bilinear
+/// filtering and mipmaps blur them anyway). A low-resolution mask (a hair card's strands,
+/// one texel wide for their last few rows) keeps its line to the tips.
+pub const UNLIMITED_TEXELS: f64 = 4.0;
 
 /// Like [`grow`], but each feature of the cutout (a strand, a wire, a frame one texel wide,
 /// the stem of a sign) is grown by at most `frac` times its own local thickness, so that thin
@@ -166,8 +83,8 @@ pub fn grow_mask(
 /// texels that survive an opening (an erosion, then a dilation) by a disc of diameter g /
 /// `frac` are grown by g; the result is the union of the levels and the kept texels. So a
 /// texel's line is at most `frac` times its local thickness, and at most 29% less (one level)
-/// than that where it is below `radius`; but never less than the narrowest level of at least
-/// the floor ([`FLOOR_TEXELS`], [`FLOOR_SHARE`]). `frac` 0 grows every texel by `radius`.
+/// than that where it is below `radius`; but never less than the widest level of at most
+/// [`UNLIMITED_TEXELS`]. `frac` 0 grows every texel by `radius`.
 ///
 /// Cost: exact distance transforms, O(texels) each: one of the cut texels, one per level in
 /// use (at most about 2 log2 of the radius in texels, fewer where no feature has that
@@ -193,10 +110,17 @@ pub fn grow_by_local_thickness(
     }
     // Distances are measured in texels along x; a texel is `sy` of those tall.
     let sy = rx / f64::from(radius[1]);
+    // Texel centres meet a disc one texel wider than the shape it fits in (the centres of
+    // a strip W texels wide lie within (W + 1) / 2 of a cut texel's centre): an opening by
+    // a disc of diameter D keeps the features at least D - 1 texels thick; its radius is
+    // widened by half a texel (along the coarser axis, so that no feature grows more).
     let levels = growth_levels(rx, sy, frac);
     let Some(&(_, widest)) = levels.first() else {
         return out;
     };
+    if rx <= UNLIMITED_TEXELS {
+        return grow(map, threshold, radius, repeat);
+    }
     // The squared distance of every texel to the nearest cut one, up to the widest disc.
     let cut: Vec<bool> = kept.iter().map(|&k| !k).collect();
     let reach = widest + 1.0;
@@ -211,14 +135,12 @@ pub fn grow_by_local_thickness(
         repeat,
     );
     // Per kept texel, the line it allows: the radius of the widest level whose opening
-    // covers it, and at least the narrowest level of at least the floor.
-    let least = FLOOR_TEXELS.max(FLOOR_SHARE * rx);
+    // covers it, and at least the widest level of at most UNLIMITED_TEXELS.
     let floor = levels
         .iter()
-        .rev()
         .map(|l| l.0)
-        .find(|&g| g >= least * (1.0 - 1e-9))
-        .unwrap_or(rx);
+        .find(|&g| g <= UNLIMITED_TEXELS * (1.0 + 1e-9))
+        .unwrap_or(0.0);
     let growth = allowed_growth(map, &to_cut, &levels, floor, sy, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
     // kept texels c is at most 0, one distance transform for all levels (it takes any
@@ -491,50 +413,21 @@ mod tests {
         assert_eq!(shaped[32 * 64 + 32 + 16], 255);
         assert_eq!(plain[32 * 64 + 32 + 16], 255);
         assert_eq!(shaped[32 * 64 + 32 + 17], 0);
-        // ... the wire (1 thick) grows by the floor, a quarter of the line, 1.75 (7 /
-        // sqrt(2)^4), where the plain growth adds 7.
+        // ... the wire (1 thick) grows by the least level, 3.5 (7 / sqrt(2)^2, the widest
+        // of at most UNLIMITED_TEXELS), where the plain growth adds 7.
         assert_eq!(plain[30 * 64 + 50], 255);
-        assert_eq!(shaped[30 * 64 + 54], 0);
-        assert_eq!(shaped[30 * 64 + 55], 255);
-        // frac 0: every shape by the radius.
+        assert_eq!(shaped[30 * 64 + 50], 0);
+        assert_eq!(shaped[30 * 64 + 53], 255);
+        // frac 0: every shape by the radius; and a line of at most UNLIMITED_TEXELS is the
+        // mask's own resolution, not limited.
         assert_eq!(
             grow_by_local_thickness(&map, 128, [7.0; 2], [false; 2], 0.0),
             plain
         );
-        // A line of a few texels is limited too (the old rule left lines of 4 texels or less
-        // alone, and a potted plant's stems came out black): the wire still grows by the
-        // floor, 1.24, where the plain growth adds 3.5.
-        let narrow = grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.5);
-        assert_eq!(narrow[30 * 64 + 54], 0);
-        assert_eq!(narrow[30 * 64 + 55], 255);
-        assert_eq!(grow(&map, 128, [3.5; 2], [false; 2])[30 * 64 + 53], 255);
-    }
-
-    #[test]
-    fn a_wide_line_is_grown_at_the_resolution_it_needs() {
-        // A disc of radius 100 in a 512 x 512 mask, grown by 40: pooled by 4 (a line of 10
-        // texels there), to a disc of radius about 140 / 4.
-        let map = disk_map(512, 100.0);
-        assert_eq!(working_scale(512, 512, [40.0; 2]), 4);
-        assert_eq!(working_scale(512, 512, [12.0; 2]), 1);
         assert_eq!(
-            working_scale(510, 512, [40.0; 2]),
-            2,
-            "a power of two of both sides"
+            grow_by_local_thickness(&map, 128, [3.5; 2], [false; 2], 0.5),
+            grow(&map, 128, [3.5; 2], [false; 2])
         );
-        let g = grow_mask(&map, 128, [40.0; 2], [false; 2], 0.5);
-        assert_eq!((g.width, g.height), (128, 128));
-        let area = g.mask.iter().filter(|&&a| a == 255).count() as f32;
-        let expected = std::f32::consts::PI * 35.0 * 35.0;
-        assert!(
-            (area - expected).abs() / expected < 0.06,
-            "{area} vs {expected}"
-        );
-        // Every kept texel of the original is inside the pooled, grown mask.
-        for (i, &a) in map.alpha.iter().enumerate() {
-            let (x, y) = (i % 512 / 4, i / 512 / 4);
-            assert!(a == 0 || g.mask[y * 128 + x] == 255);
-        }
     }
 
     /// The kept texels of `grown` in row `y` (as x ranges).
@@ -575,9 +468,8 @@ mod tests {
         // edge to x = 71.
         assert_eq!(row(&shaped, size, 36), (0..72).collect::<Vec<_>>());
         assert!((0..72).all(|x| plain[36 * size + x] == 255));
-        // The wire grows by far less than the radius: by the floor, a quarter of the line, 4
-        // (16 / sqrt(2)^4), away from the square (at x = 100, rows 26..35 only), where the
-        // plain growth adds 16.
+        // The wire grows by far less than the radius: by the least level, 4 (16 / sqrt(2)^4),
+        // away from the square (at x = 100, rows 26..35 only), where the plain growth adds 16.
         let column = |g: &[u8], x: usize| -> Vec<usize> {
             (0..size).filter(|&y| g[y * size + x] == 255).collect()
         };
@@ -587,59 +479,5 @@ mod tests {
         // plain growth adds 16.
         assert_eq!(row(&shaped, size, 100), (19..43).collect::<Vec<_>>());
         assert_eq!(row(&plain, size, 100), (8..54).collect::<Vec<_>>());
-    }
-
-    #[test]
-    fn a_stem_thins_with_its_own_size_and_a_strands_tip_keeps_a_line() {
-        // A line of 8 texels (frac 0.5). A stem 4 texels wide (x 10..14, rows 8..120) allows
-        // half its width, 2 texels a side: that is the floor, a quarter of the line, so it
-        // thins with its own size. A strand tapering from 12 texels at its root (y = 8) to one
-        // at its tip (y = 120, x about 96) keeps at least the floor to its end.
-        let size = 128usize;
-        let mut alpha = vec![0u8; size * size];
-        for y in 8..120 {
-            for x in 10..14 {
-                alpha[y * size + x] = 255;
-            }
-            let half = 6.0 - 5.5 * (y - 8) as f64 / 111.0;
-            for x in 0..size {
-                if ((x as f64 + 0.5) - 96.0).abs() <= half {
-                    alpha[y * size + x] = 255;
-                }
-            }
-        }
-        let map = AlphaMap {
-            width: size as u32,
-            height: size as u32,
-            alpha,
-        };
-        let shaped = grow_by_local_thickness(&map, 128, [8.0; 2], [false; 2], 0.5);
-        let plain = grow(&map, 128, [8.0; 2], [false; 2]);
-        let stem = |g: &[u8]| {
-            row(g, size, 64)
-                .into_iter()
-                .filter(|&x| x < 48)
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(stem(&shaped), (8..16).collect::<Vec<_>>(), "4 + 2 x 2");
-        assert_eq!(stem(&plain), (2..22).collect::<Vec<_>>(), "4 + 2 x 8");
-        // The tip's last row (two texels, x 95..97) is grown by the floor of 2 on each side and
-        // below it, where the plain growth adds 8 (a floor of one texel, a line of 1 + 2 x 1
-        // at most in the tip's last rows, left it none to the eye).
-        let tip = |g: &[u8], y: usize| {
-            row(g, size, y)
-                .into_iter()
-                .filter(|&x| x >= 48)
-                .collect::<Vec<_>>()
-        };
-        assert_eq!(tip(&map.alpha, 119), vec![95, 96]);
-        assert_eq!(
-            tip(&shaped, 119),
-            (93..99).collect::<Vec<_>>(),
-            "the tip keeps a line"
-        );
-        assert_eq!(tip(&shaped, 121), vec![95, 96], "2 below the tip");
-        assert!(tip(&shaped, 122).is_empty());
-        assert_eq!(tip(&plain, 119), (87..105).collect::<Vec<_>>());
     }
 }

@@ -11,10 +11,10 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 mod grow;
+mod shape;
 
-pub use grow::{
-    FLOOR_TEXELS, GrownMask, LINE_TEXELS, grow, grow_by_local_thickness, grow_mask, working_scale,
-};
+pub use grow::{UNLIMITED_TEXELS, grow, grow_by_local_thickness};
+pub use shape::{MAX_SHAPE_SAMPLES, visible_thickness};
 
 /// The most texels an image may have to be decoded (larger ones are followed undecoded).
 pub const MAX_DECODED_TEXELS: u64 = 64 << 20;
