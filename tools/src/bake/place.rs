@@ -137,6 +137,25 @@ pub(super) fn world_positions(
     }
 }
 
+/// [`world_positions`], borrowed where they are `positions` themselves, bit for bit: a node
+/// with the identity matrix and finite positions without negative zeros (welded ones have
+/// none; `1 x + 0 y + 0 z + 0` is then `x`). A big mesh placed at the origin keeps no copy of
+/// its positions while the feature-size limit runs, where its bake peaks.
+pub(super) fn world_or_own<'a>(
+    placement: &Placement,
+    positions: &'a [Vec3],
+    joints: &[Vec<[u16; 4]>],
+    weights: &[Vec<[f32; 4]>],
+) -> std::borrow::Cow<'a, [Vec3]> {
+    let exact = |p: &Vec3| p.is_finite() && !p.to_array().iter().any(|c| c.to_bits() == 1 << 31);
+    match placement {
+        Placement::Rigid(m) if *m == Mat4::IDENTITY && positions.iter().all(exact) => {
+            std::borrow::Cow::Borrowed(positions)
+        }
+        _ => world_positions(placement, positions, joints, weights).into(),
+    }
+}
+
 /// World bounds of everything the default scene shows.
 pub(super) fn scene_bounds(
     doc: &Document,

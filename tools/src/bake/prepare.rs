@@ -88,7 +88,7 @@ pub(super) fn prepare(
         .any(|p| p.cutout.is_some())
         .then(|| s.triangles.clone());
     let mut corners = corners;
-    let welded = weld_surface(&mut s, placement, &mut notes);
+    let mut welded = weld_surface(&mut s, placement, &mut notes);
     let components = parts::components(welded.positions.len(), &s.triangles);
     notes.parts = components.count;
     orient(
@@ -108,6 +108,13 @@ pub(super) fn prepare(
         .map(|p| p.options.width.resolve(diagonal))
         .collect();
     let part_of = part_of_vertex(&s.parts, s.positions.len());
+    // After the weld only cut-outs read the body positions and the body-to-welded numbering
+    // (their texel density and UV splits): 16 bytes a vertex less through the rest of the
+    // bake.
+    if corners.is_none() {
+        s.positions = Vec::new();
+        welded.remap = Vec::new();
+    }
     let mut factors = width_factors(&s, &welded, &part_of, &part_widths, width);
     let stretch = stretch_per_vertex(&s.parts, &welded, &part_of);
     let skin = (!joints.is_empty()).then(|| SkinWeights {
@@ -141,8 +148,8 @@ pub(super) fn prepare(
     );
     // The feature-size limit scales each vertex's offsets (every kind is linear in the
     // vertex's width), so the directions above serve it as they are.
-    let world = super::place::world_positions(placement, &welded.positions, &joints, &weights);
-    if let Some(share) = limit_to_feature_size(
+    let world = super::place::world_or_own(placement, &welded.positions, &joints, &weights);
+    let limited = limit_to_feature_size(
         &s,
         &welded,
         &components,
@@ -154,7 +161,9 @@ pub(super) fn prepare(
         &base.directions.open,
         &cards,
         &mut notes,
-    ) {
+    );
+    drop(world);
+    if let Some(share) = limited {
         scale_offsets(&mut base.offsets, &share);
         let f = factors.get_or_insert_with(|| vec![1.0; welded.positions.len()]);
         for (f, k) in f.iter_mut().zip(&share) {

@@ -100,14 +100,15 @@ pub fn solid_sizes(
     skip: &[bool],
     mirrored: bool,
 ) -> Vec<f32> {
-    let mut sizes = vec![f32::INFINITY; positions.len()];
+    // Allocated only where returned: at the end, after the BVH is let go.
+    let unlimited = || vec![f32::INFINITY; positions.len()];
     let measured = |v: usize| reach[v] > 0.0 && !skip.get(v).copied().unwrap_or(false);
     let widest = (0..positions.len())
         .filter(|&v| measured(v))
         .map(|v| reach[v])
         .fold(0.0f32, f32::max);
     if widest.is_nan() || widest <= 0.0 {
-        return sizes;
+        return unlimited();
     }
     let faces = Faces {
         positions,
@@ -117,9 +118,9 @@ pub fn solid_sizes(
         measured: &measured,
         mirrored,
     };
-    let samples = Samples::new(&faces, widest);
+    let mut samples = Samples::new(&faces, widest);
     if samples.triangle.is_empty() {
-        return sizes;
+        return unlimited();
     }
     let sign = if mirrored { -1.0 } else { 1.0 };
     // Where the faces about a sample all face its way, its straight-in rays meet no far side
@@ -133,7 +134,7 @@ pub fn solid_sizes(
         })
         .collect();
     if clear.iter().all(|&c| c) {
-        return sizes;
+        return unlimited();
     }
     // The BVH takes only the faces that the other samples' rays could meet (the same answers
     // as over every face: a ray's answer is the nearest face it meets).
@@ -152,17 +153,22 @@ pub fn solid_sizes(
             near[o as usize] = true;
         }
     }
+    drop(reached);
+    if !every {
+        let rayed: Vec<u32> = (0..samples.triangle.len() as u32)
+            .filter(|&k| !clear[k as usize])
+            .collect();
+        samples.narrow_wide(&rayed, positions, triangles, &parts.of);
+    }
+    samples.free_cells();
     let rays = SurfaceRays::new(
         positions,
         triangles,
+        &parts.of,
         |t| {
-            let v = triangles[t][0] as usize;
-            if !measured(v) {
-                return None;
-            }
             let k = samples.of[t];
-            let taken = every || k == u32::MAX || near[k as usize] || samples.wide_face(t);
-            taken.then(|| parts.of[v])
+            measured(triangles[t][0] as usize)
+                && (every || k == u32::MAX || near[k as usize] || samples.wide_face(t))
         },
         mirrored,
     );
@@ -188,6 +194,8 @@ pub fn solid_sizes(
             )
         })
         .collect();
+    drop(rays);
+    let mut sizes = unlimited();
     // Each vertex takes the least size of the faces around it: at a neck's or a rail's edge
     // (a vertex whose normal leans between two faces), the thin feature's.
     for (t, &k) in triangles.iter().zip(&samples.of) {

@@ -29,8 +29,9 @@ pub struct SurfaceRays<'a> {
     triangles: &'a [[u32; 3]],
     /// The triangles taken, in surface order (degenerate and non-finite ones left out).
     taken: Vec<u32>,
-    /// The group of each triangle in `taken`.
-    groups: Vec<u32>,
+    /// Per vertex, the group of the triangles whose first vertex it is (borrowed, not a list
+    /// per taken triangle: 4 bytes a triangle less where the feature-size limit peaks).
+    group_of: &'a [u32],
     /// Over the runs of `corners`.
     bvh: Option<Bvh2>,
     /// The surface's winding is mirrored (a node with a negative determinant): its outward
@@ -39,28 +40,32 @@ pub struct SurfaceRays<'a> {
 }
 
 impl<'a> SurfaceRays<'a> {
-    /// The triangles of `triangles` (over `positions`) for which `group` gives a group.
-    /// `mirrored`: the positions are mirrored from the winding's space.
+    /// The triangles of `triangles` (over `positions`) that `take` takes, each of the group
+    /// `group_of` gives its first vertex. `mirrored`: the positions are mirrored from the
+    /// winding's space.
     ///
     /// Cost: one pass over the triangles, then a PLOC build over one box per [`RUN`]
     /// triangles (a radix sort by Morton code and a linear pass per level).
     pub fn new(
         positions: &'a [Vec3],
         triangles: &'a [[u32; 3]],
-        group: impl Fn(usize) -> Option<u32>,
+        group_of: &'a [u32],
+        take: impl Fn(usize) -> bool,
         mirrored: bool,
     ) -> SurfaceRays<'a> {
         let mut taken = Vec::new();
-        let mut groups = Vec::new();
         for (i, t) in triangles.iter().enumerate() {
-            let Some(g) = group(i) else { continue };
+            if !take(i) {
+                continue;
+            }
             let c = t.map(|v| positions[v as usize]);
             let n = (c[1] - c[0]).cross(c[2] - c[0]);
             if n.is_finite() && n.length_squared() > 0.0 {
                 taken.push(i as u32);
-                groups.push(g);
             }
         }
+        // The capacity doubling leaves up to as much again unused while the BVH is built.
+        taken.shrink_to_fit();
         let boxes: Vec<Aabb> = taken
             .chunks(RUN)
             .map(|run| {
@@ -90,7 +95,7 @@ impl<'a> SurfaceRays<'a> {
             positions,
             triangles,
             taken,
-            groups,
+            group_of,
             bvh,
             mirrored,
         }
@@ -111,11 +116,11 @@ impl<'a> SurfaceRays<'a> {
             let end = ((run + 1) * RUN).min(self.taken.len());
             let mut best = f32::INFINITY;
             for i in run * RUN..end {
-                if self.groups[i] != group {
+                let t = self.triangles[self.taken[i] as usize];
+                if self.group_of[t[0] as usize] != group {
                     continue;
                 }
-                let corners =
-                    self.triangles[self.taken[i] as usize].map(|v| self.positions[v as usize]);
+                let corners = t.map(|v| self.positions[v as usize]);
                 if let Some(t) = leaving(origin, dir, corners, self.mirrored)
                     && t > r.tmin
                     && t < r.tmax
@@ -178,7 +183,7 @@ mod tests {
     fn a_ray_leaves_a_cube_through_its_far_face_only() {
         let p = crate::hull::test_shapes::cube_corners();
         let t = crate::hull::test_shapes::CUBE_TRIANGLES;
-        let rays = SurfaceRays::new(&p, &t, |_| Some(0), false);
+        let rays = SurfaceRays::new(&p, &t, &[0; 8], |_| true, false);
         // From the centre of the -x face inward: out through the +x face, 2 away.
         let d = rays.exit(Vec3::new(-1.0, 0.0, 0.0), Vec3::X, 1e-4, 10.0, 0);
         assert!((d.unwrap() - 2.0).abs() < 1e-5, "{d:?}");
@@ -197,7 +202,7 @@ mod tests {
             None
         );
         // Mirrored: the faces' outward sides are the other way round.
-        let mirrored = SurfaceRays::new(&p, &t, |_| Some(0), true);
+        let mirrored = SurfaceRays::new(&p, &t, &[0; 8], |_| true, true);
         assert_eq!(
             mirrored.exit(Vec3::new(-1.0, 0.0, 0.0), Vec3::X, 1e-4, 10.0, 0),
             None

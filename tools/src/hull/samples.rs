@@ -80,6 +80,9 @@ struct Chunk {
     /// The cells in the order of their first centred face.
     centred: Vec<u32>,
     large: Vec<([Vec3; 2], Vec3, u32)>,
+    /// The boxes of normals of the wide faces, straight by coarse cell (a wide face's fine
+    /// cells serve only their coarse cells: 8 times fewer entries).
+    wide_coarse: HashMap<Key, [Vec3; 2], CellHasher>,
     small: f32,
     unplaced: bool,
 }
@@ -102,6 +105,24 @@ impl Chunk {
             normals.push([Vec3::INFINITY, Vec3::NEG_INFINITY]);
             keys.len() as u32 - 1
         })
+    }
+
+    /// Widen the boxes of normals of the coarse cells of fine cells `l` to `h` (of `part`) to
+    /// take `unit`, as the merge would from those fine cells (`unit` is finite: a wide face's
+    /// normal is finite and not zero).
+    fn widen_coarse(&mut self, l: IVec3, h: IVec3, part: u32, unit: Vec3) {
+        let (l, h) = (l.div_euclid(IVec3::splat(2)), h.div_euclid(IVec3::splat(2)));
+        for x in l.x..=h.x {
+            for y in l.y..=h.y {
+                for z in l.z..=h.z {
+                    let b = self
+                        .wide_coarse
+                        .entry((x, y, z, part))
+                        .or_insert([Vec3::INFINITY, Vec3::NEG_INFINITY]);
+                    *b = [b[0].min(unit), b[1].max(unit)];
+                }
+            }
+        }
     }
 
     /// Widen cell `at`'s box of normals to take `unit` (the whole cube where it is not finite).
@@ -162,7 +183,8 @@ impl Samples {
         // in the order of their first centred face, as one pass over every face would number
         // them.
         let mut remaps: Vec<Vec<u32>> = Vec::with_capacity(chunks.len());
-        for ch in &chunks {
+        // Each chunk let go once merged: the chunks' cells are the sampling's largest part.
+        for ch in chunks {
             let mut remap = vec![u32::MAX; ch.keys.len()];
             for &c in &ch.centred {
                 let key = ch.keys[c as usize];
@@ -181,6 +203,13 @@ impl Samples {
                     key.2.div_euclid(2),
                     key.3,
                 );
+                let c = s
+                    .coarse
+                    .entry(up)
+                    .or_insert([Vec3::INFINITY, Vec3::NEG_INFINITY]);
+                *c = [c[0].min(b[0]), c[1].max(b[1])];
+            }
+            for (up, b) in ch.wide_coarse {
                 let c = s
                     .coarse
                     .entry(up)
@@ -220,17 +249,7 @@ impl Samples {
         t: [u32; 3],
         part: u32,
     ) -> Option<Vec<u32>> {
-        let p = t.map(|v| positions[v as usize]);
-        let p = (p[0] + p[1] + p[2]) / 3.0;
-        let r = self.reach[k] * 1.5
-            + self.small * 1.01
-            + (self.reach[k] + p.abs().max_element()) * 1e-5;
-        let l = cell_of(p - r, self.cell);
-        let h = cell_of(p + r, self.cell);
-        let span = h.as_i64vec3() - l.as_i64vec3() + 1;
-        if span.min_element() < 1 || span.x * span.y * span.z > 4096 {
-            return None;
-        }
+        let (l, h) = self.span(k, positions, t)?;
         let mut found = Vec::new();
         for x in l.x..=h.x {
             for y in l.y..=h.y {
@@ -242,6 +261,90 @@ impl Samples {
             }
         }
         Some(found)
+    }
+
+    /// The cells (least and greatest) within 1.5 reaches of the centre of sample `k`'s face
+    /// `t` (where its rays end), widened by a small face's size; `None` where that is more
+    /// than 4096 cells.
+    fn span(&self, k: usize, positions: &[Vec3], t: [u32; 3]) -> Option<(IVec3, IVec3)> {
+        let p = t.map(|v| positions[v as usize]);
+        let p = (p[0] + p[1] + p[2]) / 3.0;
+        let r = self.reach[k] * 1.5
+            + self.small * 1.01
+            + (self.reach[k] + p.abs().max_element()) * 1e-5;
+        let l = cell_of(p - r, self.cell);
+        let h = cell_of(p + r, self.cell);
+        let span = h.as_i64vec3() - l.as_i64vec3() + 1;
+        (span.min_element() >= 1 && span.x * span.y * span.z <= 4096).then_some((l, h))
+    }
+
+    /// Keep as wide (see [`Samples::wide_face`]) only the wide faces whose boxes overlap the
+    /// span ([`Samples::reached`]'s) of one of the samples `rayed` (those that cast rays): no
+    /// ray meets another. By coarse cells (twice as wide) of the same rounding as the spans',
+    /// so a face's box that overlaps a span overlaps one of its cells. A face over more than
+    /// [`CLEAR_CELLS`] coarse cells stays wide.
+    ///
+    /// Cost: a set of the spans' coarse cells, then a look at each wide face's, in parallel.
+    /// On the 1M knot (300k wide faces) the bake's peak is then 9 MiB lower.
+    pub(super) fn narrow_wide(
+        &mut self,
+        rayed: &[u32],
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        part_of: &[u32],
+    ) {
+        let two = IVec3::splat(2);
+        let mut spans: std::collections::HashSet<Key, CellHasher> = Default::default();
+        for &k in rayed {
+            let t = triangles[self.triangle[k as usize] as usize];
+            let part = part_of[t[0] as usize];
+            let Some((l, h)) = self.span(k as usize, positions, t) else {
+                return; // every wide face stays
+            };
+            let (l, h) = (l.div_euclid(two), h.div_euclid(two));
+            for x in l.x..=h.x {
+                for y in l.y..=h.y {
+                    for z in l.z..=h.z {
+                        spans.insert((x, y, z, part));
+                    }
+                }
+            }
+        }
+        let cell = self.cell;
+        let near = |t: [u32; 3]| {
+            let [a, b, c] = t.map(|v| positions[v as usize]);
+            let part = part_of[t[0] as usize];
+            let l = cell_of(a.min(b).min(c), cell).div_euclid(two);
+            let h = cell_of(a.max(b).max(c), cell).div_euclid(two);
+            let span = h.as_i64vec3() - l.as_i64vec3() + 1;
+            if span.min_element() < 1 || span.x * span.y * span.z > CLEAR_CELLS {
+                return true;
+            }
+            (l.x..=h.x)
+                .any(|x| (l.y..=h.y).any(|y| (l.z..=h.z).any(|z| spans.contains(&(x, y, z, part)))))
+        };
+        self.wide
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(1 << 10)
+            .for_each(|(w, bits)| {
+                let mut left = *bits;
+                while left != 0 {
+                    let b = left.trailing_zeros() as usize;
+                    left &= left - 1;
+                    if !near(triangles[w * 64 + b]) {
+                        *bits &= !(1 << b);
+                    }
+                }
+            });
+    }
+
+    /// Let go of the cells' maps, once [`Samples::clear`] and [`Samples::reached`] are done
+    /// with them: the BVH is built after, where the feature-size limit peaks.
+    pub(super) fn free_cells(&mut self) {
+        self.cells = HashMap::default();
+        self.coarse = HashMap::default();
+        self.large = Vec::new();
     }
 
     /// Whether sample `k` (its face `t`, of `part`; `sign` -1 where the winding is mirrored)
@@ -370,18 +473,14 @@ fn gather(f: &Faces, start: usize, of: &mut [u32], wide: &mut [u64], cell: f32) 
         let (l, h) = (cell_of(lo, cell), cell_of(hi, cell));
         let span = h.as_i64vec3() - l.as_i64vec3() + 1;
         if span.x * span.y * span.z <= CLEAR_CELLS {
-            for x in l.x..=h.x {
-                for y in l.y..=h.y {
-                    for z in l.z..=h.z {
-                        let at = ch.at((x, y, z, part));
-                        ch.widen(at, unit);
-                    }
-                }
-            }
+            ch.widen_coarse(l, h, part, unit);
         } else if ch.large.len() <= LARGE_FACES {
             ch.large.push(([lo, hi], unit, part));
         }
     }
+    // Its cells' numbers are in `of`: the index is not needed past here, where every
+    // chunk's cells are held at once.
+    ch.index = HashMap::default();
     ch
 }
 
