@@ -81,7 +81,7 @@ pub(super) fn finish(
             }),
             _ => None,
         };
-        let mut inputs = HullInputs {
+        let inputs = HullInputs {
             offsets: &m.base.offsets,
             cards: &m.cards,
             card_edges: rims.then_some(&card_edges),
@@ -92,21 +92,10 @@ pub(super) fn finish(
             width: m.part_widths[p],
             file_width: m.width,
             split,
-            simplify: (part.options.simplify_hull > 0.0).then(|| Simplify {
-                error: part.options.simplify_hull,
-                mesh_scale: m.placement.mean_scale(),
-                target_triangles: 0,
-            }),
+            mesh_scale: m.placement.mean_scale(),
             offset_attribute,
         };
-        let hulls = part_hulls(
-            s,
-            part,
-            &m.welded,
-            &mut inputs,
-            m.placement.mean_scale(),
-            whole.take(),
-        );
+        let hulls = part_hulls(s, part, &m.welded, &inputs, whole.take());
         let mut any = false;
         for (pass, (hull, simplified)) in hulls {
             any = true;
@@ -148,10 +137,7 @@ fn whole_surface_hull(m: &mut Prepared) -> Option<(Vec<HullVertex>, Vec<u32>)> {
             && t[0] != t[2]
             && factors.is_none_or(|f| t.iter().any(|&w| f[w as usize] > 0.0))
     };
-    // A budget under 1 rebuilds even a solid's hull (see `part_hulls`), from these triangles.
-    let budget = part.options.hull_budget;
-    let rebuilt = budget > 0.0 && budget < 1.0 && part.options.simplify_hull == 0.0;
-    if rebuilt || !m.cards.is_empty() || part.cutout.is_some() || !m.s.triangles.iter().all(keeps) {
+    if !m.cards.is_empty() || part.cutout.is_some() || !m.s.triangles.iter().all(keeps) {
         return None;
     }
     let mut triangles = std::mem::take(&mut m.s.triangles);
@@ -173,14 +159,13 @@ fn whole_surface_hull(m: &mut Prepared) -> Option<(Vec<HullVertex>, Vec<u32>)> {
 }
 
 /// The hull primitives of body primitive `part`, one per pass it needs, each with what
-/// simplifying it did; rebuilt simplified when together they are over the part's triangle
-/// budget (`--hull-budget`).
+/// simplifying it did: every hull with `--simplify-hull`, else, when together they are over
+/// the part's triangle budget (`--hull-budget`), each towards its share of the budget.
 fn part_hulls(
     s: &Surface,
     part: &Part,
     welded: &Welded,
-    inputs: &mut HullInputs,
-    mesh_scale: f32,
+    inputs: &HullInputs,
     mut made: Option<(Vec<HullVertex>, Vec<u32>)>,
 ) -> Vec<(Pass, (HullPrimitive, Option<Simplified>))> {
     // A cut-out solid's inverted hull is a primitive of its own, with a mask grown further
@@ -191,34 +176,37 @@ fn part_hulls(
     } else {
         &[Pass::All]
     };
-    let mut hulls: Vec<_> = passes
+    let built: Vec<_> = passes
         .iter()
         .filter_map(|&pass| Some((pass, part_hull(s, part, welded, inputs, pass, made.take())?)))
         .collect();
-    if let Some(targets) = over_budget(part, &hulls, inputs.simplify.is_some()) {
-        // Rebuilt at the budget's error, each pass towards its share of the budget: only
-        // hulls over it (cards' layers and rims, cut-outs' two primitives) pay for this.
-        // A hull that nothing could be taken off (all rim, every vertex locked) stays as it
-        // was built, not reordered: the budget changes only what it shrinks.
-        hulls = hulls
-            .into_iter()
-            .zip(targets)
-            .map(|((pass, built), target_triangles)| {
-                inputs.simplify = Some(Simplify {
-                    error: BUDGET_ERROR,
-                    mesh_scale,
-                    target_triangles,
-                });
-                match part_hull(s, part, welded, inputs, pass, None) {
-                    Some(smaller) if smaller.0.indices.len() < built.0.indices.len() => {
-                        (pass, smaller)
-                    }
-                    _ => (pass, built),
-                }
-            })
-            .collect();
-    }
-    hulls
+    let error = part.options.simplify_hull;
+    let targets = (error == 0.0).then(|| over_budget(part, &built)).flatten();
+    built
+        .into_iter()
+        .enumerate()
+        .map(|(i, (pass, (mut hull, used)))| {
+            let clearance = || clearance(part, inputs, &used, inputs.mesh_scale);
+            if error > 0.0 {
+                let simplified = simplify::simplify(&mut hull, &clearance(), error);
+                return (pass, (hull, Some(simplified)));
+            }
+            let Some(target) = targets.as_ref().map(|t| t[i]) else {
+                return (pass, (hull, None));
+            };
+            // Simplified at the budget's error: a hull that nothing could be taken off (all
+            // rim, every vertex locked) stays as it was built, not reordered, so the budget
+            // changes only what it shrinks.
+            let mut smaller = hull.clone();
+            let simplified =
+                simplify::simplify_to(&mut smaller, &clearance(), BUDGET_ERROR, target);
+            if smaller.indices.len() < hull.indices.len() {
+                (pass, (smaller, Some(simplified)))
+            } else {
+                (pass, (hull, None))
+            }
+        })
+        .collect()
 }
 
 /// Which components of a prepared mesh are decals: cards lying on `ground` (with the index of
@@ -333,28 +321,17 @@ struct HullInputs<'a> {
     split: Option<UvSplit<'a>>,
     /// Keep each hull vertex's offset (`--offset-attribute`).
     offset_attribute: bool,
-    /// Whether and how far its hull is simplified.
-    simplify: Option<Simplify>,
-}
-
-/// How a part's hull is simplified (`--simplify-hull`).
-struct Simplify {
-    /// The error, in widths.
-    error: f32,
     /// World units per mesh unit (the node's scale, a skin's mean): widths are in world units,
-    /// the hull in the mesh's, as for `--weld-epsilon`.
+    /// the hull in the mesh's, as for `--weld-epsilon`; simplification needs the clearance in
+    /// the hull's units.
     mesh_scale: f32,
-    /// Stop at this many triangles (0: at the error; see [`simplify::simplify_to`]).
-    target_triangles: usize,
 }
 
 /// When the hulls `built` of `part` have more triangles than its budget allows (see
-/// `--hull-budget`) and no `--simplify-hull` was asked for (`simplifying`): each one's share
-/// of the allowed triangles, in proportion to its size.
+/// `--hull-budget`): each one's share of the allowed triangles, in proportion to its size.
 fn over_budget(
     part: &Part,
-    built: &[(Pass, (HullPrimitive, Option<Simplified>))],
-    simplifying: bool,
+    built: &[(Pass, (HullPrimitive, Vec<HullVertex>))],
 ) -> Option<Vec<usize>> {
     let budget = part.options.hull_budget;
     let body = part.triangles.len();
@@ -364,7 +341,7 @@ fn over_budget(
         .collect();
     let total: usize = sizes.iter().sum();
     let allowed = (f64::from(budget) * body as f64).floor() as usize;
-    if simplifying || budget <= 0.0 || total <= allowed {
+    if budget <= 0.0 || total <= allowed {
         return None;
     }
     Some(
@@ -406,8 +383,8 @@ enum Pass {
 }
 
 /// The hull primitive of one body primitive, or the part of it `pass` names (`None` when
-/// nothing of it is left to outline), and what simplifying it did (when asked); `made`: its
-/// hull vertices and triangles where they were made already (see [`whole_surface_hull`]).
+/// nothing of it is left to outline), with the hull vertices it was made of; `made`: those
+/// and its triangles where they were made already (see [`whole_surface_hull`]).
 fn part_hull(
     s: &Surface,
     part: &Part,
@@ -415,7 +392,7 @@ fn part_hull(
     inputs: &HullInputs,
     pass: Pass,
     made: Option<(Vec<HullVertex>, Vec<u32>)>,
-) -> Option<(HullPrimitive, Option<Simplified>)> {
+) -> Option<(HullPrimitive, Vec<HullVertex>)> {
     let (used, indices) = made.unwrap_or_else(|| hull_triangles(s, part, welded, inputs, pass));
     if indices.is_empty() {
         return None;
@@ -438,7 +415,7 @@ fn part_hull(
     } else {
         (None, Vec::new())
     };
-    let mut hull = HullPrimitive {
+    let hull = HullPrimitive {
         body_primitive: part.primitive,
         positions,
         indices,
@@ -452,11 +429,7 @@ fn part_hull(
         offset_targets,
         screen_width: part.screen_width,
     };
-    let simplified = inputs.simplify.as_ref().map(|how| {
-        let clearance = clearance(part, inputs, &used, how.mesh_scale);
-        simplify::simplify_to(&mut hull, &clearance, how.error, how.target_triangles)
-    });
-    Some((hull, simplified))
+    Some((hull, used))
 }
 
 /// How far each hull vertex lies from the body by design, in mesh units, for

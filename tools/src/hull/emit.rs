@@ -13,6 +13,7 @@ pub fn data_mark() -> Value {
 }
 
 /// One JOINTS_n / WEIGHTS_n pair of a hull, in the body's accessor types.
+#[derive(Clone)]
 pub struct SkinSet {
     /// Joint indices per vertex.
     pub joints: Vec<[f32; 4]>,
@@ -23,6 +24,7 @@ pub struct SkinSet {
 }
 
 /// The hull of one body primitive, ready to append.
+#[derive(Clone)]
 pub struct HullPrimitive {
     /// The index, in its mesh, of the body primitive this is the hull of.
     pub body_primitive: usize,
