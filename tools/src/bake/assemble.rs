@@ -403,18 +403,19 @@ impl DerivedImages {
                 grown,
             };
         }
-        let values = if grown {
-            cutout::grow_by_local_thickness(
+        let (size, values) = if grown {
+            let mask = cutout::grow_at_line_resolution(
                 alpha,
                 threshold.max(1),
                 radius.map(|r| r as f32 / 2.0),
                 c.repeat,
                 part.shape_frac,
-            )
+            );
+            ([mask.width, mask.height], mask.alpha)
         } else {
-            alpha.alpha.clone()
+            ([alpha.width, alpha.height], alpha.alpha.clone())
         };
-        let png = match cutout::white_png(alpha.width, alpha.height, &values) {
+        let png = match cutout::white_png(size[0], size[1], &values) {
             Ok(png) => png,
             Err(e) => {
                 warnings.push(format!(

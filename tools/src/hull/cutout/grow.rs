@@ -48,6 +48,35 @@ fn edt_1d(f: &mut [f64], v: &mut [usize], z: &mut [f64], out: &mut [f64], scale:
     f.copy_from_slice(out);
 }
 
+/// [`edt_1d`] for a line whose every value is 0 (a seed) or [`FAR`]: the squared distance to
+/// the nearest seed, by one sweep each way instead of the envelope (the same values; a line
+/// without a seed stays at [`FAR`]). `previous` is scratch.
+fn seed_distances_1d(f: &mut [f64], previous: &mut [usize], scale: f64) {
+    let s2 = scale * scale;
+    let mut seed = usize::MAX;
+    for (q, p) in previous.iter_mut().enumerate().take(f.len()) {
+        if f[q] == 0.0 {
+            seed = q;
+        }
+        *p = seed;
+    }
+    let mut next = usize::MAX;
+    for q in (0..f.len()).rev() {
+        if f[q] == 0.0 {
+            next = q;
+        }
+        let before = q
+            .checked_sub(previous[q])
+            .filter(|_| previous[q] != usize::MAX);
+        let after = next.checked_sub(q).filter(|_| next != usize::MAX);
+        if let Some(d) = before.into_iter().chain(after).min() {
+            let d = d as f64;
+            // As edt_1d computes it, so that both give the same bits.
+            f[q] = s2 * d * d + 0.0;
+        }
+    }
+}
+
 /// "No seed here" for [`edt_1d`]: far beyond any squared distance in an image, and small
 /// enough that differences of such values stay exact next to squared texel indices.
 const FAR: f64 = 1e18;
@@ -98,6 +127,92 @@ pub fn grow_by_local_thickness(
     repeat: [bool; 2],
     frac: f32,
 ) -> Vec<u8> {
+    grow_limited(map, threshold, radius, repeat, frac, UNLIMITED_TEXELS)
+}
+
+/// The most a grown mask's contour may stray from the exact one, as a fraction of the line,
+/// where [`grow_at_line_resolution`] coarsens it (half the coarse texel, less half a texel).
+pub const COARSE_ERROR: f64 = 0.125;
+
+/// A mask grown as [`grow_by_local_thickness`] does, at the resolution the line needs rather
+/// than the image's own: on a grid `k` times coarser (`k` a power of two that divides both
+/// sides), as coarse as keeps the contour within [`COARSE_ERROR`] of the line. A coarse texel
+/// is kept where any texel of its block is (so the hull still covers the body) and grows by
+/// the line less the half block its kept texels lie within, on average; the floor of
+/// [`UNLIMITED_TEXELS`] stays in the image's own texels. Returns the mask and its size.
+///
+/// Cost: one read of the image, then [`grow_by_local_thickness`] over k^2 fewer texels.
+pub fn grow_at_line_resolution(
+    map: &AlphaMap,
+    threshold: u8,
+    radius: [f32; 2],
+    repeat: [bool; 2],
+    frac: f32,
+) -> AlphaMap {
+    let k = coarsening(map.width, map.height, radius);
+    if k == 1 {
+        let alpha = grow_by_local_thickness(map, threshold, radius, repeat, frac);
+        return AlphaMap { alpha, ..*map };
+    }
+    let coarse = pooled(map, k);
+    let kf = k as f32;
+    let radius = radius.map(|r| (r - (kf - 1.0) / 2.0) / kf);
+    let unlimited = UNLIMITED_TEXELS / f64::from(k);
+    let alpha = if frac.is_nan() || frac <= 0.0 || f64::from(radius[0]) <= unlimited {
+        grow(&coarse, threshold, radius, repeat)
+    } else {
+        grow_limited(&coarse, threshold, radius, repeat, frac, unlimited)
+    };
+    AlphaMap { alpha, ..coarse }
+}
+
+/// How much coarser than a `width` x `height` image a mask grown by `radius` texels may be:
+/// the largest power of two `k` dividing both sides whose half block, less half a texel,
+/// ((k - 1) / 2 texels, the most a kept texel lies from its block's centre) is within
+/// [`COARSE_ERROR`] of the line (along its narrower axis).
+fn coarsening(width: u32, height: u32, radius: [f32; 2]) -> u32 {
+    let line = f64::from(radius[0].min(radius[1]));
+    if !line.is_finite() || line <= 0.0 {
+        return 1;
+    }
+    let mut k = 1u32;
+    while k < 1 << 10
+        && width.is_multiple_of(2 * k)
+        && height.is_multiple_of(2 * k)
+        && f64::from(2 * k - 1) / 2.0 <= COARSE_ERROR * line
+    {
+        k *= 2;
+    }
+    k
+}
+
+/// The image with each `k` x `k` block taken as one texel of its greatest alpha.
+fn pooled(map: &AlphaMap, k: u32) -> AlphaMap {
+    let (w, k) = (map.width as usize, k as usize);
+    let (cw, ch) = (w / k, map.height as usize / k);
+    let mut alpha = vec![0u8; cw * ch];
+    for (y, row) in map.alpha.chunks_exact(w).enumerate() {
+        let out = &mut alpha[(y / k) * cw..(y / k + 1) * cw];
+        for (o, block) in out.iter_mut().zip(row.chunks_exact(k)) {
+            *o = block.iter().fold(*o, |m, &a| m.max(a));
+        }
+    }
+    AlphaMap {
+        width: cw as u32,
+        height: ch as u32,
+        alpha,
+    }
+}
+
+/// [`grow_by_local_thickness`] with the floor at `unlimited` texels of `map`.
+fn grow_limited(
+    map: &AlphaMap,
+    threshold: u8,
+    radius: [f32; 2],
+    repeat: [bool; 2],
+    frac: f32,
+    unlimited: f64,
+) -> Vec<u8> {
     if frac.is_nan() || frac <= 0.0 {
         return grow(map, threshold, radius, repeat);
     }
@@ -118,7 +233,7 @@ pub fn grow_by_local_thickness(
     let Some(&(_, widest)) = levels.first() else {
         return out;
     };
-    if rx <= UNLIMITED_TEXELS {
+    if rx <= unlimited {
         return grow(map, threshold, radius, repeat);
     }
     // The squared distance of every texel to the nearest cut one, up to the widest disc.
@@ -135,11 +250,11 @@ pub fn grow_by_local_thickness(
         repeat,
     );
     // Per kept texel, the line it allows: the radius of the widest level whose opening
-    // covers it, and at least the widest level of at most UNLIMITED_TEXELS.
+    // covers it, and at least the widest level of at most `unlimited`.
     let floor = levels
         .iter()
         .map(|l| l.0)
-        .find(|&g| g <= UNLIMITED_TEXELS * (1.0 + 1e-9))
+        .find(|&g| g <= unlimited * (1.0 + 1e-9))
         .unwrap_or(0.0);
     let growth = allowed_growth(map, &to_cut, &levels, floor, sy, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
@@ -257,7 +372,10 @@ fn grown(
 /// says so, its edge texels repeated otherwise), so that distances cross the edges as the
 /// sampler does; a reach beyond the image size adds nothing more.
 ///
-/// Cost: two passes of [`edt_1d`], O(texels) time, over the padded image.
+/// Cost: two passes of [`edt_1d`], O(texels) time, over the padded image (the second only
+/// over the image's own rows). Lines are taken [`LINES`] at a time, so that each pass reads
+/// and writes whole cache lines, and blocks of lines run in parallel (each line is computed
+/// alone, so the result does not depend on the threads).
 fn squared_distances(
     width: u32,
     height: u32,
@@ -266,7 +384,11 @@ fn squared_distances(
     reach: [f64; 2],
     repeat: [bool; 2],
 ) -> Vec<f64> {
+    use rayon::prelude::*;
     let (w, h) = (width as usize, height as usize);
+    if w == 0 || h == 0 {
+        return Vec::new();
+    }
     let pad = |r: f64, n: usize| {
         if r.is_finite() && r > 0.0 {
             (r.ceil() as usize).min(n)
@@ -276,64 +398,71 @@ fn squared_distances(
     };
     let (px, py) = (pad(reach[0], w), pad(reach[1], h));
     let (pw, ph) = (w + 2 * px, h + 2 * py);
-    let src = |x: isize, y: isize| -> f64 {
-        let pick = |c: isize, n: usize, wrap: bool| -> usize {
-            if wrap {
-                c.rem_euclid(n as isize) as usize
-            } else {
-                c.clamp(0, n as isize - 1) as usize
-            }
-        };
-        let xs = pick(x, w, repeat[0]);
-        let ys = pick(y, h, repeat[1]);
-        start[ys * w + xs]
+    let pick = |c: usize, pad: usize, n: usize, wrap: bool| -> usize {
+        let c = c as isize - pad as isize;
+        if wrap {
+            c.rem_euclid(n as isize) as usize
+        } else {
+            c.clamp(0, n as isize - 1) as usize
+        }
     };
-    let mut grid = vec![FAR; pw * ph];
-    for y in 0..ph {
-        for x in 0..pw {
-            grid[y * pw + x] = src(x as isize - px as isize, y as isize - py as isize);
-        }
-    }
-    let n = pw.max(ph);
-    let (mut f, mut v, mut z, mut out) = (
-        vec![0.0f64; n],
-        vec![0usize; n],
-        vec![0.0f64; n + 1],
-        vec![0.0f64; n],
-    );
-    for x in 0..pw {
-        for y in 0..ph {
-            f[y] = grid[y * pw + x];
-        }
-        edt_1d(
-            &mut f[..ph],
-            &mut v[..ph],
-            &mut z[..=ph],
-            &mut out[..ph],
-            unit[1],
-        );
-        for y in 0..ph {
-            grid[y * pw + x] = f[y];
-        }
-    }
-    for y in 0..ph {
-        let row = &mut grid[y * pw..(y + 1) * pw];
-        f[..pw].copy_from_slice(row);
-        edt_1d(
-            &mut f[..pw],
-            &mut v[..pw],
-            &mut z[..=pw],
-            &mut out[..pw],
-            unit[0],
-        );
-        row.copy_from_slice(&f[..pw]);
-    }
-    let mut cropped = Vec::with_capacity(w * h);
-    for y in 0..h {
-        cropped.extend_from_slice(&grid[(y + py) * pw + px..(y + py) * pw + px + w]);
-    }
-    cropped
+    let rows: Vec<usize> = (0..ph).map(|y| pick(y, py, h, repeat[1])).collect();
+    let columns: Vec<usize> = (0..pw).map(|x| pick(x, px, w, repeat[0])).collect();
+    let scratch = |n: usize| (vec![0usize; n], vec![0.0f64; n + 1], vec![0.0f64; n]);
+    // First pass, along y: the padded image by columns, LINES columns to a block.
+    let mut by_column = vec![0.0f64; pw * ph];
+    by_column
+        .par_chunks_mut(ph * LINES)
+        .enumerate()
+        .for_each(|(block, out)| {
+            let x0 = block * LINES;
+            let lines = out.len() / ph;
+            // Whether each column holds only seeds and FAR (the common case: a mask).
+            let mut binary = [true; LINES];
+            for (y, &ys) in rows.iter().enumerate() {
+                let row = &start[ys * w..(ys + 1) * w];
+                for b in 0..lines {
+                    let value = row[columns[x0 + b]];
+                    binary[b] &= value == 0.0 || value == FAR;
+                    out[b * ph + y] = value;
+                }
+            }
+            let (mut v, mut z, mut tmp) = scratch(ph);
+            for (b, column) in out.chunks_mut(ph).enumerate() {
+                if binary[b] {
+                    seed_distances_1d(column, &mut v, unit[1]);
+                } else {
+                    edt_1d(column, &mut v, &mut z, &mut tmp, unit[1]);
+                }
+            }
+        });
+    // Second pass, along x, over the image's own rows only (the padding rows were only
+    // there for the first pass), LINES rows to a block.
+    let mut result = vec![0.0f64; w * h];
+    result
+        .par_chunks_mut(w * LINES)
+        .enumerate()
+        .for_each(|(block, out)| {
+            let y0 = py + block * LINES;
+            let lines = out.len() / w;
+            let mut line = vec![0.0f64; pw * lines];
+            for x in 0..pw {
+                let column = &by_column[x * ph + y0..x * ph + y0 + lines];
+                for (b, &d) in column.iter().enumerate() {
+                    line[b * pw + x] = d;
+                }
+            }
+            let (mut v, mut z, mut tmp) = scratch(pw);
+            for (b, row) in line.chunks_mut(pw).enumerate() {
+                edt_1d(row, &mut v, &mut z, &mut tmp, unit[0]);
+                out[b * w..(b + 1) * w].copy_from_slice(&row[px..px + w]);
+            }
+        });
+    result
 }
+
+/// Lines per block in [`squared_distances`]: 8 f64 are one 64-byte cache line.
+const LINES: usize = 16;
 
 #[cfg(test)]
 mod tests {
@@ -479,5 +608,93 @@ mod tests {
         // plain growth adds 16.
         assert_eq!(row(&shaped, size, 100), (19..43).collect::<Vec<_>>());
         assert_eq!(row(&plain, size, 100), (8..54).collect::<Vec<_>>());
+    }
+    #[test]
+    fn the_sweep_gives_the_envelope_s_bits_on_seed_lines() {
+        // Lines of seeds (0) and FAR, at a unit and a stretched scale: the same values.
+        for (n, scale) in [(1usize, 1.0), (7, 1.0), (40, 0.37), (41, 2.5)] {
+            for pattern in [0u64, 1, 0b1001, 0x8000_0000_0001, 0x5555_1234_0f0f_0101] {
+                let line: Vec<f64> = (0..n)
+                    .map(|i| {
+                        if pattern >> (i % 64) & 1 == 1 {
+                            0.0
+                        } else {
+                            FAR
+                        }
+                    })
+                    .collect();
+                let (mut a, mut b) = (line.clone(), line.clone());
+                let (mut v, mut z, mut out) = (vec![0; n], vec![0.0; n + 1], vec![0.0; n]);
+                edt_1d(&mut a, &mut v, &mut z, &mut out, scale);
+                seed_distances_1d(&mut b, &mut v, scale);
+                for (q, (x, y)) in a.iter().zip(&b).enumerate() {
+                    if *x < FAR / 2.0 {
+                        assert_eq!(x.to_bits(), y.to_bits(), "n {n} q {q} {pattern:x}");
+                    } else {
+                        assert!(*y >= FAR, "no seed: still far");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_line_s_resolution_is_as_coarse_as_an_eighth_of_the_line_allows() {
+        // (k - 1) / 2 <= line / 8, k a power of two dividing both sides.
+        assert_eq!(coarsening(2048, 2048, [14.5; 2]), 4);
+        assert_eq!(coarsening(2048, 2048, [23.0; 2]), 4);
+        assert_eq!(coarsening(2048, 2048, [60.0; 2]), 16);
+        assert_eq!(coarsening(2048, 2048, [3.9; 2]), 1);
+        // The narrower axis decides, and the sides must divide.
+        assert_eq!(coarsening(2048, 2048, [60.0, 14.5]), 4);
+        assert_eq!(coarsening(2050, 2048, [60.0; 2]), 2);
+        assert_eq!(coarsening(2047, 2048, [60.0; 2]), 1);
+        assert_eq!(coarsening(64, 64, [f32::NAN; 2]), 1);
+    }
+
+    #[test]
+    fn a_coarse_mask_covers_the_body_and_keeps_the_line_within_its_error() {
+        // A disc of radius 200 texels and a wire 2 texels wide in a 1024 image, the line
+        // 40 texels: grown on a grid 8 times coarser.
+        let size = 1024u32;
+        let mut map = disk_map(size, 200.0);
+        for y in 100..900 {
+            for x in 800..802 {
+                map.alpha[y * size as usize + x] = 255;
+            }
+        }
+        let line = 40.0f32;
+        let coarse = grow_at_line_resolution(&map, 128, [line; 2], [false; 2], 0.5);
+        let k = size / coarse.width;
+        assert_eq!((k, coarse.height), (8, size / 8));
+        let at = |x: u32, y: u32| coarse.alpha[((y / k) * coarse.width + x / k) as usize];
+        // Every kept texel is under the coarse mask.
+        for y in 0..size {
+            for x in 0..size {
+                if map.alpha[(y * size + x) as usize] >= 128 {
+                    assert_eq!(at(x, y), 255, "({x}, {y})");
+                }
+            }
+        }
+        // Along the disc's radius (the wire is far), the mask ends within the error of the
+        // exact line: 200 + 40 from the centre, give or take an eighth of the line and the
+        // sampling of the coarse texel.
+        let c = size / 2;
+        let reach = (c..size).take_while(|&x| at(x, c) == 255).count() as f32;
+        let exact = 200.0 + line;
+        let slack = COARSE_ERROR as f32 * line + k as f32 / 2.0;
+        assert!(
+            (reach - exact).abs() <= slack,
+            "{reach} vs {exact} +- {slack}"
+        );
+        // The wire grows by far less than the line: its line fits its own thickness (at
+        // the coarse grid, one coarse texel, and at most the floor of UNLIMITED_TEXELS
+        // texels and a coarse texel more each side).
+        let across = (760..850).filter(|&x| at(x, 500) == 255).count() as f32;
+        assert!(across < 2.0 * line, "the wire's band is {across} texels");
+        assert!(
+            across <= (k as f32) * 3.0,
+            "the wire's band is {across} texels"
+        );
     }
 }

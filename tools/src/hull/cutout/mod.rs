@@ -13,7 +13,9 @@ use std::sync::Arc;
 mod grow;
 mod shape;
 
-pub use grow::{UNLIMITED_TEXELS, grow, grow_by_local_thickness};
+pub use grow::{
+    COARSE_ERROR, UNLIMITED_TEXELS, grow, grow_at_line_resolution, grow_by_local_thickness,
+};
 pub use shape::{MAX_SHAPE_SAMPLES, visible_thickness};
 
 /// The most texels an image may have to be decoded (larger ones are followed undecoded).
@@ -127,6 +129,9 @@ pub fn image_bytes(doc: &Document, i: usize) -> Option<Vec<u8>> {
 /// Decode the alpha of `bytes` (PNG, JPEG or WebP). `Ok(None)`: the image has no alpha
 /// channel; `Err`: it cannot be decoded here.
 pub fn decode_alpha(bytes: &[u8]) -> Result<Option<AlphaMap>, String> {
+    if let Some(decoded) = png_alpha(bytes) {
+        return decoded;
+    }
     let reader = image::ImageReader::new(std::io::Cursor::new(bytes))
         .with_guessed_format()
         .map_err(|e| e.to_string())?;
@@ -151,12 +156,56 @@ pub fn decode_alpha(bytes: &[u8]) -> Result<Option<AlphaMap>, String> {
     if !img.color().has_alpha() {
         return Ok(None);
     }
-    let rgba = img.to_rgba8();
+    // `into_rgba8` keeps an RGBA8 image's buffer instead of copying it.
+    let rgba = img.into_rgba8();
     Ok(Some(AlphaMap {
         width: w,
         height: h,
-        alpha: rgba.pixels().map(|p| p.0[3]).collect(),
+        alpha: rgba.as_raw().chunks_exact(4).map(|p| p[3]).collect(),
     }))
+}
+
+/// The alpha of an 8-bit (or less), non-interlaced PNG, read a row at a time so that the
+/// colour channels are never held whole (a 2k RGBA image is 16 MiB of them). `None`: another
+/// kind of image (JPEG, WebP, a 16-bit or interlaced PNG), for `image` to decode.
+fn png_alpha(bytes: &[u8]) -> Option<Result<Option<AlphaMap>, String>> {
+    let mut decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    decoder.set_transformations(png::Transformations::EXPAND);
+    decoder.set_limits(png::Limits {
+        bytes: (MAX_DECODED_TEXELS * 4) as usize,
+    });
+    let mut reader = decoder.read_info().ok()?;
+    let info = reader.info();
+    let (w, h) = (info.width, info.height);
+    if info.interlaced || info.bit_depth == png::BitDepth::Sixteen {
+        return None;
+    }
+    if u64::from(w) * u64::from(h) > MAX_DECODED_TEXELS {
+        return Some(Err(format!("{w}x{h} texels is more than celhull decodes")));
+    }
+    let channels = match reader.output_color_type() {
+        (png::ColorType::Rgba, png::BitDepth::Eight) => 4,
+        (png::ColorType::GrayscaleAlpha, png::BitDepth::Eight) => 2,
+        (png::ColorType::Rgba | png::ColorType::GrayscaleAlpha, _) => return None,
+        _ => return Some(Ok(None)),
+    };
+    let texels = w as usize * h as usize;
+    let mut alpha = Vec::with_capacity(texels);
+    while alpha.len() < texels {
+        match reader.next_row() {
+            Ok(Some(row)) => {
+                let pixels = row.data().chunks_exact(channels).take(w as usize);
+                alpha.extend(pixels.map(|p| p[channels - 1]));
+            }
+            Ok(None) => return Some(Err("the PNG ends before its last row".into())),
+            Err(e) => return Some(Err(e.to_string())),
+        }
+    }
+    Some(Ok(Some(AlphaMap {
+        width: w,
+        height: h,
+        alpha,
+    })))
 }
 
 /// Decide, for every material of `doc`, what its alpha does to its hull.
@@ -375,5 +424,77 @@ mod tests {
         .unwrap();
         assert_eq!(decode_alpha(&rgb).unwrap(), None);
         assert!(decode_alpha(b"\xABKTX 20\xBB\r\n\x1A\n rest").is_err());
+    }
+
+    /// A PNG of `w` x `h` texels in `color` at `depth`, optionally with a palette and tRNS.
+    fn encoded(
+        (w, h): (u32, u32),
+        color: png::ColorType,
+        depth: png::BitDepth,
+        data: &[u8],
+        palette: Option<(&[u8], &[u8])>,
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut e = png::Encoder::new(&mut out, w, h);
+        e.set_color(color);
+        e.set_depth(depth);
+        if let Some((plte, trns)) = palette {
+            e.set_palette(plte.to_vec());
+            e.set_trns(trns.to_vec());
+        }
+        let mut writer = e.write_header().unwrap();
+        writer.write_image_data(data).unwrap();
+        writer.finish().unwrap();
+        out
+    }
+
+    /// The alpha the `image` crate reads (what the row-by-row reader must agree with).
+    fn image_alpha(bytes: &[u8]) -> Vec<u8> {
+        let img = image::load_from_memory(bytes).unwrap();
+        img.to_rgba8().pixels().map(|p| p.0[3]).collect()
+    }
+
+    #[test]
+    fn png_alpha_read_by_rows_is_the_alpha_image_reads() {
+        use png::{BitDepth::*, ColorType::*};
+        let (w, h) = (5u32, 3u32);
+        let rgba: Vec<u8> = (0..w * h * 4).map(|i| (i * 37 % 256) as u8).collect();
+        let ga: Vec<u8> = (0..w * h * 2).map(|i| (i * 53 % 256) as u8).collect();
+        let indices: Vec<u8> = (0..w * h).map(|i| (i % 3) as u8).collect();
+        let plte = [255u8, 0, 0, 0, 255, 0, 0, 0, 255];
+        let rgba16: Vec<u8> = (0..w * h * 8).map(|i| (i * 29 % 256) as u8).collect();
+        let cases = [
+            ("RGBA8", encoded((w, h), Rgba, Eight, &rgba, None), true),
+            (
+                "GA8",
+                encoded((w, h), GrayscaleAlpha, Eight, &ga, None),
+                true,
+            ),
+            (
+                "indexed with tRNS",
+                encoded((w, h), Indexed, Eight, &indices, Some((&plte, &[0, 128]))),
+                true,
+            ),
+            // Left to `image` (as interlaced images are): 16 bits.
+            (
+                "RGBA16",
+                encoded((w, h), Rgba, Sixteen, &rgba16, None),
+                false,
+            ),
+        ];
+        for (name, bytes, by_rows) in cases {
+            assert_eq!(png_alpha(&bytes).is_some(), by_rows, "{name}");
+            let a = decode_alpha(&bytes).unwrap().unwrap();
+            assert_eq!((a.width, a.height), (w, h), "{name}");
+            assert_eq!(a.alpha, image_alpha(&bytes), "{name}");
+        }
+        // No alpha: none, by rows too.
+        let rgb = encoded((1, 1), Rgb, Eight, &[1, 2, 3], None);
+        assert_eq!(png_alpha(&rgb).map(Result::unwrap), Some(None));
+        // A PNG cut short says so rather than giving a short mask.
+        let noise: Vec<u8> = (0..64u32 * 64 * 4).map(|i| (i * i % 251) as u8).collect();
+        let cut = &encoded((64, 64), Rgba, Eight, &noise, None);
+        assert!(png_alpha(cut).is_some_and(|a| a.is_ok()));
+        assert!(decode_alpha(&cut[..cut.len() / 2]).is_err());
     }
 }

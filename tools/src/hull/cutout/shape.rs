@@ -5,7 +5,7 @@ use super::Cutout;
 
 /// Texels sampled at most when measuring one part's visible shape (a larger part is sampled
 /// on a coarser grid).
-pub const MAX_SHAPE_SAMPLES: u64 = 1 << 20;
+pub const MAX_SHAPE_SAMPLES: u64 = 1 << 18;
 
 /// The visible thickness of a cut-out part, in world units: twice the area of what its
 /// triangles show of the cutout (texels at or above the threshold) over that shape's
@@ -18,7 +18,7 @@ pub const MAX_SHAPE_SAMPLES: u64 = 1 << 20;
 /// part shows no contour (nothing cut inside it, or nothing kept).
 ///
 /// Cost: one test per texel its triangles cover (at most [`MAX_SHAPE_SAMPLES`], on a coarser
-/// grid beyond), four neighbour reads per kept texel; `seen` (one slot per texel, reused
+/// grid beyond), four neighbour reads per kept texel; `seen` (one slot per sampled texel, reused
 /// across parts with a new `stamp`) keeps overlapping triangles from counting twice.
 pub fn visible_thickness(
     cutout: &Cutout,
@@ -32,7 +32,6 @@ pub fn visible_thickness(
     if w == 0 || h == 0 || !(texel_world[0] > 0.0 && texel_world[1] > 0.0) {
         return None;
     }
-    seen.resize((w * h) as usize, 0);
     let threshold = cutout.threshold();
     let wrap = |c: i64, n: i64, repeat: bool| -> Option<i64> {
         if repeat {
@@ -58,6 +57,13 @@ pub fn visible_thickness(
         })
         .sum();
     let step = ((covered / MAX_SHAPE_SAMPLES as f64).sqrt().ceil() as i64).max(1);
+    // One slot per sampled texel (a step x step block), not per texel of the image.
+    let grid_w = (w + step - 1) / step;
+    seen.resize((grid_w * ((h + step - 1) / step)) as usize, 0);
+    let slot = |i: usize| {
+        let (x, y) = (i as i64 % w, i as i64 / w);
+        ((y / step) * grid_w + x / step) as usize
+    };
     let (mut area, mut perimeter) = (0.0f64, 0.0f64);
     for [a, b, c] in &tris {
         let d = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1]);
@@ -77,9 +83,9 @@ pub fn visible_thickness(
                 if edge(a, b) >= 0.0
                     && edge(b, c) >= 0.0
                     && edge(c, a) >= 0.0
-                    && let Some(i) = at(x, y).filter(|&i| seen[i] != stamp)
+                    && let Some(i) = at(x, y).filter(|&i| seen[slot(i)] != stamp)
                 {
-                    seen[i] = stamp;
+                    seen[slot(i)] = stamp;
                     if kept(i) {
                         area += texel_world[0] * texel_world[1];
                         // An edge to a cut-away neighbour is the alpha contour (one
