@@ -88,7 +88,8 @@ const FAR: f64 = 1e18;
 /// Cost: an exact distance transform, O(texels) time, over the image padded by `radius`.
 pub fn grow(map: &AlphaMap, threshold: u8, radius: [f32; 2], repeat: [bool; 2]) -> Vec<u8> {
     let seeds: Vec<bool> = map.alpha.iter().map(|&a| a >= threshold).collect();
-    grown(map.width, map.height, &seeds, radius, repeat)
+    let mut scratch = Scratch::default();
+    grown(&mut scratch, map.width, map.height, &seeds, radius, repeat)
         .into_iter()
         .map(|g| if g { 255 } else { 0 })
         .collect()
@@ -237,18 +238,21 @@ fn grow_limited(
         return grow(map, threshold, radius, repeat);
     }
     // The squared distance of every texel to the nearest cut one, up to the widest disc.
-    let cut: Vec<bool> = kept.iter().map(|&k| !k).collect();
     let reach = widest + 1.0;
-    let to_cut = squared_distances(
+    let mut scratch = Scratch::default();
+    scratch.start.clear();
+    scratch
+        .start
+        .extend(kept.iter().map(|&k| if k { FAR } else { 0.0 }));
+    squared_distances(
+        &mut scratch,
         map.width,
         map.height,
-        &cut.iter()
-            .map(|&c| if c { 0.0 } else { FAR })
-            .collect::<Vec<_>>(),
         [1.0, sy],
         [reach, reach / sy],
         repeat,
     );
+    let to_cut = std::mem::take(&mut scratch.result);
     // Per kept texel, the line it allows: the radius of the widest level whose opening
     // covers it, and at least the widest level of at most `unlimited`.
     let floor = levels
@@ -256,25 +260,26 @@ fn grow_limited(
         .map(|l| l.0)
         .find(|&g| g <= unlimited * (1.0 + 1e-9))
         .unwrap_or(0.0);
-    let growth = allowed_growth(map, &to_cut, &levels, floor, sy, repeat);
+    let growth = allowed_growth(&mut scratch, map, &to_cut, &levels, floor, sy, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
     // kept texels c is at most 0, one distance transform for all levels (it takes any
     // values at the seeds).
-    let start: Vec<f64> = kept
-        .iter()
-        .zip(&growth)
-        .map(|(&k, &g)| if k { -g * g } else { FAR })
-        .collect();
-    let power = squared_distances(
+    scratch.start.clear();
+    scratch.start.extend(
+        kept.iter()
+            .zip(&growth)
+            .map(|(&k, &g)| if k { -g * g } else { FAR }),
+    );
+    squared_distances(
+        &mut scratch,
         map.width,
         map.height,
-        &start,
         [1.0, sy],
         [rx, rx / sy],
         repeat,
     );
     let tolerance = 1e-9 * rx * rx; // texels exactly a line away are inside
-    for (o, d) in out.iter_mut().zip(power) {
+    for (o, &d) in out.iter_mut().zip(&scratch.result) {
         if d <= tolerance {
             *o = 255;
         }
@@ -304,6 +309,7 @@ fn growth_levels(rx: f64, sy: f64, frac: f32) -> Vec<(f64, f64)> {
 /// which every texel keeps) whose opening covers it. `to_cut` is each texel's squared
 /// distance to the nearest cut texel.
 fn allowed_growth(
+    scratch: &mut Scratch,
     map: &AlphaMap,
     to_cut: &[f64],
     levels: &[(f64, f64)],
@@ -324,6 +330,7 @@ fn allowed_growth(
         }
         // ... and the texels they cover (the opening).
         let opened = grown(
+            scratch,
             map.width,
             map.height,
             &centres,
@@ -342,6 +349,7 @@ fn allowed_growth(
 
 /// The texels within `radius` (an ellipse, in texels along x and y) of a seed.
 fn grown(
+    scratch: &mut Scratch,
     width: u32,
     height: u32,
     seeds: &[bool],
@@ -351,21 +359,22 @@ fn grown(
     let [rx, ry] = radius.map(|r| f64::from(r.max(1e-3)));
     // Distances are in units of the radius: inside the ellipse is within 1.
     let r2 = 1.0 + 1e-9; // texels exactly a radius away are inside
-    let start: Vec<f64> = seeds.iter().map(|&s| if s { 0.0 } else { FAR }).collect();
+    scratch.start.clear();
+    scratch
+        .start
+        .extend(seeds.iter().map(|&s| if s { 0.0 } else { FAR }));
     squared_distances(
+        scratch,
         width,
         height,
-        &start,
         [1.0 / rx, 1.0 / ry],
         [rx, ry],
         repeat,
-    )
-    .into_iter()
-    .map(|d| d <= r2)
-    .collect()
+    );
+    scratch.result.iter().map(|&d| d <= r2).collect()
 }
 
-/// The least, over texels c, of `start[c]` plus the squared distance to c, with one texel
+/// Into `scratch.result`: the least, over texels c, of `scratch.start[c]` plus the squared distance to c, with one texel
 /// `unit[0]` long along x and `unit[1]` along y: with `start` 0 at seeds and [`FAR`]
 /// elsewhere, the squared distance to the nearest seed. Exact up to `reach` texels along x
 /// and y. The image is padded by `reach` on every side (wrapped where `repeat`
@@ -377,17 +386,23 @@ fn grown(
 /// and writes whole cache lines, and blocks of lines run in parallel (each line is computed
 /// alone, so the result does not depend on the threads).
 fn squared_distances(
+    scratch: &mut Scratch,
     width: u32,
     height: u32,
-    start: &[f64],
     unit: [f64; 2],
     reach: [f64; 2],
     repeat: [bool; 2],
-) -> Vec<f64> {
+) {
     use rayon::prelude::*;
     let (w, h) = (width as usize, height as usize);
+    let Scratch {
+        start,
+        by_column,
+        result,
+    } = scratch;
     if w == 0 || h == 0 {
-        return Vec::new();
+        result.clear();
+        return;
     }
     let pad = |r: f64, n: usize| {
         if r.is_finite() && r > 0.0 {
@@ -410,7 +425,8 @@ fn squared_distances(
     let columns: Vec<usize> = (0..pw).map(|x| pick(x, px, w, repeat[0])).collect();
     let scratch = |n: usize| (vec![0usize; n], vec![0.0f64; n + 1], vec![0.0f64; n]);
     // First pass, along y: the padded image by columns, LINES columns to a block.
-    let mut by_column = vec![0.0f64; pw * ph];
+    // Every value is written below: resizing only fills what the buffer has not held yet.
+    by_column.resize(pw * ph, 0.0);
     by_column
         .par_chunks_mut(ph * LINES)
         .enumerate()
@@ -438,7 +454,8 @@ fn squared_distances(
         });
     // Second pass, along x, over the image's own rows only (the padding rows were only
     // there for the first pass), LINES rows to a block.
-    let mut result = vec![0.0f64; w * h];
+    result.resize(w * h, 0.0);
+    let by_column = &by_column[..];
     result
         .par_chunks_mut(w * LINES)
         .enumerate()
@@ -458,7 +475,18 @@ fn squared_distances(
                 out[b * w..(b + 1) * w].copy_from_slice(&row[px..px + w]);
             }
         });
-    result
+}
+
+/// The buffers of [`squared_distances`], kept across the transforms of one mask: reused,
+/// their pages are touched once rather than mapped afresh for every transform.
+#[derive(Default)]
+struct Scratch {
+    /// The values the transform starts from, one per texel.
+    start: Vec<f64>,
+    /// The first pass's result over the padded image, by columns.
+    by_column: Vec<f64>,
+    /// The transform, one value per texel.
+    result: Vec<f64>,
 }
 
 /// Lines per block in [`squared_distances`]: 8 f64 are one 64-byte cache line.

@@ -5,7 +5,7 @@ use super::Cutout;
 
 /// Texels sampled at most when measuring one part's visible shape (a larger part is sampled
 /// on a coarser grid).
-pub const MAX_SHAPE_SAMPLES: u64 = 1 << 18;
+pub const MAX_SHAPE_SAMPLES: u64 = 1 << 16;
 
 /// The visible thickness of a cut-out part, in world units: twice the area of what its
 /// triangles show of the cutout (texels at or above the threshold) over that shape's
