@@ -140,7 +140,8 @@ pub const COARSE_ERROR: f64 = 0.125;
 /// sides), as coarse as keeps the contour within [`COARSE_ERROR`] of the line. A coarse texel
 /// is kept where any texel of its block is (so the hull still covers the body) and grows by
 /// the line less the half block its kept texels lie within, on average; the floor of
-/// [`UNLIMITED_TEXELS`] stays in the image's own texels. Returns the mask and its size.
+/// [`UNLIMITED_TEXELS`] stays in the image's own texels (one coarse texel where that is finer
+/// than the grid). Returns the mask and its size.
 ///
 /// Cost: one read of the image, then [`grow_by_local_thickness`] over k^2 fewer texels.
 pub fn grow_at_line_resolution(
@@ -254,12 +255,13 @@ fn grow_limited(
     );
     let to_cut = std::mem::take(&mut scratch.result);
     // Per kept texel, the line it allows: the radius of the widest level whose opening
-    // covers it, and at least the widest level of at most `unlimited`.
+    // covers it, and at least the widest level of at most `unlimited` (on a coarse grid,
+    // where that can be under the least level, one texel: the finest line it can draw).
     let floor = levels
         .iter()
         .map(|l| l.0)
         .find(|&g| g <= unlimited * (1.0 + 1e-9))
-        .unwrap_or(0.0);
+        .unwrap_or(unlimited.max(1.0));
     let growth = allowed_growth(&mut scratch, map, &to_cut, &levels, floor, sy, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
     // kept texels c is at most 0, one distance transform for all levels (it takes any
@@ -715,14 +717,11 @@ mod tests {
             (reach - exact).abs() <= slack,
             "{reach} vs {exact} +- {slack}"
         );
-        // The wire grows by far less than the line: its line fits its own thickness (at
-        // the coarse grid, one coarse texel, and at most the floor of UNLIMITED_TEXELS
-        // texels and a coarse texel more each side).
-        let across = (760..850).filter(|&x| at(x, 500) == 255).count() as f32;
-        assert!(across < 2.0 * line, "the wire's band is {across} texels");
-        assert!(
-            across <= (k as f32) * 3.0,
-            "the wire's band is {across} texels"
-        );
+        // The wire grows by far less than the line, but keeps a line of one coarse texel each
+        // side (the floor of UNLIMITED_TEXELS of the image's texels is finer than the grid):
+        // its coarse texel and one more each side, 3 coarse texels across.
+        let across = (760..850).filter(|&x| at(x, 500) == 255).count() as u32;
+        assert_eq!(across, 3 * k, "the wire's band");
+        assert!((across as f32) < 2.0 * line);
     }
 }
