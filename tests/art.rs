@@ -452,3 +452,37 @@ fn a_cutout_solid_keeps_its_silhouette_line_where_a_cutout_card_is_thinned_to_wh
         );
     }
 }
+
+#[test]
+fn a_double_sided_lid_wound_inward_is_turned_outward() {
+    // The lid's faces point into the pot; its material is double-sided. Taken by its winding it
+    // enclosed negative volume (a room: a card, no line on its knob); by its geometry it is a
+    // dome with a knob, a solid, and gets the inverted hull outward.
+    let dir = tempfile::tempdir().unwrap();
+    let (g, stderr) = bake(
+        &asset("inward-lid.glb"),
+        &dir.path().join("lid.glb"),
+        &["-v"],
+    );
+    assert!(
+        stderr.contains("mesh 1: 1 double-sided part is wound inward"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("belong to cards"),
+        "the lid is no card: {stderr}"
+    );
+    // The knob's top (the highest body point, on the axis) has its hull above it.
+    let (_, h) = hull_pairs(&g.json, 1)[0];
+    let prim = &g.json["meshes"][1]["primitives"][h];
+    let top = g
+        .vec3(prim["attributes"]["POSITION"].as_u64().unwrap() as usize)
+        .into_iter()
+        .map(|p| p[1])
+        .fold(f32::NEG_INFINITY, f32::max);
+    let width = g.json["extras"]["celhull"]["width"].as_f64().unwrap() as f32;
+    assert!(
+        top > 1.08 + 0.3 * width,
+        "the hull's top {top} against the knob's 1.08"
+    );
+}

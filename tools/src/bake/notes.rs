@@ -16,6 +16,8 @@ pub(super) struct MeshNotes {
     pub(super) thinned_by_shape: usize,
     pub(super) wall_triangles: usize,
     pub(super) thinnest: f32,
+    /// Parts turned round (double-sided, wound inward): oriented outward by their geometry.
+    pub(super) turned: usize,
     /// Body primitives with nothing left to outline (every triangle's width factor is 0).
     pub(super) empty_primitives: Vec<usize>,
     /// What `--simplify-hull` did to each hull primitive it simplified.
@@ -68,6 +70,14 @@ impl MeshNotes {
             out.push(format!(
                 "mesh {m}: {} vertices in folds get a longer offset (up to {:.2}x) to keep the width from the faces around them",
                 self.lengthened, self.longest
+            ));
+        }
+        if self.turned > 0 {
+            out.push(format!(
+                "mesh {m}: {} double-sided {} wound inward (enclosing negative volume): oriented outward by {} geometry, as the winding of a double-sided material says nothing about which side is out",
+                self.turned,
+                if self.turned == 1 { "part is" } else { "parts are" },
+                if self.turned == 1 { "its" } else { "their" }
             ));
         }
         if self.thinned > 0 {

@@ -82,7 +82,7 @@ pub(super) fn prepare(
         ..Default::default()
     };
     // Cutout parts split hull vertices where the body's UVs split: keep the body's corners.
-    let corners = s
+    let mut corners = s
         .parts
         .iter()
         .any(|p| p.cutout.is_some())
@@ -90,6 +90,13 @@ pub(super) fn prepare(
     let welded = weld_surface(&mut s, placement, &mut notes);
     let components = parts::components(welded.positions.len(), &s.triangles);
     notes.parts = components.count;
+    orient(
+        &mut s,
+        &welded,
+        &components,
+        corners.as_deref_mut(),
+        &mut notes,
+    );
 
     // Per welded vertex: skin, width factor and boundary tilt, from its first body vertex.
     let joints: Vec<Vec<[u16; 4]>> = s.joints.iter().map(|j| gather(&welded, j)).collect();
@@ -172,6 +179,34 @@ fn weld_surface(s: &mut Surface, placement: &Placement, notes: &mut MeshNotes) -
     }
     notes.skin_conflicts = skin_conflicts(s, &welded);
     welded
+}
+
+/// Turn round the double-sided parts that are wound inward (see
+/// [`cards::orient_double_sided`]), and the body corners of their triangles with them.
+fn orient(
+    s: &mut Surface,
+    welded: &Welded,
+    components: &Components,
+    corners: Option<&mut [[u32; 3]]>,
+    notes: &mut MeshNotes,
+) {
+    if !s.parts.iter().any(|p| p.double_sided) {
+        return;
+    }
+    let mut double = vec![false; s.triangles.len()];
+    for part in s.parts.iter().filter(|p| p.double_sided) {
+        double[part.triangles.clone()].fill(true);
+    }
+    let (turned, count) =
+        cards::orient_double_sided(&welded.positions, &mut s.triangles, components, |t| {
+            double[t]
+        });
+    notes.turned = count;
+    if let Some(corners) = corners {
+        for (c, _) in corners.iter_mut().zip(&turned).filter(|(_, t)| **t) {
+            c.swap(1, 2);
+        }
+    }
 }
 
 /// `data` (one value per body vertex) for each welded vertex, from the first body vertex

@@ -91,6 +91,68 @@ pub fn card_vertices(
     parts.of.iter().map(|&c| card[c as usize]).collect()
 }
 
+/// A double-sided part is turned round when the volume it encloses is below this share of its
+/// area to the power 1.5 (a hemisphere wound inward: -0.13; a flat sheet: about 0).
+pub const TURN_VOLUME: f64 = -0.01;
+
+/// Orient double-sided parts outward by their geometry: turn over the triangles of every
+/// component whose triangles are all `double_sided` and that encloses negative volume,
+/// measured from its area-weighted centre (a lid or a bowl whose exporter wound it inward). A
+/// double-sided material is seen from both sides, so its winding says nothing about which
+/// side is outside; a single-sided part's does (a room's walls face in), and is kept. Returns,
+/// per triangle, whether it was turned, and how many components were.
+///
+/// Cost: two passes over the triangles.
+pub fn orient_double_sided(
+    positions: &[Vec3],
+    triangles: &mut [[u32; 3]],
+    parts: &Components,
+    double_sided: impl Fn(usize) -> bool,
+) -> (Vec<bool>, usize) {
+    let n = parts.count;
+    let mut all_double = vec![true; n];
+    let mut centre = vec![(DVec3::ZERO, 0.0f64); n];
+    for (i, t) in triangles.iter().enumerate() {
+        let c = parts.of[t[0] as usize] as usize;
+        all_double[c] &= double_sided(i);
+        let [a, b, cc] = t.map(|v| positions[v as usize].as_dvec3());
+        let area = (b - a).cross(cc - a).length();
+        if area.is_finite() {
+            centre[c].0 += (a + b + cc) / 3.0 * area;
+            centre[c].1 += area;
+        }
+    }
+    let mut volume = vec![0.0f64; n];
+    for t in triangles.iter() {
+        let c = parts.of[t[0] as usize] as usize;
+        if !all_double[c] || centre[c].1 <= 0.0 {
+            continue;
+        }
+        let o = centre[c].0 / centre[c].1;
+        let [a, b, cc] = t.map(|v| positions[v as usize].as_dvec3() - o);
+        let v = a.dot(b.cross(cc));
+        if v.is_finite() {
+            volume[c] += v / 6.0;
+        }
+    }
+    // Half the summed cross products is the area.
+    let turn: Vec<bool> = (0..n)
+        .map(|c| {
+            all_double[c]
+                && centre[c].1 > 0.0
+                && volume[c] < TURN_VOLUME * (centre[c].1 / 2.0).powf(1.5)
+        })
+        .collect();
+    let mut turned = vec![false; triangles.len()];
+    for (i, t) in triangles.iter_mut().enumerate() {
+        if turn[parts.of[t[0] as usize] as usize] {
+            t.swap(1, 2);
+            turned[i] = true;
+        }
+    }
+    (turned, turn.iter().filter(|&&t| t).count())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -109,6 +171,42 @@ mod tests {
             .map(|&[a, b, c]| if outward { [a, b, c] } else { [a, c, b] })
             .collect();
         (p, t)
+    }
+
+    #[test]
+    fn double_sided_parts_wound_inward_are_turned_outward_and_single_sided_ones_kept() {
+        let orient = |p: &[Vec3], t: &mut Vec<[u32; 3]>, double: &dyn Fn(usize) -> bool| {
+            let parts = crate::hull::parts::components(p.len(), t);
+            orient_double_sided(p, t, &parts, double)
+        };
+        // Wound inward and double-sided: every triangle turned, one part.
+        let (p, mut t) = lidless_box(false);
+        let before = t.clone();
+        let (turned, count) = orient(&p, &mut t, &|_| true);
+        assert_eq!(count, 1);
+        assert!(turned.iter().all(|&x| x));
+        assert_eq!(t, lidless_box(true).1, "now wound outward");
+        // Single-sided (a room): its winding says which side is out, and is kept.
+        let mut t = before.clone();
+        let (_, count) = orient(&p, &mut t, &|_| false);
+        assert_eq!((count, &t), (0, &before));
+        // One single-sided triangle in the part is enough to keep it.
+        let mut t = before.clone();
+        let (_, count) = orient(&p, &mut t, &|i| i != 3);
+        assert_eq!(count, 0);
+        // Wound outward already, or flat (a quad encloses no volume): kept.
+        let (p, mut t) = lidless_box(true);
+        assert_eq!(orient(&p, &mut t, &|_| true).1, 0);
+        let quad = [Vec3::ZERO, Vec3::X, Vec3::ONE.with_z(0.0), Vec3::Y];
+        let mut t = vec![[0, 1, 2], [0, 2, 3]];
+        for flip in [false, true] {
+            if flip {
+                t.iter_mut().for_each(|t| t.swap(1, 2));
+            }
+            let before = t.clone();
+            let (_, count) = orient(&quad, &mut t, &|_| true);
+            assert_eq!((count, &t), (0, &before));
+        }
     }
 
     #[test]

@@ -509,6 +509,67 @@ pub fn lid_in_bowl() -> Document {
     doc
 }
 
+/// A pot (a closed solid: outside up from the foot, over the rim, inside down) whose opening is
+/// `opening` across at height `rim`.
+fn pot(foot: f64, belly: f64, opening: f64, rim: f64) -> MeshData {
+    let mut profile = vec![(0.0, 0.0), (foot, 0.0)];
+    for k in 1..=8 {
+        let a = PI * f64::from(k) / 8.0;
+        let r = opening + (belly - opening) * a.sin() + (foot - opening) * (1.0 - a / PI) * 0.3;
+        profile.push((r, rim * f64::from(k) / 8.0));
+    }
+    profile.push((opening - 0.03, rim));
+    profile.push((opening - 0.05, rim * 0.9));
+    profile.push((0.0, rim * 0.9));
+    lathe(&profile, 40)
+}
+
+/// A teapot-style pot with its lid: the lid is one open sheet (a dome 50 degrees across with a
+/// knob on a thin neck) whose faces are wound inward, towards the pot, with a double-sided
+/// material, as some exporters write lids: its winding says nothing about which side is out.
+pub fn inward_lid() -> Document {
+    let mut doc = new_doc("inward-lid");
+    let glaze = material(
+        &mut doc,
+        json!({"name": "glaze", "pbrMetallicRoughness": {"baseColorFactor": [0.25, 0.5, 0.4, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.4}}),
+    );
+    let lid_mat = material(
+        &mut doc,
+        json!({"name": "lid", "doubleSided": true, "pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.8, 0.5, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.4}}),
+    );
+    let body = pot(0.5, 0.85, 0.55, 0.8);
+    let radius = 0.54 / 50f64.to_radians().sin();
+    let centre = 0.8 - radius * 50f64.to_radians().cos();
+    let mut lid = vec![
+        (0.0, 1.08),
+        (0.06, 1.075),
+        (0.085, 1.05),
+        (0.08, 1.02),
+        (0.03, 1.0),
+        (0.03, 0.97),
+    ];
+    let first = (0.04 / radius).asin();
+    for k in 0..=12 {
+        let a = first + (50f64.to_radians() - first) * f64::from(k) / 12.0;
+        lid.push((radius * a.sin(), centre + radius * a.cos()));
+    }
+    // The profile runs outward and down: lathe's faces then face inward (towards the axis and
+    // down into the pot), which is what this sample is about; no `flip`.
+    let lid = lathe(&lid, 40);
+    let b = primitive(&mut doc, &body, glaze);
+    let l = primitive(&mut doc, &lid, lid_mat);
+    doc.push("meshes", json!({"name": "pot", "primitives": [b]}));
+    doc.push("meshes", json!({"name": "lid", "primitives": [l]}));
+    finish(
+        &mut doc,
+        vec![
+            json!({"name": "pot", "mesh": 0}),
+            json!({"name": "lid", "mesh": 1}),
+        ],
+    );
+    doc
+}
+
 /// The real-art samples, by file name.
 pub fn all() -> Vec<(&'static str, Document)> {
     vec![
@@ -518,5 +579,6 @@ pub fn all() -> Vec<(&'static str, Document)> {
         ("glass-cup.glb", glass_cup()),
         ("small-parts.glb", small_parts()),
         ("lid-in-bowl.glb", lid_in_bowl()),
+        ("inward-lid.glb", inward_lid()),
     ]
 }
