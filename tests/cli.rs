@@ -1029,3 +1029,40 @@ fn obj_groups_materials_textures_and_ngons() {
         reports[0].messages
     );
 }
+
+#[test]
+fn bench_cutout_bakes_a_generated_mask_quad_both_ways() {
+    let out = celhull(&["bench", "--cutout", "128", "--runs", "1"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // | MASK quad | input | output | follow | ignore | ratio |: the output holds the grown
+    // mask the cut-out hull reads, so it is larger than the input.
+    let row = text
+        .lines()
+        .find(|l| l.starts_with("| 128x128 texels"))
+        .unwrap_or_else(|| panic!("no row:\n{text}"));
+    let cells: Vec<f64> = row
+        .split('|')
+        .filter_map(|c| {
+            c.split_whitespace()
+                .next()?
+                .trim_end_matches('x')
+                .parse()
+                .ok()
+        })
+        .collect();
+    assert_eq!(cells.len(), 5, "{row}");
+    assert!(
+        cells[1] > cells[0],
+        "output {} KiB, input {} KiB",
+        cells[1],
+        cells[0]
+    );
+    for bad in [["--cutout", "0"], ["--cutout", "9000"]] {
+        assert_eq!(celhull(&["bench", bad[0], bad[1]]).status.code(), Some(2));
+    }
+}

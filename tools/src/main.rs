@@ -200,6 +200,10 @@ struct BenchArgs {
     /// Also time bakes with this --simplify-hull error, in the same rounds (a row of its own).
     #[arg(long, value_name = "E", conflicts_with = "batch")]
     simplify_hull: Option<f32>,
+    /// Bench a generated MASK quad with a SIZE x SIZE cut-out texture instead: whole bakes
+    /// against the same bakes with --alpha-cutout ignore.
+    #[arg(long, value_name = "SIZE", conflicts_with_all = ["dir", "batch", "simplify_hull"])]
+    cutout: Option<u32>,
 }
 
 /// The command line, with each bake setting's default (from `BakeOptions::default()`, the one
@@ -476,79 +480,15 @@ fn dry_run(jobs: &[Job], settings: &Settings, verbosity: Verbosity) -> Result<()
                 continue;
             }
         };
-        print!("{}", explain_file(&job.options, &typed));
+        print!(
+            "{}",
+            celhull::settings::explain::explain_file(&job.options, &typed)
+        );
     }
     if failed > 0 {
         return Err(Failure::Reported);
     }
     Ok(())
-}
-
-/// The effective options of a file, its meshes and their materials, each with what set it.
-fn explain_file(options: &BakeOptions, typed: &gltf::Document) -> String {
-    use std::fmt::Write as _;
-    let mut out = String::new();
-    let settings = |out: &mut String, indent: &str, list: Vec<(String, String, String)>| {
-        for (key, value, source) in list {
-            let _ = writeln!(out, "{indent}{key} = {value}  [{source}]");
-        }
-    };
-    let file = options.for_file();
-    let file_keys: Vec<&str> = celhull::settings::options::FILE_KEYS
-        .iter()
-        .copied()
-        .chain(["width"])
-        .collect();
-    let all = celhull::settings::explain::explain(&file, &options.file_set_by());
-    let _ = writeln!(out, "  file");
-    settings(
-        &mut out,
-        "    ",
-        all.into_iter()
-            .filter(|(k, _, _)| file_keys.contains(&k.as_str()))
-            .collect(),
-    );
-    let quoted = |name: Option<&str>, index: usize| match name {
-        Some(n) => format!("{n:?}"),
-        None => format!("#{index} (no name)"),
-    };
-    for mesh in typed.meshes() {
-        let m = options.for_mesh(mesh.name());
-        let _ = writeln!(out, "  mesh {}", quoted(mesh.name(), mesh.index()));
-        if let Some(why) = &m.excluded {
-            let _ = writeln!(out, "    no hull: {why}");
-            continue;
-        }
-        settings(
-            &mut out,
-            "    ",
-            celhull::settings::explain::explain(&m, &m.set_by),
-        );
-        let mut seen = std::collections::BTreeSet::new();
-        for prim in mesh.primitives() {
-            let material = prim.material();
-            if !seen.insert(material.index()) {
-                continue;
-            }
-            let label = match material.index() {
-                Some(i) => quoted(material.name(), i),
-                None => "(default material)".to_string(),
-            };
-            let p = options.for_part(mesh.name(), material.name());
-            let _ = writeln!(out, "    material {label}");
-            match &p.excluded {
-                Some(why) => {
-                    let _ = writeln!(out, "      no hull: {why}");
-                }
-                None => settings(
-                    &mut out,
-                    "      ",
-                    celhull::settings::explain::explain(&p, &p.set_by),
-                ),
-            }
-        }
-    }
-    out
 }
 
 /// `celhull check`: every output present and current, or a list of what is not.
@@ -649,26 +589,34 @@ fn inspect(args: InspectArgs) -> Result<(), Failure> {
 }
 
 fn bench(args: BenchArgs) -> Result<(), Failure> {
+    use celhull::frontend::bench;
+    let exe = || {
+        std::env::current_exe()
+            .map_err(|e| Failure::Usage(format!("cannot find the celhull binary: {e}")))
+    };
     if args.batch {
         if args.files == 0 || args.file_triangles < 8 {
             return Err(Failure::Usage(
                 "--files must be at least 1 and --file-triangles at least 8".into(),
             ));
         }
-        let exe = std::env::current_exe()
-            .map_err(|e| Failure::Usage(format!("cannot find the celhull binary: {e}")))?;
-        let result = celhull::frontend::bench::batch::run(
-            &exe,
-            args.files,
-            args.file_triangles,
-            args.threads,
-        )?;
-        print!("{}", celhull::frontend::bench::batch::to_table(&result));
+        let result = bench::batch::run(&exe()?, args.files, args.file_triangles, args.threads)?;
+        print!("{}", bench::batch::to_table(&result));
         return Ok(());
     }
-    if args.runs == 0 || args.triangles.iter().any(|&t| t < 8) {
+    if let Some(size) = args
+        .cutout
+        .filter(|&s| (1..=8192).contains(&s) && args.runs > 0)
+    {
+        print!(
+            "{}",
+            bench::cutout::to_table(&bench::cutout::run(&exe()?, size, args.runs)?)
+        );
+        return Ok(());
+    }
+    if args.runs == 0 || args.triangles.iter().any(|&t| t < 8) || args.cutout.is_some() {
         return Err(Failure::Usage(
-            "--runs must be at least 1 and --triangles at least 8".into(),
+            "--runs must be at least 1, --triangles at least 8 and --cutout 1 to 8192".into(),
         ));
     }
     if let Some(e) = args.simplify_hull {
@@ -679,19 +627,16 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         options.check().map_err(Failure::Usage)?;
     }
     if let Some(dir) = &args.dir {
-        let rows = celhull::frontend::bench::files::run(dir, args.runs, args.simplify_hull)?;
-        print!("{}", celhull::frontend::bench::files::to_table(&rows));
+        let rows = bench::files::run(dir, args.runs, args.simplify_hull)?;
+        print!("{}", bench::files::to_table(&rows));
         return Ok(());
     }
-    let rows = celhull::frontend::bench::run(&args.triangles, args.runs, args.simplify_hull)?;
+    let rows = bench::run(&args.triangles, args.runs, args.simplify_hull)?;
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&celhull::frontend::bench::to_json(&rows))
-                .unwrap_or_default()
-        );
+        let json = serde_json::to_string_pretty(&bench::to_json(&rows)).unwrap_or_default();
+        println!("{json}");
     } else {
-        print!("{}", celhull::frontend::bench::to_table(&rows));
+        print!("{}", bench::to_table(&rows));
     }
     Ok(())
 }

@@ -73,7 +73,7 @@ fn generate(dir: &Path, files: usize, triangles: usize) -> Result<Vec<PathBuf>> 
 
 /// Run `command`, returning its wall time, CPU time and peak RSS (its own, or its largest
 /// descendant's).
-fn timed(command: &mut Command) -> Result<(f64, f64, u64)> {
+pub(super) fn timed(command: &mut Command) -> Result<(f64, f64, u64)> {
     let start = Instant::now();
     let child = command
         .spawn()

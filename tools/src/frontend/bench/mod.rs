@@ -3,6 +3,7 @@
 //! the same on the models under a folder).
 
 pub mod batch;
+pub mod cutout;
 pub mod files;
 
 use crate::asset::document::Document;

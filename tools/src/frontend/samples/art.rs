@@ -570,6 +570,47 @@ pub fn inward_lid() -> Document {
     doc
 }
 
+/// A double-sided MASK quad whose `size` x `size` texture cuts out round leaves on stems a
+/// 512th of the image wide (4 texels at 2048): the cut-out bake's benchmark (`celhull bench
+/// --cutout`), too large for `assets/`.
+pub fn mask_quad(size: u32) -> Document {
+    let mut doc = new_doc("mask-quad");
+    let tex = png(size, size, |u, v| {
+        // Six stems across, each with a leaf every sixth of the height, alternating sides.
+        let stem = (u * 6.0).floor();
+        let x = (u * 6.0).fract() - 0.5;
+        let on_stem = x.abs() < 6.0 / 1024.0;
+        let row = (v * 6.0).floor();
+        let y = (v * 6.0).fract() - 0.5;
+        let side = if (stem + row) % 2.0 == 0.0 {
+            0.22
+        } else {
+            -0.22
+        };
+        let leaf = ((x - side) / 0.2).powi(2) + (y / 0.32).powi(2) < 1.0;
+        if on_stem || leaf {
+            [60, 140, 50, 255]
+        } else {
+            [60, 140, 50, 0]
+        }
+    });
+    let t = texture(
+        &mut doc,
+        "leaves",
+        &tex,
+        json!({"magFilter": 9729, "minFilter": 9987}),
+    );
+    let mat = material(
+        &mut doc,
+        json!({"name": "leaves", "alphaMode": "MASK", "doubleSided": true, "pbrMetallicRoughness": {"baseColorTexture": {"index": t}, "metallicFactor": 0.0, "roughnessFactor": 0.8}}),
+    );
+    let quad = grid(1.0, 1.0, 1, 1, |x, y| DVec3::new(x, y, 0.0));
+    let p = primitive(&mut doc, &quad, mat);
+    doc.push("meshes", json!({"name": "leaves", "primitives": [p]}));
+    finish(&mut doc, vec![json!({"name": "leaves", "mesh": 0})]);
+    doc
+}
+
 /// The real-art samples, by file name.
 pub fn all() -> Vec<(&'static str, Document)> {
     vec![
