@@ -26,6 +26,7 @@ Examples:
   celhull inspect model.outlined.glb --json
   celhull bench --triangles 100000,1000000
   celhull bench assets/ --simplify-hull 0.25
+  celhull bench --cutout 2048
 
 Exit status: 0 ok, 1 bad input (or the output could not be written), 2 usage error.";
 
