@@ -27,10 +27,18 @@ struct Stats {
     /// Vertices not held to the bound: the pose turns faces around them over.
     folded: usize,
     inside: usize,
+    /// Vertices at less than half the width from the surface or more than 2.05 widths (the
+    /// figure the feature-size issue gives: where the line thins to a third at a crease).
+    outside: usize,
 }
 
 impl Stats {
     fn add(&mut self, error: f32, crossed: bool) {
+        self.add_at(error, crossed, 1.0);
+    }
+    /// As `add`, with the vertex's distance to the surface in widths.
+    fn add_at(&mut self, error: f32, crossed: bool, widths: f32) {
+        self.outside += usize::from(!(0.5..=2.05).contains(&widths));
         self.worst = self.worst.max(error);
         self.checked += 1;
         self.within += usize::from(error <= 0.25);
@@ -42,6 +50,7 @@ impl Stats {
         self.within += o.within;
         self.folded += o.folded;
         self.inside += o.inside;
+        self.outside += o.outside;
     }
 }
 
@@ -177,9 +186,10 @@ fn check_pose(g: &Gltf, pose: &Pose, width: f32) -> PoseCheck {
                     > 0.5 * offset_at_rest.length();
                 let error = (nearest - width).abs() / width;
                 if sided {
-                    hull.add(
+                    hull.add_at(
                         error,
                         ((*hposed - body_posed).dot(normal) > 0.0) != baked_side,
+                        nearest / width,
                     );
                 } else {
                     // A rim's outer edge is mitered at corners of the boundary: what keeps the
@@ -268,7 +278,11 @@ fn hulls_follow_skins_and_morph_targets() {
     let mut table = Vec::new();
     let mut failures = Vec::new();
     let mut models_checked = 0;
-    for model in models_in(&corpus) {
+    // The corpus's and the generated walker.
+    let models = models_in(&corpus)
+        .into_iter()
+        .chain([root().join("assets").join("robot.glb")]);
+    for model in models {
         if ext(&model) == "obj" {
             continue;
         }
@@ -428,6 +442,15 @@ fn hulls_follow_skins_and_morph_targets() {
                 s.inside
             ));
         }
+        // And at most 2% of them at under half the width or over 2.05 widths (Fox: 1.0%).
+        if s.checked > 0 && s.outside * 50 > s.checked {
+            failures.push(format!(
+                "{} animations: {} of {} hull vertex-poses outside 0.5-2.05 widths",
+                model.display(),
+                s.outside,
+                s.checked
+            ));
+        }
         let r = &animated_rim;
         if r.checked > 0 && (r.within * 100 < r.checked * 65 || r.worst > 0.75) {
             failures.push(format!(
@@ -450,19 +473,21 @@ fn hulls_follow_skins_and_morph_targets() {
             )
         };
         table.push(format!(
-            "| {} | {} | {} | {:.2}% ({}) | {:.1}% | {} | {} |",
+            "| {} | {} | {} | {:.2}% ({}) | {:.1}% | {:.2}% ({:.2}% animated) | {} | {} |",
             label(&model),
             poses.len(),
             all_hull.checked,
             model_worst.0 * 100.0,
             model_worst.1,
             share(&all_hull),
+            100.0 * all_hull.outside as f64 / all_hull.checked.max(1) as f64,
+            100.0 * skinned_hull.outside as f64 / skinned_hull.checked.max(1) as f64,
             all_hull.inside,
             rim_cell
         ));
     }
     eprintln!(
-        "| model | poses | hull vertex-poses | worst width error (pose) | within 25% | crossed | rim vertex-poses / worst / within 25% |\n|---|---:|---:|---|---:|---:|---|\n{}",
+        "| model | poses | hull vertex-poses | worst width error (pose) | within 25% | outside 0.5-2.05 widths | crossed | rim vertex-poses / worst / within 25% |\n|---|---:|---:|---|---:|---:|---:|---|\n{}",
         table.join("\n")
     );
     assert!(
