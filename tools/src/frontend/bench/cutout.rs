@@ -3,6 +3,7 @@
 //! bake with the same bake under `--alpha-cutout ignore`, in the same run.
 
 use super::batch::timed;
+use super::median;
 use crate::error::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -27,7 +28,7 @@ pub struct CutoutBench {
 }
 
 /// Generate the quad (`samples::art::mask_quad`) and time `runs` bakes of each kind with the
-/// binary `exe`, alternating, after one untimed round of each.
+/// binary `exe`, alternating, after one untimed round of each (at least one timed run).
 pub fn run(exe: &Path, size: u32, runs: usize) -> Result<CutoutBench> {
     let dir = tempfile::tempdir().output_err(Path::new("."), "cannot create a temporary folder")?;
     let input = dir.path().join(format!("mask-quad-{size}.glb"));
@@ -40,25 +41,23 @@ pub fn run(exe: &Path, size: u32, runs: usize) -> Result<CutoutBench> {
         c.args(["--force", "-q"]).args(extra);
         timed(&mut c)
     };
-    let (mut follow, mut ignore) = (Vec::new(), Vec::new());
+    let (mut follow, mut ignore, mut output_bytes) = (Vec::new(), Vec::new(), 0);
+    let runs = runs.max(1);
     for round in 0..=runs {
         let (tf, _, _) = bake(&[])?;
-        let output_bytes = std::fs::metadata(&output).map_or(0, |m| m.len());
+        output_bytes = std::fs::metadata(&output).map_or(0, |m| m.len());
         let (ti, _, _) = bake(&["--alpha-cutout", "ignore"])?;
         if round > 0 {
-            follow.push((tf, output_bytes));
+            follow.push(tf);
             ignore.push(ti);
         }
     }
-    follow.sort_by(|a, b| a.0.total_cmp(&b.0));
-    ignore.sort_by(f64::total_cmp);
-    let median = follow.get(follow.len() / 2).copied().unwrap_or_default();
     Ok(CutoutBench {
         size,
         file_bytes: bytes.len() as u64,
-        follow: median.0,
-        ignore: ignore.get(ignore.len() / 2).copied().unwrap_or_default(),
-        output_bytes: median.1,
+        follow: median(follow),
+        ignore: median(ignore),
+        output_bytes,
         runs,
     })
 }

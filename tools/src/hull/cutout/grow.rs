@@ -174,7 +174,7 @@ pub fn grow_at_line_resolution(
 /// [`COARSE_ERROR`] of the line (along its narrower axis).
 fn coarsening(width: u32, height: u32, radius: [f32; 2]) -> u32 {
     let line = f64::from(radius[0].min(radius[1]));
-    if !line.is_finite() || line <= 0.0 {
+    if !line.is_finite() || line <= 0.0 || width == 0 || height == 0 {
         return 1;
     }
     let mut k = 1u32;
@@ -376,12 +376,12 @@ fn grown(
     scratch.result.iter().map(|&d| d <= r2).collect()
 }
 
-/// Into `scratch.result`: the least, over texels c, of `scratch.start[c]` plus the squared distance to c, with one texel
-/// `unit[0]` long along x and `unit[1]` along y: with `start` 0 at seeds and [`FAR`]
-/// elsewhere, the squared distance to the nearest seed. Exact up to `reach` texels along x
-/// and y. The image is padded by `reach` on every side (wrapped where `repeat`
-/// says so, its edge texels repeated otherwise), so that distances cross the edges as the
-/// sampler does; a reach beyond the image size adds nothing more.
+/// Into `scratch.result`: the least, over texels c, of `scratch.start[c]` plus the squared
+/// distance to c, with one texel `unit[0]` long along x and `unit[1]` along y: with `start` 0
+/// at seeds and [`FAR`] elsewhere, the squared distance to the nearest seed. Exact up to
+/// `reach` texels along x and y. The image is padded by `reach` on every side (wrapped where
+/// `repeat` says so, its edge texels repeated otherwise), so that distances cross the edges as
+/// the sampler does; a reach beyond the image size adds nothing more.
 ///
 /// Cost: two passes of [`edt_1d`], O(texels) time, over the padded image (the second only
 /// over the image's own rows). Lines are taken [`LINES`] at a time, so that each pass reads
@@ -425,7 +425,7 @@ fn squared_distances(
     };
     let rows: Vec<usize> = (0..ph).map(|y| pick(y, py, h, repeat[1])).collect();
     let columns: Vec<usize> = (0..pw).map(|x| pick(x, px, w, repeat[0])).collect();
-    let scratch = |n: usize| (vec![0usize; n], vec![0.0f64; n + 1], vec![0.0f64; n]);
+    let line_scratch = |n: usize| (vec![0usize; n], vec![0.0f64; n + 1], vec![0.0f64; n]);
     // First pass, along y: the padded image by columns, LINES columns to a block.
     // Every value is written below: resizing only fills what the buffer has not held yet.
     by_column.resize(pw * ph, 0.0);
@@ -445,7 +445,7 @@ fn squared_distances(
                     out[b * ph + y] = value;
                 }
             }
-            let (mut v, mut z, mut tmp) = scratch(ph);
+            let (mut v, mut z, mut tmp) = line_scratch(ph);
             for (b, column) in out.chunks_mut(ph).enumerate() {
                 if binary[b] {
                     seed_distances_1d(column, &mut v, unit[1]);
@@ -471,7 +471,7 @@ fn squared_distances(
                     line[b * pw + x] = d;
                 }
             }
-            let (mut v, mut z, mut tmp) = scratch(pw);
+            let (mut v, mut z, mut tmp) = line_scratch(pw);
             for (b, row) in line.chunks_mut(pw).enumerate() {
                 edt_1d(row, &mut v, &mut z, &mut tmp, unit[0]);
                 out[b * w..(b + 1) * w].copy_from_slice(&row[px..px + w]);
@@ -680,6 +680,11 @@ mod tests {
         assert_eq!(coarsening(2050, 2048, [60.0; 2]), 2);
         assert_eq!(coarsening(2047, 2048, [60.0; 2]), 1);
         assert_eq!(coarsening(64, 64, [f32::NAN; 2]), 1);
+        assert_eq!(
+            coarsening(0, 2048, [60.0; 2]),
+            1,
+            "an empty image is not pooled"
+        );
     }
 
     #[test]
