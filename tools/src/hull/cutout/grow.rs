@@ -262,16 +262,21 @@ fn grow_limited(
         .map(|l| l.0)
         .find(|&g| g <= unlimited * (1.0 + 1e-9))
         .unwrap_or(unlimited.max(1.0));
-    let growth = allowed_growth(&mut scratch, map, &to_cut, &levels, floor, sy, repeat);
+    let (growth, lines) = allowed_growth(&mut scratch, map, &to_cut, &levels, floor, sy, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
     // kept texels c is at most 0, one distance transform for all levels (it takes any
     // values at the seeds).
     scratch.start.clear();
-    scratch.start.extend(
-        kept.iter()
-            .zip(&growth)
-            .map(|(&k, &g)| if k { -g * g } else { FAR }),
-    );
+    scratch
+        .start
+        .extend(kept.iter().zip(&growth).map(|(&k, &g)| {
+            if k {
+                let g = lines[usize::from(g)];
+                -g * g
+            } else {
+                FAR
+            }
+        }));
     squared_distances(
         &mut scratch,
         map.width,
@@ -308,8 +313,9 @@ fn growth_levels(rx: f64, sy: f64, frac: f32) -> Vec<(f64, f64)> {
 }
 
 /// Per texel, the growth its feature allows: the radius of the widest level (above `floor`,
-/// which every texel keeps) whose opening covers it. `to_cut` is each texel's squared
-/// distance to the nearest cut texel.
+/// which every texel keeps) whose opening covers it, as an index into the radii returned with
+/// it (a byte a texel, not eight). `to_cut` is each texel's squared distance to the nearest
+/// cut texel.
 fn allowed_growth(
     scratch: &mut Scratch,
     map: &AlphaMap,
@@ -318,10 +324,17 @@ fn allowed_growth(
     floor: f64,
     sy: f64,
     repeat: [bool; 2],
-) -> Vec<f64> {
-    let mut growth = vec![floor; map.width as usize * map.height as usize];
+) -> (Vec<u8>, Vec<f64>) {
+    // Index 0 is the floor; levels (at most 64) follow, narrowest first, so that a wider
+    // level's index is larger.
+    let above: Vec<(f64, f64)> = levels.iter().copied().filter(|l| l.0 > floor).collect();
+    let lines: Vec<f64> = std::iter::once(floor)
+        .chain(above.iter().rev().map(|l| l.0))
+        .collect();
+    let mut growth = vec![0u8; map.width as usize * map.height as usize];
     let mut previous: Option<Vec<bool>> = None;
-    for &(g, disc) in levels.iter().filter(|l| l.0 > floor) {
+    for (i, &(_, disc)) in above.iter().enumerate() {
+        let g = (above.len() - i) as u8;
         // The centres of the discs that fit (a cut texel's centre lies further than the
         // disc's radius) ...
         let centres: Vec<bool> = to_cut.iter().map(|&d| d > disc * disc).collect();
@@ -346,7 +359,7 @@ fn allowed_growth(
         }
         previous = Some(centres);
     }
-    growth
+    (growth, lines)
 }
 
 /// The texels within `radius` (an ellipse, in texels along x and y) of a seed.
