@@ -262,7 +262,13 @@ fn grow_limited(
         .map(|l| l.0)
         .find(|&g| g <= unlimited * (1.0 + 1e-9))
         .unwrap_or(unlimited.max(1.0));
-    let (growth, lines) = allowed_growth(&mut scratch, map, &to_cut, &levels, floor, sy, repeat);
+    let tolerance = 1e-9 * rx * rx; // texels exactly a line away are inside
+    let line_reach = Reach {
+        floor,
+        sy,
+        tolerance,
+    };
+    let (growth, lines) = allowed_growth(&mut scratch, map, &to_cut, &levels, line_reach, repeat);
     // Every texel within its line of a kept texel: the least of |x - c|^2 - growth(c)^2 over
     // kept texels c is at most 0, one distance transform for all levels (it takes any
     // values at the seeds).
@@ -285,7 +291,6 @@ fn grow_limited(
         [rx, rx / sy],
         repeat,
     );
-    let tolerance = 1e-9 * rx * rx; // texels exactly a line away are inside
     for (o, &d) in out.iter_mut().zip(&scratch.result) {
         if d <= tolerance {
             *o = 255;
@@ -321,13 +326,18 @@ fn allowed_growth(
     map: &AlphaMap,
     to_cut: &[f64],
     levels: &[(f64, f64)],
-    floor: f64,
-    sy: f64,
+    reach: Reach,
     repeat: [bool; 2],
 ) -> (Vec<u8>, Vec<f64>) {
+    let Reach { floor, sy, .. } = reach;
     // Index 0 is the floor; levels (at most 64) follow, narrowest first, so that a wider
-    // level's index is larger.
-    let above: Vec<(f64, f64)> = levels.iter().copied().filter(|l| l.0 > floor).collect();
+    // level's index is larger. A level that reaches the texels the floor does is left out: its
+    // opening would change nothing.
+    let above: Vec<(f64, f64)> = levels
+        .iter()
+        .copied()
+        .filter(|l| l.0 > floor && !reach.same_as_floor(l.0))
+        .collect();
     let lines: Vec<f64> = std::iter::once(floor)
         .chain(above.iter().rev().map(|l| l.0))
         .collect();
@@ -360,6 +370,35 @@ fn allowed_growth(
         previous = Some(centres);
     }
     (growth, lines)
+}
+
+/// How far a line reaches in the growth of all levels at once: its floor, the texels' height
+/// `sy` (in texels along x) and the tolerance of that distance transform.
+#[derive(Clone, Copy)]
+struct Reach {
+    floor: f64,
+    sy: f64,
+    tolerance: f64,
+}
+
+impl Reach {
+    /// Whether a line `g` reaches exactly the texel offsets the floor does, by the growth
+    /// transform's own arithmetic (the column pass's `(s2 dy) dy + start`, then the row's
+    /// `(1 dx) dx + that`, start `-g * g`): on a coarse grid a level can be within a texel
+    /// offset of the floor (1.15 against 1 texel).
+    fn same_as_floor(self, g: f64) -> bool {
+        let s2 = self.sy * self.sy;
+        let reaches = |line: f64, dx: f64, dy: f64| {
+            (1.0 * dx) * dx + ((s2 * dy) * dy + -line * line) <= self.tolerance
+        };
+        let (nx, ny) = (g.ceil() as i64 + 1, (g / self.sy).ceil() as i64 + 1);
+        (-ny..=ny).all(|dy| {
+            (-nx..=nx).all(|dx| {
+                let (dx, dy) = (dx as f64, dy as f64);
+                reaches(g, dx, dy) == reaches(self.floor, dx, dy)
+            })
+        })
+    }
 }
 
 /// The texels within `radius` (an ellipse, in texels along x and y) of a seed.
@@ -679,6 +718,22 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_level_that_reaches_the_floor_s_texels_is_known() {
+        let reach = |floor, sy| Reach {
+            floor,
+            sy,
+            tolerance: 1e-9,
+        };
+        // Square texels: nothing lies between 1 and sqrt(2) texels away.
+        assert!(reach(1.0, 1.0).same_as_floor(1.15));
+        assert!(reach(1.0, 1.0).same_as_floor(1.41));
+        assert!(!reach(1.0, 1.0).same_as_floor(1.42), "(1, 1) is sqrt(2) away");
+        // Texels twice as tall: the next offset up is (0, 1), 2 away; then (1, 1), sqrt(5).
+        assert!(reach(1.0, 2.0).same_as_floor(1.99));
+        assert!(!reach(1.0, 2.0).same_as_floor(2.0), "exactly a line away is inside");
     }
 
     #[test]
