@@ -730,10 +730,16 @@ mod tests {
         // Square texels: nothing lies between 1 and sqrt(2) texels away.
         assert!(reach(1.0, 1.0).same_as_floor(1.15));
         assert!(reach(1.0, 1.0).same_as_floor(1.41));
-        assert!(!reach(1.0, 1.0).same_as_floor(1.42), "(1, 1) is sqrt(2) away");
+        assert!(
+            !reach(1.0, 1.0).same_as_floor(1.42),
+            "(1, 1) is sqrt(2) away"
+        );
         // Texels twice as tall: the next offset up is (0, 1), 2 away; then (1, 1), sqrt(5).
         assert!(reach(1.0, 2.0).same_as_floor(1.99));
-        assert!(!reach(1.0, 2.0).same_as_floor(2.0), "exactly a line away is inside");
+        assert!(
+            !reach(1.0, 2.0).same_as_floor(2.0),
+            "exactly a line away is inside"
+        );
     }
 
     #[test]
