@@ -341,6 +341,10 @@ async function renderBabylon(url, cameras, backgrounds, hide = []) {
       cam.maxZ = c.far;
       return backgrounds.map((bg) => {
         scene.clearColor = new BABYLON.Color4(bg[0] / 255, bg[1] / 255, bg[2] / 255, 1);
+        // Twice: glass (KHR_materials_transmission) refracts a render target of the opaque
+        // scene that Babylon fills during a frame; the first frame after a camera move can
+        // refract what the target held before (glass-cup's cup came out grey in one CI run).
+        scene.render();
         scene.render();
         return readCanvas(gl);
       });
