@@ -252,6 +252,7 @@ fn grow_limited(
         [1.0, sy],
         [reach, reach / sy],
         repeat,
+        None,
     );
     let to_cut = std::mem::take(&mut scratch.result);
     // Per kept texel, the line it allows: the radius of the widest level whose opening
@@ -290,6 +291,7 @@ fn grow_limited(
         [1.0, sy],
         [rx, rx / sy],
         repeat,
+        None,
     );
     for (o, &d) in out.iter_mut().zip(&scratch.result) {
         if d <= tolerance {
@@ -424,6 +426,7 @@ fn grown(
         [1.0 / rx, 1.0 / ry],
         [rx, ry],
         repeat,
+        Some(r2),
     );
     scratch.result.iter().map(|&d| d <= r2).collect()
 }
@@ -438,7 +441,9 @@ fn grown(
 /// Cost: two passes of [`edt_1d`], O(texels) time, over the padded image (the second only
 /// over the image's own rows). Lines are taken [`LINES`] at a time, so that each pass reads
 /// and writes whole cache lines, and blocks of lines run in parallel (each line is computed
-/// alone, so the result does not depend on the threads).
+/// alone, so the result does not depend on the threads). With `within` (a squared distance),
+/// only whether each texel is within it is asked: the result is 0 there and [`FAR`]
+/// elsewhere, and the second pass marks runs ([`within_1d`]) instead.
 fn squared_distances(
     scratch: &mut Scratch,
     width: u32,
@@ -446,6 +451,7 @@ fn squared_distances(
     unit: [f64; 2],
     reach: [f64; 2],
     repeat: [bool; 2],
+    within: Option<f64>,
 ) {
     use rayon::prelude::*;
     let (w, h) = (width as usize, height as usize);
@@ -523,12 +529,54 @@ fn squared_distances(
                     line[b * pw + x] = d;
                 }
             }
+            if let Some(r2) = within {
+                let mut marks = vec![0i32; pw + 1];
+                for (b, row) in line.chunks(pw).enumerate() {
+                    within_1d(row, &mut marks, unit[0], r2);
+                    let mut run = 0;
+                    for (x, m) in marks[..px + w].iter().enumerate() {
+                        run += m;
+                        if x >= px {
+                            out[b * w + x - px] = if run > 0 { 0.0 } else { FAR };
+                        }
+                    }
+                }
+                return;
+            }
             let (mut v, mut z, mut tmp) = line_scratch(pw);
             for (b, row) in line.chunks_mut(pw).enumerate() {
                 edt_1d(row, &mut v, &mut z, &mut tmp, unit[0]);
                 out[b * w..(b + 1) * w].copy_from_slice(&row[px..px + w]);
             }
         });
+}
+
+/// The second pass of [`squared_distances`] where only "within `r2`" is asked: every value `c`
+/// of `row` at or under `r2` reaches the places `q` with `(s2 d) d + c <= r2` (d = q - its
+/// place, s2 = `scale`^2: [`edt_1d`]'s arithmetic, so that the answer is the same), marked in
+/// `marks` as +1 where its run starts and -1 past its end; `marks` is cleared first.
+///
+/// Cost: one square root per value within reach, instead of the parabola envelope.
+fn within_1d(row: &[f64], marks: &mut [i32], scale: f64, r2: f64) {
+    let s2 = scale * scale;
+    marks.fill(0);
+    let n = row.len();
+    for (x, &c) in row.iter().enumerate() {
+        if c.is_nan() || c > r2 {
+            continue;
+        }
+        let inside = |d: f64| (s2 * d) * d + c <= r2;
+        let mut d = ((r2 - c) / s2).max(0.0).sqrt().floor().min(n as f64);
+        while d > 0.0 && !inside(d) {
+            d -= 1.0;
+        }
+        while d < n as f64 && inside(d + 1.0) {
+            d += 1.0;
+        }
+        let d = d as usize;
+        marks[x.saturating_sub(d)] += 1;
+        marks[(x + d + 1).min(n)] -= 1;
+    }
 }
 
 /// The buffers of [`squared_distances`], kept across the transforms of one mask: reused,
@@ -716,6 +764,37 @@ mod tests {
                         assert!(*y >= FAR, "no seed: still far");
                     }
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn marking_runs_answers_as_the_envelope_does() {
+        // Seeds scattered over a 61 x 47 image, grown by ellipses of several radii, wrapped
+        // and clamped: "within" by runs and by the values of the full transform agree.
+        let (w, h) = (61u32, 47u32);
+        let seeds: Vec<bool> = (0..w * h).map(|i| (i * 2654435761) % 97 < 3).collect();
+        for radius in [
+            [0.5f32, 0.5],
+            [1.0, 1.0],
+            [1.2, 3.7],
+            [2.9, 2.9],
+            [6.3, 1.7],
+        ] {
+            for repeat in [[false; 2], [true, false], [true; 2]] {
+                let mut scratch = Scratch::default();
+                let by_runs = grown(&mut scratch, w, h, &seeds, radius, repeat);
+                let [rx, ry] = radius.map(f64::from);
+                scratch.start.clear();
+                scratch
+                    .start
+                    .extend(seeds.iter().map(|&s| if s { 0.0 } else { FAR }));
+                let unit = [1.0 / rx, 1.0 / ry];
+                squared_distances(&mut scratch, w, h, unit, [rx, ry], repeat, None);
+                let by_values: Vec<bool> =
+                    scratch.result.iter().map(|&d| d <= 1.0 + 1e-9).collect();
+                assert_eq!(by_runs, by_values, "{radius:?} {repeat:?}");
+                assert!(by_runs.iter().any(|&g| !g) && by_runs.iter().filter(|&&g| g).count() > 30);
             }
         }
     }
