@@ -773,7 +773,9 @@ mod tests {
         // Seeds scattered over a 61 x 47 image, grown by ellipses of several radii, wrapped
         // and clamped: "within" by runs and by the values of the full transform agree.
         let (w, h) = (61u32, 47u32);
-        let seeds: Vec<bool> = (0..w * h).map(|i| (i * 2654435761) % 97 < 3).collect();
+        let seeds: Vec<bool> = (0..u64::from(w * h))
+            .map(|i| i * 2_654_435_761 % 97 < 3)
+            .collect();
         for radius in [
             [0.5f32, 0.5],
             [1.0, 1.0],
