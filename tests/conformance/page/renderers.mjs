@@ -325,6 +325,13 @@ async function loadBabylon(url, hide) {
   cam.fovMode = BABYLON.Camera.FOVMODE_VERTICAL_FIXED;
   scene.activeCamera = cam;
   await scene.whenReadyAsync();
+  // Glass (KHR_materials_transmission) gets its refraction texture, the opaque scene's render
+  // target, with the first frame; its shader then needs the variant that reads it, compiled
+  // in parallel (on SwiftShader, slowly). Until then Babylon draws the cup grey: one frame,
+  // then wait for every material again, so that both the original and the bake are drawn
+  // with it (CI failed glass-cup in Babylon twice, the original's cup grey, the bake's not).
+  scene.render();
+  await scene.whenReadyAsync(true);
   return { scene, cam };
 }
 
