@@ -605,19 +605,21 @@ fn bench(args: BenchArgs) -> Result<(), Failure> {
         print!("{}", bench::batch::to_table(&result));
         return Ok(());
     }
-    if let Some(size) = args
-        .cutout
-        .filter(|&s| (1..=8192).contains(&s) && args.runs > 0)
-    {
+    if let Some(size) = args.cutout {
+        if !(1..=8192).contains(&size) || args.runs == 0 {
+            return Err(Failure::Usage(
+                "--cutout must be 1 to 8192 and --runs at least 1".into(),
+            ));
+        }
         print!(
             "{}",
             bench::cutout::to_table(&bench::cutout::run(&exe()?, size, args.runs)?)
         );
         return Ok(());
     }
-    if args.runs == 0 || args.triangles.iter().any(|&t| t < 8) || args.cutout.is_some() {
+    if args.runs == 0 || args.triangles.iter().any(|&t| t < 8) {
         return Err(Failure::Usage(
-            "--runs must be at least 1, --triangles at least 8 and --cutout 1 to 8192".into(),
+            "--runs must be at least 1 and --triangles at least 8".into(),
         ));
     }
     if let Some(e) = args.simplify_hull {

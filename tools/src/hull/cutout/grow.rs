@@ -160,11 +160,7 @@ pub fn grow_at_line_resolution(
     let kf = k as f32;
     let radius = radius.map(|r| (r - (kf - 1.0) / 2.0) / kf);
     let unlimited = UNLIMITED_TEXELS / f64::from(k);
-    let alpha = if frac.is_nan() || frac <= 0.0 || f64::from(radius[0]) <= unlimited {
-        grow(&coarse, threshold, radius, repeat)
-    } else {
-        grow_limited(&coarse, threshold, radius, repeat, frac, unlimited)
-    };
+    let alpha = grow_limited(&coarse, threshold, radius, repeat, frac, unlimited);
     AlphaMap { alpha, ..coarse }
 }
 

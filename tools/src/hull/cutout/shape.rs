@@ -83,9 +83,11 @@ pub fn visible_thickness(
                 if edge(a, b) >= 0.0
                     && edge(b, c) >= 0.0
                     && edge(c, a) >= 0.0
-                    && let Some(i) = at(x, y).filter(|&i| seen[slot(i)] != stamp)
+                    && let Some((i, s)) = at(x, y)
+                        .map(|i| (i, slot(i)))
+                        .filter(|&(_, s)| seen[s] != stamp)
                 {
-                    seen[slot(i)] = stamp;
+                    seen[s] = stamp;
                     if kept(i) {
                         area += texel_world[0] * texel_world[1];
                         // An edge to a cut-away neighbour is the alpha contour (one
