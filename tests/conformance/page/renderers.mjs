@@ -317,6 +317,11 @@ async function loadBabylon(url, hide) {
     pluginOptions: { gltf: { animationStartMode: 0 } },
   });
   container.addAllToScene();
+  // Babylon's glass (KHR_materials_transmission) sorts each new mesh into opaque or see-through
+  // on a later tick (Tools.SetImmediate): let those run before anything is drawn, or a glass
+  // mesh drawn first gets no refraction of the opaque scene (a grey cup, in some CI runs).
+  await new Promise((r) => setTimeout(r, 0));
+  await new Promise((r) => setTimeout(r, 0));
   for (const g of scene.animationGroups) g.stop();
   if (hide.length) {
     for (const n of scene.getNodes().filter((x) => hide.includes(x.name))) n.dispose(false, false);
@@ -325,12 +330,11 @@ async function loadBabylon(url, hide) {
   cam.fovMode = BABYLON.Camera.FOVMODE_VERTICAL_FIXED;
   scene.activeCamera = cam;
   await scene.whenReadyAsync();
-  // Glass (KHR_materials_transmission) gets its refraction texture, the opaque scene's render
-  // target, with the first frame; its shader then needs the variant that reads it, compiled
-  // in parallel (on SwiftShader, slowly). Until then Babylon draws the cup grey: one frame,
-  // then wait for every material again, so that both the original and the bake are drawn
-  // with it (CI failed glass-cup in Babylon twice, the original's cup grey, the bake's not).
+  // Then one frame (the opaque scene's render target is filled and glass's shader variant
+  // that reads it requested, compiled in parallel, slowly on SwiftShader), and a wait for every
+  // material again, render targets included.
   scene.render();
+  await new Promise((r) => setTimeout(r, 0));
   await scene.whenReadyAsync(true);
   return { scene, cam };
 }
